@@ -1,0 +1,284 @@
+//! A bounding-volume hierarchy over the skin's triangles for closest-point queries (SPEC 5).
+
+use crate::mesh::{dot, sub, Skin};
+
+#[derive(Clone, Copy)]
+struct Node {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    /// Leaf: first triangle; inner: index of the left child (the right one follows it).
+    first: u32,
+    /// Leaf: number of triangles; inner: 0.
+    count: u32,
+}
+
+/// Closest point of a query on the skin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceHit {
+    /// Mesh triangle index (SPEC 1's triangle order).
+    pub triangle: u32,
+    /// Barycentric coordinates on that triangle.
+    pub bary: [f64; 3],
+    /// The closest point, world space.
+    pub point: [f64; 3],
+    /// Distance from the query to the point.
+    pub distance: f64,
+    /// Position of the triangle in the hierarchy's order: a `hint` for a nearby query.
+    pub slot: u32,
+}
+
+/// BVH over the kept (non-degenerate) triangles of a skin.
+pub struct Bvh {
+    nodes: Vec<Node>,
+    /// Triangle corners in leaf order.
+    tris: Vec<[[f64; 3]; 3]>,
+    /// Mesh triangle index per entry of `tris`.
+    ids: Vec<u32>,
+    /// Distances within this of the smallest tie (SPEC 5: 1e-9 of the bounding box's diagonal).
+    tie: f64,
+}
+
+/// Closest point on triangle (a, b, c) to p, as barycentric coordinates (Ericson, Real-Time
+/// Collision Detection 5.1.5; the same branch order as the reference implementation).
+#[inline]
+pub fn closest_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let ab = sub(b, a);
+    let ac = sub(c, a);
+    let ap = sub(p, a);
+    let bp = sub(p, b);
+    let cp = sub(p, c);
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    let va = d3 * d6 - d5 * d4;
+    let vb = d5 * d2 - d1 * d6;
+    let vc = d1 * d4 - d3 * d2;
+    if d1 <= 0.0 && d2 <= 0.0 {
+        [1.0, 0.0, 0.0]
+    } else if d3 >= 0.0 && d4 <= d3 {
+        [0.0, 1.0, 0.0]
+    } else if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let t = d1 / (d1 - d3);
+        [1.0 - t, t, 0.0]
+    } else if d6 >= 0.0 && d5 <= d6 {
+        [0.0, 0.0, 1.0]
+    } else if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let t = d2 / (d2 - d6);
+        [1.0 - t, 0.0, t]
+    } else if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        [0.0, 1.0 - t, t]
+    } else {
+        let den = 1.0 / (va + vb + vc);
+        let v = vb * den;
+        let w = vc * den;
+        [1.0 - v - w, v, w]
+    }
+}
+
+#[inline]
+fn point_at(t: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|a| b[0] * t[0][a] + b[1] * t[1][a] + b[2] * t[2][a])
+}
+
+#[inline]
+fn box_distance2(p: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let mut s = 0.0;
+    for a in 0..3 {
+        let g = (lo[a] - p[a]).max(p[a] - hi[a]).max(0.0);
+        s += g * g;
+    }
+    s
+}
+
+const LEAF: usize = 4;
+
+impl Bvh {
+    /// Builds the hierarchy over the skin's kept triangles.
+    pub fn new(skin: &Skin) -> Bvh {
+        let mut items: Vec<(u32, [f64; 3])> = skin
+            .kept
+            .iter()
+            .map(|&t| {
+                let c = skin.corners(t);
+                (t, [0, 1, 2].map(|a| (c[0][a] + c[1][a] + c[2][a]) / 3.0))
+            })
+            .collect();
+        let mut nodes = vec![Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            first: 0,
+            count: 0,
+        }];
+        let mut stack = vec![(0usize, 0usize, items.len())];
+        while let Some((node, start, end)) = stack.pop() {
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            let mut clo = [f64::INFINITY; 3];
+            let mut chi = [f64::NEG_INFINITY; 3];
+            for (t, c) in &items[start..end] {
+                for p in skin.corners(*t) {
+                    for a in 0..3 {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
+                }
+                for a in 0..3 {
+                    clo[a] = clo[a].min(c[a]);
+                    chi[a] = chi[a].max(c[a]);
+                }
+            }
+            nodes[node].lo = lo;
+            nodes[node].hi = hi;
+            if end - start <= LEAF {
+                nodes[node].first = start as u32;
+                nodes[node].count = (end - start) as u32;
+                continue;
+            }
+            let ext = [0, 1, 2].map(|a| chi[a] - clo[a]);
+            let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+                0
+            } else if ext[1] >= ext[2] {
+                1
+            } else {
+                2
+            };
+            let mid = (start + end) / 2;
+            items[start..end].select_nth_unstable_by(mid - start, |p, q| {
+                p.1[axis].total_cmp(&q.1[axis]).then(p.0.cmp(&q.0))
+            });
+            let left = nodes.len();
+            nodes.push(nodes[node]);
+            nodes.push(nodes[node]);
+            nodes[node].first = left as u32;
+            nodes[node].count = 0;
+            stack.push((left, start, mid));
+            stack.push((left + 1, mid, end));
+        }
+        let ids: Vec<u32> = items.iter().map(|i| i.0).collect();
+        let tris = ids.iter().map(|&t| skin.corners(t)).collect();
+        Bvh {
+            nodes,
+            tris,
+            ids,
+            tie: 1e-9 * skin.diagonal,
+        }
+    }
+
+    /// The closest skin point to `p`; among triangles within the tie distance of the
+    /// smallest distance, the first in triangle order (SPEC 5). `hint` is a triangle
+    /// (mesh index) expected to be close, which only speeds the search up.
+    pub fn closest(&self, p: [f64; 3], hint: Option<usize>) -> SurfaceHit {
+        let mut best2 = f64::INFINITY;
+        if let Some(h) = hint {
+            let t = &self.tris[h];
+            let b = closest_on_triangle(p, t[0], t[1], t[2]);
+            let d = sub(p, point_at(t, b));
+            best2 = dot(d, d);
+        }
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        // phase 1: the smallest distance
+        stack.push(0);
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            if box_distance2(p, node.lo, node.hi) > best2 {
+                continue;
+            }
+            if node.count > 0 {
+                for e in node.first..node.first + node.count {
+                    let t = &self.tris[e as usize];
+                    let b = closest_on_triangle(p, t[0], t[1], t[2]);
+                    let d = sub(p, point_at(t, b));
+                    best2 = best2.min(dot(d, d));
+                }
+            } else {
+                let l = node.first;
+                let dl = box_distance2(p, self.nodes[l as usize].lo, self.nodes[l as usize].hi);
+                let dr = box_distance2(
+                    p,
+                    self.nodes[l as usize + 1].lo,
+                    self.nodes[l as usize + 1].hi,
+                );
+                if dl <= dr {
+                    stack.push(l + 1);
+                    stack.push(l);
+                } else {
+                    stack.push(l);
+                    stack.push(l + 1);
+                }
+            }
+        }
+        // phase 2: the first triangle in order within the tie distance
+        let limit = best2.sqrt() + self.tie;
+        let limit2 = limit * limit * (1.0 + 1e-12);
+        let mut win: Option<(u32, [f64; 3], f64, usize)> = None;
+        stack.push(0);
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            if box_distance2(p, node.lo, node.hi) > limit2 {
+                continue;
+            }
+            if node.count > 0 {
+                for e in node.first..node.first + node.count {
+                    let id = self.ids[e as usize];
+                    if win.is_some_and(|w| w.0 < id) {
+                        continue;
+                    }
+                    let t = &self.tris[e as usize];
+                    let b = closest_on_triangle(p, t[0], t[1], t[2]);
+                    let d = sub(p, point_at(t, b));
+                    let dist = dot(d, d).sqrt();
+                    if dist <= limit {
+                        win = Some((id, b, dist, e as usize));
+                    }
+                }
+            } else {
+                stack.push(node.first);
+                stack.push(node.first + 1);
+            }
+        }
+        let (triangle, bary, distance, e) = win.expect("the smallest distance is within its own limit");
+        SurfaceHit {
+            triangle,
+            bary,
+            point: point_at(&self.tris[e], bary),
+            distance,
+            slot: e as u32,
+        }
+    }
+
+    /// Internal triangle count.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether the hierarchy holds no triangle.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// Brute-force closest point (for tests).
+    pub fn closest_brute(&self, p: [f64; 3]) -> SurfaceHit {
+        let mut all: Vec<(f64, u32, [f64; 3], usize)> = (0..self.tris.len())
+            .map(|e| {
+                let t = &self.tris[e];
+                let b = closest_on_triangle(p, t[0], t[1], t[2]);
+                let d = sub(p, point_at(t, b));
+                (dot(d, d).sqrt(), self.ids[e], b, e)
+            })
+            .collect();
+        let min = all.iter().map(|a| a.0).fold(f64::INFINITY, f64::min);
+        all.retain(|a| a.0 <= min + self.tie);
+        let w = all.iter().min_by_key(|a| a.1).unwrap();
+        SurfaceHit {
+            triangle: w.1,
+            bary: w.2,
+            point: point_at(&self.tris[w.3], w.2),
+            distance: w.0,
+            slot: w.3 as u32,
+        }
+    }
+}

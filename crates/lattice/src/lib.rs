@@ -1,0 +1,45 @@
+//! # marrow-lattice
+//!
+//! The pure-Rust core of Marrow: the regular lattice enclosed by a skin mesh and the
+//! material values painted on the skin carried into it, exactly as `SPEC.md` defines.
+//!
+//! - [`Mesh`] / [`Skin`]: the skin, independent of any file format (`mesh.rs`).
+//! - [`Grid`]: SPEC 1, where the lattice lies (`grid.rs`).
+//! - SPEC 2, occupancy by the generalized winding number, exact on the grid (`occupancy.rs`).
+//! - SPEC 3, surface distance (`distance.rs`); SPEC 4, normals, SPEC 5, registration
+//!   through a BVH (`bvh.rs`), and SPEC 6's propagation weights, all in [`Geometry`]
+//!   (`lattice.rs`).
+//! - [`Lattice`]: channels ([`Channel`], SPEC 7) painted from maps ([`MapSource`]),
+//!   propagated in full or incrementally after a brush stroke ([`Lattice::update`])
+//!   (`propagate.rs`).
+//!
+//! The crate depends on no GPU, window, UI or file-format crate (a test checks it).
+
+mod bvh;
+mod channel;
+mod distance;
+mod error;
+mod grid;
+mod lattice;
+mod maps;
+mod mesh;
+mod occupancy;
+mod propagate;
+pub mod shapes;
+
+pub use bvh::{closest_on_triangle, Bvh, SurfaceHit};
+pub use channel::{Channel, Scale};
+pub use distance::surface_distance;
+pub use error::{LatticeError, Result};
+pub use grid::{Grid, AXES, CEIL_EPS};
+pub use lattice::{
+    depth_weight, estimate_bytes, BakeStats, Geometry, NormalMode, Registration, Settings,
+    BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET, EMPTY,
+};
+pub use maps::{Dirty, Footprint, MapImage, MapSource, Wrap};
+pub use mesh::{Mesh, Skin};
+pub use occupancy::{occupancy, winding_number_direct, OccupancyStats};
+pub use propagate::{ChannelLayer, Lattice, UpdateReport};
+
+/// The largest resolution accepted (cells along the longest axis).
+pub const MAX_RESOLUTION: u32 = 4096;

@@ -1,0 +1,194 @@
+//! Material maps: images sampled bilinearly in texture space, or per-vertex values (SPEC 5).
+
+use crate::error::{LatticeError, Result};
+
+/// glTF wrap modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// REPEAT (glTF's default).
+    #[default]
+    Repeat,
+    /// CLAMP_TO_EDGE.
+    Clamp,
+    /// MIRRORED_REPEAT.
+    Mirror,
+}
+
+impl Wrap {
+    #[inline]
+    fn apply(self, i: i64, n: i64) -> i64 {
+        match self {
+            Wrap::Repeat => i.rem_euclid(n),
+            Wrap::Clamp => i.clamp(0, n - 1),
+            Wrap::Mirror => {
+                let m = i.rem_euclid(2 * n);
+                if m >= n {
+                    2 * n - 1 - m
+                } else {
+                    m
+                }
+            }
+        }
+    }
+}
+
+/// A map image: `t` in [0, 1] per texel, row 0 at the top (glTF's v = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapImage {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// `t` per texel, row-major from the top row.
+    pub texels: Vec<f32>,
+    /// Wrap modes along u (S) and v (T).
+    pub wrap: [Wrap; 2],
+}
+
+/// The four texels (and the weights) a bilinear sample reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Texel indices (row-major) of (x0, y0), (x1, y0), (x0, y1), (x1, y1).
+    pub texels: [u32; 4],
+    /// Fraction towards x1.
+    pub fx: f64,
+    /// Fraction towards y1.
+    pub fy: f64,
+}
+
+impl MapImage {
+    /// A map of the given size and texels; `t` outside [0, 1] is clamped, NaN refused.
+    pub fn new(width: u32, height: u32, mut texels: Vec<f32>) -> Result<MapImage> {
+        if width == 0 || height == 0 {
+            return Err(LatticeError::Map("a map needs at least one texel".into()));
+        }
+        if texels.len() != width as usize * height as usize {
+            return Err(LatticeError::Map(format!(
+                "a {width}x{height} map needs {} texels, got {}",
+                width as usize * height as usize,
+                texels.len()
+            )));
+        }
+        for t in &mut texels {
+            if t.is_nan() {
+                return Err(LatticeError::Map("the map holds NaN texels; replace them with numbers in [0, 1]".into()));
+            }
+            *t = t.clamp(0.0, 1.0);
+        }
+        Ok(MapImage {
+            width,
+            height,
+            texels,
+            wrap: [Wrap::Repeat; 2],
+        })
+    }
+
+    /// A map of one value everywhere.
+    pub fn filled(width: u32, height: u32, t: f32) -> MapImage {
+        MapImage::new(width, height, vec![t; width as usize * height as usize]).expect("valid size")
+    }
+
+    /// The footprint of a bilinear sample at texture coordinate `uv` (texel centres at
+    /// `(i + 0.5) / width`), or `None` where `uv` is not finite.
+    #[inline]
+    pub fn footprint(&self, uv: [f64; 2]) -> Option<Footprint> {
+        if !(uv[0].is_finite() && uv[1].is_finite()) {
+            return None;
+        }
+        let (w, h) = (self.width as i64, self.height as i64);
+        let x = uv[0] * w as f64 - 0.5;
+        let y = uv[1] * h as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let xa = self.wrap[0].apply(x0, w);
+        let xb = self.wrap[0].apply(x0 + 1, w);
+        let ya = self.wrap[1].apply(y0, h);
+        let yb = self.wrap[1].apply(y0 + 1, h);
+        let idx = |x: i64, y: i64| (x + w * y) as u32;
+        Some(Footprint {
+            texels: [idx(xa, ya), idx(xb, ya), idx(xa, yb), idx(xb, yb)],
+            fx,
+            fy,
+        })
+    }
+
+    /// The bilinear sample over a footprint.
+    #[inline]
+    pub fn sample_footprint(&self, f: &Footprint) -> f64 {
+        let t = |i: usize| self.texels[f.texels[i] as usize] as f64;
+        (1.0 - f.fx) * (1.0 - f.fy) * t(0)
+            + f.fx * (1.0 - f.fy) * t(1)
+            + (1.0 - f.fx) * f.fy * t(2)
+            + f.fx * f.fy * t(3)
+    }
+
+    /// Bilinear sample at `uv`; NaN where `uv` is not finite.
+    pub fn sample(&self, uv: [f64; 2]) -> f64 {
+        self.footprint(uv)
+            .map_or(f64::NAN, |f| self.sample_footprint(&f))
+    }
+}
+
+/// Where a channel's surface values come from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum MapSource {
+    /// Unpainted: every boundary site takes the channel's default.
+    #[default]
+    None,
+    /// An image in texture space (TEXCOORD_0).
+    Image(MapImage),
+    /// `t` per mesh vertex, interpolated barycentrically.
+    Vertex(Vec<f32>),
+}
+
+/// What changed in a channel's map since the last update.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dirty {
+    /// Texels `x0..x1` by `y0..y1` (half-open) of an image map.
+    Rect {
+        /// First column.
+        x0: u32,
+        /// First row.
+        y0: u32,
+        /// One past the last column.
+        x1: u32,
+        /// One past the last row.
+        y1: u32,
+    },
+    /// A set of texel indices (row-major) of an image map.
+    Texels(Vec<u32>),
+    /// A set of vertex indices of a per-vertex map.
+    Vertices(Vec<u32>),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_at_texel_centres_and_between() {
+        let m = MapImage::new(2, 2, vec![0.0, 1.0, 0.5, 0.25]).unwrap();
+        assert_eq!(m.sample([0.25, 0.25]), 0.0);
+        assert_eq!(m.sample([0.75, 0.25]), 1.0);
+        assert_eq!(m.sample([0.25, 0.75]), 0.5);
+        assert!((m.sample([0.5, 0.25]) - 0.5).abs() < 1e-12);
+        // repeat: u = 0 lies halfway between the last and the first column
+        assert!((m.sample([0.0, 0.25]) - 0.5).abs() < 1e-12);
+        assert!(m.sample([f64::NAN, 0.0]).is_nan());
+    }
+
+    #[test]
+    fn wrap_modes() {
+        let mut m = MapImage::new(4, 1, vec![0.0, 0.25, 0.5, 1.0]).unwrap();
+        m.wrap = [Wrap::Clamp; 2];
+        assert_eq!(m.sample([-3.0, 0.5]), 0.0);
+        assert_eq!(m.sample([7.0, 0.5]), 1.0);
+        m.wrap = [Wrap::Mirror; 2];
+        // mirrored: texel -1 is texel 0, texel 4 is texel 3
+        assert_eq!(m.sample([1.0 + 0.125, 0.5]), 1.0);
+        assert_eq!(Wrap::Mirror.apply(-1, 4), 0);
+        assert_eq!(Wrap::Mirror.apply(5, 4), 2);
+        assert_eq!(Wrap::Repeat.apply(-1, 4), 3);
+    }
+}
