@@ -1,0 +1,60 @@
+//! Errors of the I/O crate.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// What can go wrong reading or writing Marrow's files.
+#[derive(Debug, Error)]
+pub enum IoError {
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}; check the path and its permissions")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file could not be written.
+    #[error("cannot write {path}: {source}; check that the folder exists and is writable")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not a mesh format Marrow reads.
+    #[error("{path} is not a glTF 2.0 (.gltf, .glb) or Wavefront OBJ file; export the mesh as glTF or OBJ")]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The glTF file is malformed.
+    #[error("{path}: not a readable glTF 2.0 file ({message}); re-export it from the modelling tool")]
+    Gltf {
+        /// The file.
+        path: PathBuf,
+        /// What the parser said.
+        message: String,
+    },
+    /// The mesh has no triangles in its default scene.
+    #[error("{path}: no triangle primitives in the default scene; the file holds nothing to fill")]
+    NoTriangles {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A map image could not be decoded.
+    #[error("{path}: cannot read the map image ({message}); save it as an 8- or 16-bit PNG")]
+    Map {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder said.
+        message: String,
+    },
+    /// The lattice refused the input.
+    #[error(transparent)]
+    Lattice(#[from] marrow_lattice::LatticeError),
+}
+
+/// Result alias of the I/O crate.
+pub type Result<T, E = IoError> = std::result::Result<T, E>;

@@ -1,0 +1,378 @@
+//! glTF 2.0 import: every triangle primitive of the default scene in SPEC 1's order, placed
+//! by node transforms, skinned meshes by linear-blend skinning in their bind pose.
+
+use std::path::Path;
+
+use gltf::mesh::Mode;
+use marrow_lattice::Mesh;
+
+use crate::error::{IoError, Result};
+
+type M4 = [[f64; 4]; 4]; // row-major: m[row][col]
+
+fn mul(a: &M4, b: &M4) -> M4 {
+    let mut r = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            r[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    r
+}
+
+const IDENTITY: M4 = [
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+
+/// glTF stores matrices column-major.
+fn from_columns(c: [[f32; 4]; 4]) -> M4 {
+    let mut r = [[0.0; 4]; 4];
+    for (j, col) in c.iter().enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            r[i][j] = v as f64;
+        }
+    }
+    r
+}
+
+fn local_matrix(node: &gltf::Node) -> M4 {
+    match node.transform() {
+        gltf::scene::Transform::Matrix { matrix } => from_columns(matrix),
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } => {
+            let [x, y, z, w] = rotation.map(|v| v as f64);
+            let s = scale.map(|v| v as f64);
+            let r = [
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+                [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+                [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+            ];
+            let mut m = IDENTITY;
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] = r[i][j] * s[j];
+                }
+                m[i][3] = translation[i] as f64;
+            }
+            m
+        }
+    }
+}
+
+fn det3(m: &M4) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// Inverse transpose of the upper 3x3 (how normals transform), `None` where singular.
+fn normal_matrix(m: &M4) -> Option<[[f64; 3]; 3]> {
+    let d = det3(m);
+    if d.abs() <= 1e-300 || !d.is_finite() {
+        return None;
+    }
+    // inverse transpose = cofactor matrix / det
+    let c = |r0: usize, r1: usize, c0: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
+    Some([
+        [c(1, 2, 1, 2) / d, -c(1, 2, 0, 2) / d, c(1, 2, 0, 1) / d],
+        [-c(0, 2, 1, 2) / d, c(0, 2, 0, 2) / d, -c(0, 2, 0, 1) / d],
+        [c(0, 1, 1, 2) / d, -c(0, 1, 0, 2) / d, c(0, 1, 0, 1) / d],
+    ])
+}
+
+fn apply(m: &M4, p: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3])
+}
+
+fn apply3(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+}
+
+/// What the importer found besides the mesh.
+#[derive(Debug, Clone, Default)]
+pub struct ImportReport {
+    /// Triangle primitives read.
+    pub primitives: usize,
+    /// Primitives without TEXCOORD_0.
+    pub primitives_without_texcoords: usize,
+    /// Mesh instances placed by skinning.
+    pub skinned_instances: usize,
+    /// Vertices whose skin weights did not sum to 1 (renormalized).
+    pub renormalized_weights: usize,
+    /// Human-readable warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a .gltf or .glb file.
+pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
+    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let gerr = |message: String| IoError::Gltf {
+        path: path.to_owned(),
+        message,
+    };
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gerr(e.to_string()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| gerr(format!("buffers: {e}")))?;
+    let doc = &gltf.document;
+    for ext in doc.extensions_required() {
+        if ext.contains("draco") || ext.contains("meshopt") {
+            return Err(gerr(format!(
+                "compressed meshes ({ext}) are not supported; export without mesh compression"
+            )));
+        }
+    }
+    // world matrices of every node
+    let nodes: Vec<gltf::Node> = doc.nodes().collect();
+    let mut parent = vec![None; nodes.len()];
+    for n in &nodes {
+        for c in n.children() {
+            parent[c.index()] = Some(n.index());
+        }
+    }
+    let mut world: Vec<Option<M4>> = vec![None; nodes.len()];
+    fn world_of(i: usize, nodes: &[gltf::Node], parent: &[Option<usize>], world: &mut Vec<Option<M4>>, depth: usize) -> M4 {
+        if let Some(m) = world[i] {
+            return m;
+        }
+        let l = local_matrix(&nodes[i]);
+        let m = match parent[i] {
+            Some(p) if depth < 1000 => mul(&world_of(p, nodes, parent, world, depth + 1), &l),
+            _ => l,
+        };
+        world[i] = Some(m);
+        m
+    }
+    let w: Vec<M4> = (0..nodes.len())
+        .map(|i| world_of(i, &nodes, &parent, &mut world, 0))
+        .collect();
+    // the default scene's nodes, depth-first in the order listed
+    let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(s) => s.nodes().map(|n| n.index()).collect(),
+        None => (0..nodes.len()).filter(|&i| parent[i].is_none()).collect(),
+    };
+    let mut order = Vec::new();
+    let mut seen = vec![false; nodes.len()];
+    let mut stack: Vec<usize> = roots.into_iter().rev().collect();
+    while let Some(i) = stack.pop() {
+        if std::mem::replace(&mut seen[i], true) {
+            continue;
+        }
+        order.push(i);
+        let ch: Vec<usize> = nodes[i].children().map(|c| c.index()).collect();
+        stack.extend(ch.into_iter().rev());
+    }
+
+    let mut out = Mesh::default();
+    let mut uvs: Vec<[f64; 2]> = Vec::new();
+    let mut normals: Vec<[f64; 3]> = Vec::new();
+    let mut colors: Vec<f32> = Vec::new();
+    let (mut any_uv, mut any_normal, mut any_color) = (false, false, false);
+    let mut report = ImportReport::default();
+    for &ni in &order {
+        let node = &nodes[ni];
+        let Some(mesh) = node.mesh() else { continue };
+        let morph_weights: Vec<f32> = node
+            .weights()
+            .or_else(|| mesh.weights())
+            .map(|w| w.to_vec())
+            .unwrap_or_default();
+        let joints: Option<Vec<M4>> = node.skin().map(|skin| {
+            let reader = skin.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let ibm: Vec<M4> = reader
+                .read_inverse_bind_matrices()
+                .map(|it| it.map(from_columns).collect())
+                .unwrap_or_default();
+            skin.joints()
+                .enumerate()
+                .map(|(k, j)| mul(&w[j.index()], ibm.get(k).unwrap_or(&IDENTITY)))
+                .collect()
+        });
+        if joints.is_some() {
+            report.skinned_instances += 1;
+        }
+        for prim in mesh.primitives() {
+            let mode = prim.mode();
+            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                continue;
+            }
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let Some(pos) = reader.read_positions() else {
+                return Err(gerr(format!("mesh {} has a primitive without POSITION", mesh.index())));
+            };
+            let mut p: Vec<[f64; 3]> = pos.map(|v| v.map(|x| x as f64)).collect();
+            let nv = p.len();
+            let mut nrm: Option<Vec<[f64; 3]>> =
+                reader.read_normals().map(|it| it.map(|v| v.map(|x| x as f64)).collect());
+            for (t, (tp, tn, _)) in reader.read_morph_targets().enumerate() {
+                let wt = morph_weights.get(t).copied().unwrap_or(0.0) as f64;
+                if wt == 0.0 {
+                    continue;
+                }
+                if let Some(tp) = tp {
+                    for (v, d) in p.iter_mut().zip(tp) {
+                        for a in 0..3 {
+                            v[a] += wt * d[a] as f64;
+                        }
+                    }
+                }
+                if let (Some(n), Some(tn)) = (nrm.as_mut(), tn) {
+                    for (v, d) in n.iter_mut().zip(tn) {
+                        for a in 0..3 {
+                            v[a] += wt * d[a] as f64;
+                        }
+                    }
+                }
+            }
+            let idx: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..nv as u32).collect(),
+            };
+            if let Some(&bad) = idx.iter().find(|&&i| i as usize >= nv) {
+                return Err(gerr(format!(
+                    "mesh {} indexes vertex {bad} of {nv}",
+                    mesh.index()
+                )));
+            }
+            let mut tris: Vec<[u32; 3]> = match mode {
+                Mode::Triangles => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                Mode::TriangleStrip => (0..idx.len().saturating_sub(2))
+                    .map(|k| {
+                        if k % 2 == 0 {
+                            [idx[k], idx[k + 1], idx[k + 2]]
+                        } else {
+                            [idx[k + 1], idx[k], idx[k + 2]]
+                        }
+                    })
+                    .collect(),
+                _ => (1..idx.len().saturating_sub(1))
+                    .map(|k| [idx[0], idx[k], idx[k + 1]])
+                    .collect(),
+            };
+            let skin_data = match (&joints, reader.read_joints(0), reader.read_weights(0)) {
+                (Some(jm), Some(j), Some(wt)) => Some((jm, j.into_u16().collect::<Vec<_>>(), wt.into_f32().collect::<Vec<_>>())),
+                _ => None,
+            };
+            if let Some((jm, js, ws)) = skin_data {
+                let mut det_sign = vec![1.0f64; nv];
+                for v in 0..nv {
+                    let (j, wv) = (js.get(v).copied().unwrap_or([0; 4]), ws.get(v).copied().unwrap_or([0.0; 4]));
+                    let sum: f64 = wv.iter().map(|&x| x as f64).sum();
+                    if (sum - 1.0).abs() > 1e-3 {
+                        report.renormalized_weights += 1;
+                    }
+                    let m = if sum > 0.0 {
+                        let mut m = [[0.0; 4]; 4];
+                        for k in 0..4 {
+                            let wk = wv[k] as f64 / sum;
+                            if wk == 0.0 {
+                                continue;
+                            }
+                            let Some(jmk) = jm.get(j[k] as usize) else {
+                                return Err(gerr(format!(
+                                    "a vertex of mesh {} is weighted to joint {} of a skin with {}",
+                                    mesh.index(),
+                                    j[k],
+                                    jm.len()
+                                )));
+                            };
+                            for r in 0..4 {
+                                for c in 0..4 {
+                                    m[r][c] += wk * jmk[r][c];
+                                }
+                            }
+                        }
+                        m
+                    } else {
+                        w[ni]
+                    };
+                    p[v] = apply(&m, p[v]);
+                    det_sign[v] = det3(&m).signum();
+                    if let Some(n) = nrm.as_mut() {
+                        n[v] = match normal_matrix(&m) {
+                            Some(nm) => apply3(&nm, n[v]),
+                            None => [f64::NAN; 3],
+                        };
+                    }
+                }
+                for t in tris.iter_mut() {
+                    if t.iter().map(|&v| det_sign[v as usize]).sum::<f64>() < 0.0 {
+                        t.swap(1, 2);
+                    }
+                }
+            } else {
+                let m = w[ni];
+                for v in p.iter_mut() {
+                    *v = apply(&m, *v);
+                }
+                if let Some(n) = nrm.as_mut() {
+                    let nm = normal_matrix(&m);
+                    for v in n.iter_mut() {
+                        *v = nm.map_or([f64::NAN; 3], |nm| apply3(&nm, *v));
+                    }
+                }
+                if det3(&m) < 0.0 {
+                    for t in tris.iter_mut() {
+                        t.swap(1, 2);
+                    }
+                }
+            }
+            let base = out.positions.len() as u32;
+            match reader.read_tex_coords(0) {
+                Some(tc) => {
+                    any_uv = true;
+                    uvs.extend(tc.into_f32().map(|v| [v[0] as f64, v[1] as f64]));
+                }
+                None => {
+                    report.primitives_without_texcoords += 1;
+                    uvs.extend(std::iter::repeat_n([f64::NAN; 2], nv));
+                }
+            }
+            match nrm {
+                Some(n) => {
+                    any_normal = true;
+                    normals.extend(n);
+                }
+                None => normals.extend(std::iter::repeat_n([f64::NAN; 3], nv)),
+            }
+            match reader.read_colors(0) {
+                Some(c) => {
+                    any_color = true;
+                    colors.extend(c.into_rgba_f32().map(|v| v[0]));
+                }
+                None => colors.extend(std::iter::repeat_n(f32::NAN, nv)),
+            }
+            // attribute arrays shorter or longer than POSITION are cut or padded with NaN
+            let end = out.positions.len() + nv;
+            uvs.resize(end, [f64::NAN; 2]);
+            normals.resize(end, [f64::NAN; 3]);
+            colors.resize(end, f32::NAN);
+            out.positions.extend(p);
+            out.triangles.extend(tris.into_iter().map(|t| t.map(|v| v + base)));
+            report.primitives += 1;
+        }
+    }
+    if out.triangles.is_empty() {
+        return Err(IoError::NoTriangles {
+            path: path.to_owned(),
+        });
+    }
+    if report.renormalized_weights > 0 {
+        report.warnings.push(format!(
+            "{} vertices have skin weights that do not sum to 1; they were renormalized",
+            report.renormalized_weights
+        ));
+    }
+    out.texcoords = any_uv.then_some(uvs);
+    out.normals = any_normal.then_some(normals);
+    out.vertex_values = any_color.then_some(colors);
+    Ok((out, report))
+}
