@@ -7,6 +7,7 @@ mod error;
 mod export;
 mod gltf_import;
 mod maps;
+pub mod testing;
 
 pub use error::{IoError, Result};
 pub use export::{write_atomic, write_json, ExportParams};

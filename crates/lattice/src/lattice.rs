@@ -165,6 +165,31 @@ impl Geometry {
         let (occ, occ_stats) = occupancy(&skin, &grid);
         stats.occupancy = occ_stats;
         lap(&mut stats, "occupancy");
+        Geometry::from_occupancy(skin, grid, occ, settings, stats)
+    }
+
+    /// The rest of [`Geometry::build`] given the occupancy (0/1 per linear index) of `grid`:
+    /// SPEC 3 to 6.
+    pub fn from_occupancy(
+        skin: Skin,
+        grid: Grid,
+        occ: Vec<u8>,
+        settings: Settings,
+        mut stats: BakeStats,
+    ) -> Result<Geometry> {
+        if occ.len() != grid.len() {
+            return Err(LatticeError::Parameter(format!(
+                "occupancy has {} entries for a grid of {}",
+                occ.len(),
+                grid.len()
+            )));
+        }
+        let mut clock = std::time::Instant::now();
+        let mut lap = |stats: &mut BakeStats, name: &'static str| {
+            let now = std::time::Instant::now();
+            stats.seconds.push((name, (now - clock).as_secs_f64()));
+            clock = now;
+        };
         let dense = surface_distance(&grid, &occ);
         drop(occ);
         let dmax = dense.par_iter().copied().max().unwrap_or(0) as usize;
@@ -319,9 +344,12 @@ impl Geometry {
             count: u8,
             m: [f64; 3],
         }
+        // one buffer for every layer: a fresh allocation per layer costs more in page faults
+        // than the work itself
+        let mut flows: Vec<Option<SiteFlow>> = Vec::new();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-            let flows: Vec<Option<SiteFlow>> = (lo..hi)
+            (lo..hi)
                 .into_par_iter()
                 .map(|r| {
                     let ni = n[r];
@@ -368,8 +396,8 @@ impl Geometry {
                     f.m = try_normalize(f.m)?;
                     Some(f)
                 })
-                .collect();
-            for (off, f) in flows.into_iter().enumerate() {
+                .collect_into_vec(&mut flows);
+            for (off, f) in flows.iter().enumerate() {
                 let r = lo + off;
                 if let Some(f) = f {
                     for e in 0..f.count as usize {
@@ -387,6 +415,7 @@ impl Geometry {
             flow_start[r + 1] = 0;
         }
         drop(mvec);
+        lap(&mut stats, "weights");
         // consumers of each site (the reverse of the flow)
         let mut down_start = vec![0u32; m + 1];
         for &s in &flow_src {
@@ -408,7 +437,7 @@ impl Geometry {
             .par_iter()
             .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
             .collect();
-        lap(&mut stats, "weights");
+        lap(&mut stats, "reverse");
         Ok(Geometry {
             grid,
             settings,

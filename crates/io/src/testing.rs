@@ -1,0 +1,44 @@
+//! Support for tests and benchmarks over the reference meshes.
+
+use std::path::PathBuf;
+
+/// The folder named by `MARROW_REFERENCE_MESHES`, or `None` where it is unset.
+///
+/// A relative path is taken from the current folder, else from the workspace root (cargo runs
+/// tests and benchmarks in their crate's folder). Panics where the variable is set but names
+/// no folder: tests over the reference meshes must fail then, not pass vacuously.
+pub fn reference_meshes() -> Option<PathBuf> {
+    let raw = PathBuf::from(std::env::var_os("MARROW_REFERENCE_MESHES")?);
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let found = [raw.clone(), root.join(&raw)]
+        .into_iter()
+        .find(|p| p.is_dir());
+    match found {
+        Some(p) => Some(p),
+        None => panic!(
+            "MARROW_REFERENCE_MESHES={} names no folder (looked in {} and the workspace root)",
+            raw.display(),
+            std::env::current_dir().map(|d| d.display().to_string()).unwrap_or_default()
+        ),
+    }
+}
+
+/// The reference meshes (*.glb, *.gltf) in [`reference_meshes`], sorted; empty where unset.
+pub fn reference_mesh_files() -> Vec<PathBuf> {
+    let Some(dir) = reference_meshes() else {
+        return Vec::new();
+    };
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("reference mesh folder is readable")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            matches!(
+                p.extension().and_then(|e| e.to_str()),
+                Some("glb") | Some("gltf")
+            )
+        })
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no .glb or .gltf file in {}", dir.display());
+    v
+}
