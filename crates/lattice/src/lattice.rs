@@ -88,8 +88,9 @@ pub struct BakeStats {
 
 /// The lattice geometry of one skin at one resolution.
 ///
-/// Sites are numbered by *rank*: in increasing surface distance, then increasing linear index,
-/// so each layer of equal distance is contiguous and the boundary sites are ranks `0..nb`.
+/// Sites are numbered by *rank*: in increasing surface distance,
+/// so each layer of equal distance is contiguous and the boundary sites are ranks `0..nb`;
+/// within a layer, sites follow 8 x 8 x 8 bricks of the grid (see `from_occupancy`).
 pub struct Geometry {
     /// The grid.
     pub grid: Grid,
@@ -104,11 +105,12 @@ pub struct Geometry {
     pub(crate) normal: Vec<[f32; 3]>,
     pub(crate) influence: Vec<f32>,
     pub(crate) defined: Vec<bool>,
-    pub(crate) flow_start: Vec<u32>,
-    pub(crate) flow_src: Vec<u32>,
-    pub(crate) flow_w: Vec<f64>,
-    pub(crate) down_start: Vec<u32>,
-    pub(crate) down_dst: Vec<u32>,
+    /// Per rank (and one past the last): start of its entries in `flow` and in `down`.
+    pub(crate) links: Vec<[u32; 2]>,
+    /// (source rank, normalised weight) of each interior site's average.
+    pub(crate) flow: Vec<(u32, f32)>,
+    /// The consumers of each site (the reverse of `flow`).
+    pub(crate) down: Vec<u32>,
     pub(crate) registrations: Vec<Registration>,
     pub(crate) by_linear: Vec<u32>,
     /// What the bake found and how long it took.
@@ -192,6 +194,7 @@ impl Geometry {
         };
         let dense = surface_distance(&grid, &occ);
         drop(occ);
+        lap(&mut stats, "distance");
         let dmax = dense.par_iter().copied().max().unwrap_or(0) as usize;
         if dmax == 0 {
             return Err(LatticeError::Empty);
@@ -201,35 +204,56 @@ impl Geometry {
                 "the lattice is {dmax} sites deep, more than this version supports (65535); lower the resolution"
             )));
         }
-        // ranks: counting sort by distance, stable in linear index
+        // ranks: by distance, then in brick order within each layer (8 x 8 x 8 bricks, each
+        // in linear order), so that sites near each other in space are near each other in
+        // memory, which is what a brush dab's incremental update walks through. Each slab of
+        // bricks (8 z-layers) is sorted into layers on its own, in parallel.
+        const B: usize = 8;
+        let [nx, ny, nz] = grid.dims;
+        let slabs: Vec<Vec<Vec<u32>>> = (0..nz.div_ceil(B))
+            .into_par_iter()
+            .map(|sz| {
+                let mut per_layer: Vec<Vec<u32>> = vec![Vec::new(); dmax];
+                for by in 0..ny.div_ceil(B) {
+                    for bx in 0..nx.div_ceil(B) {
+                        for z in sz * B..((sz + 1) * B).min(nz) {
+                            for y in by * B..((by + 1) * B).min(ny) {
+                                let row = nx * (y + ny * z);
+                                for x in bx * B..((bx + 1) * B).min(nx) {
+                                    let d = dense[row + x];
+                                    if d > 0 {
+                                        per_layer[d as usize - 1].push((row + x) as u32);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                per_layer
+            })
+            .collect();
         let mut layer_start = vec![0u32; dmax + 1];
-        for &d in &dense {
-            if d > 0 {
-                layer_start[d as usize] += 1;
-            }
-        }
         for d in 1..=dmax {
-            layer_start[d] += layer_start[d - 1];
+            layer_start[d] = layer_start[d - 1] + slabs.iter().map(|s| s[d - 1].len() as u32).sum::<u32>();
         }
         let m = layer_start[dmax] as usize;
         check_budget(&grid, Some(m), settings.memory_budget)?;
-        let mut next: Vec<u32> = layer_start[..dmax].to_vec();
-        let mut cell_rank = vec![EMPTY; grid.len()];
-        let mut lin = vec![0u32; m];
-        let mut dist = vec![0u16; m];
-        let mut by_linear = Vec::with_capacity(m);
-        for (l, &d) in dense.iter().enumerate() {
-            if d > 0 {
-                let r = next[d as usize - 1];
-                next[d as usize - 1] += 1;
-                cell_rank[l] = r;
-                lin[r as usize] = l as u32;
-                dist[r as usize] = d as u16;
-                by_linear.push(r);
+        let mut lin: Vec<u32> = Vec::with_capacity(m);
+        let mut dist: Vec<u16> = Vec::with_capacity(m);
+        for d in 1..=dmax {
+            for s in &slabs {
+                lin.extend_from_slice(&s[d - 1]);
             }
+            dist.resize(layer_start[d] as usize, d as u16);
         }
+        drop(slabs);
+        let mut cell_rank = vec![EMPTY; grid.len()];
+        for (r, &l) in lin.iter().enumerate() {
+            cell_rank[l as usize] = r as u32;
+        }
+        let by_linear: Vec<u32> = cell_rank.par_iter().copied().filter(|&r| r != EMPTY).collect();
         drop(dense);
-        lap(&mut stats, "distance");
+        lap(&mut stats, "ranks");
 
         let nb = layer_start[1] as usize;
         let bvh = Bvh::new(&skin);
@@ -293,146 +317,135 @@ impl Geometry {
             })
             .sum();
         stats.normal_fallbacks = fallbacks;
-        // interior normals, layer by layer
-        for d in 2..=dmax {
-            let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-            let (below, rest) = n.split_at_mut(lo);
-            rest[..hi - lo]
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(off, out)| {
-                    let r = lo + off;
-                    let mut s = [0.0; 3];
-                    let mut first = None;
-                    for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                        let k = cell_rank[nbr];
-                        if k != EMPTY && dist[k as usize] as usize == d - 1 {
-                            let v = below[k as usize];
-                            first.get_or_insert(v);
-                            for a in 0..3 {
-                                s[a] += v[a];
-                            }
-                        }
-                    }
-                    let len = dot(s, s).sqrt();
-                    // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
-                    *out = if len <= 1e-9 {
-                        first.expect("an interior site has a lower neighbour")
-                    } else {
-                        [s[0] / len, s[1] / len, s[2] / len]
-                    };
-                });
-        }
-        lap(&mut stats, "normals");
-
-        // SPEC 6: weights, carried normals and influence
+        // SPEC 4 (interior normals) and SPEC 6 (weights, carried normals, influence), fused:
+        // one pass per layer over each site's lower neighbours
         let thr = settings.tau - 1e-6;
         let mut mvec = vec![[0.0f64; 3]; m];
         let mut defined = vec![false; m];
         let mut influence = vec![0.0f32; m];
-        let mut flow_start = vec![0u32; m + 1];
-        let mut flow_src: Vec<u32> = Vec::with_capacity(m * 3);
-        let mut flow_w: Vec<f64> = Vec::with_capacity(m * 3);
+        let mut flow: Vec<[(u32, f32); 6]> = vec![[(EMPTY, 0.0); 6]; m];
         for r in 0..nb {
             mvec[r] = n[r];
             defined[r] = true;
             influence[r] = dot(n[r], n[r]) as f32;
         }
-        struct SiteFlow {
-            src: [u32; 6],
-            w: [f64; 6],
-            count: u8,
-            m: [f64; 3],
-        }
-        // one buffer for every layer: a fresh allocation per layer costs more in page faults
-        // than the work itself
-        let mut flows: Vec<Option<SiteFlow>> = Vec::new();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-            (lo..hi)
+            let (n_below, n_layer) = n.split_at_mut(lo);
+            let (m_below, m_layer) = mvec.split_at_mut(lo);
+            let (def_below, def_layer) = defined.split_at_mut(lo);
+            let (n_below, m_below, def_below) = (&*n_below, &*m_below, &*def_below);
+            (
+                n_layer[..hi - lo].par_iter_mut(),
+                m_layer[..hi - lo].par_iter_mut(),
+                def_layer[..hi - lo].par_iter_mut(),
+                influence[lo..hi].par_iter_mut(),
+                flow[lo..hi].par_iter_mut(),
+            )
                 .into_par_iter()
-                .map(|r| {
-                    let ni = n[r];
-                    let mut f = SiteFlow {
-                        src: [0; 6],
-                        w: [0.0; 6],
-                        count: 0,
-                        m: [0.0; 3],
-                    };
-                    let mut total = 0.0;
-                    let mut any = false;
+                .with_min_len(256)
+                .enumerate()
+                .for_each(|(off, (n_out, m_out, def_out, infl_out, flow_out))| {
+                    let r = lo + off;
+                    // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
+                    let mut lower = [0u32; 6];
+                    let mut nl = 0;
                     for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
                         let k = cell_rank[nbr];
-                        if k == EMPTY || dist[k as usize] as usize != d - 1 || !defined[k as usize] {
+                        if k != EMPTY && dist[k as usize] as usize == d - 1 {
+                            lower[nl] = k;
+                            nl += 1;
+                        }
+                    }
+                    let lower = &lower[..nl];
+                    let mut s = [0.0; 3];
+                    for &k in lower {
+                        let v = n_below[k as usize];
+                        for a in 0..3 {
+                            s[a] += v[a];
+                        }
+                    }
+                    let len = dot(s, s).sqrt();
+                    // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
+                    let ni = if len <= 1e-9 {
+                        n_below[*lower.first().expect("an interior site has a lower neighbour") as usize]
+                    } else {
+                        [s[0] / len, s[1] / len, s[2] / len]
+                    };
+                    *n_out = ni;
+                    let mut src = [0u32; 6];
+                    let mut w = [0.0f64; 6];
+                    let mut count = 0;
+                    let mut total = 0.0;
+                    let mut ms = [0.0; 3];
+                    for &k in lower {
+                        if !def_below[k as usize] {
                             continue;
                         }
-                        let mk = mvec[k as usize];
+                        let mk = m_below[k as usize];
                         let raw = dot(mk, ni);
-                        if raw >= thr {
-                            let c = f.count as usize;
-                            f.src[c] = k;
-                            f.w[c] = raw;
-                            f.count += 1;
+                        if raw >= thr && raw != 0.0 {
+                            src[count] = k;
+                            w[count] = raw;
+                            count += 1;
                             total += raw;
-                            any |= raw != 0.0;
                             for a in 0..3 {
-                                f.m[a] += raw * mk[a];
+                                ms[a] += raw * mk[a];
                             }
                         }
                     }
-                    if !any || total == 0.0 {
-                        return None;
-                    }
-                    // keep only the non-zero weights, normalised
-                    let mut c = 0;
-                    for e in 0..f.count as usize {
-                        if f.w[e] != 0.0 {
-                            f.src[c] = f.src[e];
-                            f.w[c] = f.w[e] / total;
-                            c += 1;
+                    let mi = if count > 0 && total != 0.0 {
+                        try_normalize(ms)
+                    } else {
+                        None
+                    };
+                    if let Some(mi) = mi {
+                        for e in 0..count {
+                            flow_out[e] = (src[e], (w[e] / total) as f32);
                         }
+                        *m_out = mi;
+                        *def_out = true;
+                        *infl_out = dot(mi, ni) as f32;
                     }
-                    f.count = c as u8;
-                    f.m = try_normalize(f.m)?;
-                    Some(f)
-                })
-                .collect_into_vec(&mut flows);
-            for (off, f) in flows.iter().enumerate() {
-                let r = lo + off;
-                if let Some(f) = f {
-                    for e in 0..f.count as usize {
-                        flow_src.push(f.src[e]);
-                        flow_w.push(f.w[e]);
-                    }
-                    mvec[r] = f.m;
-                    defined[r] = true;
-                    influence[r] = dot(f.m, n[r]) as f32;
-                }
-                flow_start[r + 1] = flow_src.len() as u32;
-            }
-        }
-        for r in 0..nb {
-            flow_start[r + 1] = 0;
+                });
         }
         drop(mvec);
-        lap(&mut stats, "weights");
-        // consumers of each site (the reverse of the flow)
-        let mut down_start = vec![0u32; m + 1];
-        for &s in &flow_src {
-            down_start[s as usize + 1] += 1;
-        }
+        lap(&mut stats, "normals_weights");
+        // compact storage: the flow and its reverse (each site's consumers) as CSR arrays;
+        // a site's consumers are its neighbours one layer up whose flow reads it
+        let consumers: Vec<([u32; 6], u8)> = (0..m)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|r| {
+                let mut out = ([0u32; 6], 0u8);
+                let d = dist[r] as usize;
+                for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
+                    let u = cell_rank[nbr];
+                    if u != EMPTY
+                        && dist[u as usize] as usize == d + 1
+                        && flow[u as usize].iter().any(|e| e.0 == r as u32)
+                    {
+                        out.0[out.1 as usize] = u;
+                        out.1 += 1;
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut links = vec![[0u32; 2]; m + 1];
         for r in 0..m {
-            down_start[r + 1] += down_start[r];
+            let c = flow[r].iter().take_while(|e| e.0 != EMPTY).count() as u32;
+            links[r + 1] = [links[r][0] + c, links[r][1] + consumers[r].1 as u32];
         }
-        let mut fill = down_start.clone();
-        let mut down_dst = vec![0u32; flow_src.len()];
-        for r in 0..m {
-            for e in flow_start[r] as usize..flow_start[r + 1] as usize {
-                let s = flow_src[e] as usize;
-                down_dst[fill[s] as usize] = r as u32;
-                fill[s] += 1;
-            }
-        }
+        let down: Vec<u32> = consumers
+            .par_iter()
+            .flat_map_iter(|c| c.0[..c.1 as usize].iter().copied())
+            .collect();
+        drop(consumers);
+        let flow: Vec<(u32, f32)> = flow
+            .par_iter()
+            .flat_map_iter(|f| f.iter().copied().take_while(|e| e.0 != EMPTY))
+            .collect();
         let normal = n
             .par_iter()
             .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
@@ -449,11 +462,9 @@ impl Geometry {
             normal,
             influence,
             defined,
-            flow_start,
-            flow_src,
-            flow_w,
-            down_start,
-            down_dst,
+            links,
+            flow,
+            down,
             registrations,
             by_linear,
             stats,
@@ -523,11 +534,14 @@ impl Geometry {
 
     /// The sites and normalised weights a rank's propagated value is averaged from.
     pub fn sources(&self, rank: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let r = self.flow_start[rank] as usize..self.flow_start[rank + 1] as usize;
-        self.flow_src[r.clone()]
+        self.flow[self.links[rank][0] as usize..self.links[rank + 1][0] as usize]
             .iter()
-            .zip(&self.flow_w[r])
-            .map(|(&s, &w)| (s as usize, w))
+            .map(|&(s, w)| (s as usize, w as f64))
+    }
+
+    /// The sites whose average reads this rank (the next layer's consumers).
+    pub fn consumers(&self, rank: usize) -> &[u32] {
+        &self.down[self.links[rank][1] as usize..self.links[rank + 1][1] as usize]
     }
 
     /// Depth falloff `s` of SPEC 7 at a rank for a given `d_max`.
@@ -539,7 +553,8 @@ impl Geometry {
     pub fn heap_bytes(&self) -> usize {
         self.cell_rank.len() * 4
             + self.lin.len() * (4 + 2 + 12 + 4 + 1 + 4 + 4 + 4)
-            + self.flow_src.len() * (4 + 8 + 4)
+            + self.links.len() * 8
+            + self.flow.len() * (8 + 4)
             + self.registrations.len() * std::mem::size_of::<Registration>()
     }
 }

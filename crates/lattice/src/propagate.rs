@@ -46,8 +46,23 @@ pub struct UpdateReport {
     pub touched_boundary: usize,
     /// Ranks whose propagated value changed (boundary and interior).
     pub changed: Vec<u32>,
+}
+
+impl UpdateReport {
     /// Smallest and largest (i, j, k) over the changed sites, if any.
-    pub bounds: Option<([usize; 3], [usize; 3])>,
+    pub fn bounds(&self, geometry: &Geometry) -> Option<([usize; 3], [usize; 3])> {
+        let mut it = self.changed.iter();
+        let first = geometry.grid.ijk(geometry.linear(*it.next()? as usize));
+        let (mut lo, mut hi) = (first, first);
+        for &r in it {
+            let ijk = geometry.grid.ijk(geometry.linear(r as usize));
+            for a in 0..3 {
+                lo[a] = lo[a].min(ijk[a]);
+                hi[a] = hi[a].max(ijk[a]);
+            }
+        }
+        Some((lo, hi))
+    }
 }
 
 /// A lattice geometry with any number of channels.
@@ -58,6 +73,7 @@ pub struct Lattice {
     d_max: Option<u32>,
     stamp: Vec<u32>,
     generation: u32,
+    mark: Vec<u64>,
 }
 
 impl Lattice {
@@ -75,6 +91,7 @@ impl Lattice {
             d_max: None,
             stamp: vec![0; m],
             generation: 0,
+            mark: vec![0; m.div_ceil(64)],
         }
     }
 
@@ -424,51 +441,34 @@ impl Lattice {
                 frontier.push(r);
             }
         }
-        // advance the generation so the frontier stamps below are fresh
-        self.generation = self.generation.wrapping_add(1).max(1);
-        let gen = self.generation;
+        // downstream, layer by layer: the consumers of the sites that changed, once each
+        // (a bit set of the lattice's ranks, a few hundred KiB, stays in cache)
+        let mark = &mut self.mark;
         let mut changed = frontier.clone();
         let mut next: Vec<u32> = Vec::new();
-        let mut values: Vec<f64> = Vec::new();
         while !frontier.is_empty() {
             next.clear();
             for &s in &frontier {
-                let s = s as usize;
-                for &u in &g.down_dst[g.down_start[s] as usize..g.down_start[s + 1] as usize] {
-                    if stamp[u as usize] != gen {
-                        stamp[u as usize] = gen;
+                for &u in g.consumers(s as usize) {
+                    let (word, bit) = (u as usize / 64, 1u64 << (u % 64));
+                    if mark[word] & bit == 0 {
+                        mark[word] |= bit;
                         next.push(u);
                     }
                 }
             }
-            values.clear();
-            if next.len() > 4096 {
-                next.par_iter()
-                    .map(|&u| interior_value(g, &layer.p, u as usize))
-                    .collect_into_vec(&mut values);
-            } else {
-                values.extend(next.iter().map(|&u| interior_value(g, &layer.p, u as usize)));
-            }
             frontier.clear();
-            for (&u, &v) in next.iter().zip(&values) {
-                if v.to_bits() != layer.p[u as usize].to_bits() {
-                    layer.p[u as usize] = v;
+            for &u in &next {
+                mark[u as usize / 64] = 0;
+                // every consumer has sources, so its value is defined
+                let v = weighted_sum(g, &layer.p, u as usize);
+                let old = &mut layer.p[u as usize];
+                if v.to_bits() != old.to_bits() {
+                    *old = v;
                     frontier.push(u);
                 }
             }
             changed.extend_from_slice(&frontier);
-        }
-        if !changed.is_empty() {
-            let mut lo = [usize::MAX; 3];
-            let mut hi = [0usize; 3];
-            for &r in &changed {
-                let ijk = g.grid.ijk(g.linear(r as usize));
-                for a in 0..3 {
-                    lo[a] = lo[a].min(ijk[a]);
-                    hi[a] = hi[a].max(ijk[a]);
-                }
-            }
-            report.bounds = Some((lo, hi));
         }
         report.changed = changed;
         Ok(report)
@@ -517,15 +517,21 @@ fn surface_value(g: &Geometry, layer: &ChannelLayer, r: usize) -> f64 {
 }
 
 #[inline]
-fn interior_value(g: &Geometry, p: &[f64], r: usize) -> f64 {
-    if !g.defined[r] {
-        return f64::NAN;
-    }
+fn weighted_sum(g: &Geometry, p: &[f64], r: usize) -> f64 {
     let mut v = 0.0;
-    for e in g.flow_start[r] as usize..g.flow_start[r + 1] as usize {
-        v += g.flow_w[e] * p[g.flow_src[e] as usize];
+    for &(s, w) in &g.flow[g.links[r][0] as usize..g.links[r + 1][0] as usize] {
+        v += w as f64 * p[s as usize];
     }
     v
+}
+
+#[inline]
+fn interior_value(g: &Geometry, p: &[f64], r: usize) -> f64 {
+    if g.defined[r] {
+        weighted_sum(g, p, r)
+    } else {
+        f64::NAN
+    }
 }
 
 fn propagate_full(g: &Geometry, layer: &mut ChannelLayer) {
