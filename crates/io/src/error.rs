@@ -30,7 +30,9 @@ pub enum IoError {
         path: PathBuf,
     },
     /// The glTF file is malformed.
-    #[error("{path}: not a readable glTF 2.0 file ({message}); re-export it from the modelling tool")]
+    #[error(
+        "{path}: not a readable glTF 2.0 file ({message}); re-export it from the modelling tool"
+    )]
     Gltf {
         /// The file.
         path: PathBuf,

@@ -49,9 +49,21 @@ fn local_matrix(node: &gltf::Node) -> M4 {
             let [x, y, z, w] = rotation.map(|v| v as f64);
             let s = scale.map(|v| v as f64);
             let r = [
-                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-                [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-                [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+                [
+                    1.0 - 2.0 * (y * y + z * z),
+                    2.0 * (x * y - z * w),
+                    2.0 * (x * z + y * w),
+                ],
+                [
+                    2.0 * (x * y + z * w),
+                    1.0 - 2.0 * (x * x + z * z),
+                    2.0 * (y * z - x * w),
+                ],
+                [
+                    2.0 * (x * z - y * w),
+                    2.0 * (y * z + x * w),
+                    1.0 - 2.0 * (x * x + y * y),
+                ],
             ];
             let mut m = IDENTITY;
             for i in 0..3 {
@@ -66,7 +78,8 @@ fn local_matrix(node: &gltf::Node) -> M4 {
 }
 
 fn det3(m: &M4) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -77,7 +90,8 @@ fn normal_matrix(m: &M4) -> Option<[[f64; 3]; 3]> {
         return None;
     }
     // inverse transpose = cofactor matrix / det
-    let c = |r0: usize, r1: usize, c0: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
+    let c =
+        |r0: usize, r1: usize, c0: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
     Some([
         [c(1, 2, 1, 2) / d, -c(1, 2, 0, 2) / d, c(1, 2, 0, 1) / d],
         [-c(0, 2, 1, 2) / d, c(0, 2, 0, 2) / d, -c(0, 2, 0, 1) / d],
@@ -139,7 +153,13 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
         }
     }
     let mut world: Vec<Option<M4>> = vec![None; nodes.len()];
-    fn world_of(i: usize, nodes: &[gltf::Node], parent: &[Option<usize>], world: &mut Vec<Option<M4>>, depth: usize) -> M4 {
+    fn world_of(
+        i: usize,
+        nodes: &[gltf::Node],
+        parent: &[Option<usize>],
+        world: &mut Vec<Option<M4>>,
+        depth: usize,
+    ) -> M4 {
         if let Some(m) = world[i] {
             return m;
         }
@@ -201,17 +221,24 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
         }
         for prim in mesh.primitives() {
             let mode = prim.mode();
-            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
                 continue;
             }
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let Some(pos) = reader.read_positions() else {
-                return Err(gerr(format!("mesh {} has a primitive without POSITION", mesh.index())));
+                return Err(gerr(format!(
+                    "mesh {} has a primitive without POSITION",
+                    mesh.index()
+                )));
             };
             let mut p: Vec<[f64; 3]> = pos.map(|v| v.map(|x| x as f64)).collect();
             let nv = p.len();
-            let mut nrm: Option<Vec<[f64; 3]>> =
-                reader.read_normals().map(|it| it.map(|v| v.map(|x| x as f64)).collect());
+            let mut nrm: Option<Vec<[f64; 3]>> = reader
+                .read_normals()
+                .map(|it| it.map(|v| v.map(|x| x as f64)).collect());
             for (t, (tp, tn, _)) in reader.read_morph_targets().enumerate() {
                 let wt = morph_weights.get(t).copied().unwrap_or(0.0) as f64;
                 if wt == 0.0 {
@@ -258,13 +285,20 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
                     .collect(),
             };
             let skin_data = match (&joints, reader.read_joints(0), reader.read_weights(0)) {
-                (Some(jm), Some(j), Some(wt)) => Some((jm, j.into_u16().collect::<Vec<_>>(), wt.into_f32().collect::<Vec<_>>())),
+                (Some(jm), Some(j), Some(wt)) => Some((
+                    jm,
+                    j.into_u16().collect::<Vec<_>>(),
+                    wt.into_f32().collect::<Vec<_>>(),
+                )),
                 _ => None,
             };
             if let Some((jm, js, ws)) = skin_data {
                 let mut det_sign = vec![1.0f64; nv];
                 for v in 0..nv {
-                    let (j, wv) = (js.get(v).copied().unwrap_or([0; 4]), ws.get(v).copied().unwrap_or([0.0; 4]));
+                    let (j, wv) = (
+                        js.get(v).copied().unwrap_or([0; 4]),
+                        ws.get(v).copied().unwrap_or([0.0; 4]),
+                    );
                     let sum: f64 = wv.iter().map(|&x| x as f64).sum();
                     if (sum - 1.0).abs() > 1e-3 {
                         report.renormalized_weights += 1;
@@ -356,7 +390,8 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
             normals.resize(end, [f64::NAN; 3]);
             colors.resize(end, f32::NAN);
             out.positions.extend(p);
-            out.triangles.extend(tris.into_iter().map(|t| t.map(|v| v + base)));
+            out.triangles
+                .extend(tris.into_iter().map(|t| t.map(|v| v + base)));
             report.primitives += 1;
         }
     }

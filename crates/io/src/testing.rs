@@ -18,7 +18,9 @@ pub fn reference_meshes() -> Option<PathBuf> {
         None => panic!(
             "MARROW_REFERENCE_MESHES={} names no folder (looked in {} and the workspace root)",
             raw.display(),
-            std::env::current_dir().map(|d| d.display().to_string()).unwrap_or_default()
+            std::env::current_dir()
+                .map(|d| d.display().to_string())
+                .unwrap_or_default()
         ),
     }
 }

@@ -10,7 +10,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use marrow_lattice::{
     occupancy, BakeStats, Channel, Dirty, Geometry, Grid, Lattice, MapImage, MapSource, Mesh,
     Scale, Settings,
@@ -61,23 +61,23 @@ fn benches(c: &mut Criterion) {
     let grid = Grid::place(skin.lo, skin.hi, n).unwrap();
     let mut g = c.benchmark_group(format!("{name}_N{n}"));
     g.sample_size(10).measurement_time(Duration::from_secs(8));
-    g.bench_function("occupancy", |b| b.iter(|| black_box(occupancy(&skin, &grid))));
+    g.bench_function("occupancy", |b| {
+        b.iter(|| black_box(occupancy(&skin, &grid)))
+    });
     let (occ, _) = occupancy(&skin, &grid);
+    let map = test_map(1024);
     g.bench_function("distance_normals_registration_propagation", |b| {
-        b.iter(|| {
-            let geo = Geometry::from_occupancy(
-                skin.clone(),
-                grid,
-                occ.clone(),
-                settings,
-                BakeStats::default(),
-            )
-            .unwrap();
-            let mut lat = Lattice::new(geo);
-            lat.add_channel(stiffness(), MapSource::Image(test_map(1024)))
-                .unwrap();
-            black_box(lat)
-        })
+        b.iter_batched(
+            || (skin.clone(), occ.clone(), map.clone()),
+            |(skin, occ, map)| {
+                let geo = Geometry::from_occupancy(skin, grid, occ, settings, BakeStats::default())
+                    .unwrap();
+                let mut lat = Lattice::new(geo);
+                lat.add_channel(stiffness(), MapSource::Image(map)).unwrap();
+                lat
+            },
+            BatchSize::PerIteration,
+        )
     });
     let mut lat = Lattice::bake(mesh, settings).unwrap();
     let ch = lat
@@ -115,7 +115,10 @@ fn dab(lat: &mut Lattice, ch: usize, uv: [f64; 2], radius: f64, t: f32) -> Dirty
     };
     let (w, h) = (img.width as i64, img.height as i64);
     let r = radius * w as f64;
-    let (cx, cy) = (uv[0].rem_euclid(1.0) * w as f64, uv[1].rem_euclid(1.0) * h as f64);
+    let (cx, cy) = (
+        uv[0].rem_euclid(1.0) * w as f64,
+        uv[1].rem_euclid(1.0) * h as f64,
+    );
     let x0 = ((cx - r).floor() as i64).max(0);
     let x1 = ((cx + r).ceil() as i64).min(w);
     let y0 = ((cy - r).floor() as i64).max(0);

@@ -179,12 +179,20 @@ impl Bvh {
             let d = sub(p, point_at(t, b));
             best2 = dot(d, d);
         }
+        // one traversal: boxes farther than (best so far + tie) are skipped, and every
+        // triangle within that reach is kept as a candidate (best only shrinks, so every
+        // triangle within the final best + tie is among them)
+        const KEEP: usize = 16;
+        let mut cand = [(0u32, [0.0f64; 3], 0.0f64, 0u32); KEEP];
+        let mut nc = 0usize;
+        let mut overflow = false;
+        let mut best = best2.sqrt();
         let mut stack: Vec<u32> = Vec::with_capacity(64);
-        // phase 1: the smallest distance
         stack.push(0);
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n as usize];
-            if box_distance2(p, node.lo, node.hi) > best2 {
+            let reach = best + self.tie;
+            if box_distance2(p, node.lo, node.hi) > reach * reach * (1.0 + 1e-12) {
                 continue;
             }
             if node.count > 0 {
@@ -192,7 +200,27 @@ impl Bvh {
                     let t = &self.tris[e as usize];
                     let b = closest_on_triangle(p, t[0], t[1], t[2]);
                     let d = sub(p, point_at(t, b));
-                    best2 = best2.min(dot(d, d));
+                    let dist = dot(d, d).sqrt();
+                    if dist <= best + self.tie {
+                        if dist < best {
+                            best = dist;
+                            // drop candidates that fell out of reach
+                            let mut k = 0;
+                            for i in 0..nc {
+                                if cand[i].2 <= best + self.tie {
+                                    cand[k] = cand[i];
+                                    k += 1;
+                                }
+                            }
+                            nc = k;
+                        }
+                        if nc < KEEP {
+                            cand[nc] = (self.ids[e as usize], b, dist, e);
+                            nc += 1;
+                        } else {
+                            overflow = true;
+                        }
+                    }
                 }
             } else {
                 let l = node.first;
@@ -211,6 +239,22 @@ impl Bvh {
                 }
             }
         }
+        if !overflow {
+            let limit = best + self.tie;
+            let w = cand[..nc]
+                .iter()
+                .filter(|c| c.2 <= limit)
+                .min_by_key(|c| c.0)
+                .expect("the closest triangle is a candidate");
+            return SurfaceHit {
+                triangle: w.0,
+                bary: w.1,
+                point: point_at(&self.tris[w.3 as usize], w.1),
+                distance: w.2,
+                slot: w.3,
+            };
+        }
+        best2 = best * best;
         // phase 2: the first triangle in order within the tie distance
         let limit = best2.sqrt() + self.tie;
         let limit2 = limit * limit * (1.0 + 1e-12);
@@ -240,7 +284,8 @@ impl Bvh {
                 stack.push(node.first + 1);
             }
         }
-        let (triangle, bary, distance, e) = win.expect("the smallest distance is within its own limit");
+        let (triangle, bary, distance, e) =
+            win.expect("the smallest distance is within its own limit");
         SurfaceHit {
             triangle,
             bary,
@@ -280,5 +325,58 @@ impl Bvh {
             distance: w.0,
             slot: w.3 as u32,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn closest_matches_brute_force_with_ties() {
+        // a box has exact ties (a query above a face's diagonal, at equal distance to faces)
+        let mut m = shapes::uv_sphere([0.0; 3], 1.0, 20, 10);
+        shapes::append(&mut m, shapes::cuboid([-0.5; 3], [1.5, 0.5, 0.5]));
+        let skin = m.prepare().unwrap();
+        let bvh = Bvh::new(&skin);
+        let mut seed = 99u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 3.0 - 1.5
+        };
+        let mut queries: Vec<[f64; 3]> = (0..2000).map(|_| [rnd(), rnd(), rnd()]).collect();
+        // points equidistant from two faces of the box, and the box's centre
+        queries.extend([
+            [0.5, 0.0, 0.0],
+            [0.5, 0.25, 0.25],
+            [1.25, 0.25, 0.25],
+            [0.0, 0.0, 0.0],
+        ]);
+        let mut hint = None;
+        for q in queries {
+            let a = bvh.closest(q, hint);
+            let b = bvh.closest_brute(q);
+            assert_eq!(a.triangle, b.triangle, "query {q:?}");
+            assert!((a.distance - b.distance).abs() < 1e-12);
+            hint = Some(a.slot as usize);
+        }
+    }
+
+    #[test]
+    fn closest_point_regions() {
+        let (a, b, c) = ([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_eq!(
+            closest_on_triangle([-1.0, -1.0, 0.0], a, b, c),
+            [1.0, 0.0, 0.0]
+        );
+        assert_eq!(
+            closest_on_triangle([0.5, -1.0, 3.0], a, b, c),
+            [0.5, 0.5, 0.0]
+        );
+        let w = closest_on_triangle([0.25, 0.25, -2.0], a, b, c);
+        assert!((w[0] - 0.5).abs() < 1e-15 && (w[1] - 0.25).abs() < 1e-15);
     }
 }

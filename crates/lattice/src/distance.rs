@@ -11,9 +11,12 @@ use crate::grid::Grid;
 pub fn surface_distance(grid: &Grid, occ: &[u8]) -> Vec<u32> {
     let [nx, ny, nz] = grid.dims;
     const INF: u32 = u32::MAX / 2;
-    let mut d: Vec<u32> = occ.par_iter().map(|&o| if o != 0 { INF } else { 0 }).collect();
+    let mut d: Vec<u32> = occ
+        .par_iter()
+        .map(|&o| if o != 0 { INF } else { 0 })
+        .collect();
     // x: along each row
-    d.par_chunks_mut(nx).for_each(|row| sweep_line(row));
+    d.par_chunks_mut(nx).for_each(sweep_line);
     // y: rows of a slab against the previous row
     d.par_chunks_mut(nx * ny).for_each(|slab| {
         for j in 0..ny {
@@ -110,7 +113,12 @@ mod tests {
         let mut d = vec![0u32; grid.len()];
         let mut frontier = Vec::new();
         for lin in 0..grid.len() {
-            if occ[lin] == 1 && grid.neighbours(lin).iter().any(|n| n.is_none_or(|n| occ[n] == 0)) {
+            if occ[lin] == 1
+                && grid
+                    .neighbours(lin)
+                    .iter()
+                    .any(|n| n.is_none_or(|n| occ[n] == 0))
+            {
                 d[lin] = 1;
                 frontier.push(lin);
             }
@@ -142,7 +150,9 @@ mod tests {
         let mut seed = 12345u64;
         let occ: Vec<u8> = (0..grid.len())
             .map(|_| {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((seed >> 33) % 10 < 8) as u8
             })
             .collect();

@@ -20,7 +20,9 @@ pub enum LatticeError {
         position: [f64; 3],
     },
     /// A triangle references a vertex that does not exist.
-    #[error("triangle {triangle} references vertex {vertex}, but the mesh has only {vertices} vertices")]
+    #[error(
+        "triangle {triangle} references vertex {vertex}, but the mesh has only {vertices} vertices"
+    )]
     BadIndex {
         /// Index of the triangle.
         triangle: usize,

@@ -234,7 +234,8 @@ impl Geometry {
             .collect();
         let mut layer_start = vec![0u32; dmax + 1];
         for d in 1..=dmax {
-            layer_start[d] = layer_start[d - 1] + slabs.iter().map(|s| s[d - 1].len() as u32).sum::<u32>();
+            layer_start[d] =
+                layer_start[d - 1] + slabs.iter().map(|s| s[d - 1].len() as u32).sum::<u32>();
         }
         let m = layer_start[dmax] as usize;
         check_budget(&grid, Some(m), settings.memory_budget)?;
@@ -251,7 +252,11 @@ impl Geometry {
         for (r, &l) in lin.iter().enumerate() {
             cell_rank[l as usize] = r as u32;
         }
-        let by_linear: Vec<u32> = cell_rank.par_iter().copied().filter(|&r| r != EMPTY).collect();
+        let by_linear: Vec<u32> = cell_rank
+            .par_iter()
+            .copied()
+            .filter(|&r| r != EMPTY)
+            .collect();
         drop(dense);
         lap(&mut stats, "ranks");
 
@@ -368,7 +373,10 @@ impl Geometry {
                     let len = dot(s, s).sqrt();
                     // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
                     let ni = if len <= 1e-9 {
-                        n_below[*lower.first().expect("an interior site has a lower neighbour") as usize]
+                        n_below[*lower
+                            .first()
+                            .expect("an interior site has a lower neighbour")
+                            as usize]
                     } else {
                         [s[0] / len, s[1] / len, s[2] / len]
                     };

@@ -50,6 +50,10 @@ pub struct MapImage {
 pub struct Footprint {
     /// Texel indices (row-major) of (x0, y0), (x1, y0), (x0, y1), (x1, y1).
     pub texels: [u32; 4],
+    /// Columns (x0, x1) and rows (y0, y1) of those texels, after wrapping.
+    pub xs: [u32; 2],
+    /// See `xs`.
+    pub ys: [u32; 2],
     /// Fraction towards x1.
     pub fx: f64,
     /// Fraction towards y1.
@@ -71,7 +75,9 @@ impl MapImage {
         }
         for t in &mut texels {
             if t.is_nan() {
-                return Err(LatticeError::Map("the map holds NaN texels; replace them with numbers in [0, 1]".into()));
+                return Err(LatticeError::Map(
+                    "the map holds NaN texels; replace them with numbers in [0, 1]".into(),
+                ));
             }
             *t = t.clamp(0.0, 1.0);
         }
@@ -108,6 +114,8 @@ impl MapImage {
         let idx = |x: i64, y: i64| (x + w * y) as u32;
         Some(Footprint {
             texels: [idx(xa, ya), idx(xb, ya), idx(xa, yb), idx(xb, yb)],
+            xs: [xa as u32, xb as u32],
+            ys: [ya as u32, yb as u32],
             fx,
             fy,
         })

@@ -86,9 +86,15 @@ impl Mesh {
             return Err(LatticeError::NoTriangles);
         }
         for (what, len) in [
-            ("texture coordinates", self.texcoords.as_ref().map(|v| v.len())),
+            (
+                "texture coordinates",
+                self.texcoords.as_ref().map(|v| v.len()),
+            ),
             ("normals", self.normals.as_ref().map(|v| v.len())),
-            ("vertex values", self.vertex_values.as_ref().map(|v| v.len())),
+            (
+                "vertex values",
+                self.vertex_values.as_ref().map(|v| v.len()),
+            ),
         ] {
             if let Some(len) = len {
                 if len != nv {
@@ -236,7 +242,13 @@ mod tests {
     #[test]
     fn degenerate_triangles_are_skipped_and_counted() {
         let m = Mesh {
-            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 0.0], [9.0; 3]],
+            positions: vec![
+                [0.0; 3],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [9.0; 3],
+            ],
             triangles: vec![[0, 1, 2], [0, 1, 3], [4, 4, 4]],
             ..Default::default()
         };
@@ -265,6 +277,9 @@ mod tests {
             ..Default::default()
         };
         assert!(matches!(idx.prepare(), Err(LatticeError::BadIndex { .. })));
-        assert_eq!(Mesh::default().prepare().unwrap_err(), LatticeError::NoTriangles);
+        assert_eq!(
+            Mesh::default().prepare().unwrap_err(),
+            LatticeError::NoTriangles
+        );
     }
 }

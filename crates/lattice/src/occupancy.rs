@@ -356,7 +356,9 @@ mod tests {
 
     #[test]
     fn closed_sphere_matches_direct_winding_number() {
-        let skin = shapes::uv_sphere([0.1, 0.2, 0.3], 1.0, 24, 12).prepare().unwrap();
+        let skin = shapes::uv_sphere([0.1, 0.2, 0.3], 1.0, 24, 12)
+            .prepare()
+            .unwrap();
         let grid = Grid::place(skin.lo, skin.hi, 12).unwrap();
         let (occ, stats) = occupancy(&skin, &grid);
         assert_eq!(stats.boundary_edges, 0);
@@ -368,10 +370,8 @@ mod tests {
     fn open_sphere_with_a_hole_matches_direct_winding_number() {
         let mut m = shapes::uv_sphere([0.0; 3], 1.0, 20, 10);
         // remove the triangles of the top cap: a hole with a boundary loop
-        m.triangles.retain(|t| {
-            !t.iter()
-                .all(|&v| m.positions[v as usize][2] > 0.5)
-        });
+        m.triangles
+            .retain(|t| !t.iter().all(|&v| m.positions[v as usize][2] > 0.5));
         let skin = m.prepare().unwrap();
         let grid = Grid::place(skin.lo, skin.hi, 10).unwrap();
         let (occ, stats) = occupancy(&skin, &grid);

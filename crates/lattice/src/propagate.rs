@@ -36,7 +36,7 @@ pub struct ChannelLayer {
     source: MapSource,
     reads: Reads,
     /// Propagated value per rank in the working space; NaN where undefined.
-    p: Vec<f64>,
+    p: Vec<f32>,
 }
 
 /// What an incremental update changed.
@@ -118,7 +118,7 @@ impl Lattice {
             channel,
             source,
             reads,
-            p: vec![f64::NAN; self.geometry.site_count()],
+            p: vec![f32::NAN; self.geometry.site_count()],
         };
         propagate_full(&self.geometry, &mut layer);
         self.channels.push(layer);
@@ -178,7 +178,9 @@ impl Lattice {
     }
 
     fn layer(&self, index: usize) -> Result<&ChannelLayer> {
-        self.channels.get(index).ok_or(LatticeError::NoChannel(index))
+        self.channels
+            .get(index)
+            .ok_or(LatticeError::NoChannel(index))
     }
 
     fn reads_for(&self, name: &str, source: &MapSource) -> Result<Reads> {
@@ -276,13 +278,13 @@ impl Lattice {
     /// Propagated value at a rank in the channel's unit, `None` where undefined.
     pub fn propagated(&self, channel: usize, rank: usize) -> Option<f64> {
         let l = &self.channels[channel];
-        let p = l.p[rank];
+        let p = l.p[rank] as f64;
         (!p.is_nan()).then(|| l.channel.from_work(p))
     }
 
     /// Propagated value at a rank in the working space (NaN where undefined).
     pub fn propagated_work(&self, channel: usize, rank: usize) -> f64 {
-        self.channels[channel].p[rank]
+        self.channels[channel].p[rank] as f64
     }
 
     /// Final channel value at a rank (SPEC 7), in the channel's unit.
@@ -295,7 +297,7 @@ impl Lattice {
     pub fn value_work(&self, channel: usize, rank: usize) -> f64 {
         let l = &self.channels[channel];
         let def = l.channel.default_work();
-        let p = l.p[rank];
+        let p = l.p[rank] as f64;
         if p.is_nan() {
             def
         } else {
@@ -353,10 +355,8 @@ impl Lattice {
                                     continue;
                                 }
                                 let f = foot[r as usize].as_ref().expect("indexed sites have footprints");
-                                let hit = f.texels.iter().any(|&i| {
-                                    let (x, y) = (i % img.width, i / img.width);
-                                    x >= *x0 && x < x1 && y >= *y0 && y < y1
-                                });
+                                let hit = f.xs.iter().any(|&x| x >= *x0 && x < x1)
+                                    && f.ys.iter().any(|&y| y >= *y0 && y < y1);
                                 if hit {
                                     stamp[r as usize] = gen;
                                     touched.push(r);
@@ -435,7 +435,7 @@ impl Lattice {
         // new surface values; only those that changed carry on
         let mut frontier: Vec<u32> = Vec::with_capacity(touched.len());
         for &r in &touched {
-            let v = surface_value(g, layer, r as usize);
+            let v = surface_value(g, layer, r as usize) as f32;
             if v.to_bits() != layer.p[r as usize].to_bits() {
                 layer.p[r as usize] = v;
                 frontier.push(r);
@@ -461,7 +461,7 @@ impl Lattice {
             for &u in &next {
                 mark[u as usize / 64] = 0;
                 // every consumer has sources, so its value is defined
-                let v = weighted_sum(g, &layer.p, u as usize);
+                let v = weighted_sum(g, &layer.p, u as usize) as f32;
                 let old = &mut layer.p[u as usize];
                 if v.to_bits() != old.to_bits() {
                     *old = v;
@@ -517,31 +517,31 @@ fn surface_value(g: &Geometry, layer: &ChannelLayer, r: usize) -> f64 {
 }
 
 #[inline]
-fn weighted_sum(g: &Geometry, p: &[f64], r: usize) -> f64 {
+fn weighted_sum(g: &Geometry, p: &[f32], r: usize) -> f64 {
     let mut v = 0.0;
     for &(s, w) in &g.flow[g.links[r][0] as usize..g.links[r + 1][0] as usize] {
-        v += w as f64 * p[s as usize];
+        v += w as f64 * p[s as usize] as f64;
     }
     v
 }
 
 #[inline]
-fn interior_value(g: &Geometry, p: &[f64], r: usize) -> f64 {
+fn interior_value(g: &Geometry, p: &[f32], r: usize) -> f32 {
     if g.defined[r] {
-        weighted_sum(g, p, r)
+        weighted_sum(g, p, r) as f32
     } else {
-        f64::NAN
+        f32::NAN
     }
 }
 
 fn propagate_full(g: &Geometry, layer: &mut ChannelLayer) {
     let nb = g.boundary_count();
     let mut p = std::mem::take(&mut layer.p);
-    p.resize(g.site_count(), f64::NAN);
+    p.resize(g.site_count(), f32::NAN);
     p[..nb]
         .par_iter_mut()
         .enumerate()
-        .for_each(|(r, out)| *out = surface_value(g, layer, r));
+        .for_each(|(r, out)| *out = surface_value(g, layer, r) as f32);
     for d in 2..=g.largest_distance() {
         let range = g.layer(d);
         let (below, rest) = p.split_at_mut(range.start);

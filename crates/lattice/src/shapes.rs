@@ -22,7 +22,11 @@ pub fn ellipsoid(centre: [f64; 3], radii: [f64; 3], segments: u32, rings: u32) -
             } else if r == rings {
                 [0.0, 0.0, -1.0]
             } else {
-                [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()]
+                [
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                ]
             };
             positions.push([
                 centre[0] + radii[0] * d[0],
@@ -164,14 +168,14 @@ pub fn append(a: &mut Mesh, b: Mesh) {
 /// coordinates laid side by side in one atlas (part i of 8 in column i % 4, row i / 4).
 pub fn humanoid() -> Mesh {
     let parts: [([f64; 3], [f64; 3]); 8] = [
-        ([0.0, 1.62, 0.0], [0.11, 0.13, 0.12]),   // head
-        ([0.0, 1.28, 0.0], [0.20, 0.24, 0.12]),   // chest
-        ([0.0, 0.98, 0.0], [0.17, 0.14, 0.11]),   // hips
+        ([0.0, 1.62, 0.0], [0.11, 0.13, 0.12]),     // head
+        ([0.0, 1.28, 0.0], [0.20, 0.24, 0.12]),     // chest
+        ([0.0, 0.98, 0.0], [0.17, 0.14, 0.11]),     // hips
         ([-0.36, 1.25, 0.0], [0.22, 0.055, 0.055]), // left arm
         ([0.36, 1.25, 0.0], [0.22, 0.055, 0.055]),  // right arm
-        ([-0.10, 0.50, 0.0], [0.075, 0.42, 0.08]), // left leg
-        ([0.10, 0.50, 0.0], [0.075, 0.42, 0.08]),  // right leg
-        ([0.0, 1.45, 0.0], [0.05, 0.08, 0.05]),    // neck
+        ([-0.10, 0.50, 0.0], [0.075, 0.42, 0.08]),  // left leg
+        ([0.10, 0.50, 0.0], [0.075, 0.42, 0.08]),   // right leg
+        ([0.0, 1.45, 0.0], [0.05, 0.08, 0.05]),     // neck
     ];
     let mut out = Mesh::default();
     for (i, (c, r)) in parts.into_iter().enumerate() {

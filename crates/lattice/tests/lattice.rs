@@ -3,8 +3,8 @@
 
 use marrow_lattice::shapes::{blocks, cuboid, uv_sphere};
 use marrow_lattice::{
-    winding_number_direct, Channel, Dirty, Grid, Lattice, LatticeError, MapImage, MapSource,
-    Mesh, NormalMode, Scale, Settings,
+    winding_number_direct, Channel, Dirty, Grid, Lattice, LatticeError, MapImage, MapSource, Mesh,
+    NormalMode, Scale, Settings,
 };
 
 fn settings(n: u32) -> Settings {
@@ -109,9 +109,14 @@ fn slab_distances_and_step() {
     let mesh = cuboid([0.0; 3], [8.0, 8.0, 4.0]);
     let mut lat = Lattice::bake(mesh, settings(8)).unwrap();
     let w = 64;
-    let texels = (0..w * w).map(|i| if i % w < w / 2 { 1.0 } else { 0.0 }).collect();
+    let texels = (0..w * w)
+        .map(|i| if i % w < w / 2 { 1.0 } else { 0.0 })
+        .collect();
     let ch = lat
-        .add_channel(linear("step"), MapSource::Image(MapImage::new(w, w, texels).unwrap()))
+        .add_channel(
+            linear("step"),
+            MapSource::Image(MapImage::new(w, w, texels).unwrap()),
+        )
         .unwrap();
     for z in 0..4 {
         for x in 2..6 {
@@ -139,7 +144,9 @@ fn thin_slab_middle_takes_its_fallback_side_and_top_paint_stops() {
         .iter()
         .map(|p| (p[2] > 2.5) as u8 as f32)
         .collect();
-    let ch = lat.add_channel(linear("top"), MapSource::Vertex(t)).unwrap();
+    let ch = lat
+        .add_channel(linear("top"), MapSource::Vertex(t))
+        .unwrap();
     assert!((lat.propagated(ch, rank(&lat, 3, 3, 2)).unwrap() - 10.0).abs() < 1e-12);
     assert!((lat.propagated(ch, mid).unwrap() - 0.0).abs() < 1e-12);
 }
@@ -164,7 +171,10 @@ fn tau_cuts_oblique_contributions() {
         assert!(close3(lat.geometry.normal(r), [-s2, -s2, 0.0]));
         assert_eq!(lat.geometry.is_defined(r), defined, "tau {tau}");
         let ch = lat
-            .add_channel(linear("c"), MapSource::Vertex(vec![1.0; lat.geometry.skin.mesh.positions.len()]))
+            .add_channel(
+                linear("c"),
+                MapSource::Vertex(vec![1.0; lat.geometry.skin.mesh.positions.len()]),
+            )
             .unwrap();
         if defined {
             assert!((lat.propagated(ch, r).unwrap() - 10.0).abs() < 1e-12);
@@ -267,7 +277,11 @@ fn sphere_boundary_normals_are_near_radial() {
         assert!(worst < max_deg, "{mode:?}: worst {worst}");
         assert!(mean < mean_deg, "{mode:?}: mean {mean}");
         // the depth of a ball of radius 20 cells is about 20 sites
-        assert!((19..=21).contains(&g.largest_distance()), "{}", g.largest_distance());
+        assert!(
+            (19..=21).contains(&g.largest_distance()),
+            "{}",
+            g.largest_distance()
+        );
     }
 }
 
@@ -278,7 +292,12 @@ fn sphere_occupancy_is_the_winding_number() {
     let g = &lat.geometry;
     for lin in 0..g.grid.len() {
         let w = winding_number_direct(&g.skin, g.grid.site_centre(g.grid.ijk(lin)));
-        assert_eq!(g.rank_at(lin).is_some(), w >= 0.5, "site {:?} w {w}", g.grid.ijk(lin));
+        assert_eq!(
+            g.rank_at(lin).is_some(),
+            w >= 0.5,
+            "site {:?} w {w}",
+            g.grid.ijk(lin)
+        );
     }
 }
 
@@ -310,21 +329,28 @@ fn log_channels_average_in_ln() {
     let mut lat = block_lattice([3, 3, 3], |_, _, _| true);
     let nv = lat.geometry.skin.mesh.positions.len();
     let e = Channel::new("E", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap();
-    let ch = lat.add_channel(e, MapSource::Vertex(vec![1.0; nv])).unwrap();
+    let ch = lat
+        .add_channel(e, MapSource::Vertex(vec![1.0; nv]))
+        .unwrap();
     lat.set_d_max(Some(3)).unwrap();
     let c = rank(&lat, 1, 1, 1);
-    assert!((lat.propagated(ch, c).unwrap() - 1000.0).abs() < 1e-9);
+    // p is stored in f32 in the working space (ln): relative error below 1e-6 in the unit
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    assert!(rel(lat.propagated(ch, c).unwrap(), 1000.0) < 1e-6);
     // s = 0.5 at the centre: the geometric mean of the default and the paint
-    assert!((lat.value(ch, c) - (10.0f64 * 1000.0).sqrt()).abs() < 1e-9);
+    assert!(rel(lat.value(ch, c), (10.0f64 * 1000.0).sqrt()) < 1e-6);
     // a map of t = 1/3 is 10 kPa, one decade up from the minimum
-    lat.set_source(ch, MapSource::Vertex(vec![1.0 / 3.0; nv])).unwrap();
-    assert!((lat.propagated(ch, 0).unwrap() - 10.0).abs() < 1e-5);
+    lat.set_source(ch, MapSource::Vertex(vec![1.0 / 3.0; nv]))
+        .unwrap();
+    assert!(rel(lat.propagated(ch, 0).unwrap(), 10.0) < 1e-6);
 }
 
 #[test]
 fn channels_share_the_geometry() {
     let mut lat = Lattice::bake(uv_sphere([0.0; 3], 1.0, 16, 8), settings(12)).unwrap();
-    let a = lat.add_channel(linear("a"), MapSource::Image(MapImage::filled(4, 4, 1.0))).unwrap();
+    let a = lat
+        .add_channel(linear("a"), MapSource::Image(MapImage::filled(4, 4, 1.0)))
+        .unwrap();
     let b = lat.add_channel(linear("b"), MapSource::None).unwrap();
     assert_eq!(lat.propagated(a, 0), Some(10.0));
     assert_eq!(lat.propagated(b, 0), Some(5.0));
@@ -346,7 +372,10 @@ fn image_map_on_a_mesh_without_texture_coordinates_is_refused() {
 struct Rng(u64);
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         self.0 >> 33
     }
     fn below(&mut self, n: u64) -> u64 {
@@ -384,7 +413,9 @@ fn randomized_image_edits(mut lat: Lattice, edits: usize, seed: u64) {
     for e in 0..edits {
         let before = snapshot(&lat, ch);
         let dirty = {
-            let MapSource::Image(img) = lat.source_mut(ch).unwrap() else { unreachable!() };
+            let MapSource::Image(img) = lat.source_mut(ch).unwrap() else {
+                unreachable!()
+            };
             if e % 3 == 2 {
                 let set: Vec<u32> = (0..50).map(|_| rng.below((w * w) as u64) as u32).collect();
                 for &i in &set {
@@ -393,7 +424,10 @@ fn randomized_image_edits(mut lat: Lattice, edits: usize, seed: u64) {
                 Dirty::Texels(set)
             } else {
                 let (x0, y0) = (rng.below(w as u64) as u32, rng.below(w as u64) as u32);
-                let (x1, y1) = ((x0 + 1 + rng.below(40) as u32).min(w), (y0 + 1 + rng.below(40) as u32).min(w));
+                let (x1, y1) = (
+                    (x0 + 1 + rng.below(40) as u32).min(w),
+                    (y0 + 1 + rng.below(40) as u32).min(w),
+                );
                 let t = rng.below(1000) as f32 / 999.0;
                 for y in y0..y1 {
                     for x in x0..x1 {
@@ -412,7 +446,11 @@ fn randomized_image_edits(mut lat: Lattice, edits: usize, seed: u64) {
         }
         for r in 0..inc.len() {
             if !changed[r] {
-                assert_eq!(inc[r].to_bits(), before[r].to_bits(), "rank {r} changed unreported");
+                assert_eq!(
+                    inc[r].to_bits(),
+                    before[r].to_bits(),
+                    "rank {r} changed unreported"
+                );
             }
         }
         total_changed += report.changed.len();
@@ -432,7 +470,9 @@ fn incremental_equals_full_on_the_sample_character() {
 fn incremental_vertex_edits_equal_full() {
     let mut lat = Lattice::bake(uv_sphere([0.0; 3], 1.0, 24, 12), settings(24)).unwrap();
     let nv = lat.geometry.skin.mesh.positions.len();
-    let ch = lat.add_channel(linear("v"), MapSource::Vertex(vec![0.2; nv])).unwrap();
+    let ch = lat
+        .add_channel(linear("v"), MapSource::Vertex(vec![0.2; nv]))
+        .unwrap();
     let mut rng = Rng(3);
     for _ in 0..30 {
         let vs: Vec<u32> = (0..5).map(|_| rng.below(nv as u64) as u32).collect();
@@ -478,7 +518,11 @@ fn reference_meshes_at_64() {
         assert_eq!(g.grid.cell_size, h, "{name}");
         for a in 0..3 {
             assert_eq!(g.grid.origin[a], lo[a] - h, "{name}");
-            assert_eq!(g.grid.dims[a], ((ext[a] / h - 1e-6).ceil() as usize).max(1) + 2, "{name}");
+            assert_eq!(
+                g.grid.dims[a],
+                ((ext[a] / h - 1e-6).ceil() as usize).max(1) + 2,
+                "{name}"
+            );
         }
         assert_eq!(*g.grid.dims.iter().max().unwrap(), 66, "{name}");
         if name == "spot.glb" {
@@ -488,7 +532,11 @@ fn reference_meshes_at_64() {
         }
         // occupancy: the winding number summed directly at sampled sites
         let mut rng = Rng(11);
-        let samples = if mesh.triangles.len() > 50_000 { 150 } else { 600 };
+        let samples = if mesh.triangles.len() > 50_000 {
+            150
+        } else {
+            600
+        };
         for _ in 0..samples {
             // half near the surface (boundary sites and their neighbours), half anywhere
             let lin = if rng.below(2) == 0 {
@@ -499,7 +547,12 @@ fn reference_meshes_at_64() {
             };
             let w = winding_number_direct(&g.skin, g.grid.site_centre(g.grid.ijk(lin)));
             if (w - 0.5).abs() > 1e-9 {
-                assert_eq!(g.rank_at(lin).is_some(), w >= 0.5, "{name}: site {:?} w {w}", g.grid.ijk(lin));
+                assert_eq!(
+                    g.rank_at(lin).is_some(),
+                    w >= 0.5,
+                    "{name}: site {:?} w {w}",
+                    g.grid.ijk(lin)
+                );
             }
         }
         // distance: breadth-first from the boundary
@@ -554,7 +607,10 @@ fn reference_meshes_at_64() {
         assert_eq!(fallbacks, g.stats.normal_fallbacks, "{name}");
         // registration: the closest point is on the skin, at most a cell's diagonal away
         for r in 0..g.boundary_count() {
-            assert!(g.registration(r).hit.distance <= g.grid.cell_size * 3f64.sqrt(), "{name}");
+            assert!(
+                g.registration(r).hit.distance <= g.grid.cell_size * 3f64.sqrt(),
+                "{name}"
+            );
         }
         if mesh.texcoords.is_some() {
             randomized_image_edits(lat, 12, 5);
@@ -577,7 +633,9 @@ fn over_budget_requests_are_refused_with_the_estimate() {
     .err()
     .unwrap();
     match &err {
-        LatticeError::OverBudget { estimate, budget, .. } => {
+        LatticeError::OverBudget {
+            estimate, budget, ..
+        } => {
             assert!(*estimate > *budget);
             assert!(err.to_string().contains("MiB"));
             assert!(err.to_string().contains("lower the resolution"));
@@ -602,20 +660,47 @@ fn grid_of_a_placed_lattice_matches_spec() {
 #[test]
 fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
     let out = std::process::Command::new(env!("CARGO"))
-        .args(["tree", "-p", "marrow-lattice", "-e", "normal", "--prefix", "none", "--offline"])
+        .args([
+            "tree",
+            "-p",
+            "marrow-lattice",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo tree runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     // only these may appear: the crate itself, rayon, robust, thiserror and their own deps
     let allowed = [
-        "marrow-lattice", "rayon", "rayon-core", "crossbeam-deque", "crossbeam-epoch",
-        "crossbeam-utils", "either", "robust", "thiserror", "thiserror-impl", "proc-macro2",
-        "quote", "syn", "unicode-ident",
+        "marrow-lattice",
+        "rayon",
+        "rayon-core",
+        "crossbeam-deque",
+        "crossbeam-epoch",
+        "crossbeam-utils",
+        "either",
+        "robust",
+        "thiserror",
+        "thiserror-impl",
+        "proc-macro2",
+        "quote",
+        "syn",
+        "unicode-ident",
     ];
     for line in text.lines().filter(|l| !l.trim().is_empty()) {
         let name = line.split_whitespace().next().unwrap();
-        assert!(allowed.contains(&name), "marrow-lattice depends on {name}: {line}");
+        assert!(
+            allowed.contains(&name),
+            "marrow-lattice depends on {name}: {line}"
+        );
     }
 }

@@ -11,7 +11,11 @@ use marrow_io::ExportParams;
 use marrow_lattice::{Channel, Lattice, MapSource, Mesh, NormalMode, Scale, Settings, Wrap};
 
 #[derive(Parser)]
-#[command(name = "marrow", version, about = "Paint material maps on a skin; Marrow carries them into the lattice inside it.")]
+#[command(
+    name = "marrow",
+    version,
+    about = "Paint material maps on a skin; Marrow carries them into the lattice inside it."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -120,7 +124,10 @@ fn bake(a: BakeArgs) -> Result<()> {
         }
     }
     if channels.is_empty() {
-        channels.push((Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?, None));
+        channels.push((
+            Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
+            None,
+        ));
     }
     let mesh: Mesh = match &a.mesh {
         Some(p) => {
@@ -167,10 +174,18 @@ fn bake(a: BakeArgs) -> Result<()> {
     }
     let t_prop = t_bake.elapsed().as_secs_f64();
     let t_exp = Instant::now();
-    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     match ext.as_str() {
         "json" => marrow_io::write_json(&a.out, &lat, &ExportParams { maps })?,
-        _ => bail!("--out {}: unknown export format; use a .json file name", a.out.display()),
+        _ => bail!(
+            "--out {}: unknown export format; use a .json file name",
+            a.out.display()
+        ),
     }
     let g = &lat.geometry;
     let mut steps: Vec<String> = vec![format!("load {t_load:.3}s")];
