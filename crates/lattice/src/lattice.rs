@@ -105,12 +105,12 @@ pub struct Geometry {
     pub(crate) normal: Vec<[f32; 3]>,
     pub(crate) influence: Vec<f32>,
     pub(crate) defined: Vec<bool>,
-    /// Per rank (and one past the last): start of its entries in `flow` and in `down`.
-    pub(crate) links: Vec<[u32; 2]>,
+    /// Per rank (and one past the last): start of its entries in `flow`.
+    pub(crate) flow_start: Vec<u32>,
     /// (source rank, normalised weight) of each interior site's average.
     pub(crate) flow: Vec<(u32, f32)>,
-    /// The consumers of each site (the reverse of `flow`).
-    pub(crate) down: Vec<u32>,
+    /// The consumers of each site (the reverse of `flow`) plus one, 0-padded.
+    pub(crate) down: Vec<[u32; 6]>,
     pub(crate) registrations: Vec<Registration>,
     pub(crate) by_linear: Vec<u32>,
     /// What the bake found and how long it took.
@@ -328,7 +328,10 @@ impl Geometry {
         let mut mvec = vec![[0.0f64; 3]; m];
         let mut defined = vec![false; m];
         let mut influence = vec![0.0f32; m];
-        let mut flow: Vec<[(u32, f32); 6]> = vec![[(EMPTY, 0.0); 6]; m];
+        // sources + 1 (0: no entry) and weights in six slots per site, zero-initialised so
+        // that the allocation costs nothing until written
+        let mut src6: Vec<[u32; 6]> = vec![[0; 6]; m];
+        let mut w6: Vec<[f32; 6]> = vec![[0.0; 6]; m];
         for r in 0..nb {
             mvec[r] = n[r];
             defined[r] = true;
@@ -345,115 +348,135 @@ impl Geometry {
                 m_layer[..hi - lo].par_iter_mut(),
                 def_layer[..hi - lo].par_iter_mut(),
                 influence[lo..hi].par_iter_mut(),
-                flow[lo..hi].par_iter_mut(),
+                src6[lo..hi].par_iter_mut(),
+                w6[lo..hi].par_iter_mut(),
             )
                 .into_par_iter()
                 .with_min_len(256)
                 .enumerate()
-                .for_each(|(off, (n_out, m_out, def_out, infl_out, flow_out))| {
-                    let r = lo + off;
-                    // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
-                    let mut lower = [0u32; 6];
-                    let mut nl = 0;
-                    for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                        let k = cell_rank[nbr];
-                        if k != EMPTY && dist[k as usize] as usize == d - 1 {
-                            lower[nl] = k;
-                            nl += 1;
-                        }
-                    }
-                    let lower = &lower[..nl];
-                    let mut s = [0.0; 3];
-                    for &k in lower {
-                        let v = n_below[k as usize];
-                        for a in 0..3 {
-                            s[a] += v[a];
-                        }
-                    }
-                    let len = dot(s, s).sqrt();
-                    // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
-                    let ni = if len <= 1e-9 {
-                        n_below[*lower
-                            .first()
-                            .expect("an interior site has a lower neighbour")
-                            as usize]
-                    } else {
-                        [s[0] / len, s[1] / len, s[2] / len]
-                    };
-                    *n_out = ni;
-                    let mut src = [0u32; 6];
-                    let mut w = [0.0f64; 6];
-                    let mut count = 0;
-                    let mut total = 0.0;
-                    let mut ms = [0.0; 3];
-                    for &k in lower {
-                        if !def_below[k as usize] {
-                            continue;
-                        }
-                        let mk = m_below[k as usize];
-                        let raw = dot(mk, ni);
-                        if raw >= thr && raw != 0.0 {
-                            src[count] = k;
-                            w[count] = raw;
-                            count += 1;
-                            total += raw;
-                            for a in 0..3 {
-                                ms[a] += raw * mk[a];
+                .for_each(
+                    |(off, (n_out, m_out, def_out, infl_out, src_out, w_out))| {
+                        let r = lo + off;
+                        // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
+                        let mut lower = [0u32; 6];
+                        let mut nl = 0;
+                        for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
+                            let k = cell_rank[nbr];
+                            if k != EMPTY && dist[k as usize] as usize == d - 1 {
+                                lower[nl] = k;
+                                nl += 1;
                             }
                         }
-                    }
-                    let mi = if count > 0 && total != 0.0 {
-                        try_normalize(ms)
-                    } else {
-                        None
-                    };
-                    if let Some(mi) = mi {
-                        for e in 0..count {
-                            flow_out[e] = (src[e], (w[e] / total) as f32);
+                        let lower = &lower[..nl];
+                        let mut s = [0.0; 3];
+                        for &k in lower {
+                            let v = n_below[k as usize];
+                            for a in 0..3 {
+                                s[a] += v[a];
+                            }
                         }
-                        *m_out = mi;
-                        *def_out = true;
-                        *infl_out = dot(mi, ni) as f32;
-                    }
-                });
+                        let len = dot(s, s).sqrt();
+                        // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
+                        let ni = if len <= 1e-9 {
+                            n_below[*lower
+                                .first()
+                                .expect("an interior site has a lower neighbour")
+                                as usize]
+                        } else {
+                            [s[0] / len, s[1] / len, s[2] / len]
+                        };
+                        *n_out = ni;
+                        let mut src = [0u32; 6];
+                        let mut w = [0.0f64; 6];
+                        let mut count = 0;
+                        let mut total = 0.0;
+                        let mut ms = [0.0; 3];
+                        for &k in lower {
+                            if !def_below[k as usize] {
+                                continue;
+                            }
+                            let mk = m_below[k as usize];
+                            let raw = dot(mk, ni);
+                            if raw >= thr && raw != 0.0 {
+                                src[count] = k;
+                                w[count] = raw;
+                                count += 1;
+                                total += raw;
+                                for a in 0..3 {
+                                    ms[a] += raw * mk[a];
+                                }
+                            }
+                        }
+                        let mi = if count > 0 && total != 0.0 {
+                            try_normalize(ms)
+                        } else {
+                            None
+                        };
+                        if let Some(mi) = mi {
+                            for e in 0..count {
+                                src_out[e] = src[e] + 1;
+                                w_out[e] = (w[e] / total) as f32;
+                            }
+                            *m_out = mi;
+                            *def_out = true;
+                            *infl_out = dot(mi, ni) as f32;
+                        }
+                    },
+                );
         }
         drop(mvec);
         lap(&mut stats, "normals_weights");
-        // compact storage: the flow and its reverse (each site's consumers) as CSR arrays;
-        // a site's consumers are its neighbours one layer up whose flow reads it
-        let consumers: Vec<([u32; 6], u8)> = (0..m)
-            .into_par_iter()
+        // storage: the flow as CSR arrays (entries in rank order), and its reverse (each
+        // site's consumers: its neighbours one layer up whose flow reads it) in six fixed
+        // slots, filled in parallel and read in one place by incremental updates
+        let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
+        down.par_iter_mut()
             .with_min_len(1024)
-            .map(|r| {
-                let mut out = ([0u32; 6], 0u8);
+            .enumerate()
+            .for_each(|(r, out)| {
                 let d = dist[r] as usize;
+                let mut c = 0;
                 for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
                     let u = cell_rank[nbr];
                     if u != EMPTY
                         && dist[u as usize] as usize == d + 1
-                        && flow[u as usize].iter().any(|e| e.0 == r as u32)
+                        && src6[u as usize].contains(&(r as u32 + 1))
                     {
-                        out.0[out.1 as usize] = u;
-                        out.1 += 1;
+                        out[c] = u + 1;
+                        c += 1;
                     }
                 }
-                out
-            })
-            .collect();
-        let mut links = vec![[0u32; 2]; m + 1];
+            });
+        let mut flow_start = vec![0u32; m + 1];
         for r in 0..m {
-            let c = flow[r].iter().take_while(|e| e.0 != EMPTY).count() as u32;
-            links[r + 1] = [links[r][0] + c, links[r][1] + consumers[r].1 as u32];
+            let c = src6[r].iter().take_while(|&&s| s != 0).count() as u32;
+            flow_start[r + 1] = flow_start[r] + c;
         }
-        let down: Vec<u32> = consumers
-            .par_iter()
-            .flat_map_iter(|c| c.0[..c.1 as usize].iter().copied())
-            .collect();
-        drop(consumers);
-        let flow: Vec<(u32, f32)> = flow
-            .par_iter()
-            .flat_map_iter(|f| f.iter().copied().take_while(|e| e.0 != EMPTY))
-            .collect();
+        let mut arena: Vec<(u32, f32)> = vec![(0, 0.0); flow_start[m] as usize];
+        {
+            // disjoint pieces of the arena, one per block of ranks, filled in parallel
+            const BLOCK: usize = 1 << 14;
+            let mut pieces: Vec<(usize, &mut [(u32, f32)])> = Vec::new();
+            let mut rest = &mut arena[..];
+            for b0 in (0..m).step_by(BLOCK) {
+                let b1 = (b0 + BLOCK).min(m);
+                let (piece, tail) = rest.split_at_mut((flow_start[b1] - flow_start[b0]) as usize);
+                pieces.push((b0, piece));
+                rest = tail;
+            }
+            pieces.into_par_iter().for_each(|(b0, piece)| {
+                let mut k = 0;
+                for r in b0..(b0 + BLOCK).min(m) {
+                    for (&s, &w) in src6[r].iter().zip(&w6[r]).take_while(|e| *e.0 != 0) {
+                        piece[k] = (s - 1, w);
+                        k += 1;
+                    }
+                }
+            });
+        }
+        drop(src6);
+        drop(w6);
+        let flow = arena;
         let normal = n
             .par_iter()
             .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
@@ -470,7 +493,7 @@ impl Geometry {
             normal,
             influence,
             defined,
-            links,
+            flow_start,
             flow,
             down,
             registrations,
@@ -542,14 +565,18 @@ impl Geometry {
 
     /// The sites and normalised weights a rank's propagated value is averaged from.
     pub fn sources(&self, rank: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.flow[self.links[rank][0] as usize..self.links[rank + 1][0] as usize]
+        self.flow[self.flow_start[rank] as usize..self.flow_start[rank + 1] as usize]
             .iter()
             .map(|&(s, w)| (s as usize, w as f64))
     }
 
     /// The sites whose average reads this rank (the next layer's consumers).
-    pub fn consumers(&self, rank: usize) -> &[u32] {
-        &self.down[self.links[rank][1] as usize..self.links[rank + 1][1] as usize]
+    #[inline]
+    pub fn consumers(&self, rank: usize) -> impl Iterator<Item = u32> + '_ {
+        self.down[rank]
+            .iter()
+            .take_while(|&&u| u != 0)
+            .map(|&u| u - 1)
     }
 
     /// Depth falloff `s` of SPEC 7 at a rank for a given `d_max`.
@@ -561,8 +588,9 @@ impl Geometry {
     pub fn heap_bytes(&self) -> usize {
         self.cell_rank.len() * 4
             + self.lin.len() * (4 + 2 + 12 + 4 + 1 + 4 + 4 + 4)
-            + self.links.len() * 8
-            + self.flow.len() * (8 + 4)
+            + self.flow_start.len() * 4
+            + self.down.len() * 24
+            + self.flow.len() * 8
             + self.registrations.len() * std::mem::size_of::<Registration>()
     }
 }

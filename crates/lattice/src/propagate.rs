@@ -449,7 +449,7 @@ impl Lattice {
         while !frontier.is_empty() {
             next.clear();
             for &s in &frontier {
-                for &u in g.consumers(s as usize) {
+                for u in g.consumers(s as usize) {
                     let (word, bit) = (u as usize / 64, 1u64 << (u % 64));
                     if mark[word] & bit == 0 {
                         mark[word] |= bit;
@@ -519,7 +519,7 @@ fn surface_value(g: &Geometry, layer: &ChannelLayer, r: usize) -> f64 {
 #[inline]
 fn weighted_sum(g: &Geometry, p: &[f32], r: usize) -> f64 {
     let mut v = 0.0;
-    for &(s, w) in &g.flow[g.links[r][0] as usize..g.links[r + 1][0] as usize] {
+    for &(s, w) in &g.flow[g.flow_start[r] as usize..g.flow_start[r + 1] as usize] {
         v += w as f64 * p[s as usize] as f64;
     }
     v
