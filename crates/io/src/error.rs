@@ -8,20 +8,20 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum IoError {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}; check the path and its permissions")]
+    #[error("cannot read {path}: {error}; check the path and its permissions")]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A file could not be written.
-    #[error("cannot write {path}: {source}; check that the folder exists and is writable")]
+    #[error("cannot write {path}: {error}; check that the folder exists and is writable")]
     Write {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not a mesh format Marrow reads.
     #[error("{path} is not a glTF 2.0 (.gltf, .glb) or Wavefront OBJ file; export the mesh as glTF or OBJ")]
@@ -51,6 +51,24 @@ pub enum IoError {
         /// The file.
         path: PathBuf,
         /// What the decoder said.
+        message: String,
+    },
+    /// An export could not be written or read back.
+    #[error("{path}: {message}")]
+    Export {
+        /// The file.
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+    /// An OBJ file is malformed.
+    #[error("{path}, line {line}: {message}; fix the line or re-export the mesh")]
+    Obj {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What was wrong.
         message: String,
     },
     /// The lattice refused the input.

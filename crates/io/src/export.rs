@@ -3,16 +3,9 @@
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use marrow_lattice::Lattice;
+use crate::sites::{ChannelArrays, SiteArrays};
 
 use crate::error::{IoError, Result};
-
-/// What an export records besides the lattice.
-#[derive(Debug, Clone, Default)]
-pub struct ExportParams {
-    /// Map file per channel (by channel index), recorded as given.
-    pub maps: Vec<Option<String>>,
-}
 
 /// Writes `path` atomically: into a temporary file beside it, then renamed over it, so a
 /// failure leaves no partial file and an existing file untouched.
@@ -29,9 +22,9 @@ pub fn write_atomic(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp: PathBuf = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let werr = |source| IoError::Write {
+    let werr = |error| IoError::Write {
         path: path.to_owned(),
-        source,
+        error,
     };
     let result = (|| {
         let f = std::fs::File::create(&tmp)?;
@@ -90,77 +83,152 @@ fn json_str(s: &str) -> String {
     serde_json::to_string(s).expect("strings serialize")
 }
 
-/// Writes the JSON export (the layout in ARCHITECTURE.md and the checking tools' README).
-pub fn write_json(path: &Path, lattice: &Lattice, params: &ExportParams) -> Result<()> {
-    write_atomic(path, |w| json_body(w, lattice, params))
+/// Writes the JSON export (the layout in README.md and the checking tools' README).
+pub fn write_json(path: &Path, s: &SiteArrays) -> Result<()> {
+    write_atomic(path, |w| json_body(w, s))
 }
 
-fn json_body(w: &mut dyn Write, lat: &Lattice, params: &ExportParams) -> std::io::Result<()> {
-    let g = &lat.geometry;
-    let grid = &g.grid;
-    let order = g.ranks_by_linear();
-    let s = &g.settings;
+fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
+    let g = &s.grid;
     write!(
         w,
         "{{\"format\":\"marrow-lattice\",\"version\":1,\"grid\":{{\"origin\":[{},{},{}],\"cell_size\":{},\"dims\":[{},{},{}]}},",
-        grid.origin[0], grid.origin[1], grid.origin[2], grid.cell_size, grid.dims[0], grid.dims[1], grid.dims[2]
+        g.origin[0], g.origin[1], g.origin[2], g.cell_size, g.dims[0], g.dims[1], g.dims[2]
     )?;
     write!(
         w,
-        "\"params\":{{\"resolution\":{},\"d_max\":{},\"tau\":{},\"normals\":\"{}\"}},",
+        "\"params\":{{\"resolution\":{},\"d_max\":{},\"tau\":{},\"normals\":{}}},",
         s.resolution,
-        lat.d_max(),
+        s.d_max,
         s.tau,
-        s.normals.name()
+        json_str(&s.normals)
     )?;
-    write!(w, "\"sites\":{{\"count\":{},\"index\":", order.len())?;
-    ints(w, order.iter().map(|&r| g.linear(r as usize) as u64))?;
+    write!(w, "\"sites\":{{\"count\":{},\"index\":", s.count())?;
+    ints(w, s.index.iter().map(|&x| x as u64))?;
     w.write_all(b",\"distance\":")?;
-    ints(w, order.iter().map(|&r| g.distance(r as usize) as u64))?;
+    ints(w, s.distance.iter().map(|&x| x as u64))?;
     w.write_all(b",\"normal\":")?;
-    floats(
-        w,
-        order
-            .iter()
-            .flat_map(|&r| g.normal(r as usize).map(|x| x as f64)),
-    )?;
+    floats(w, s.normal.iter().flat_map(|n| n.map(|x| x as f64)))?;
     w.write_all(b",\"depth_weight\":")?;
-    let d_max = lat.d_max();
-    floats(w, order.iter().map(|&r| g.depth_weight(r as usize, d_max)))?;
+    floats(w, s.depth_weight.iter().copied())?;
     w.write_all(b",\"influence\":")?;
-    floats(w, order.iter().map(|&r| g.influence(r as usize) as f64))?;
+    floats(w, s.influence.iter().map(|&x| x as f64))?;
     w.write_all(b"},\"channels\":[")?;
-    for (c, layer) in lat.channels().iter().enumerate() {
-        let ch = &layer.channel;
+    for (c, ch) in s.channels.iter().enumerate() {
         if c > 0 {
             w.write_all(b",")?;
         }
-        let map = params
-            .maps
-            .get(c)
-            .cloned()
-            .flatten()
-            .map_or("null".to_string(), |m| json_str(&m));
+        let d = &ch.channel;
+        let map = ch.map.as_ref().map_or("null".to_string(), |m| json_str(m));
         write!(
             w,
             "{{\"name\":{},\"unit\":{},\"default\":{},\"range\":[{},{}],\"scale\":\"{}\",\"map\":{},\"propagated\":",
-            json_str(&ch.name),
-            json_str(&ch.unit),
-            ch.default,
-            ch.min,
-            ch.max,
-            ch.scale.name(),
+            json_str(&d.name),
+            json_str(&d.unit),
+            d.default,
+            d.min,
+            d.max,
+            d.scale.name(),
             map
         )?;
-        floats(
-            w,
-            order
-                .iter()
-                .map(|&r| lat.propagated(c, r as usize).unwrap_or(f64::NAN)),
-        )?;
+        floats(w, ch.propagated.iter().copied())?;
         w.write_all(b",\"values\":")?;
-        floats(w, order.iter().map(|&r| lat.value(c, r as usize)))?;
+        floats(w, ch.values.iter().copied())?;
         w.write_all(b"}")?;
     }
     w.write_all(b"]}")
+}
+
+/// Reads a JSON export back.
+pub fn read_json(path: &Path) -> Result<SiteArrays> {
+    let text = std::fs::read(path).map_err(|error| IoError::Read {
+        path: path.to_owned(),
+        error,
+    })?;
+    let bad = |m: &str| IoError::Export {
+        path: path.to_owned(),
+        message: m.to_string(),
+    };
+    let j: serde_json::Value = serde_json::from_slice(&text).map_err(|e| bad(&e.to_string()))?;
+    if j["format"] != "marrow-lattice" {
+        return Err(bad("not a marrow-lattice export"));
+    }
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+            .unwrap_or_default()
+    };
+    let st = &j["sites"];
+    let normal = nums(&st["normal"]);
+    let mut channels = Vec::new();
+    for c in j["channels"].as_array().cloned().unwrap_or_default() {
+        channels.push(ChannelArrays {
+            channel: crate::binary::parse_channel(&c).ok_or_else(|| bad("bad channel"))?,
+            map: c["map"].as_str().map(str::to_string),
+            propagated: nums(&c["propagated"]),
+            values: nums(&c["values"]),
+        });
+    }
+    Ok(SiteArrays {
+        grid: crate::binary::parse_grid(&j).ok_or_else(|| bad("bad grid"))?,
+        resolution: j["params"]["resolution"].as_u64().unwrap_or(0) as u32,
+        d_max: j["params"]["d_max"].as_u64().unwrap_or(0) as u32,
+        tau: j["params"]["tau"].as_f64().unwrap_or(0.0),
+        normals: j["params"]["normals"].as_str().unwrap_or("").to_string(),
+        index: nums(&st["index"]).iter().map(|&x| x as u32).collect(),
+        distance: nums(&st["distance"]).iter().map(|&x| x as u32).collect(),
+        normal: normal
+            .chunks_exact(3)
+            .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
+            .collect(),
+        depth_weight: nums(&st["depth_weight"]),
+        influence: nums(&st["influence"]).iter().map(|&x| x as f32).collect(),
+        channels,
+    })
+}
+
+/// Export formats, chosen by the file's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// `.json`: the checking tools' layout.
+    Json,
+    /// `.mlat`: Marrow's binary format.
+    Binary,
+    /// `.vti`: VTK XML image data.
+    Vti,
+    /// `.npz`: NumPy arrays.
+    Npz,
+}
+
+impl Format {
+    /// The format of a file name, or an error naming the extensions known.
+    pub fn of(path: &Path) -> Result<Format> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        Ok(match ext.as_str() {
+            "json" => Format::Json,
+            "mlat" => Format::Binary,
+            "vti" => Format::Vti,
+            "npz" => Format::Npz,
+            _ => {
+                return Err(IoError::Export {
+                    path: path.to_owned(),
+                    message: "unknown export format; name the file .json, .mlat (binary), .vti (ParaView) or .npz (NumPy)".into(),
+                })
+            }
+        })
+    }
+}
+
+/// Writes an export in the format its extension names (atomically).
+pub fn export(path: &Path, s: &SiteArrays) -> Result<()> {
+    match Format::of(path)? {
+        Format::Json => write_json(path, s),
+        Format::Binary => crate::binary::write_binary(path, s),
+        Format::Vti => crate::vti::write_vti(path, s),
+        Format::Npz => crate::npz::write_npz(path, s),
+    }
 }

@@ -124,9 +124,9 @@ pub struct ImportReport {
 
 /// Reads a .gltf or .glb file.
 pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+    let bytes = std::fs::read(path).map_err(|error| IoError::Read {
         path: path.to_owned(),
-        source,
+        error,
     })?;
     let gerr = |message: String| IoError::Gltf {
         path: path.to_owned(),

@@ -3,20 +3,30 @@
 //! File formats for Marrow, kept out of the lattice crate: glTF import into
 //! [`marrow_lattice::Mesh`], material maps from images, and lattice exports.
 
+mod binary;
 mod error;
 mod export;
 mod gltf_import;
 mod maps;
+mod npz;
+mod obj;
+mod sites;
 pub mod testing;
+mod vti;
 
+pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
-pub use export::{write_atomic, write_json, ExportParams};
+pub use export::{export, read_json, write_atomic, write_json, Format};
 pub use gltf_import::{load_gltf, ImportReport};
 pub use maps::read_map;
+pub use npz::{npz_arrays, read_npz, write_npz, NpyArray};
+pub use obj::load_obj;
+pub use sites::{ChannelArrays, SiteArrays};
+pub use vti::write_vti;
 
 use std::path::Path;
 
-/// Reads a mesh file, by its extension (.gltf, .glb).
+/// Reads a mesh file, by its extension (.gltf, .glb, .obj).
 pub fn load_mesh(path: &Path) -> Result<(marrow_lattice::Mesh, ImportReport)> {
     let ext = path
         .extension()
@@ -25,6 +35,7 @@ pub fn load_mesh(path: &Path) -> Result<(marrow_lattice::Mesh, ImportReport)> {
         .unwrap_or_default();
     match ext.as_str() {
         "gltf" | "glb" => load_gltf(path),
+        "obj" => load_obj(path),
         _ => Err(IoError::UnknownFormat {
             path: path.to_owned(),
         }),

@@ -144,6 +144,15 @@ pub fn estimate_bytes(grid: &Grid) -> u64 {
 impl Geometry {
     /// Builds the lattice geometry of `mesh` (SPEC 1 to 6, without maps).
     pub fn build(mesh: Mesh, settings: Settings) -> Result<Geometry> {
+        Geometry::build_with_progress(mesh, settings, &|_| {})
+    }
+
+    /// [`Geometry::build`], telling `progress` the name of each step as it starts.
+    pub fn build_with_progress(
+        mesh: Mesh,
+        settings: Settings,
+        progress: &(dyn Fn(&str) + Sync),
+    ) -> Result<Geometry> {
         if !(0.0..=1.0).contains(&settings.tau) {
             return Err(LatticeError::Parameter(format!(
                 "tau must lie in [0, 1] (got {}); 0 lets every inward neighbour contribute",
@@ -164,10 +173,11 @@ impl Geometry {
             clock = now;
         };
 
+        progress("occupancy");
         let (occ, occ_stats) = occupancy(&skin, &grid);
         stats.occupancy = occ_stats;
         lap(&mut stats, "occupancy");
-        Geometry::from_occupancy(skin, grid, occ, settings, stats)
+        Geometry::from_occupancy_with_progress(skin, grid, occ, settings, stats, progress)
     }
 
     /// The rest of [`Geometry::build`] given the occupancy (0/1 per linear index) of `grid`:
@@ -177,8 +187,20 @@ impl Geometry {
         grid: Grid,
         occ: Vec<u8>,
         settings: Settings,
-        mut stats: BakeStats,
+        stats: BakeStats,
     ) -> Result<Geometry> {
+        Geometry::from_occupancy_with_progress(skin, grid, occ, settings, stats, &|_| {})
+    }
+
+    fn from_occupancy_with_progress(
+        skin: Skin,
+        grid: Grid,
+        occ: Vec<u8>,
+        settings: Settings,
+        mut stats: BakeStats,
+        progress: &(dyn Fn(&str) + Sync),
+    ) -> Result<Geometry> {
+        progress("distance");
         if occ.len() != grid.len() {
             return Err(LatticeError::Parameter(format!(
                 "occupancy has {} entries for a grid of {}",
@@ -198,6 +220,12 @@ impl Geometry {
         let dmax = dense.par_iter().copied().max().unwrap_or(0) as usize;
         if dmax == 0 {
             return Err(LatticeError::Empty);
+        }
+        if grid.len() > u32::MAX as usize {
+            return Err(LatticeError::Parameter(format!(
+                "a lattice of {:?} sites is more than this version indexes (2^32); lower the resolution",
+                grid.dims
+            )));
         }
         if dmax > u16::MAX as usize {
             return Err(LatticeError::Parameter(format!(
@@ -259,6 +287,7 @@ impl Geometry {
             .collect();
         drop(dense);
         lap(&mut stats, "ranks");
+        progress("registration");
 
         let nb = layer_start[1] as usize;
         let bvh = Bvh::new(&skin);
@@ -279,6 +308,7 @@ impl Geometry {
             })
             .collect();
         lap(&mut stats, "registration");
+        progress("normals and weights");
 
         // SPEC 4: boundary normals
         let mut n = vec![[0.0f64; 3]; m];

@@ -1,14 +1,16 @@
-//! The `marrow` binary. For now the command line: `marrow bake` bakes a skin's lattice
-//! without a window (the painting application comes with its own issue).
+//! The `marrow` binary: the command line (`bake`, `info`). The painting application comes
+//! with its own issue. Exit status: 0 on success, 2 on a usage error, 1 on any other error.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use marrow_io::ExportParams;
-use marrow_lattice::{Channel, Lattice, MapSource, Mesh, NormalMode, Scale, Settings, Wrap};
+use marrow_io::SiteArrays;
+use marrow_lattice::{
+    Channel, Geometry, Lattice, MapSource, Mesh, NormalMode, Scale, Settings, Wrap, MAX_RESOLUTION,
+};
 
 #[derive(Parser)]
 #[command(
@@ -25,22 +27,25 @@ struct Cli {
 enum Command {
     /// Bake a skin's lattice and its channels to a file, without a window.
     Bake(BakeArgs),
+    /// Describe a mesh: triangles, parts, texture coordinates, skinning, closedness, size.
+    Info(InfoArgs),
 }
 
 #[derive(clap::Args)]
 struct BakeArgs {
-    /// The skin mesh (.glb, .gltf); without one, the built-in sample character.
+    /// The skin mesh (.glb, .gltf, .obj); without one, the built-in sample character.
     mesh: Option<PathBuf>,
-    /// Cells along the longest axis of the mesh's bounding box.
+    /// Cells along the longest axis of the mesh's bounding box (2 to 4096).
     #[arg(long, short = 'r', default_value_t = 64)]
     resolution: u32,
     /// A channel: NAME:UNIT:DEFAULT:MIN:MAX[:linear|log]. Default: stiffness:kPa:10:1:1000:log.
-    #[arg(long = "channel")]
+    #[arg(long = "channel", value_name = "SPEC")]
     channels: Vec<String>,
-    /// A map for a channel: NAME=IMAGE (PNG; the first channel is the value).
-    #[arg(long = "map")]
+    /// A map for a channel: NAME=IMAGE (PNG or EXR; the first channel is the value), or
+    /// NAME=@COLOR_0 for the mesh's per-vertex colour (first channel).
+    #[arg(long = "map", value_name = "NAME=FILE")]
     maps: Vec<String>,
-    /// Wrap mode of the maps: repeat, clamp or mirror.
+    /// Wrap mode of image maps: repeat, clamp or mirror.
     #[arg(long, default_value = "repeat")]
     wrap: String,
     /// Paint reaches this many sites deep (default: the lattice's largest depth).
@@ -52,7 +57,10 @@ struct BakeArgs {
     /// Boundary normals: lattice (the poster's rule) or mesh (the skin's normals).
     #[arg(long, default_value = "lattice")]
     normals: String,
-    /// Output file (.json).
+    /// Refuse bakes estimated to need more memory than this (GiB).
+    #[arg(long, default_value_t = 8.0)]
+    memory_budget: f64,
+    /// Output file: .json, .mlat (binary), .vti (ParaView) or .npz (NumPy).
     #[arg(long, short = 'o')]
     out: PathBuf,
     /// Print nothing but errors.
@@ -60,147 +68,349 @@ struct BakeArgs {
     quiet: bool,
 }
 
+#[derive(clap::Args)]
+struct InfoArgs {
+    /// The mesh (.glb, .gltf, .obj).
+    mesh: PathBuf,
+}
+
+/// A mistake in the arguments: exit status 2.
+#[derive(Debug)]
+struct Usage(String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+fn usage(msg: String) -> anyhow::Error {
+    Usage(msg).into()
+}
+
 fn parse_channel(spec: &str) -> Result<Channel> {
     let parts: Vec<&str> = spec.split(':').collect();
     if !(5..=6).contains(&parts.len()) {
-        bail!("--channel {spec:?}: expected NAME:UNIT:DEFAULT:MIN:MAX[:linear|log]");
+        return Err(usage(format!(
+            "--channel {spec:?}: expected NAME:UNIT:DEFAULT:MIN:MAX[:linear|log], for example stiffness:kPa:10:1:1000:log"
+        )));
     }
     let num = |i: usize, what: &str| -> Result<f64> {
-        parts[i]
-            .parse()
-            .with_context(|| format!("--channel {spec:?}: {what} {:?} is not a number", parts[i]))
+        parts[i].parse().map_err(|_| {
+            usage(format!(
+                "--channel {spec:?}: {what} {:?} is not a number",
+                parts[i]
+            ))
+        })
     };
     let scale = match parts.get(5).copied().unwrap_or("linear") {
         "linear" => Scale::Linear,
         "log" => Scale::Log,
-        other => bail!("--channel {spec:?}: scale {other:?} must be linear or log"),
+        other => {
+            return Err(usage(format!(
+                "--channel {spec:?}: scale {other:?} must be linear or log"
+            )))
+        }
     };
-    Ok(Channel::new(
+    Channel::new(
         parts[0],
         parts[1],
         num(2, "DEFAULT")?,
         num(3, "MIN")?,
         num(4, "MAX")?,
         scale,
-    )?)
+    )
+    .map_err(|e| usage(format!("--channel {spec:?}: {e}")))
+}
+
+/// What a channel is painted from, as given on the command line.
+enum MapArg {
+    None,
+    Image(PathBuf),
+    VertexColor,
+}
+
+fn load_mesh(path: Option<&Path>, say: &dyn Fn(String)) -> Result<Mesh> {
+    match path {
+        Some(p) => {
+            let (m, report) = marrow_io::load_mesh(p)?;
+            for w in &report.warnings {
+                say(format!("warning: {w}"));
+            }
+            Ok(m)
+        }
+        None => Ok(marrow_lattice::shapes::humanoid()),
+    }
+}
+
+fn spinner(quiet: bool) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::hidden();
+    if !quiet {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+                .expect("valid template"),
+        );
+        // shown only for work that takes more than half a second
+        let shown = bar.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(500));
+            if !shown.is_finished() {
+                shown.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(Duration::from_millis(100));
+            }
+        });
+    }
+    bar
 }
 
 fn bake(a: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
+    let quiet = a.quiet;
     let say = |s: String| {
-        if !a.quiet {
+        if !quiet {
             eprintln!("{s}");
         }
     };
+    // the arguments first: a usage error costs no loading
+    if !(2..=MAX_RESOLUTION).contains(&a.resolution) {
+        return Err(usage(format!(
+            "--resolution {}: use a resolution from 2 to {MAX_RESOLUTION}",
+            a.resolution
+        )));
+    }
     let normals = match a.normals.as_str() {
         "lattice" => NormalMode::Lattice,
         "mesh" => NormalMode::Mesh,
-        other => bail!("--normals {other:?}: use lattice or mesh"),
+        other => return Err(usage(format!("--normals {other:?}: use lattice or mesh"))),
     };
     let wrap = match a.wrap.as_str() {
         "repeat" => Wrap::Repeat,
         "clamp" => Wrap::Clamp,
         "mirror" => Wrap::Mirror,
-        other => bail!("--wrap {other:?}: use repeat, clamp or mirror"),
+        other => {
+            return Err(usage(format!(
+                "--wrap {other:?}: use repeat, clamp or mirror"
+            )))
+        }
     };
-    let mut channels: Vec<(Channel, Option<String>)> = Vec::new();
+    if !(0.0..=1.0).contains(&a.tau) {
+        return Err(usage(format!(
+            "--tau {}: use a threshold from 0 to 1",
+            a.tau
+        )));
+    }
+    if a.dmax.is_some_and(|d| d < 2) {
+        return Err(usage("--dmax: use a depth of at least 2 sites".into()));
+    }
+    if !(a.memory_budget > 0.0) {
+        return Err(usage(
+            "--memory-budget: give a positive number of GiB".into(),
+        ));
+    }
+    marrow_io::Format::of(&a.out).map_err(|e| usage(format!("--out: {e}")))?;
+    let mut channels: Vec<(Channel, MapArg)> = Vec::new();
     for spec in &a.channels {
         let c = parse_channel(spec)?;
         if channels.iter().any(|(o, _)| o.name == c.name) {
-            bail!("--channel {}: given twice", c.name);
+            return Err(usage(format!("--channel {}: given twice", c.name)));
         }
-        channels.push((c, None));
+        channels.push((c, MapArg::None));
     }
     for spec in &a.maps {
         let Some((name, file)) = spec.split_once('=') else {
-            bail!("--map {spec:?}: expected NAME=IMAGE");
+            return Err(usage(format!(
+                "--map {spec:?}: expected NAME=FILE or NAME=@COLOR_0"
+            )));
+        };
+        let arg = match file {
+            "@COLOR_0" => MapArg::VertexColor,
+            f if f.starts_with('@') => {
+                return Err(usage(format!(
+                    "--map {spec:?}: the only vertex attribute read is @COLOR_0"
+                )))
+            }
+            f => MapArg::Image(PathBuf::from(f)),
         };
         match channels.iter_mut().find(|(c, _)| c.name == name) {
-            Some(entry) => entry.1 = Some(file.to_string()),
+            Some(entry) => entry.1 = arg,
             None => channels.push((
-                Channel::new(name, "", 0.0, 0.0, 1.0, Scale::Linear)?,
-                Some(file.to_string()),
+                Channel::new(name, "", 0.0, 0.0, 1.0, Scale::Linear)
+                    .map_err(|e| usage(format!("--map {spec:?}: {e}")))?,
+                arg,
             )),
         }
     }
     if channels.is_empty() {
         channels.push((
             Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
-            None,
+            MapArg::None,
         ));
     }
-    let mesh: Mesh = match &a.mesh {
-        Some(p) => {
-            let (m, report) = marrow_io::load_mesh(p)?;
-            for w in &report.warnings {
-                say(format!("warning: {w}"));
-            }
-            m
-        }
-        None => marrow_lattice::shapes::humanoid(),
-    };
-    let t_load = t0.elapsed().as_secs_f64();
+
+    let bar = spinner(quiet);
+    bar.set_message("loading");
+    let mut steps: Vec<(String, f64)> = Vec::new();
+    let mesh = load_mesh(a.mesh.as_deref(), &|s| {
+        bar.suspend(|| say(s));
+    })?;
     let mut sources = Vec::new();
-    for (c, file) in &channels {
-        sources.push(match file {
-            Some(f) => {
-                let mut img = marrow_io::read_map(std::path::Path::new(f))?;
-                img.wrap = [wrap; 2];
-                MapSource::Image(img)
-            }
-            None => MapSource::None,
-        });
-        let _ = c;
-    }
-    let mut lat = Lattice::bake(
-        mesh,
-        Settings {
-            resolution: a.resolution,
-            tau: a.tau,
-            normals,
-            ..Default::default()
-        },
-    )?;
-    lat.set_d_max(a.dmax)?;
-    let t_bake = Instant::now();
     let mut maps = Vec::new();
-    for ((c, file), src) in channels.into_iter().zip(sources) {
+    for (c, arg) in &channels {
+        let (src, recorded) = match arg {
+            MapArg::None => (MapSource::None, None),
+            MapArg::Image(f) => {
+                let mut img = marrow_io::read_map(f)?;
+                img.wrap = [wrap; 2];
+                let shown = std::fs::canonicalize(f).unwrap_or_else(|_| f.clone());
+                (MapSource::Image(img), Some(shown.display().to_string()))
+            }
+            MapArg::VertexColor => match &mesh.vertex_values {
+                Some(v) => (MapSource::Vertex(v.clone()), Some("@COLOR_0".to_string())),
+                None => anyhow::bail!(
+                    "--map {}=@COLOR_0: the mesh has no COLOR_0 vertex colours; paint an image map on its texture coordinates instead",
+                    c.name
+                ),
+            },
+        };
+        sources.push(src);
+        maps.push(recorded);
+    }
+    steps.push(("load".into(), t0.elapsed().as_secs_f64()));
+    let settings = Settings {
+        resolution: a.resolution,
+        tau: a.tau,
+        normals,
+        memory_budget: (a.memory_budget * (1u64 << 30) as f64) as u64,
+    };
+    let geo =
+        Geometry::build_with_progress(mesh, settings, &|step| bar.set_message(step.to_string()))?;
+    if geo.skin.degenerate > 0 {
+        bar.suspend(|| {
+            say(format!(
+                "warning: {} degenerate (zero-area) triangles were skipped",
+                geo.skin.degenerate
+            ))
+        });
+    }
+    steps.extend(geo.stats.seconds.iter().map(|(n, s)| (n.to_string(), *s)));
+    let mut lat = Lattice::new(geo);
+    lat.set_d_max(a.dmax)?;
+    bar.set_message("channels");
+    let t = Instant::now();
+    for ((c, _), src) in channels.into_iter().zip(sources) {
         lat.add_channel(c, src)?;
-        maps.push(file.map(|f| {
-            std::fs::canonicalize(&f)
-                .map(|p| p.display().to_string())
-                .unwrap_or(f)
-        }));
     }
-    let t_prop = t_bake.elapsed().as_secs_f64();
-    let t_exp = Instant::now();
-    let ext = a
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    match ext.as_str() {
-        "json" => marrow_io::write_json(&a.out, &lat, &ExportParams { maps })?,
-        _ => bail!(
-            "--out {}: unknown export format; use a .json file name",
-            a.out.display()
-        ),
-    }
+    steps.push(("channels".into(), t.elapsed().as_secs_f64()));
+    bar.set_message(format!("writing {}", a.out.display()));
+    let t = Instant::now();
+    let arrays = SiteArrays::from_lattice(&lat, &maps);
+    marrow_io::export(&a.out, &arrays)?;
+    steps.push(("export".into(), t.elapsed().as_secs_f64()));
+    bar.finish_and_clear();
     let g = &lat.geometry;
-    let mut steps: Vec<String> = vec![format!("load {t_load:.3}s")];
-    steps.extend(g.stats.seconds.iter().map(|(n, s)| format!("{n} {s:.3}s")));
-    steps.push(format!("channels {t_prop:.3}s"));
-    steps.push(format!("export {:.3}s", t_exp.elapsed().as_secs_f64()));
     say(format!(
-        "baked {:?} lattice: {} sites ({} boundary), depth {}, into {}\n  {}",
-        g.grid.dims,
+        "baked a {}x{}x{} lattice: {} sites inside ({} on the boundary), {} deep, into {}",
+        g.grid.dims[0],
+        g.grid.dims[1],
+        g.grid.dims[2],
         g.site_count(),
         g.boundary_count(),
         g.largest_distance(),
-        a.out.display(),
-        steps.join(", ")
+        a.out.display()
     ));
+    say(format!(
+        "  {} (total {:.3} s)",
+        steps
+            .iter()
+            .map(|(n, s)| format!("{n} {s:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        t0.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+fn info(a: InfoArgs) -> Result<()> {
+    let (mesh, report) = marrow_io::load_mesh(&a.mesh)?;
+    let uv = mesh
+        .texcoords
+        .as_ref()
+        .map_or(0, |t| t.iter().filter(|u| u[0].is_finite()).count());
+    let nv = mesh.positions.len();
+    let tris = mesh.triangles.len();
+    let skin = mesh
+        .prepare()
+        .with_context(|| format!("{}", a.mesh.display()))?;
+    let (open, nonmanifold) = skin.open_edges();
+    let ext = [0, 1, 2].map(|i| skin.hi[i] - skin.lo[i]);
+    let longest = ext.iter().cloned().fold(0.0, f64::max);
+    let shortest = ext
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        .max(longest * 1e-3);
+    // enough cells that the thinnest axis gets about 24, within 48..256
+    let suggested = ((24.0 * longest / shortest).ceil() as u32).clamp(48, 256);
+    let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, suggested)?;
+    println!("mesh: {}", a.mesh.display());
+    println!(
+        "triangles: {tris} ({} degenerate), vertices: {nv}",
+        skin.degenerate
+    );
+    println!("parts (primitives): {}", report.primitives);
+    println!(
+        "texture coordinates: {}",
+        if uv == nv {
+            "yes".to_string()
+        } else if uv == 0 {
+            "no".to_string()
+        } else {
+            format!("on {uv} of {nv} vertices")
+        }
+    );
+    println!(
+        "skinned: {}",
+        if report.skinned_instances > 0 {
+            format!(
+                "yes ({} instances, placed in bind pose)",
+                report.skinned_instances
+            )
+        } else {
+            "no".into()
+        }
+    );
+    println!(
+        "closed: {}",
+        if open == 0 && nonmanifold == 0 {
+            "yes".to_string()
+        } else {
+            format!("no ({open} boundary edges, {nonmanifold} non-manifold)")
+        }
+    );
+    println!(
+        "bounding box: [{:.6}, {:.6}, {:.6}] to [{:.6}, {:.6}, {:.6}] (size {:.6} x {:.6} x {:.6})",
+        skin.lo[0],
+        skin.lo[1],
+        skin.lo[2],
+        skin.hi[0],
+        skin.hi[1],
+        skin.hi[2],
+        ext[0],
+        ext[1],
+        ext[2]
+    );
+    println!(
+        "suggested resolution: {suggested} ({} x {} x {} sites, about {} MiB to bake)",
+        grid.dims[0],
+        grid.dims[1],
+        grid.dims[2],
+        marrow_lattice::estimate_bytes(&grid) >> 20
+    );
+    for w in &report.warnings {
+        println!("warning: {w}");
+    }
     Ok(())
 }
 
@@ -208,12 +418,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => bake(a),
+        Command::Info(a) => info(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("marrow: error: {e:#}");
-            ExitCode::from(1)
+            if e.downcast_ref::<Usage>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
         }
     }
 }
