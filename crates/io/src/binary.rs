@@ -77,8 +77,9 @@ pub fn write_binary(path: &Path, s: &SiteArrays) -> Result<()> {
     let arrs = arrays(s);
     let sizes: Vec<usize> = arrs
         .iter()
-        .map(|(_, d, shape)| {
-            shape.iter().product::<usize>() * if d.dtype() == "<u4" { 4 } else { 4 }
+        .map(|(_, _, shape)| {
+            // both element types are four bytes
+            shape.iter().product::<usize>() * 4
         })
         .collect();
     // the header holds the offsets, which depend on its length: lay it out twice

@@ -1,0 +1,238 @@
+//! Import tests: glTF written here (embedded and external buffers, node transforms,
+//! instancing, strips and fans), OBJ, the reference meshes, and broken input.
+
+use std::path::{Path, PathBuf};
+
+use marrow_io::{load_mesh, IoError};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marrow-io-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn b64(data: &[u8]) -> String {
+    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in data.chunks(3) {
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
+        for i in 0..4 {
+            if i <= c.len() {
+                s.push(A[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// A unit tetrahedron's buffer: 4 positions (f32), 4 texture coordinates, 12 u16 indices.
+fn tetra_buffer() -> Vec<u8> {
+    let p: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let uv: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.5]];
+    let idx: [u16; 12] = [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3];
+    let mut b = Vec::new();
+    p.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+    uv.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+    idx.iter().for_each(|x| b.extend(x.to_le_bytes()));
+    b
+}
+
+fn tetra_gltf(uri: &str, nodes: &str, scene_nodes: &str) -> String {
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":{scene_nodes}}}],"nodes":{nodes},
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1}},"indices":2}}]}}],
+        "buffers":[{{"byteLength":104,"uri":"{uri}"}}],
+        "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":32}},{{"buffer":0,"byteOffset":80,"byteLength":24}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[1,1,1]}},
+                     {{"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"}},
+                     {{"bufferView":2,"componentType":5123,"count":12,"type":"SCALAR"}}]}}"#
+    )
+}
+
+#[test]
+fn gltf_with_embedded_buffer_instancing_and_hierarchy() {
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        b64(&tetra_buffer())
+    );
+    // node 0 (translated by x + 10) has child 1 (scaled by 2); node 2 instances the mesh again
+    let nodes = r#"[{"translation":[10,0,0],"mesh":0,"children":[1]},{"scale":[2,2,2],"mesh":0},{"mesh":0,"matrix":[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,5,0,1]}]"#;
+    let path = tmp("embedded.gltf");
+    std::fs::write(&path, tetra_gltf(&uri, nodes, "[0, 2]")).unwrap();
+    let (m, report) = load_mesh(&path).unwrap();
+    assert_eq!(report.primitives, 3);
+    assert_eq!(m.triangles.len(), 12);
+    // depth-first order: node 0, its child 1, then node 2
+    assert_eq!(m.positions[1], [11.0, 0.0, 0.0]);
+    assert_eq!(m.positions[4 + 1], [12.0, 0.0, 0.0]); // child: translate(scale(p))
+    assert_eq!(m.positions[8 + 2], [0.0, 6.0, 0.0]);
+    assert_eq!(m.texcoords.as_ref().unwrap()[3], [0.5, 0.5]);
+    assert_eq!(m.triangles[4], [4, 6, 5]);
+}
+
+#[test]
+fn gltf_with_external_buffer_and_mirrored_node() {
+    let bin = tmp("tetra.bin");
+    std::fs::write(&bin, tetra_buffer()).unwrap();
+    let nodes = r#"[{"scale":[-1,1,1],"mesh":0}]"#;
+    let path = tmp("external.gltf");
+    std::fs::write(&path, tetra_gltf("tetra.bin", nodes, "[0]")).unwrap();
+    let (m, _) = load_mesh(&path).unwrap();
+    assert_eq!(m.positions[1], [-1.0, 0.0, 0.0]);
+    // a mirrored instance keeps its faces outward: the winding is flipped
+    assert_eq!(m.triangles[0], [0, 1, 2]);
+    let skin = m.prepare().unwrap();
+    assert!(marrow_lattice::winding_number_direct(&skin, [-0.1, 0.1, 0.1]) > 0.99);
+}
+
+#[test]
+fn obj_polygons_uvs_and_negative_indices() {
+    let path = tmp("quad.obj");
+    std::fs::write(
+        &path,
+        "# a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\no square\nf 1/1 2/2 3/3 4/4\nf -4/-4 -2/-2 -1/-1\n",
+    )
+    .unwrap();
+    let (m, _) = load_mesh(&path).unwrap();
+    assert_eq!(m.triangles.len(), 3);
+    assert_eq!(m.triangles[0], [0, 1, 2]);
+    // OBJ's v runs up, glTF's down
+    assert_eq!(m.texcoords.as_ref().unwrap()[0], [0.0, 1.0]);
+    assert_eq!(m.texcoords.as_ref().unwrap()[2], [1.0, 0.0]);
+}
+
+#[test]
+fn obj_errors_name_the_line() {
+    let path = tmp("bad.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1 0 0\nf 1 2 7\n").unwrap();
+    let e = load_mesh(&path).unwrap_err();
+    assert!(matches!(e, IoError::Obj { line: 3, .. }), "{e}");
+    assert!(e.to_string().contains("out of range"), "{e}");
+    std::fs::write(&path, "v 0 0 0\nv 1 zero 0\n").unwrap();
+    assert!(load_mesh(&path).unwrap_err().to_string().contains("line 2"));
+    std::fs::write(&path, "v 0 0 0\n").unwrap();
+    assert!(matches!(
+        load_mesh(&path).unwrap_err(),
+        IoError::NoTriangles { .. }
+    ));
+}
+
+#[test]
+fn unknown_and_missing_files() {
+    let p = tmp("mesh.stl");
+    std::fs::write(&p, b"solid").unwrap();
+    assert!(matches!(
+        load_mesh(&p).unwrap_err(),
+        IoError::UnknownFormat { .. }
+    ));
+    let e = load_mesh(Path::new("/nonexistent/mesh.glb")).unwrap_err();
+    assert!(e.to_string().contains("cannot read"), "{e}");
+}
+
+/// Truncations and random bytes never panic: each is a clean error (or, rarely, a mesh).
+#[test]
+fn truncated_and_random_bytes_are_errors_not_panics() {
+    let mut seeds = vec![tetra_glb()];
+    if let Some(dir) = marrow_io::testing::reference_meshes() {
+        seeds.push(std::fs::read(dir.join("RiggedSimple.glb")).unwrap());
+    }
+    let mut rng = 12345u64;
+    let mut next = || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 33) as usize
+    };
+    for (s, seed) in seeds.iter().enumerate() {
+        for ext in ["glb", "obj"] {
+            let p = tmp(&format!("fuzz{s}.{ext}"));
+            for cut in (0..seed.len()).step_by((seed.len() / 97).max(1)) {
+                std::fs::write(&p, &seed[..cut]).unwrap();
+                let _ = load_mesh(&p);
+            }
+            for _ in 0..100 {
+                let mut b = seed.clone();
+                for _ in 0..1 + next() % 8 {
+                    let i = next() % b.len();
+                    b[i] = next() as u8;
+                }
+                std::fs::write(&p, &b).unwrap();
+                if let Ok((m, _)) = load_mesh(&p) {
+                    let _ = m.prepare();
+                }
+            }
+            let noise: Vec<u8> = (0..4096).map(|_| next() as u8).collect();
+            std::fs::write(&p, &noise).unwrap();
+            assert!(load_mesh(&p).is_err());
+        }
+    }
+}
+
+fn tetra_glb() -> Vec<u8> {
+    let json = tetra_gltf("", r#"[{"mesh":0}]"#, "[0]").replace(r#","uri":"""#, "");
+    let mut js = json.into_bytes();
+    while !js.len().is_multiple_of(4) {
+        js.push(b' ');
+    }
+    let bin = tetra_buffer();
+    let total = 12 + 8 + js.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((js.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&js);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(&bin);
+    out
+}
+
+#[test]
+fn glb_written_here_loads() {
+    let p = tmp("tetra.glb");
+    std::fs::write(&p, tetra_glb()).unwrap();
+    let (m, _) = load_mesh(&p).unwrap();
+    assert_eq!(m.triangles.len(), 4);
+    let mut cut = tetra_glb();
+    cut.truncate(cut.len() - 30);
+    std::fs::write(&p, &cut).unwrap();
+    let e = load_mesh(&p).unwrap_err();
+    assert!(e.to_string().contains("not a readable glTF"), "{e}");
+}
+
+#[test]
+fn reference_meshes_import() {
+    for path in marrow_io::testing::reference_mesh_files() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let (m, report) = load_mesh(&path).unwrap();
+        let skin = m.clone().prepare().unwrap();
+        match name.as_str() {
+            "CesiumMan.glb" => {
+                assert_eq!(report.renormalized_weights, 210);
+                assert!(report.warnings[0].contains("210 vertices"));
+                assert_eq!(m.triangles.len(), 4672);
+            }
+            "CesiumMan_normalized.glb" => assert_eq!(report.renormalized_weights, 0),
+            "spot_dense.glb" => assert_eq!(m.triangles.len(), 93_696),
+            "multi_node.glb" => assert_eq!(m.triangles.len(), 22_400),
+            "Suzanne.glb" => assert_eq!(skin.open_edges().0, 42),
+            "RiggedSimple.glb" => {
+                assert_eq!(m.triangles.len(), 188);
+                assert!(m.texcoords.is_none());
+                assert_eq!(report.skinned_instances, 1);
+            }
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,402 @@
+//! End-to-end tests of the `marrow` command line.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use marrow_io::{read_binary, read_json, read_npz, SiteArrays};
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("marrow-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn marrow() -> Command {
+    Command::cargo_bin("marrow").unwrap()
+}
+
+/// Nothing but the inputs is left in the folder: no output, no temporary file.
+fn assert_no_output(d: &Path, inputs: &[&str]) {
+    let left: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| !inputs.contains(&n.as_str()))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+fn stderr_of(cmd: &mut Command, code: i32) -> String {
+    let out = cmd.output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+const OBJ_TETRA: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+
+#[test]
+fn bakes_the_sample_character_to_every_format_with_identical_arrays() {
+    let d = dir("formats");
+    for f in ["s.json", "s.mlat", "s.npz", "s.vti"] {
+        marrow()
+            .args([
+                "bake",
+                "-r",
+                "64",
+                "--channel",
+                "stiffness:kPa:10:1:1000:log",
+                "--channel",
+                "density:kg/m3:1000:900:1100",
+                "-q",
+                "--out",
+            ])
+            .arg(d.join(f))
+            .assert()
+            .success();
+    }
+    let j = read_json(&d.join("s.json")).unwrap();
+    let b = read_binary(&d.join("s.mlat")).unwrap();
+    assert!(j.count() > 1000);
+    assert_eq!(j.grid, b.grid);
+    assert_eq!(
+        (j.resolution, j.d_max, j.tau, &j.normals),
+        (b.resolution, b.d_max, b.tau, &b.normals)
+    );
+    assert_eq!(j.index, b.index);
+    assert_eq!(j.distance, b.distance);
+    assert_eq!(j.normal, b.normal);
+    assert_eq!(j.influence, b.influence);
+    let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<_>>();
+    let same = |a: &[f32], b: &[f32]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    assert!(same(&f32s(&j.depth_weight), &f32s(&b.depth_weight)));
+    assert_eq!(j.channels.len(), 2);
+    for (cj, cb) in j.channels.iter().zip(&b.channels) {
+        assert_eq!(cj.channel, cb.channel);
+        assert!(same(&f32s(&cj.propagated), &f32s(&cb.propagated)));
+        assert!(same(&f32s(&cj.values), &f32s(&cb.values)));
+    }
+    let z = read_npz(&d.join("s.npz")).unwrap();
+    assert_eq!(z["index"].u32s(), j.index);
+    assert_eq!(z["distance"].u32s(), j.distance);
+    assert_eq!(z["normal"].shape, vec![j.count(), 3]);
+    assert!(same(
+        &z["channel1_values"].f32s(),
+        &f32s(&j.channels[1].values)
+    ));
+    assert_eq!(z["grid_origin"].f64s(), j.grid.origin.to_vec());
+    let vti = std::fs::read(d.join("s.vti")).unwrap();
+    let head = String::from_utf8_lossy(&vti[..2000]).to_string();
+    let [nx, ny, nz] = j.grid.dims;
+    assert!(
+        head.contains(&format!("WholeExtent=\"0 {nx} 0 {ny} 0 {nz}\"")),
+        "{head}"
+    );
+    assert!(head.contains("Name=\"stiffness\"") && head.contains("Name=\"density_propagated\""));
+}
+
+#[test]
+fn every_reference_mesh_bakes_at_64_on_spec_grid() {
+    let Some(meshes) = marrow_io::testing::reference_meshes() else {
+        return;
+    };
+    let d = dir("refs");
+    let noise = meshes.join("../tools/maps/noise.png");
+    for path in marrow_io::testing::reference_mesh_files() {
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        let out = d.join(format!("{name}.json"));
+        let mut cmd = marrow();
+        cmd.arg("bake")
+            .arg(&path)
+            .args(["-r", "64", "-q", "--out"])
+            .arg(&out);
+        let (mesh, _) = marrow_io::load_mesh(&path).unwrap();
+        if mesh.texcoords.is_some() && noise.exists() {
+            cmd.args(["--channel", "stiffness:kPa:10:1:1000:log", "--map"])
+                .arg(format!("stiffness={}", noise.display()));
+        }
+        cmd.assert().success();
+        let s: SiteArrays = read_json(&out).unwrap();
+        let skin = mesh.prepare().unwrap();
+        let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, 64).unwrap();
+        assert_eq!(s.grid, grid, "{name}");
+        assert_eq!(*s.grid.dims.iter().max().unwrap(), 66);
+        assert!(s.count() > 1000, "{name}: {} sites", s.count());
+        assert!(s.index.windows(2).all(|w| w[0] < w[1]));
+    }
+}
+
+#[test]
+fn info_describes_a_mesh() {
+    let d = dir("info");
+    let p = d.join("t.obj");
+    std::fs::write(&p, OBJ_TETRA).unwrap();
+    let out = marrow().arg("info").arg(&p).output().unwrap();
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(s.contains("triangles: 4"), "{s}");
+    assert!(s.contains("closed: yes"));
+    assert!(s.contains("texture coordinates: no"));
+    assert!(s.contains("suggested resolution: 48"));
+}
+
+#[test]
+fn missing_mesh() {
+    let d = dir("missing");
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("nope.glb"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("cannot read") && e.contains("nope.glb"), "{e}");
+    assert_no_output(&d, &[]);
+}
+
+#[test]
+fn not_a_mesh_file() {
+    let d = dir("notmesh");
+    std::fs::write(d.join("notes.txt"), "hello").unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("notes.txt"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("not a glTF 2.0") && e.contains("OBJ"), "{e}");
+    std::fs::write(d.join("fake.glb"), vec![7u8; 300]).unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("fake.glb"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("not a readable glTF"), "{e}");
+    assert_no_output(&d, &["notes.txt", "fake.glb"]);
+}
+
+#[test]
+fn truncated_glb() {
+    let Some(meshes) = marrow_io::testing::reference_meshes() else {
+        return;
+    };
+    let d = dir("truncated");
+    let b = std::fs::read(meshes.join("spot.glb")).unwrap();
+    std::fs::write(d.join("cut.glb"), &b[..b.len() / 2]).unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("cut.glb"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("cut.glb") && e.contains("glTF"), "{e}");
+    assert_no_output(&d, &["cut.glb"]);
+}
+
+#[test]
+fn mesh_without_triangles_nan_positions_and_degenerate_triangles() {
+    let d = dir("geometry");
+    std::fs::write(d.join("points.obj"), "v 0 0 0\nv 1 0 0\n").unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("points.obj"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("no triangle"), "{e}");
+    std::fs::write(d.join("nan.obj"), OBJ_TETRA.replace("v 1 0 0", "v nan 0 0")).unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("nan.obj"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("non-finite position"), "{e}");
+    assert_no_output(&d, &["points.obj", "nan.obj"]);
+    // a degenerate triangle is skipped with a warning; the bake succeeds
+    std::fs::write(
+        d.join("degen.obj"),
+        format!("{OBJ_TETRA}v 2 2 2\nf 1 2 5\nf 5 5 5\n"),
+    )
+    .unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("degen.obj"))
+            .args(["-r", "8"])
+            .arg("-o")
+            .arg(d.join("o.json")),
+        0,
+    );
+    assert!(
+        e.contains("1 degenerate (zero-area) triangles were skipped") || e.contains("2 degenerate"),
+        "{e}"
+    );
+    assert!(d.join("o.json").exists());
+}
+
+#[test]
+fn unreadable_map_and_map_without_texture_coordinates() {
+    let d = dir("maps");
+    std::fs::write(d.join("t.obj"), OBJ_TETRA).unwrap();
+    std::fs::write(d.join("bad.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .arg("--map")
+            .arg(format!("e={}", d.join("bad.png").display()))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("cannot read the map image"), "{e}");
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .arg("--map")
+            .arg(format!("e={}", d.join("absent.png").display()))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("cannot read") && e.contains("absent.png"), "{e}");
+    // a valid map on a mesh without texture coordinates
+    let png = d.join("ok.png");
+    write_grey_png(&png);
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .args(["-r", "8", "--map"])
+            .arg(format!("e={}", png.display()))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("no texture coordinates"), "{e}");
+    assert_no_output(&d, &["t.obj", "bad.png", "ok.png"]);
+}
+
+fn write_grey_png(path: &Path) {
+    // a 1x1 8-bit grey PNG (zlib stored block), made by hand
+    fn crc(data: &[u8]) -> u32 {
+        crc32fast::hash(data)
+    }
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let chunk = |png: &mut Vec<u8>, ty: &[u8], data: &[u8]| {
+        png.extend((data.len() as u32).to_be_bytes());
+        let mut c = ty.to_vec();
+        c.extend(data);
+        png.extend(&c);
+        png.extend(crc(&c).to_be_bytes());
+    };
+    chunk(&mut png, b"IHDR", &[0, 0, 0, 1, 0, 0, 0, 1, 8, 0, 0, 0, 0]);
+    let raw = [0u8, 128];
+    let mut z = vec![0x78, 0x01, 1, 2, 0, 0xfd, 0xff];
+    z.extend(raw);
+    let (mut a, mut b) = (1u32, 0u32);
+    for &x in &raw {
+        a = (a + x as u32) % 65521;
+        b = (b + a) % 65521;
+    }
+    z.extend(((b << 16) | a).to_be_bytes());
+    chunk(&mut png, b"IDAT", &z);
+    chunk(&mut png, b"IEND", &[]);
+    std::fs::write(path, png).unwrap();
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let d = dir("usage");
+    std::fs::write(d.join("t.obj"), OBJ_TETRA).unwrap();
+    for (args, needle) in [
+        (vec!["-r", "1"], "resolution"),
+        (vec!["-r", "5000"], "resolution"),
+        (vec!["--channel", "E:kPa:ten:1:2"], "not a number"),
+        (vec!["--channel", "E:kPa:10:0:1000:log"], "MIN > 0"),
+        (vec!["--normals", "smooth"], "lattice or mesh"),
+        (vec!["--tau", "2"], "tau"),
+        (vec!["--map", "nofile"], "NAME=FILE"),
+    ] {
+        let e = stderr_of(
+            marrow()
+                .arg("bake")
+                .arg(d.join("t.obj"))
+                .args(&args)
+                .arg("-o")
+                .arg(d.join("o.json")),
+            2,
+        );
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .arg("-o")
+            .arg(d.join("o.xyz")),
+        2,
+    );
+    assert!(e.contains(".mlat"), "{e}");
+    let e = stderr_of(marrow().args(["bake", "--frobnicate"]), 2);
+    assert!(e.contains("frobnicate"), "{e}");
+    assert_no_output(&d, &["t.obj"]);
+}
+
+#[test]
+fn over_the_memory_budget_is_refused_with_the_estimate() {
+    let d = dir("budget");
+    std::fs::write(d.join("t.obj"), OBJ_TETRA).unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .args(["-r", "1500", "--memory-budget", "0.5"])
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(
+        e.contains("MiB") && e.contains("memory budget") && e.contains("lower the resolution"),
+        "{e}"
+    );
+    assert_no_output(&d, &["t.obj"]);
+}
+
+#[test]
+fn a_failed_bake_leaves_an_existing_output_untouched() {
+    let d = dir("keep");
+    std::fs::write(d.join("o.json"), "previous").unwrap();
+    stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("nope.obj"))
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("o.json")).unwrap(),
+        "previous"
+    );
+}
