@@ -236,3 +236,56 @@ fn reference_meshes_import() {
         }
     }
 }
+
+#[test]
+fn maps_from_png_and_exr() {
+    // 16-bit RGB PNG: the first channel over 65535
+    let p = tmp("rgb16.png");
+    let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(3, 2, |x, y| image::Rgb([(x * 1000 + y) as u16, 65535, 0]));
+    img.save(&p).unwrap();
+    let m = marrow_io::read_map(&p).unwrap();
+    assert_eq!((m.width, m.height), (3, 2));
+    assert_eq!(m.texels[1], 1000.0 / 65535.0);
+    assert_eq!(m.texels[3], 1.0 / 65535.0);
+    // 8-bit grey
+    let p = tmp("grey8.png");
+    image::GrayImage::from_fn(2, 2, |x, _| image::Luma([if x == 0 { 0 } else { 255 }])).save(&p).unwrap();
+    assert_eq!(marrow_io::read_map(&p).unwrap().texels, vec![0.0, 1.0, 0.0, 1.0]);
+    // float EXR: the first channel, clamped to [0, 1]
+    let p = tmp("float.exr");
+    let img = image::ImageBuffer::<image::Rgba<f32>, _>::from_fn(2, 1, |x, _| image::Rgba([if x == 0 { 0.25 } else { 7.0 }, 0.0, 0.0, 1.0]));
+    image::DynamicImage::ImageRgba32F(img).save(&p).unwrap();
+    assert_eq!(marrow_io::read_map(&p).unwrap().texels, vec![0.25, 1.0]);
+    // not an image
+    let p = tmp("junk.png");
+    std::fs::write(&p, b"junk").unwrap();
+    assert!(marrow_io::read_map(&p).unwrap_err().to_string().contains("cannot read the map image"));
+}
+
+#[test]
+fn vertex_colours_become_vertex_values() {
+    let mut buf = tetra_buffer();
+    for v in 0..4 {
+        for c in [v as f32 / 3.0, 0.5, 0.5, 1.0] {
+            buf.extend(c.to_le_bytes());
+        }
+    }
+    let uri = format!("data:application/octet-stream;base64,{}", b64(&buf));
+    let json = tetra_gltf(&uri, r#"[{"mesh":0}]"#, "[0]")
+        .replace(r#""byteLength":104"#, r#""byteLength":168"#)
+        .replace(r#""TEXCOORD_0":1}"#, r#""TEXCOORD_0":1,"COLOR_0":3}"#)
+        .replace(
+            r#"{"buffer":0,"byteOffset":80,"byteLength":24}]"#,
+            r#"{"buffer":0,"byteOffset":80,"byteLength":24},{"buffer":0,"byteOffset":104,"byteLength":64}]"#,
+        )
+        .replace(
+            r#""type":"SCALAR"}]"#,
+            r#""type":"SCALAR"},{"bufferView":3,"componentType":5126,"count":4,"type":"VEC4"}]"#,
+        );
+    let path = tmp("colours.gltf");
+    std::fs::write(&path, json).unwrap();
+    let (m, _) = load_mesh(&path).unwrap();
+    let v = m.vertex_values.unwrap();
+    assert_eq!(v.len(), 4);
+    assert!((v[3] - 1.0).abs() < 1e-6 && v[0] == 0.0);
+}
