@@ -122,8 +122,42 @@ pub struct ImportReport {
     pub warnings: Vec<String>,
 }
 
+thread_local! {
+    static QUIET_PANICS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// Reads a .gltf or .glb file.
+///
+/// The glTF parser can panic on some malformed files (an index out of range during its own
+/// validation); such a panic is caught here and reported as a malformed file, without the
+/// panic message on stderr.
 pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET_PANICS.with(|q| q.get()) {
+                previous(info);
+            }
+        }));
+    });
+    QUIET_PANICS.with(|q| q.set(true));
+    let result = std::panic::catch_unwind(|| load_gltf_inner(path));
+    QUIET_PANICS.with(|q| q.set(false));
+    result.unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        Err(IoError::Gltf {
+            path: path.to_owned(),
+            message: format!("its references are inconsistent ({what})"),
+        })
+    })
+}
+
+fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
     let bytes = std::fs::read(path).map_err(|error| IoError::Read {
         path: path.to_owned(),
         error,
@@ -132,7 +166,21 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
         path: path.to_owned(),
         message,
     };
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gerr(e.to_string()))?;
+    let gltf = match gltf::Gltf::from_slice(&bytes) {
+        Ok(g) => g,
+        // accessor bounds are required by the specification but often missing in files
+        // from real tools, and nothing here reads them: accept a file whose only problem
+        // is missing min / max
+        Err(gltf::Error::Validation(errors))
+            if errors.iter().all(|(path, e)| {
+                matches!(e, gltf::json::validation::Error::Missing)
+                    && (path.as_str().ends_with(".min") || path.as_str().ends_with(".max"))
+            }) =>
+        {
+            gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gerr(e.to_string()))?
+        }
+        Err(e) => return Err(gerr(e.to_string())),
+    };
     let base = path.parent().unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| gerr(format!("buffers: {e}")))?;

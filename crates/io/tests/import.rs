@@ -241,7 +241,9 @@ fn reference_meshes_import() {
 fn maps_from_png_and_exr() {
     // 16-bit RGB PNG: the first channel over 65535
     let p = tmp("rgb16.png");
-    let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(3, 2, |x, y| image::Rgb([(x * 1000 + y) as u16, 65535, 0]));
+    let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(3, 2, |x, y| {
+        image::Rgb([(x * 1000 + y) as u16, 65535, 0])
+    });
     img.save(&p).unwrap();
     let m = marrow_io::read_map(&p).unwrap();
     assert_eq!((m.width, m.height), (3, 2));
@@ -249,17 +251,27 @@ fn maps_from_png_and_exr() {
     assert_eq!(m.texels[3], 1.0 / 65535.0);
     // 8-bit grey
     let p = tmp("grey8.png");
-    image::GrayImage::from_fn(2, 2, |x, _| image::Luma([if x == 0 { 0 } else { 255 }])).save(&p).unwrap();
-    assert_eq!(marrow_io::read_map(&p).unwrap().texels, vec![0.0, 1.0, 0.0, 1.0]);
+    image::GrayImage::from_fn(2, 2, |x, _| image::Luma([if x == 0 { 0 } else { 255 }]))
+        .save(&p)
+        .unwrap();
+    assert_eq!(
+        marrow_io::read_map(&p).unwrap().texels,
+        vec![0.0, 1.0, 0.0, 1.0]
+    );
     // float EXR: the first channel, clamped to [0, 1]
     let p = tmp("float.exr");
-    let img = image::ImageBuffer::<image::Rgba<f32>, _>::from_fn(2, 1, |x, _| image::Rgba([if x == 0 { 0.25 } else { 7.0 }, 0.0, 0.0, 1.0]));
+    let img = image::ImageBuffer::<image::Rgba<f32>, _>::from_fn(2, 1, |x, _| {
+        image::Rgba([if x == 0 { 0.25 } else { 7.0 }, 0.0, 0.0, 1.0])
+    });
     image::DynamicImage::ImageRgba32F(img).save(&p).unwrap();
     assert_eq!(marrow_io::read_map(&p).unwrap().texels, vec![0.25, 1.0]);
     // not an image
     let p = tmp("junk.png");
     std::fs::write(&p, b"junk").unwrap();
-    assert!(marrow_io::read_map(&p).unwrap_err().to_string().contains("cannot read the map image"));
+    assert!(marrow_io::read_map(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("cannot read the map image"));
 }
 
 #[test]
@@ -288,4 +300,67 @@ fn vertex_colours_become_vertex_values() {
     let v = m.vertex_values.unwrap();
     assert_eq!(v.len(), 4);
     assert!((v[3] - 1.0).abs() < 1e-6 && v[0] == 0.0);
+}
+
+#[test]
+fn gltf_without_accessor_bounds_still_loads() {
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        b64(&tetra_buffer())
+    );
+    let json =
+        tetra_gltf(&uri, r#"[{"mesh":0}]"#, "[0]").replace(r#","min":[0,0,0],"max":[1,1,1]"#, "");
+    assert!(!json.contains("\"min\""));
+    let path = tmp("nobounds.gltf");
+    std::fs::write(&path, json).unwrap();
+    assert_eq!(load_mesh(&path).unwrap().0.triangles.len(), 4);
+    // other validation errors are still refused, with the parser's words
+    std::fs::write(
+        &path,
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":5}}]}]}"#,
+    )
+    .unwrap();
+    assert!(load_mesh(&path)
+        .unwrap_err()
+        .to_string()
+        .contains("not a readable glTF"));
+}
+
+/// Every number in a valid glTF replaced by others (indices out of range, wrong counts,
+/// offsets past the buffer): an error or a mesh, never a panic.
+#[test]
+fn gltf_with_wrong_numbers_is_an_error_not_a_panic() {
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        b64(&tetra_buffer())
+    );
+    let json = tetra_gltf(&uri, r#"[{"mesh":0,"children":[]}]"#, "[0]");
+    let path = tmp("numbers.gltf");
+    let spans: Vec<(usize, usize)> = {
+        let b = json.as_bytes();
+        let mut v = Vec::new();
+        let mut i = 0;
+        while i < b.len() {
+            // numbers outside the base64 payload
+            if b[i].is_ascii_digit() && i > 0 && matches!(b[i - 1], b':' | b'[' | b',') {
+                let s = i;
+                while i < b.len() && b[i].is_ascii_digit() {
+                    i += 1;
+                }
+                v.push((s, i));
+            }
+            i += 1;
+        }
+        v
+    };
+    assert!(spans.len() > 20);
+    for &(s, e) in &spans {
+        for replacement in ["0", "1", "3", "7", "999", "4294967295"] {
+            let mutated = format!("{}{}{}", &json[..s], replacement, &json[e..]);
+            std::fs::write(&path, &mutated).unwrap();
+            if let Ok((m, _)) = load_mesh(&path) {
+                let _ = m.prepare();
+            }
+        }
+    }
 }
