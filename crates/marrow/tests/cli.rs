@@ -400,3 +400,30 @@ fn a_failed_bake_leaves_an_existing_output_untouched() {
         "previous"
     );
 }
+
+#[test]
+fn vertex_colour_maps() {
+    let d = dir("colours");
+    std::fs::write(d.join("t.obj"), OBJ_TETRA).unwrap();
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .args(["-r", "8", "--map", "e=@COLOR_0"])
+            .arg("-o")
+            .arg(d.join("o.json")),
+        1,
+    );
+    assert!(e.contains("no COLOR_0"), "{e}");
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(d.join("t.obj"))
+            .args(["--map", "e=@NORMAL"])
+            .arg("-o")
+            .arg(d.join("o.json")),
+        2,
+    );
+    assert!(e.contains("@COLOR_0"), "{e}");
+    assert_no_output(&d, &["t.obj"]);
+}
