@@ -79,6 +79,62 @@ pub fn closest_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -
     }
 }
 
+/// A ray's hit on the skin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayHit {
+    /// Mesh triangle index.
+    pub triangle: u32,
+    /// Barycentric coordinates on it.
+    pub bary: [f64; 3],
+    /// The point, world space.
+    pub point: [f64; 3],
+    /// Ray parameter (distance in units of the direction's length).
+    pub t: f64,
+}
+
+/// Entry parameter of a ray into a box (slab test), `None` if it misses.
+#[inline]
+fn ray_box(o: [f64; 3], inv: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        let (mut ta, mut tb) = ((lo[a] - o[a]) * inv[a], (hi[a] - o[a]) * inv[a]);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        // NaN (a ray in the box's face plane) keeps the interval as it is
+        t0 = if ta > t0 { ta } else { t0 };
+        t1 = if tb < t1 { tb } else { t1 };
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some(t0)
+}
+
+/// Moller-Trumbore: (t, u, v) of a ray's hit on a triangle, both sides.
+#[inline]
+fn ray_triangle(o: [f64; 3], d: [f64; 3], tri: &[[f64; 3]; 3]) -> Option<(f64, f64, f64)> {
+    let e1 = sub(tri[1], tri[0]);
+    let e2 = sub(tri[2], tri[0]);
+    let p = crate::mesh::cross(d, e2);
+    let det = dot(e1, p);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let s = sub(o, tri[0]);
+    let u = dot(s, p) / det;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = crate::mesh::cross(s, e1);
+    let v = dot(d, q) / det;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = dot(e2, q) / det;
+    (t > 0.0).then_some((t, u, v))
+}
+
 #[inline]
 fn point_at(t: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|a| b[0] * t[0][a] + b[1] * t[1][a] + b[2] * t[2][a])
@@ -295,6 +351,51 @@ impl Bvh {
         }
     }
 
+    /// The nearest intersection of the ray `origin + t * dir` (t > 0) with the skin whose
+    /// point passes `keep` (for example: not in the part a cross-section cuts away).
+    pub fn raycast(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        keep: &dyn Fn([f64; 3]) -> bool,
+    ) -> Option<RayHit> {
+        let inv = dir.map(|d| 1.0 / d);
+        let mut best: Option<RayHit> = None;
+        let mut stack: Vec<u32> = vec![0];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            let Some(t_box) = ray_box(origin, inv, node.lo, node.hi) else {
+                continue;
+            };
+            if best.is_some_and(|b| t_box > b.t) {
+                continue;
+            }
+            if node.count > 0 {
+                for e in node.first..node.first + node.count {
+                    let tri = &self.tris[e as usize];
+                    if let Some((t, u, v)) = ray_triangle(origin, dir, tri) {
+                        if best.is_some_and(|b| t >= b.t) {
+                            continue;
+                        }
+                        let p = [0, 1, 2].map(|a| origin[a] + t * dir[a]);
+                        if keep(p) {
+                            best = Some(RayHit {
+                                triangle: self.ids[e as usize],
+                                bary: [1.0 - u - v, u, v],
+                                point: p,
+                                t,
+                            });
+                        }
+                    }
+                }
+            } else {
+                stack.push(node.first);
+                stack.push(node.first + 1);
+            }
+        }
+        best
+    }
+
     /// Internal triangle count.
     pub fn len(&self) -> usize {
         self.ids.len()
@@ -363,6 +464,25 @@ mod tests {
             assert!((a.distance - b.distance).abs() < 1e-12);
             hint = Some(a.slot as usize);
         }
+    }
+
+    #[test]
+    fn raycast_hits_the_nearest_kept_triangle() {
+        let skin = shapes::cuboid([0.0; 3], [1.0, 1.0, 1.0]).prepare().unwrap();
+        let bvh = Bvh::new(&skin);
+        let hit = bvh
+            .raycast([0.25, 0.5, 5.0], [0.0, 0.0, -1.0], &|_| true)
+            .unwrap();
+        assert!((hit.point[2] - 1.0).abs() < 1e-12 && (hit.t - 4.0).abs() < 1e-12);
+        assert_eq!(skin.face_normals[hit.triangle as usize], [0.0, 0.0, 1.0]);
+        // skipping the top face (as a cut would) gives the bottom one
+        let hit = bvh
+            .raycast([0.25, 0.5, 5.0], [0.0, 0.0, -1.0], &|p| p[2] < 0.5)
+            .unwrap();
+        assert!(hit.point[2].abs() < 1e-12);
+        assert!(bvh
+            .raycast([3.0, 3.0, 5.0], [0.0, 0.0, -1.0], &|_| true)
+            .is_none());
     }
 
     #[test]

@@ -27,7 +27,7 @@ mod occupancy;
 mod propagate;
 pub mod shapes;
 
-pub use bvh::{closest_on_triangle, Bvh, SurfaceHit};
+pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
 pub use channel::{Channel, Scale};
 pub use distance::surface_distance;
 pub use error::{LatticeError, Result};

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use image::ImageEncoder;
 use marrow_io::SiteArrays;
 use marrow_lattice::{
     Channel, Geometry, Lattice, MapSource, Mesh, NormalMode, Scale, Settings, Wrap, MAX_RESOLUTION,
@@ -29,10 +30,12 @@ enum Command {
     Bake(BakeArgs),
     /// Describe a mesh: triangles, parts, texture coordinates, skinning, closedness, size.
     Info(InfoArgs),
+    /// Render a picture of the skin, its map and a cross-section of the lattice (PNG).
+    Render(RenderArgs),
 }
 
 #[derive(clap::Args)]
-struct BakeArgs {
+struct LatticeArgs {
     /// The skin mesh (.glb, .gltf, .obj); without one, the built-in sample character.
     mesh: Option<PathBuf>,
     /// Cells along the longest axis of the mesh's bounding box (2 to 4096).
@@ -60,12 +63,47 @@ struct BakeArgs {
     /// Refuse bakes estimated to need more memory than this (GiB).
     #[arg(long, default_value_t = 8.0)]
     memory_budget: f64,
-    /// Output file: .json, .mlat (binary), .vti (ParaView) or .npz (NumPy).
-    #[arg(long, short = 'o')]
-    out: PathBuf,
     /// Print nothing but errors.
     #[arg(long, short = 'q')]
     quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct BakeArgs {
+    #[command(flatten)]
+    lattice: LatticeArgs,
+    /// Output file: .json, .mlat (binary), .vti (ParaView) or .npz (NumPy).
+    #[arg(long, short = 'o')]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    lattice: LatticeArgs,
+    /// Cross-section: AXIS=FRACTION of the bounding box (x, y or z), cutting away the side
+    /// above the plane; without it the whole skin is drawn.
+    #[arg(long)]
+    slice: Option<String>,
+    /// Field on the cut face: distance, normal, influence, boundary, value[:CHANNEL] or
+    /// propagated[:CHANNEL].
+    #[arg(long, default_value = "value")]
+    field: String,
+    /// Viewpoint: front, side, top or three-quarter.
+    #[arg(long, default_value = "three-quarter")]
+    view: String,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "960x720")]
+    size: String,
+    /// Draw the mesh's edges.
+    #[arg(long)]
+    wireframe: bool,
+    /// Diverging colormap instead of viridis.
+    #[arg(long)]
+    diverging: bool,
+    /// Output image (.png).
+    #[arg(long, short = 'o')]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -165,8 +203,48 @@ fn spinner(quiet: bool) -> indicatif::ProgressBar {
     bar
 }
 
-fn bake(a: BakeArgs) -> Result<()> {
+fn bake(args: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
+    let out = args.out;
+    marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
+    let (lat, maps, mut steps) = bake_lattice(&args.lattice, t0)?;
+    let quiet = args.lattice.quiet;
+    let say = |s: String| {
+        if !quiet {
+            eprintln!("{s}");
+        }
+    };
+    let t = Instant::now();
+    let arrays = SiteArrays::from_lattice(&lat, &maps);
+    marrow_io::export(&out, &arrays)?;
+    steps.push(("export".into(), t.elapsed().as_secs_f64()));
+    let g = &lat.geometry;
+    say(format!(
+        "baked a {}x{}x{} lattice: {} sites inside ({} on the boundary), {} deep, into {}",
+        g.grid.dims[0],
+        g.grid.dims[1],
+        g.grid.dims[2],
+        g.site_count(),
+        g.boundary_count(),
+        g.largest_distance(),
+        out.display()
+    ));
+    say(format!(
+        "  {} (total {:.3} s)",
+        steps
+            .iter()
+            .map(|(n, s)| format!("{n} {s:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        t0.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+type Steps = Vec<(String, f64)>;
+
+/// Loads the mesh and maps and bakes the lattice with its channels (bake and render share it).
+fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<(Lattice, Vec<Option<String>>, Steps)> {
     let quiet = a.quiet;
     let say = |s: String| {
         if !quiet {
@@ -209,7 +287,6 @@ fn bake(a: BakeArgs) -> Result<()> {
             "--memory-budget: give a positive number of GiB".into(),
         ));
     }
-    marrow_io::Format::of(&a.out).map_err(|e| usage(format!("--out: {e}")))?;
     let mut channels: Vec<(Channel, MapArg)> = Vec::new();
     for spec in &a.channels {
         let c = parse_channel(spec)?;
@@ -303,33 +380,8 @@ fn bake(a: BakeArgs) -> Result<()> {
         lat.add_channel(c, src)?;
     }
     steps.push(("channels".into(), t.elapsed().as_secs_f64()));
-    bar.set_message(format!("writing {}", a.out.display()));
-    let t = Instant::now();
-    let arrays = SiteArrays::from_lattice(&lat, &maps);
-    marrow_io::export(&a.out, &arrays)?;
-    steps.push(("export".into(), t.elapsed().as_secs_f64()));
     bar.finish_and_clear();
-    let g = &lat.geometry;
-    say(format!(
-        "baked a {}x{}x{} lattice: {} sites inside ({} on the boundary), {} deep, into {}",
-        g.grid.dims[0],
-        g.grid.dims[1],
-        g.grid.dims[2],
-        g.site_count(),
-        g.boundary_count(),
-        g.largest_distance(),
-        a.out.display()
-    ));
-    say(format!(
-        "  {} (total {:.3} s)",
-        steps
-            .iter()
-            .map(|(n, s)| format!("{n} {s:.3} s"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        t0.elapsed().as_secs_f64()
-    ));
-    Ok(())
+    Ok((lat, maps, steps))
 }
 
 fn info(a: InfoArgs) -> Result<()> {
@@ -414,11 +466,116 @@ fn info(a: InfoArgs) -> Result<()> {
     Ok(())
 }
 
+fn render(a: RenderArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let preset = marrow_viewer::ViewPreset::parse(&a.view).ok_or_else(|| {
+        usage(format!(
+            "--view {:?}: use front, side, top or three-quarter",
+            a.view
+        ))
+    })?;
+    let size = a
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some([w.parse::<u32>().ok()?, h.parse::<u32>().ok()?]))
+        .filter(|s| (16..=8192).contains(&s[0]) && (16..=8192).contains(&s[1]))
+        .ok_or_else(|| {
+            usage(format!(
+                "--size {:?}: use WIDTHxHEIGHT, 16 to 8192 each, for example 960x720",
+                a.size
+            ))
+        })?;
+    let slice = match &a.slice {
+        None => None,
+        Some(s) => {
+            let parsed = s.split_once('=').and_then(|(ax, f)| {
+                let axis = ["x", "y", "z"].iter().position(|&n| n == ax)?;
+                let f: f64 = f.parse().ok()?;
+                (0.0..=1.0).contains(&f).then_some((axis, f))
+            });
+            Some(parsed.ok_or_else(|| {
+                usage(format!(
+                    "--slice {s:?}: use x, y or z = a fraction from 0 to 1, for example z=0.5"
+                ))
+            })?)
+        }
+    };
+    if a.out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        != Some("png".into())
+    {
+        return Err(usage(format!(
+            "--out {}: name a .png file",
+            a.out.display()
+        )));
+    }
+    let (lat, _, _) = bake_lattice(&a.lattice, t0)?;
+    let field = marrow_viewer::Field::parse(&a.field, &lat).ok_or_else(|| {
+        usage(format!(
+            "--field {:?}: use distance, normal, influence, boundary, value[:CHANNEL] or propagated[:CHANNEL] (channels: {})",
+            a.field,
+            lat.channels().iter().map(|c| c.channel.name.as_str()).collect::<Vec<_>>().join(", ")
+        ))
+    })?;
+    let gpu = marrow_viewer::Gpu::headless()?;
+    // the skin shows the map of the channel on the cut face (or the first painted one)
+    let map_channel = match field {
+        marrow_viewer::Field::Value(c) | marrow_viewer::Field::Propagated(c) => Some(c),
+        _ => (0..lat.channels().len()).find(|&c| matches!(lat.source(c), Ok(MapSource::Image(_)))),
+    };
+    let scene = marrow_viewer::SceneRenderer::new(
+        &gpu,
+        marrow_viewer::OFFSCREEN_FORMAT,
+        &lat,
+        map_channel,
+        field,
+    );
+    let (lo, hi) = scene.bounds;
+    let camera = marrow_viewer::Camera::framing(lo, hi, preset);
+    let mut view = marrow_viewer::View::new(camera, size);
+    view.wireframe = a.wireframe;
+    view.diverging = a.diverging;
+    view.show_map = map_channel.is_some_and(|c| matches!(lat.source(c), Ok(MapSource::Image(_))));
+    view.cut = slice.map(|(axis, f)| marrow_viewer::Cut {
+        axis,
+        position: (lo[axis] + f * (hi[axis] - lo[axis])) as f32,
+        above: true,
+    });
+    let pixels = marrow_viewer::render_to_pixels(&gpu, &scene, &view);
+    let png = {
+        let mut bytes = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut bytes)
+            .write_image(&pixels, size[0], size[1], image::ExtendedColorType::Rgba8)
+            .context("encoding the PNG")?;
+        bytes
+    };
+    marrow_io::write_atomic(&a.out, |w| w.write_all(&png))?;
+    if !a.lattice.quiet {
+        let legend = marrow_viewer::legend(&lat, field);
+        eprintln!(
+            "rendered {}x{} on {} into {} ({} from {} to {}{}{})",
+            size[0],
+            size[1],
+            gpu.adapter_info.name,
+            a.out.display(),
+            legend.label,
+            legend.min,
+            legend.max,
+            if legend.unit.is_empty() { "" } else { " " },
+            legend.unit
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => bake(a),
         Command::Info(a) => info(a),
+        Command::Render(a) => render(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,52 @@
+//! # marrow-viewer
+//!
+//! Marrow's renderer, on wgpu: the skin lit with its material map through a colormap, an
+//! axis-aligned cross-section whose cut face shows a lattice field as crisp cells, 2D slice
+//! images for the slice panels, a wireframe overlay and the brush cursor; picking from a
+//! pixel to the skin. It depends on wgpu and the lattice crate, not on egui or winit (a test
+//! checks it): the shell hosts [`SceneRenderer::draw`] in an egui paint callback, and the
+//! same renderer draws offscreen for tests and `marrow render`.
+//!
+//! WGSL lives in `shaders/` (one file per pass, plus `common.wgsl` prepended to each);
+//! `gpu_data.rs` mirrors its structs.
+
+mod camera;
+mod field;
+mod gpu;
+mod gpu_data;
+mod pick;
+mod scene;
+mod slice;
+
+pub use camera::{Camera, ViewPreset};
+pub use field::{legend, texel, texels_in_box, Field, Legend};
+pub use gpu::{read_texture, Gpu, Offscreen, DEPTH_FORMAT, OFFSCREEN_FORMAT};
+pub use gpu_data::{FrameUniform, SliceUniform, Vertex};
+pub use pick::{Pick, Picker};
+pub use scene::{shader_source, Cursor, Cut, SceneRenderer, View};
+pub use slice::SliceRenderer;
+
+/// The WGSL of every pass, prelude included, by file name (for validation).
+pub fn all_shaders() -> Vec<(&'static str, String)> {
+    vec![
+        ("mesh.wgsl", shader_source(scene::MESH)),
+        ("cut.wgsl", shader_source(scene::CUT)),
+        ("lines.wgsl", shader_source(scene::LINES)),
+        ("slice.wgsl", shader_source(scene::SLICE)),
+    ]
+}
+
+/// What can go wrong in the viewer.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewerError {
+    /// No GPU adapter (not even lavapipe).
+    #[error("no graphics adapter found ({0}); install Mesa's Vulkan drivers (Debian: mesa-vulkan-drivers)")]
+    NoAdapter(String),
+}
+
+/// Renders a view offscreen and returns its RGBA8 pixels (rows top to bottom).
+pub fn render_to_pixels(gpu: &Gpu, scene: &SceneRenderer, view: &View) -> Vec<u8> {
+    let target = Offscreen::new(gpu, view.size);
+    scene.render(gpu, &target.color_view, &target.depth_view, view);
+    target.read(gpu)
+}

@@ -1,0 +1,307 @@
+//! Rendering tests on the headless adapter (lavapipe in CI; never skipped there).
+
+use marrow_lattice::shapes::{cuboid, uv_sphere};
+use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow_viewer::{
+    render_to_pixels, Camera, Cut, Field, Gpu, Picker, SceneRenderer, SliceRenderer, View,
+    ViewPreset, OFFSCREEN_FORMAT,
+};
+
+fn gpu() -> Gpu {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join("marrow-xdg");
+        let _ = std::fs::create_dir_all(&d);
+        std::env::set_var("XDG_RUNTIME_DIR", d);
+    }
+    Gpu::headless().expect("a Vulkan adapter (lavapipe: apt-get install mesa-vulkan-drivers)")
+}
+
+fn lattice(mesh: marrow_lattice::Mesh, n: u32) -> Lattice {
+    Lattice::bake(
+        mesh,
+        Settings {
+            resolution: n,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The viridis polynomial of common.wgsl, on the CPU, to 8 bits.
+fn viridis(t: f32) -> [u8; 3] {
+    let c: [[f32; 3]; 7] = [
+        [0.277_727_33, 0.005_407_344_5, 0.334_099_8],
+        [0.105_093_04, 1.404_613_5, 1.384_590_2],
+        [-0.330_861_83, 0.214_847_56, 0.095_095_16],
+        [-4.634_230_6, -5.799_101, -19.332_441],
+        [6.228_27, 14.179_933, 56.690_55],
+        [4.776_385, -13.745_146, -65.353_03],
+        [-5.435_456, 4.645_852_6, 26.312_435],
+    ];
+    let x = t.clamp(0.0, 1.0);
+    [0, 1, 2].map(|k| {
+        let v = c[0][k]
+            + x * (c[1][k]
+                + x * (c[2][k] + x * (c[3][k] + x * (c[4][k] + x * (c[5][k] + x * c[6][k])))));
+        (v.clamp(0.0, 1.0) * 255.0).round() as u8
+    })
+}
+
+#[test]
+fn sphere_slice_shows_the_distance_rings_exactly() {
+    let gpu = gpu();
+    let lat = lattice(uv_sphere([0.0; 3], 1.0, 48, 24), 24);
+    let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, None, Field::Distance);
+    let slices = SliceRenderer::new(&gpu, OFFSCREEN_FORMAT);
+    let g = &lat.geometry;
+    let k = g.grid.dims[2] / 2;
+    let view = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+        [64, 64],
+    );
+    let (px, size) = slices.render_to_pixels(&gpu, &scene, &view, 2, k, 1);
+    // across z, the image's x runs along x and its y upwards along y: one pixel per site
+    assert_eq!(size, [g.grid.dims[0] as u32, g.grid.dims[1] as u32]);
+    let top = g.largest_distance().max(2) as f32;
+    let mut rings = std::collections::BTreeSet::new();
+    for y in 0..size[1] as usize {
+        for x in 0..size[0] as usize {
+            let j = size[1] as usize - 1 - y;
+            let p = &px[(y * size[0] as usize + x) * 4..][..3];
+            match g.rank_at(g.grid.linear([x, j, k])) {
+                Some(r) => {
+                    let d = g.distance(r);
+                    rings.insert(d);
+                    let want = viridis((d as f32 - 1.0) / (top - 1.0));
+                    // the GPU evaluates the same polynomial in f32 and rounds to 8 bits: one
+                    // level of difference allowed for rounding at .5
+                    for c in 0..3 {
+                        assert!(
+                            (p[c] as i32 - want[c] as i32).abs() <= 1,
+                            "site ({x}, {j}): {p:?} vs {want:?}"
+                        );
+                    }
+                }
+                None => assert_eq!(p, [20, 20, 23], "outside at ({x}, {j})"),
+            }
+        }
+    }
+    // a ball 12 sites in radius has a ring for every depth
+    assert!(rings.len() >= 11, "{rings:?}");
+}
+
+/// A shape with a known map, rendered and compared with a stored image.
+#[test]
+fn textured_box_matches_its_reference_image() {
+    let gpu = gpu();
+    let mut lat = lattice(cuboid([0.0; 3], [1.0, 0.6, 0.4]), 16);
+    // left half of the texture 0.1, right half 0.9
+    let w = 32;
+    let texels = (0..w * w)
+        .map(|i| if i % w < w / 2 { 0.1 } else { 0.9 })
+        .collect();
+    let ch = lat
+        .add_channel(
+            Channel::new("s", "", 0.0, 0.0, 1.0, Scale::Linear).unwrap(),
+            MapSource::Image(MapImage::new(w, w, texels).unwrap()),
+        )
+        .unwrap();
+    let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Value(ch));
+    let mut view = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::ThreeQuarter),
+        [96, 72],
+    );
+    view.cut = Some(Cut {
+        axis: 2,
+        position: 0.2,
+        above: true,
+    });
+    let px = render_to_pixels(&gpu, &scene, &view);
+    compare_with_reference("textured_box", &px, view.size);
+}
+
+/// Compares with `tests/reference/NAME.png` (written where missing or with UPDATE_SNAPSHOTS=1).
+fn compare_with_reference(name: &str, px: &[u8], size: [u32; 2]) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("tests/reference/{name}.png"));
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() || !path.exists() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        image::RgbaImage::from_raw(size[0], size[1], px.to_vec())
+            .unwrap()
+            .save(&path)
+            .unwrap();
+        if std::env::var_os("CI").is_some() {
+            panic!("{} was missing in CI; commit it", path.display());
+        }
+        return;
+    }
+    let reference = image::open(&path).unwrap().to_rgba8();
+    assert_eq!(reference.dimensions(), (size[0], size[1]));
+    // lavapipe renders deterministically; other drivers may rasterize edges differently:
+    // allow 1% of pixels to differ by more than 8 levels (edges), and none by more than
+    // that elsewhere
+    let mut bad = 0;
+    for (a, b) in reference.as_raw().chunks(4).zip(px.chunks(4)) {
+        if (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 8) {
+            bad += 1;
+        }
+    }
+    let limit = (size[0] * size[1]) as usize / 100;
+    if bad > limit {
+        let out = path.with_extension("actual.png");
+        image::RgbaImage::from_raw(size[0], size[1], px.to_vec())
+            .unwrap()
+            .save(&out)
+            .unwrap();
+        panic!(
+            "{bad} pixels differ from {} (limit {limit}); see {}",
+            path.display(),
+            out.display()
+        );
+    }
+}
+
+#[test]
+fn picking_returns_the_triangle_and_texture_coordinate_under_a_pixel() {
+    let lat = lattice(cuboid([0.0; 3], [1.0, 1.0, 1.0]), 8);
+    let skin = &lat.geometry.skin;
+    let picker = Picker::new(skin);
+    let camera = Camera::framing(skin.lo, skin.hi, ViewPreset::Front);
+    let size = [200, 100];
+    // the centre pixel sees the middle of the +z face, whose texture spans the whole map
+    let p = picker
+        .pick(skin, &camera, [100.0, 50.0], size, None)
+        .unwrap();
+    assert_eq!(skin.face_normals[p.triangle as usize], [0.0, 0.0, 1.0]);
+    assert!((p.world[2] - 1.0).abs() < 1e-9);
+    assert!(
+        (p.uv[0] - 0.5).abs() < 1e-3 && (p.uv[1] - 0.5).abs() < 1e-3,
+        "{:?}",
+        p.uv
+    );
+    assert!((p.normal[2] - 1.0).abs() < 0.5);
+    // the +z face's two triangles are 10 and 11 in the box's triangle order; the upper right
+    // of the face is triangle 10 (corners (0,0), (1,0), (1,1))
+    let q = picker
+        .pick(skin, &camera, [120.0, 40.0], size, None)
+        .unwrap();
+    assert_eq!(q.triangle, 10);
+    assert!(q.uv[0] > 0.5 && q.uv[1] > 0.5);
+    // off the box: nothing
+    assert!(picker.pick(skin, &camera, [2.0, 2.0], size, None).is_none());
+    // with the front half cut away, the ray reaches the back face
+    let cut = Cut {
+        axis: 2,
+        position: 0.5,
+        above: true,
+    };
+    let b = picker
+        .pick(skin, &camera, [100.0, 50.0], size, Some(cut))
+        .unwrap();
+    assert!(b.world[2].abs() < 1e-9);
+}
+
+#[test]
+fn partial_updates_give_the_image_of_a_full_upload() {
+    let gpu = gpu();
+    let mut lat = lattice(marrow_lattice::shapes::humanoid(), 48);
+    let w = 128;
+    let ch = lat
+        .add_channel(
+            Channel::new("E", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
+            MapSource::Image(MapImage::filled(w, w, 0.3)),
+        )
+        .unwrap();
+    let mut scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Value(ch));
+    let full_bytes = scene.uploaded_bytes;
+    let mut view = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+        [120, 120],
+    );
+    view.cut = Some(Cut {
+        axis: 2,
+        position: 0.0,
+        above: true,
+    });
+    let before = render_to_pixels(&gpu, &scene, &view);
+    // a dab on the chest's texture (part 1 of the atlas: column 1, row 0)
+    let rect = [40u32, 10, 56, 40];
+    if let MapSource::Image(img) = lat.source_mut(ch).unwrap() {
+        for y in rect[1]..rect[3] {
+            for x in rect[0]..rect[2] {
+                img.texels[(x + w * y) as usize] = 0.95;
+            }
+        }
+    }
+    let report = lat
+        .update(
+            ch,
+            &Dirty::Rect {
+                x0: rect[0],
+                y0: rect[1],
+                x1: rect[2],
+                y1: rect[3],
+            },
+        )
+        .unwrap();
+    let (lo, hi) = report.bounds(&lat.geometry).expect("the dab changed sites");
+    let MapSource::Image(img) = lat.source(ch).unwrap() else {
+        unreachable!()
+    };
+    let uploaded = scene.uploaded_bytes;
+    scene.update_map_rect(&gpu, img, rect);
+    scene.update_field_box(&gpu, &lat, lo, hi);
+    let partial = scene.uploaded_bytes - uploaded;
+    assert!(
+        partial * 4 < full_bytes,
+        "partial {partial} of {full_bytes} bytes"
+    );
+    let after = render_to_pixels(&gpu, &scene, &view);
+    assert_ne!(before, after, "the dab shows");
+    let fresh = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Value(ch));
+    assert_eq!(
+        after,
+        render_to_pixels(&gpu, &fresh, &view),
+        "partial and full uploads differ"
+    );
+}
+
+#[test]
+fn every_field_renders() {
+    let gpu = gpu();
+    let mut lat = lattice(uv_sphere([0.0; 3], 1.0, 24, 12), 16);
+    lat.add_channel(
+        Channel::new("v", "", 0.0, 0.0, 1.0, Scale::Linear).unwrap(),
+        MapSource::Image(MapImage::filled(4, 4, 0.5)),
+    )
+    .unwrap();
+    for field in [
+        Field::Value(0),
+        Field::Propagated(0),
+        Field::Distance,
+        Field::Normal,
+        Field::Influence,
+        Field::Boundary,
+    ] {
+        let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(0), field);
+        let mut view = View::new(
+            Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+            [48, 48],
+        );
+        view.cut = Some(Cut {
+            axis: 2,
+            position: 0.0,
+            above: true,
+        });
+        view.wireframe = true;
+        view.cursor = Some(marrow_viewer::Cursor {
+            centre: [0.0, 0.0, 1.0],
+            normal: [0.0, 0.0, 1.0],
+            radius: 0.3,
+        });
+        let px = render_to_pixels(&gpu, &scene, &view);
+        // the centre shows the cut face, not the background
+        let c = &px[(24 * 48 + 24) * 4..][..3];
+        assert_ne!(c, [43, 43, 46], "{field:?}");
+    }
+}
