@@ -427,3 +427,38 @@ fn vertex_colour_maps() {
     assert!(e.contains("@COLOR_0"), "{e}");
     assert_no_output(&d, &["t.obj"]);
 }
+
+#[test]
+fn render_writes_a_png_of_the_size_asked() {
+    let d = dir("render");
+    let out = d.join("r.png");
+    marrow()
+        .args([
+            "render", "-r", "32", "--slice", "z=0.5", "--field", "distance", "--view", "front",
+            "--size", "80x60", "-q", "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let img = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (80, 60));
+    // something other than the background is drawn
+    assert!(img.pixels().any(|p| p.0 != img.get_pixel(0, 0).0));
+    for (args, needle) in [
+        (vec!["--slice", "w=0.5"], "--slice"),
+        (vec!["--view", "below"], "--view"),
+        (vec!["--size", "big"], "--size"),
+        (vec!["--field", "temperature"], "--field"),
+    ] {
+        let e = stderr_of(
+            marrow()
+                .args(["render", "-r", "8"])
+                .args(&args)
+                .arg("-o")
+                .arg(d.join("x.png")),
+            2,
+        );
+        assert!(e.contains(needle), "{e}");
+    }
+    assert!(!d.join("x.png").exists());
+}

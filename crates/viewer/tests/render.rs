@@ -305,3 +305,40 @@ fn every_field_renders() {
         assert_ne!(c, [43, 43, 46], "{field:?}");
     }
 }
+
+#[test]
+fn sphere_cut_face_in_the_3d_view_shows_the_deepest_site_at_the_centre() {
+    let gpu = gpu();
+    let lat = lattice(uv_sphere([0.0; 3], 1.0, 48, 24), 24);
+    let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, None, Field::Distance);
+    let mut view = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+        [101, 101],
+    );
+    view.cut = Some(Cut {
+        axis: 2,
+        position: 0.0,
+        above: true,
+    });
+    let px = render_to_pixels(&gpu, &scene, &view);
+    let at = |x: usize, y: usize| {
+        [
+            px[(y * 101 + x) * 4],
+            px[(y * 101 + x) * 4 + 1],
+            px[(y * 101 + x) * 4 + 2],
+        ]
+    };
+    // the centre pixel looks at the cut face's centre, the deepest sites (t = 1), within one
+    // level of rounding
+    let want = viridis(1.0);
+    let c = at(50, 50);
+    assert!(
+        (0..3).all(|k| (c[k] as i32 - want[k] as i32).abs() <= 1),
+        "{c:?} vs {want:?}"
+    );
+    // walking out along the middle row the depth falls ring by ring: the colour's green
+    // (which rises with t in viridis) never increases until the rim
+    let greens: Vec<u8> = (50..75).map(|x| at(x, 50)[1]).collect();
+    assert!(greens.windows(2).all(|w| w[1] <= w[0]), "{greens:?}");
+    assert!(greens[0] > greens[24]);
+}
