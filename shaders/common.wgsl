@@ -12,6 +12,8 @@ struct Frame {
     display: vec4<f32>,
     // xyz: corner of site (0, 0, 0), w: cell size
     grid_origin: vec4<f32>,
+    // xyz: lattice dimensions, w: 1 where the target is shown by egui as a texture (the
+    // colours written must then be linear)
     grid_dims: vec4<u32>,
     base_color: vec4<f32>,
     // xyz: brush centre, w: radius (0: no cursor)
@@ -60,4 +62,20 @@ fn cut_away(p: vec3<f32>) -> bool {
         return false;
     }
     return (p[axis] - frame.cut.y) * frame.cut.z > 0.0;
+}
+
+fn linear_from_gamma(c: f32) -> f32 {
+    if (c <= 0.04045) {
+        return c / 12.92;
+    }
+    return pow((c + 0.055) / 1.055, 2.4);
+}
+
+// every pass's last step: the colours above are display (gamma) values; a target that egui
+// samples as a texture needs them linear
+fn finish(c: vec4<f32>) -> vec4<f32> {
+    if (frame.grid_dims.w == 1u) {
+        return vec4<f32>(linear_from_gamma(c.r), linear_from_gamma(c.g), linear_from_gamma(c.b), c.a);
+    }
+    return c;
 }

@@ -41,10 +41,10 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     }
     if (f.a < 0.75) {
         // occupied, but the field is undefined here (outside every influence area)
-        return vec4<f32>(0.45, 0.45, 0.45, 1.0);
+        return finish(vec4<f32>(0.45, 0.45, 0.45, 1.0));
     }
     if (frame.display.y > 0.5) {
-        return vec4<f32>(f.rgb, 1.0);
+        return finish(vec4<f32>(f.rgb, 1.0));
     }
-    return vec4<f32>(colormap(f.r), 1.0);
+    return finish(vec4<f32>(colormap(f.r), 1.0));
 }

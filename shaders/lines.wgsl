@@ -42,5 +42,5 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if (in.color.a < 0.9 && cut_away(in.world)) {
         discard;
     }
-    return in.color;
+    return finish(in.color);
 }

@@ -61,5 +61,5 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let h = normalize(l + v);
     let spec = pow(max(dot(n, h), 0.0), 48.0) * 0.15;
     let shade = frame.light.w + (1.0 - frame.light.w) * diffuse;
-    return vec4<f32>(albedo * shade + vec3<f32>(spec), 1.0);
+    return finish(vec4<f32>(albedo * shade + vec3<f32>(spec), 1.0));
 }

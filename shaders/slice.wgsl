@@ -36,13 +36,13 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     ijk[w] = clamp(i32(floor((1.0 - in.uv.y) * f32(dims[w]))), 0, i32(dims[w]) - 1);
     let f = textureLoad(field_tex, ijk, 0);
     if (f.a < 0.25) {
-        return vec4<f32>(0.08, 0.08, 0.09, 1.0);
+        return finish(vec4<f32>(0.08, 0.08, 0.09, 1.0));
     }
     if (f.a < 0.75) {
-        return vec4<f32>(0.45, 0.45, 0.45, 1.0);
+        return finish(vec4<f32>(0.45, 0.45, 0.45, 1.0));
     }
     if (frame.display.y > 0.5) {
-        return vec4<f32>(f.rgb, 1.0);
+        return finish(vec4<f32>(f.rgb, 1.0));
     }
-    return vec4<f32>(colormap(f.r), 1.0);
+    return finish(vec4<f32>(colormap(f.r), 1.0));
 }

@@ -396,6 +396,34 @@ impl Bvh {
         best
     }
 
+    /// Mesh triangles with a point within `radius` of `p` (a brush's reach), in mesh order.
+    pub fn triangles_within(&self, p: [f64; 3], radius: f64) -> Vec<u32> {
+        let r2 = radius * radius;
+        let mut out = Vec::new();
+        let mut stack: Vec<u32> = vec![0];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            if box_distance2(p, node.lo, node.hi) > r2 {
+                continue;
+            }
+            if node.count > 0 {
+                for e in node.first..node.first + node.count {
+                    let t = &self.tris[e as usize];
+                    let b = closest_on_triangle(p, t[0], t[1], t[2]);
+                    let d = sub(p, point_at(t, b));
+                    if dot(d, d) <= r2 {
+                        out.push(self.ids[e as usize]);
+                    }
+                }
+            } else {
+                stack.push(node.first);
+                stack.push(node.first + 1);
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
     /// Internal triangle count.
     pub fn len(&self) -> usize {
         self.ids.len()

@@ -1,5 +1,6 @@
-//! The `marrow` binary: the command line (`bake`, `info`). The painting application comes
-//! with its own issue. Exit status: 0 on success, 2 on a usage error, 1 on any other error.
+//! The `marrow` binary: the painting application (no subcommand) and the command line
+//! (`bake`, `info`, `render`). Exit status: 0 on success, 2 on a usage error, 1 on any
+//! other error.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -19,9 +20,12 @@ use marrow_lattice::{
     version,
     about = "Paint material maps on a skin; Marrow carries them into the lattice inside it."
 )]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    /// A mesh to open in the painting application (without one: the built-in character).
+    file: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -570,12 +574,57 @@ fn render(a: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// Opens the painting application on `file` (a mesh) or the built-in character.
+fn run_app(file: Option<PathBuf>) -> Result<()> {
+    let (lattice, name) = match &file {
+        None => (
+            marrow::app::default_lattice(),
+            "default character".to_string(),
+        ),
+        Some(p) => {
+            let (mesh, _) = marrow_io::load_mesh(p)?;
+            let has_uv = mesh.texcoords.is_some();
+            let mut lat = Lattice::bake(
+                mesh,
+                Settings {
+                    resolution: 64,
+                    ..Default::default()
+                },
+            )?;
+            let source = if has_uv {
+                MapSource::Image(marrow_lattice::MapImage::filled(1024, 1024, 0.5))
+            } else {
+                MapSource::None
+            };
+            lat.add_channel(
+                Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
+                source,
+            )?;
+            (
+                lat,
+                p.file_name()
+                    .map_or("mesh".into(), |n| n.to_string_lossy().to_string()),
+            )
+        }
+    };
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 800.0])
+            .with_title("Marrow"),
+        depth_buffer: 32,
+        ..Default::default()
+    };
+    eframe::run_native("Marrow", options, Box::new(move |cc| Ok(Box::new(marrow::app::MarrowApp::new(cc, lattice, name)))))
+        .map_err(|e| anyhow::anyhow!("the window could not open ({e}); on Linux install libxkbcommon-x11-0, libxcursor1 and libxi6, and run under X11 or Wayland"))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Bake(a) => bake(a),
-        Command::Info(a) => info(a),
-        Command::Render(a) => render(a),
+        Some(Command::Bake(a)) => bake(a),
+        Some(Command::Info(a)) => info(a),
+        Some(Command::Render(a)) => render(a),
+        None => run_app(cli.file),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

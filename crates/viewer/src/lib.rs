@@ -44,6 +44,26 @@ pub enum ViewerError {
     NoAdapter(String),
 }
 
+/// The viridis colormap of `common.wgsl`, evaluated on the CPU, as 8-bit RGB.
+pub fn viridis_u8(t: f32) -> [u8; 3] {
+    let c: [[f32; 3]; 7] = [
+        [0.277_727_33, 0.005_407_344_5, 0.334_099_8],
+        [0.105_093_04, 1.404_613_5, 1.384_590_2],
+        [-0.330_861_83, 0.214_847_56, 0.095_095_16],
+        [-4.634_230_6, -5.799_101, -19.332_441],
+        [6.228_27, 14.179_933, 56.690_55],
+        [4.776_385, -13.745_146, -65.353_03],
+        [-5.435_456, 4.645_852_6, 26.312_435],
+    ];
+    let x = t.clamp(0.0, 1.0);
+    [0, 1, 2].map(|k| {
+        let v = c[0][k]
+            + x * (c[1][k]
+                + x * (c[2][k] + x * (c[3][k] + x * (c[4][k] + x * (c[5][k] + x * c[6][k])))));
+        (v.clamp(0.0, 1.0) * 255.0).round() as u8
+    })
+}
+
 /// Renders a view offscreen and returns its RGBA8 pixels (rows top to bottom).
 pub fn render_to_pixels(gpu: &Gpu, scene: &SceneRenderer, view: &View) -> Vec<u8> {
     let target = Offscreen::new(gpu, view.size);

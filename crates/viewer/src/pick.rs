@@ -34,6 +34,11 @@ impl Picker {
         }
     }
 
+    /// The hierarchy (for the brush's reach queries).
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
     /// The skin under pixel `(x, y)` of a viewport of `size` seen by `camera`, skipping the
     /// part `cut` removes.
     pub fn pick(

@@ -76,6 +76,8 @@ pub struct View {
     pub cursor: Option<Cursor>,
     /// Background colour (linear RGBA).
     pub background: [f64; 4],
+    /// The target is shown by egui as a texture: write linear colours.
+    pub linear_output: bool,
 }
 
 impl View {
@@ -90,6 +92,7 @@ impl View {
             diverging: false,
             cursor: None,
             background: [0.17, 0.17, 0.18, 1.0],
+            linear_output: false,
         }
     }
 }
@@ -236,6 +239,21 @@ impl SceneRenderer {
         format: wgpu::TextureFormat,
         lat: &Lattice,
         map_channel: Option<usize>,
+        field: Field,
+    ) -> SceneRenderer {
+        let map = map_channel.and_then(|c| match lat.source(c) {
+            Ok(marrow_lattice::MapSource::Image(img)) => Some(img),
+            _ => None,
+        });
+        SceneRenderer::with_map(gpu, format, lat, map, field)
+    }
+
+    /// [`SceneRenderer::new`] with the map given directly.
+    pub fn with_map(
+        gpu: &Gpu,
+        format: wgpu::TextureFormat,
+        lat: &Lattice,
+        map: Option<&MapImage>,
         field: Field,
     ) -> SceneRenderer {
         let skin = &lat.geometry.skin;
@@ -396,10 +414,7 @@ impl SceneRenderer {
                 None,
             ),
         );
-        let (mw, mh, texels) = map_texels(map_channel.and_then(|c| match lat.source(c) {
-            Ok(marrow_lattice::MapSource::Image(img)) => Some(img),
-            _ => None,
-        }));
+        let (mw, mh, texels) = map_texels(map);
         let (map_tex, mesh_bg) = Self::make_map(gpu, &mesh_layout, &frame_buf, mw, mh);
         let field_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("field"),
@@ -639,7 +654,12 @@ impl SceneRenderer {
                 g.origin[2] as f32,
                 g.cell_size as f32,
             ],
-            grid_dims: [g.dims[0] as u32, g.dims[1] as u32, g.dims[2] as u32, 0],
+            grid_dims: [
+                g.dims[0] as u32,
+                g.dims[1] as u32,
+                g.dims[2] as u32,
+                view.linear_output as u32,
+            ],
             base_color: [0.8, 0.78, 0.74, 1.0],
             cursor: view.cursor.map_or([0.0; 4], |c| {
                 [c.centre[0], c.centre[1], c.centre[2], c.radius]
@@ -661,7 +681,7 @@ impl SceneRenderer {
 
     /// Draws into a pass already begun on a colour and a depth target (an egui paint
     /// callback's pass, or [`SceneRenderer::render`]'s own).
-    pub fn draw<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, view: &View) {
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, view: &View) {
         pass.set_pipeline(&self.mesh_pipeline);
         pass.set_bind_group(0, &self.mesh_bg, &[]);
         pass.set_vertex_buffer(0, self.vertex_buf.slice(..));

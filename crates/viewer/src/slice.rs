@@ -14,11 +14,18 @@ pub struct SliceRenderer {
     layout: wgpu::BindGroupLayout,
     frame_buf: wgpu::Buffer,
     slice_buf: wgpu::Buffer,
+    bind_group: Option<wgpu::BindGroup>,
 }
 
 impl SliceRenderer {
     /// Pipelines for targets of `format`.
     pub fn new(gpu: &Gpu, format: wgpu::TextureFormat) -> SliceRenderer {
+        SliceRenderer::for_pass(gpu, format, false)
+    }
+
+    /// For a pass with a depth attachment (`depth`: an egui pass with a depth buffer), which
+    /// the slice neither tests nor writes.
+    pub fn for_pass(gpu: &Gpu, format: wgpu::TextureFormat, depth: bool) -> SliceRenderer {
         let uniform = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
@@ -61,7 +68,7 @@ impl SliceRenderer {
                 depth_compare: wgpu::CompareFunction::Always,
                 blend: None,
                 format,
-                depth: false,
+                depth,
             },
         );
         let frame_buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -82,6 +89,7 @@ impl SliceRenderer {
             layout,
             frame_buf,
             slice_buf,
+            bind_group: None,
         }
     }
 
@@ -89,6 +97,56 @@ impl SliceRenderer {
     pub fn slice_dims(scene: &SceneRenderer, axis: usize) -> [u32; 2] {
         let d = scene.grid_dims();
         [d[(axis + 1) % 3] as u32, d[(axis + 2) % 3] as u32]
+    }
+
+    /// Writes the uniforms of slice `index` across `axis` (before [`SliceRenderer::draw`]).
+    pub fn prepare(
+        &mut self,
+        gpu: &Gpu,
+        scene: &SceneRenderer,
+        view: &View,
+        axis: usize,
+        index: usize,
+    ) {
+        gpu.queue.write_buffer(
+            &self.frame_buf,
+            0,
+            bytemuck::bytes_of(&scene.frame_uniform(view)),
+        );
+        gpu.queue.write_buffer(
+            &self.slice_buf,
+            0,
+            bytemuck::bytes_of(&SliceUniform {
+                axis_index: [axis as u32, index as u32, 0, 0],
+            }),
+        );
+        self.bind_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("slice"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&scene.field_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: self.slice_buf.as_entire_binding(),
+                },
+            ],
+        }));
+    }
+
+    /// Draws the prepared slice over the pass's viewport.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if let Some(bg) = &self.bind_group {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, bg, &[]);
+            pass.draw(0..3, 0..1);
+        }
     }
 
     /// Draws slice `index` across `axis` into `target` (clearing it).

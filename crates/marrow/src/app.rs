@@ -1,0 +1,761 @@
+//! The painting application: the egui (eframe, wgpu) shell around the lattice and the viewer.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use egui::{PointerButton, Sense};
+use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow_viewer::{
+    Camera, Cursor, Cut, Field, Gpu, Pick, Picker, SceneRenderer, SliceRenderer, View, ViewPreset,
+};
+
+use crate::brush::{self, Brush, Falloff, Mode};
+
+/// The GPU side: the renderers and the targets egui shows as textures (the 3D view and the
+/// three slices are rendered offscreen each frame and composited by egui, which keeps the
+/// passes independent of egui's own pass: its format, depth buffer and sample count).
+pub struct GpuScene {
+    scene: SceneRenderer,
+    slices: [SliceRenderer; 3],
+    /// 3D view and slice targets with their egui texture ids.
+    targets: [Option<(marrow_viewer::Offscreen, egui::TextureId)>; 4],
+    renderer: std::sync::Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
+}
+
+impl GpuScene {
+    /// The target `slot` at `size`, (re)created and registered with egui as needed.
+    fn target(
+        &mut self,
+        gpu: &Gpu,
+        slot: usize,
+        size: [u32; 2],
+    ) -> (wgpu::TextureView, wgpu::TextureView, egui::TextureId) {
+        let stale = self.targets[slot]
+            .as_ref()
+            .is_none_or(|(t, _)| t.size != size);
+        if stale {
+            let t = marrow_viewer::Offscreen::new(gpu, size);
+            let mut r = self.renderer.write();
+            let id = match &self.targets[slot] {
+                Some((_, id)) => {
+                    r.update_egui_texture_from_wgpu_texture(
+                        &gpu.device,
+                        &t.color_view,
+                        wgpu::FilterMode::Nearest,
+                        *id,
+                    );
+                    *id
+                }
+                None => {
+                    r.register_native_texture(&gpu.device, &t.color_view, wgpu::FilterMode::Nearest)
+                }
+            };
+            self.targets[slot] = Some((t, id));
+        }
+        let (t, id) = self.targets[slot].as_ref().expect("created above");
+        (t.color_view.clone(), t.depth_view.clone(), *id)
+    }
+}
+
+/// One undoable stroke: the texels it changed, with their values before.
+#[derive(Debug, Clone, Default)]
+pub struct Stroke {
+    channel: usize,
+    before: HashMap<u32, f32>,
+}
+
+/// The application state.
+pub struct MarrowApp {
+    /// The lattice and its channels (the document).
+    pub lattice: Lattice,
+    /// The channel painted and shown.
+    pub channel: usize,
+    picker: Picker,
+    /// The 3D view's camera.
+    pub camera: Camera,
+    /// Cross-section on.
+    pub cut_on: bool,
+    cut_axis: usize,
+    cut_fraction: f32,
+    field: Field,
+    /// Brush settings.
+    pub brush: Brush,
+    slice: [usize; 3],
+    undo: Vec<Stroke>,
+    redo: Vec<Stroke>,
+    stroke: Option<Stroke>,
+    gpu: Option<Gpu>,
+    gpu_scene: Option<GpuScene>,
+    title: String,
+    hover: Option<Pick>,
+    /// Milliseconds of the last lattice update (status bar).
+    pub last_update_ms: f64,
+    map_texture: Option<egui::TextureHandle>,
+    show_help: bool,
+    name: String,
+    /// Unsaved changes.
+    pub modified: bool,
+}
+
+/// The built-in default character: the generated humanoid at N = 64 with an unpainted
+/// stiffness channel (map 512 x 512, t = 0.5).
+pub fn default_lattice() -> Lattice {
+    let mut lat = Lattice::bake(
+        marrow_lattice::shapes::humanoid(),
+        Settings {
+            resolution: 64,
+            ..Default::default()
+        },
+    )
+    .expect("the default character bakes");
+    lat.add_channel(
+        Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).expect("valid channel"),
+        MapSource::Image(MapImage::filled(512, 512, 0.5)),
+    )
+    .expect("the default channel");
+    lat
+}
+
+impl MarrowApp {
+    /// A new app on `lattice`; uploads it to the GPU when a wgpu render state exists.
+    pub fn new(cc: &eframe::CreationContext<'_>, lattice: Lattice, name: String) -> MarrowApp {
+        let skin = &lattice.geometry.skin;
+        let picker = Picker::new(skin);
+        let camera = Camera::framing(skin.lo, skin.hi, ViewPreset::Front);
+        let diag = skin.diagonal;
+        let dims = lattice.geometry.grid.dims;
+        let mut app = MarrowApp {
+            channel: 0,
+            picker,
+            camera,
+            cut_on: true,
+            cut_axis: 2,
+            cut_fraction: 0.5,
+            field: Field::Value(0),
+            brush: Brush {
+                radius: 0.04 * diag,
+                ..Default::default()
+            },
+            slice: [dims[0] / 2, dims[1] / 2, dims[2] / 2],
+            undo: Vec::new(),
+            redo: Vec::new(),
+            stroke: None,
+            gpu: None,
+            gpu_scene: None,
+            title: String::new(),
+            hover: None,
+            last_update_ms: 0.0,
+            map_texture: None,
+            show_help: false,
+            name,
+            modified: false,
+            lattice,
+        };
+        if let Some(rs) = cc.wgpu_render_state.as_ref() {
+            let gpu = Gpu {
+                device: rs.device.clone(),
+                queue: rs.queue.clone(),
+                adapter_info: rs.adapter.get_info(),
+            };
+            let format = marrow_viewer::OFFSCREEN_FORMAT;
+            let scene =
+                SceneRenderer::new(&gpu, format, &app.lattice, Some(app.channel), app.field);
+            let slices = [0, 1, 2].map(|_| SliceRenderer::new(&gpu, format));
+            app.gpu_scene = Some(GpuScene {
+                scene,
+                slices,
+                targets: [None, None, None, None],
+                renderer: rs.renderer.clone(),
+            });
+            app.gpu = Some(gpu);
+        }
+        app
+    }
+
+    fn map(&self) -> Option<&MapImage> {
+        match self.lattice.source(self.channel) {
+            Ok(MapSource::Image(img)) => Some(img),
+            _ => None,
+        }
+    }
+
+    fn cut(&self) -> Option<Cut> {
+        let (lo, hi) = (self.lattice.geometry.skin.lo, self.lattice.geometry.skin.hi);
+        let a = self.cut_axis;
+        self.cut_on.then(|| Cut {
+            axis: a,
+            position: (lo[a] + self.cut_fraction as f64 * (hi[a] - lo[a])) as f32,
+            above: true,
+        })
+    }
+
+    fn with_gpu_scene(
+        &mut self,
+        _frame: &eframe::Frame,
+        f: impl FnOnce(&Gpu, &mut GpuScene, &Lattice),
+    ) {
+        if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
+            f(gpu, s, &self.lattice);
+        }
+    }
+
+    /// Applies the texels a dab (or an undo) changed: the incremental lattice update, then the
+    /// in-place uploads of the map rectangle and the changed box of the field.
+    fn apply_change(&mut self, frame: &eframe::Frame, channel: usize, texels: Vec<u32>) {
+        if texels.is_empty() {
+            return;
+        }
+        let t = Instant::now();
+        let report = match self.lattice.update(channel, &Dirty::Texels(texels.clone())) {
+            Ok(r) => r,
+            Err(_) => return,
+        };
+        self.last_update_ms = t.elapsed().as_secs_f64() * 1e3;
+        self.modified = true;
+        let Some(map) = self.map().cloned() else {
+            return;
+        };
+        let rect = brush::bounds(&map, texels.iter().copied());
+        let bounds = report.bounds(&self.lattice.geometry);
+        self.with_gpu_scene(frame, |gpu, s, lat| {
+            if let Some(r) = rect {
+                s.scene.update_map_rect(gpu, &map, r);
+            }
+            if let Some((lo, hi)) = bounds {
+                s.scene.update_field_box(gpu, lat, lo, hi);
+            }
+        });
+        if let (Some(tex), Some(r)) = (&mut self.map_texture, rect) {
+            tex.set_partial(
+                [r[0] as usize, r[1] as usize],
+                map_image(&map, r),
+                egui::TextureOptions::NEAREST,
+            );
+        }
+    }
+
+    /// One dab at a point on the skin.
+    pub fn dab_at(&mut self, frame: &eframe::Frame, centre: [f64; 3]) {
+        let channel = self.channel;
+        let d = &self.lattice.channels()[channel].channel;
+        let default_t =
+            ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
+        let brush = self.brush;
+        let skin = self.lattice.geometry.skin.clone();
+        let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
+            return;
+        };
+        let before = brush::dab(
+            &skin,
+            self.picker.bvh(),
+            map,
+            &brush,
+            centre,
+            1.0,
+            default_t,
+        );
+        let texels: Vec<u32> = before.keys().copied().collect();
+        let stroke = self.stroke.get_or_insert_with(|| Stroke {
+            channel,
+            before: HashMap::new(),
+        });
+        for (k, v) in before {
+            stroke.before.entry(k).or_insert(v);
+        }
+        self.apply_change(frame, channel, texels);
+    }
+
+    fn end_stroke(&mut self) {
+        if let Some(s) = self.stroke.take() {
+            if !s.before.is_empty() {
+                self.undo.push(s);
+                self.redo.clear();
+            }
+        }
+    }
+
+    /// Undoes the last stroke (restores its texels and updates the lattice from them).
+    pub fn undo(&mut self, frame: &eframe::Frame) {
+        self.end_stroke();
+        if let Some(s) = self.undo.pop() {
+            let redo = self.swap(frame, s);
+            self.redo.push(redo);
+        }
+    }
+
+    /// Redoes the last undone stroke.
+    pub fn redo(&mut self, frame: &eframe::Frame) {
+        if let Some(s) = self.redo.pop() {
+            let undo = self.swap(frame, s);
+            self.undo.push(undo);
+        }
+    }
+
+    fn swap(&mut self, frame: &eframe::Frame, s: Stroke) -> Stroke {
+        let mut other = Stroke {
+            channel: s.channel,
+            before: HashMap::new(),
+        };
+        if let Ok(MapSource::Image(map)) = self.lattice.source_mut(s.channel) {
+            for (&i, &v) in &s.before {
+                other.before.insert(i, map.texels[i as usize]);
+                map.texels[i as usize] = v;
+            }
+        }
+        self.apply_change(frame, s.channel, s.before.keys().copied().collect());
+        other
+    }
+
+    fn set_field(&mut self, frame: &eframe::Frame, field: Field) {
+        self.field = field;
+        self.with_gpu_scene(frame, |gpu, s, lat| {
+            s.scene.set_field(gpu, lat, field);
+        });
+    }
+
+    fn view(&self, size: [u32; 2]) -> View {
+        let mut v = View::new(self.camera, size);
+        // egui shows a native Rgba8Unorm texture's values as they are
+        v.linear_output = false;
+        v.cut = self.cut();
+        v.show_map = self.map().is_some();
+        v.cursor = self.hover.map(|p| Cursor {
+            centre: p.world.map(|x| x as f32),
+            normal: p.normal.map(|x| x as f32),
+            radius: self.brush.radius as f32,
+        });
+        v
+    }
+
+    fn viewport(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
+        let size = ui.available_size();
+        let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
+        // the background of the 3D view (a modelling tool's dark grey)
+        ui.painter()
+            .rect_filled(rect, 0.0, egui::Color32::from_rgb(44, 44, 46));
+        let ppp = ui.ctx().pixels_per_point();
+        let px = [
+            (rect.width() * ppp).max(1.0) as u32,
+            (rect.height() * ppp).max(1.0) as u32,
+        ];
+        // navigation: middle drag orbits, shift + middle pans, wheel zooms (Blender); alt +
+        // left orbits (Maya)
+        let (alt, shift) = ui.input(|i| (i.modifiers.alt, i.modifiers.shift));
+        let delta = response.drag_delta();
+        if response.dragged_by(PointerButton::Middle)
+            || (alt && response.dragged_by(PointerButton::Primary))
+        {
+            if shift {
+                self.camera.pan(delta.x, delta.y, rect.height());
+            } else {
+                self.camera.orbit(-delta.x * 0.01, delta.y * 0.01);
+            }
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.dolly((-scroll * 0.002).exp());
+            }
+        }
+        self.hover = response.hover_pos().and_then(|p| {
+            let pixel = [(p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp];
+            self.picker.pick(
+                &self.lattice.geometry.skin,
+                &self.camera,
+                pixel,
+                px,
+                self.cut(),
+            )
+        });
+        if response.dragged_by(PointerButton::Primary) && !alt {
+            if let Some(hit) = self.hover {
+                self.dab_at(frame, hit.world);
+            }
+        }
+        if response.drag_stopped() {
+            self.end_stroke();
+        }
+        let view = self.view(px);
+        if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
+            let (color, depth, id) = s.target(gpu, 0, px);
+            s.scene.render(gpu, &color, &depth, &view);
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+    }
+
+    fn slices(&mut self, ui: &mut egui::Ui) {
+        let dims = self.lattice.geometry.grid.dims;
+        for axis in 0..3 {
+            let name = ["x", "y", "z"][axis];
+            ui.label(format!("Slice across {name}"));
+            ui.add(
+                egui::Slider::new(&mut self.slice[axis], 0..=dims[axis] - 1)
+                    .text(format!("{name} site")),
+            )
+            .on_hover_text("Position of this slice; clicking in another slice moves it too.");
+            let d = [dims[(axis + 1) % 3] as f32, dims[(axis + 2) % 3] as f32];
+            let w = ui.available_width();
+            let h = (w * d[1] / d[0]).min(220.0);
+            let (rect, response) =
+                ui.allocate_exact_size(egui::vec2(w, h), Sense::click_and_drag());
+            if let Some(p) = response.interact_pointer_pos() {
+                if response.clicked() || response.dragged() {
+                    // a click moves the planes of the other two slices (linked crosshair)
+                    let u =
+                        ((p.x - rect.min.x) / rect.width() * d[0]).clamp(0.0, d[0] - 1.0) as usize;
+                    let v =
+                        ((rect.max.y - p.y) / rect.height() * d[1]).clamp(0.0, d[1] - 1.0) as usize;
+                    self.slice[(axis + 1) % 3] = u;
+                    self.slice[(axis + 2) % 3] = v;
+                }
+            }
+            let ppp = ui.ctx().pixels_per_point();
+            let px = [
+                ((rect.width() * ppp) as u32).max(1),
+                ((rect.height() * ppp) as u32).max(1),
+            ];
+            let view = self.view(px);
+            let index = self.slice[axis];
+            if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
+                let (color, _, id) = s.target(gpu, 1 + axis, px);
+                s.slices[axis].render(gpu, &s.scene, &view, axis, index, &color);
+                let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+                ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+            }
+            // the crosshair: where the other two slices cross this one
+            let cu = (self.slice[(axis + 1) % 3] as f32 + 0.5) / d[0];
+            let cv = (self.slice[(axis + 2) % 3] as f32 + 0.5) / d[1];
+            let stroke = egui::Stroke::new(
+                1.0,
+                egui::Color32::from_rgba_unmultiplied(255, 220, 80, 160),
+            );
+            let x = rect.min.x + cu * rect.width();
+            let y = rect.max.y - cv * rect.height();
+            ui.painter().line_segment(
+                [egui::pos2(x, rect.min.y), egui::pos2(x, rect.max.y)],
+                stroke,
+            );
+            ui.painter().line_segment(
+                [egui::pos2(rect.min.x, y), egui::pos2(rect.max.x, y)],
+                stroke,
+            );
+            ui.add_space(4.0);
+        }
+    }
+
+    fn texture_view(&mut self, ui: &mut egui::Ui) {
+        let Some(map) = self.map() else {
+            ui.label("This channel has no image map.");
+            return;
+        };
+        if self.map_texture.is_none() {
+            let img = map_image(map, [0, 0, map.width, map.height]);
+            self.map_texture = Some(ui.ctx().load_texture(
+                "material map",
+                img,
+                egui::TextureOptions::NEAREST,
+            ));
+        }
+        let w = ui.available_width().min(280.0);
+        let tex = self.map_texture.as_ref().expect("created above");
+        let response = ui.add(egui::Image::new((tex.id(), egui::vec2(w, w))).sense(Sense::hover()));
+        // the UV layout over the map
+        let rect = response.rect;
+        let skin = &self.lattice.geometry.skin;
+        if let Some(tc) = &skin.mesh.texcoords {
+            let painter = ui.painter_at(rect);
+            let stroke = egui::Stroke::new(
+                0.5,
+                egui::Color32::from_rgba_unmultiplied(255, 255, 255, 60),
+            );
+            for &t in skin.kept.iter().take(20_000) {
+                let tri = skin.mesh.triangles[t as usize];
+                let p = tri.map(|v| {
+                    let uv = tc[v as usize];
+                    egui::pos2(
+                        rect.min.x + uv[0] as f32 * rect.width(),
+                        rect.min.y + uv[1] as f32 * rect.height(),
+                    )
+                });
+                if p.iter().all(|q| q.x.is_finite()) {
+                    painter.line_segment([p[0], p[1]], stroke);
+                    painter.line_segment([p[1], p[2]], stroke);
+                    painter.line_segment([p[2], p[0]], stroke);
+                }
+            }
+        }
+    }
+
+    fn settings(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
+        ui.heading("Brush");
+        let diag = self.lattice.geometry.skin.diagonal;
+        ui.add(
+            egui::Slider::new(&mut self.brush.radius, diag * 0.002..=diag * 0.3)
+                .logarithmic(true)
+                .text("radius"),
+        )
+        .on_hover_text("Brush radius in world units ([ and ] change it).");
+        ui.add(egui::Slider::new(&mut self.brush.strength, 0.0..=1.0).text("strength"))
+            .on_hover_text("How much one dab changes the map.");
+        ui.add(egui::Slider::new(&mut self.brush.value, 0.0..=1.0).text("value"))
+            .on_hover_text("The map value Set paints (0: channel minimum, 1: maximum).");
+        egui::ComboBox::from_label("mode")
+            .selected_text(self.brush.mode.name())
+            .show_ui(ui, |ui| {
+                for m in Mode::ALL {
+                    ui.selectable_value(&mut self.brush.mode, m, m.name());
+                }
+            })
+            .response
+            .on_hover_text("Add, subtract, set, smooth, or erase back to the channel's default.");
+        egui::ComboBox::from_label("falloff")
+            .selected_text(self.brush.falloff.name())
+            .show_ui(ui, |ui| {
+                for f in Falloff::ALL {
+                    ui.selectable_value(&mut self.brush.falloff, f, f.name());
+                }
+            })
+            .response
+            .on_hover_text("How the brush weakens towards its rim.");
+        let mut mirror = self.brush.mirror.map_or(3, |a| a);
+        egui::ComboBox::from_label("mirror")
+            .selected_text(["x", "y", "z", "off"][mirror])
+            .show_ui(ui, |ui| {
+                for (i, n) in ["x", "y", "z", "off"].iter().enumerate() {
+                    ui.selectable_value(&mut mirror, i, *n);
+                }
+            })
+            .response
+            .on_hover_text("Paint mirrored across the skin's middle plane.");
+        self.brush.mirror = (mirror < 3).then_some(mirror);
+        ui.separator();
+        ui.heading("Display");
+        let mut field = self.field;
+        egui::ComboBox::from_label("field")
+            .selected_text(field_name(&self.lattice, field))
+            .show_ui(ui, |ui| {
+                for f in [
+                    Field::Value(self.channel),
+                    Field::Propagated(self.channel),
+                    Field::Distance,
+                    Field::Normal,
+                    Field::Influence,
+                    Field::Boundary,
+                ] {
+                    ui.selectable_value(&mut field, f, field_name(&self.lattice, f));
+                }
+            })
+            .response
+            .on_hover_text("What the cut face and the slices show.");
+        if field != self.field {
+            self.set_field(frame, field);
+        }
+        ui.checkbox(&mut self.cut_on, "cross-section")
+            .on_hover_text("Cut the skin away to show the interior.");
+        ui.horizontal(|ui| {
+            for (a, n) in ["x", "y", "z"].iter().enumerate() {
+                ui.radio_value(&mut self.cut_axis, a, *n)
+                    .on_hover_text("Axis of the cut plane.");
+            }
+        });
+        ui.add(egui::Slider::new(&mut self.cut_fraction, 0.0..=1.0).text("cut position"))
+            .on_hover_text("Where the cut plane lies across the skin.");
+        let legend = marrow_viewer::legend(&self.lattice, self.field);
+        ui.label(format!(
+            "{}: {} to {} {}{}",
+            legend.label,
+            legend.min,
+            legend.max,
+            legend.unit,
+            if legend.log { " (log)" } else { "" }
+        ));
+        ui.separator();
+        ui.heading("Lattice");
+        let g = &self.lattice.geometry;
+        ui.label(format!(
+            "resolution {}, tau {}, normals {}",
+            g.settings.resolution,
+            g.settings.tau,
+            g.settings.normals.name()
+        ));
+        ui.label(format!("d_max {}", self.lattice.d_max()));
+        ui.separator();
+        ui.heading("Channels");
+        for (i, c) in self.lattice.channels().iter().enumerate() {
+            let d = &c.channel;
+            ui.label(format!(
+                "{}{}: {} to {} {} ({}), default {}",
+                if i == self.channel { "> " } else { "" },
+                d.name,
+                d.min,
+                d.max,
+                d.unit,
+                d.scale.name(),
+                d.default
+            ));
+        }
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context, frame: &eframe::Frame) {
+        let (undo, redo, grow, shrink, home, help) = ctx.input(|i| {
+            let cmd = i.modifiers.command;
+            (
+                cmd && !i.modifiers.shift && i.key_pressed(egui::Key::Z),
+                cmd && ((i.modifiers.shift && i.key_pressed(egui::Key::Z))
+                    || i.key_pressed(egui::Key::Y)),
+                i.key_pressed(egui::Key::CloseBracket),
+                i.key_pressed(egui::Key::OpenBracket),
+                i.key_pressed(egui::Key::Home) || i.key_pressed(egui::Key::Period),
+                i.key_pressed(egui::Key::F1),
+            )
+        });
+        if undo {
+            self.undo(frame);
+        }
+        if redo {
+            self.redo(frame);
+        }
+        if grow {
+            self.brush.radius *= 1.15;
+        }
+        if shrink {
+            self.brush.radius /= 1.15;
+        }
+        if home {
+            let s = &self.lattice.geometry.skin;
+            self.camera.frame(s.lo, s.hi);
+        }
+        if help {
+            self.show_help = !self.show_help;
+        }
+    }
+}
+
+fn field_name(lat: &Lattice, f: Field) -> String {
+    let ch = |c: usize| {
+        lat.channels()
+            .get(c)
+            .map_or("?".to_string(), |l| l.channel.name.clone())
+    };
+    match f {
+        Field::Value(c) => format!("{} value", ch(c)),
+        Field::Propagated(c) => format!("{} propagated", ch(c)),
+        Field::Distance => "surface distance".into(),
+        Field::Normal => "normals".into(),
+        Field::Influence => "influence".into(),
+        Field::Boundary => "boundary / interior".into(),
+    }
+}
+
+/// The map's texels in `rect` as a colormapped image.
+fn map_image(map: &MapImage, rect: [u32; 4]) -> egui::ColorImage {
+    let (w, h) = ((rect[2] - rect[0]) as usize, (rect[3] - rect[1]) as usize);
+    let mut pixels = Vec::with_capacity(w * h);
+    for y in rect[1]..rect[3] {
+        for x in rect[0]..rect[2] {
+            let c = marrow_viewer::viridis_u8(map.texels[(x + map.width * y) as usize]);
+            pixels.push(egui::Color32::from_rgb(c[0], c[1], c[2]));
+        }
+    }
+    egui::ColorImage::new([w, h], pixels)
+}
+
+impl eframe::App for MarrowApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.shortcuts(&ctx, frame);
+        let title = format!(
+            "{}{} - Marrow",
+            if self.modified { "* " } else { "" },
+            self.name
+        );
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+        egui::Panel::top("menu").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.menu_button("Edit", |ui| {
+                    if ui
+                        .add_enabled(!self.undo.is_empty(), egui::Button::new("Undo (Ctrl+Z)"))
+                        .clicked()
+                    {
+                        self.undo(frame);
+                    }
+                    if ui
+                        .add_enabled(
+                            !self.redo.is_empty(),
+                            egui::Button::new("Redo (Ctrl+Shift+Z)"),
+                        )
+                        .clicked()
+                    {
+                        self.redo(frame);
+                    }
+                });
+                ui.menu_button("Help", |ui| {
+                    if ui.button("Shortcuts (F1)").clicked() {
+                        self.show_help = true;
+                    }
+                });
+            });
+        });
+        egui::Panel::bottom("status").show(ui, |ui| {
+            let g = &self.lattice.geometry;
+            ui.label(format!(
+                "lattice {} x {} x {}: {} sites ({} boundary), depth {} | last update {:.2} ms | {} strokes to undo",
+                g.grid.dims[0],
+                g.grid.dims[1],
+                g.grid.dims[2],
+                g.site_count(),
+                g.boundary_count(),
+                g.largest_distance(),
+                self.last_update_ms,
+                self.undo.len()
+            ));
+        });
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(250.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.settings(ui, frame));
+            });
+        egui::Panel::right("slices")
+            .resizable(true)
+            .default_size(280.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.slices(ui);
+                    ui.separator();
+                    ui.label("Material map (texture space)");
+                    self.texture_view(ui);
+                });
+            });
+        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, frame));
+        if self.show_help {
+            egui::Window::new("Shortcuts")
+                .collapsible(false)
+                .show(&ctx, |ui| {
+                    for (k, what) in [
+                        ("Left drag", "paint on the skin"),
+                        ("Middle drag / Alt + left drag", "orbit"),
+                        ("Shift + middle drag", "pan"),
+                        ("Wheel", "zoom"),
+                        ("Home or .", "frame all"),
+                        ("[ and ]", "brush radius"),
+                        ("Ctrl+Z", "undo a stroke"),
+                        ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
+                        ("F1", "this help"),
+                    ] {
+                        ui.horizontal(|ui| {
+                            ui.strong(k);
+                            ui.label(what);
+                        });
+                    }
+                    if ui.button("Close").clicked() {
+                        self.show_help = false;
+                    }
+                });
+        }
+    }
+}

@@ -1,0 +1,337 @@
+//! The 3D brush: a dab paints every texel whose surface point lies within the radius of the
+//! brush centre (so it works across UV seams; it is not a screen-space decal), with a
+//! falloff, a strength and a mode.
+
+use std::collections::HashMap;
+
+use marrow_lattice::{Bvh, MapImage, Skin};
+
+/// How the weight falls off from the centre (d = distance / radius in [0, 1]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Falloff {
+    /// Smoothstep.
+    Smooth,
+    /// 1 - d.
+    Linear,
+    /// 1 everywhere in the disc.
+    Constant,
+    /// (1 - d)^2: a sharp peak.
+    Sharp,
+}
+
+impl Falloff {
+    /// All, in the order the UI lists them.
+    pub const ALL: [Falloff; 4] = [
+        Falloff::Smooth,
+        Falloff::Linear,
+        Falloff::Constant,
+        Falloff::Sharp,
+    ];
+
+    /// The weight at normalised distance `d`.
+    pub fn weight(self, d: f64) -> f64 {
+        let x = (1.0 - d).clamp(0.0, 1.0);
+        match self {
+            Falloff::Smooth => x * x * (3.0 - 2.0 * x),
+            Falloff::Linear => x,
+            Falloff::Constant => 1.0,
+            Falloff::Sharp => x * x,
+        }
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Falloff::Smooth => "smooth",
+            Falloff::Linear => "linear",
+            Falloff::Constant => "constant",
+            Falloff::Sharp => "sharp",
+        }
+    }
+}
+
+/// What a dab does to the map's value t.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Raise t (by up to 0.25 per dab at full strength).
+    Add,
+    /// Lower t.
+    Subtract,
+    /// Blend towards the brush value.
+    Set,
+    /// Blend towards the average of the four neighbouring texels.
+    Smooth,
+    /// Blend back towards the channel's default.
+    Erase,
+}
+
+impl Mode {
+    /// All, in the order the UI lists them.
+    pub const ALL: [Mode; 5] = [
+        Mode::Add,
+        Mode::Subtract,
+        Mode::Set,
+        Mode::Smooth,
+        Mode::Erase,
+    ];
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Add => "add",
+            Mode::Subtract => "subtract",
+            Mode::Set => "set",
+            Mode::Smooth => "smooth",
+            Mode::Erase => "erase to default",
+        }
+    }
+}
+
+/// Brush settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Brush {
+    /// Radius in world units.
+    pub radius: f64,
+    /// 0..1.
+    pub strength: f64,
+    /// Falloff.
+    pub falloff: Falloff,
+    /// Mode.
+    pub mode: Mode,
+    /// The value t that Set paints.
+    pub value: f64,
+    /// Mirror every dab across the plane x = 0, y = 0 or z = 0 of the skin's centre.
+    pub mirror: Option<usize>,
+}
+
+impl Default for Brush {
+    fn default() -> Self {
+        Brush {
+            radius: 0.05,
+            strength: 0.5,
+            falloff: Falloff::Smooth,
+            mode: Mode::Set,
+            value: 1.0,
+            mirror: None,
+        }
+    }
+}
+
+/// Texels a dab changed: index -> value before.
+pub type Before = HashMap<u32, f32>;
+
+/// Applies one dab centred at `centre` (world) with pressure `pressure` (1 without a pen).
+/// `default_t` is the channel's default as a map value (for Erase). Returns the texels it
+/// changed with their values before the dab.
+pub fn dab(
+    skin: &Skin,
+    bvh: &Bvh,
+    map: &mut MapImage,
+    brush: &Brush,
+    centre: [f64; 3],
+    pressure: f64,
+    default_t: f64,
+) -> Before {
+    let mut weights: HashMap<u32, f64> = HashMap::new();
+    collect_weights(skin, bvh, map, brush, centre, &mut weights);
+    if let Some(axis) = brush.mirror {
+        let mid = 0.5 * (skin.lo[axis] + skin.hi[axis]);
+        let mut m = centre;
+        m[axis] = 2.0 * mid - centre[axis];
+        collect_weights(skin, bvh, map, brush, m, &mut weights);
+    }
+    let mut before = Before::new();
+    let (w, h) = (map.width as i64, map.height as i64);
+    let old: Vec<(u32, f32)> = weights
+        .keys()
+        .map(|&i| (i, map.texels[i as usize]))
+        .collect();
+    let value_at = |i: u32| -> f32 {
+        old.iter()
+            .find(|o| o.0 == i)
+            .map_or(map.texels[i as usize], |o| o.1)
+    };
+    let mut updates = Vec::with_capacity(weights.len());
+    for (&i, &wt) in &weights {
+        let wt = (wt * brush.strength * pressure).clamp(0.0, 1.0);
+        let t = value_at(i) as f64;
+        let new = match brush.mode {
+            Mode::Add => t + 0.25 * wt,
+            Mode::Subtract => t - 0.25 * wt,
+            Mode::Set => t + wt * (brush.value - t),
+            Mode::Erase => t + wt * (default_t - t),
+            Mode::Smooth => {
+                let (x, y) = (i as i64 % w, i as i64 / w);
+                let at = |x: i64, y: i64| {
+                    map.texels[(x.rem_euclid(w) + w * y.rem_euclid(h)) as usize] as f64
+                };
+                let avg = 0.25 * (at(x - 1, y) + at(x + 1, y) + at(x, y - 1) + at(x, y + 1));
+                t + wt * (avg - t)
+            }
+        }
+        .clamp(0.0, 1.0) as f32;
+        updates.push((i, new));
+    }
+    for (i, new) in updates {
+        let slot = &mut map.texels[i as usize];
+        if new.to_bits() != slot.to_bits() {
+            before.entry(i).or_insert(*slot);
+            *slot = new;
+        }
+    }
+    before
+}
+
+fn collect_weights(
+    skin: &Skin,
+    bvh: &Bvh,
+    map: &MapImage,
+    brush: &Brush,
+    centre: [f64; 3],
+    out: &mut HashMap<u32, f64>,
+) {
+    let Some(tc) = &skin.mesh.texcoords else {
+        return;
+    };
+    let (w, h) = (map.width as f64, map.height as f64);
+    for t in bvh.triangles_within(centre, brush.radius) {
+        let tri = skin.mesh.triangles[t as usize];
+        let uv = tri.map(|v| tc[v as usize]);
+        if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
+            continue;
+        }
+        let p = tri.map(|v| skin.mesh.positions[v as usize]);
+        // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
+        let q = uv.map(|u| [u[0] * w, u[1] * h]);
+        let area =
+            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let x0 = q.iter().map(|a| a[0]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
+        let x1 = q
+            .iter()
+            .map(|a| a[0])
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil() as i64
+            + 1;
+        let y0 = q.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
+        let y1 = q
+            .iter()
+            .map(|a| a[1])
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil() as i64
+            + 1;
+        if (x1 - x0) * (y1 - y0) > 4 * (map.width as i64 * map.height as i64) {
+            continue;
+        }
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let c = [x as f64 + 0.5, y as f64 + 0.5];
+                let l1 = ((q[2][0] - q[1][0]) * (c[1] - q[1][1])
+                    - (q[2][1] - q[1][1]) * (c[0] - q[1][0]))
+                    / area;
+                let l2 = ((q[0][0] - q[2][0]) * (c[1] - q[2][1])
+                    - (q[0][1] - q[2][1]) * (c[0] - q[2][0]))
+                    / area;
+                let l3 = 1.0 - l1 - l2;
+                if l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9 {
+                    continue;
+                }
+                let s = [0, 1, 2].map(|a| l1 * p[0][a] + l2 * p[1][a] + l3 * p[2][a]);
+                let d = ((s[0] - centre[0]).powi(2)
+                    + (s[1] - centre[1]).powi(2)
+                    + (s[2] - centre[2]).powi(2))
+                .sqrt();
+                if d > brush.radius {
+                    continue;
+                }
+                let wt = brush.falloff.weight(d / brush.radius);
+                let idx = (x.rem_euclid(map.width as i64)
+                    + map.width as i64 * y.rem_euclid(map.height as i64))
+                    as u32;
+                let e = out.entry(idx).or_insert(0.0);
+                *e = e.max(wt);
+            }
+        }
+    }
+}
+
+/// The bounding rectangle `[x0, y0, x1, y1)` of a set of texels.
+pub fn bounds(map: &MapImage, texels: impl IntoIterator<Item = u32>) -> Option<[u32; 4]> {
+    let mut r: Option<[u32; 4]> = None;
+    for i in texels {
+        let (x, y) = (i % map.width, i / map.width);
+        r = Some(match r {
+            None => [x, y, x + 1, y + 1],
+            Some([a, b, c, d]) => [a.min(x), b.min(y), c.max(x + 1), d.max(y + 1)],
+        });
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use marrow_lattice::shapes::cuboid;
+
+    #[test]
+    fn a_dab_paints_the_texels_within_its_radius_and_nothing_else() {
+        let skin = cuboid([0.0; 3], [1.0, 1.0, 1.0]).prepare().unwrap();
+        let bvh = Bvh::new(&skin);
+        let mut map = MapImage::filled(64, 64, 0.0);
+        let brush = Brush {
+            radius: 0.2,
+            strength: 1.0,
+            falloff: Falloff::Constant,
+            mode: Mode::Set,
+            value: 1.0,
+            mirror: None,
+        };
+        // the centre of the +z face; every face maps to the whole texture, so the texels
+        // painted are those of the +z face within 0.2 of the centre, plus nothing from the
+        // other faces (all farther than 0.2)
+        let before = dab(&skin, &bvh, &mut map, &brush, [0.5, 0.5, 1.0], 1.0, 0.0);
+        assert!(!before.is_empty());
+        for (i, t) in map.texels.iter().enumerate() {
+            let (x, y) = ((i % 64) as f64 + 0.5, (i / 64) as f64 + 0.5);
+            let d = ((x / 64.0 - 0.5).powi(2) + (y / 64.0 - 0.5).powi(2)).sqrt();
+            if d < 0.19 {
+                assert_eq!(*t, 1.0, "texel {i} inside");
+            } else if d > 0.21 {
+                assert_eq!(*t, 0.0, "texel {i} outside");
+            }
+        }
+        assert!(before.values().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn a_dab_on_an_edge_paints_both_faces() {
+        let skin = cuboid([0.0; 3], [1.0, 1.0, 1.0]).prepare().unwrap();
+        let bvh = Bvh::new(&skin);
+        let mut map = MapImage::filled(32, 32, 0.5);
+        let brush = Brush {
+            radius: 0.1,
+            falloff: Falloff::Constant,
+            mode: Mode::Add,
+            strength: 1.0,
+            ..Default::default()
+        };
+        // on the edge between the +x and +z faces: texels of both faces' UV squares change
+        let before = dab(&skin, &bvh, &mut map, &brush, [1.0, 0.5, 1.0], 1.0, 0.0);
+        let touched: Vec<u32> = before.keys().copied().collect();
+        assert!(touched.len() > 10);
+        assert!(map.texels.iter().all(|&t| t == 0.5 || t == 0.75));
+        let b = bounds(&map, touched).unwrap();
+        assert!(b[2] - b[0] < 32);
+    }
+
+    #[test]
+    fn falloffs() {
+        for f in Falloff::ALL {
+            assert!((f.weight(0.0) - 1.0).abs() < 1e-12);
+            assert!(f.weight(1.0) == 0.0 || f == Falloff::Constant);
+        }
+        assert_eq!(Falloff::Linear.weight(0.25), 0.75);
+    }
+}

@@ -1,0 +1,5 @@
+//! The `marrow` application crate: the egui shell ([`app`]) and the 3D brush ([`brush`]);
+//! the binary (`main.rs`) adds the command line.
+
+pub mod app;
+pub mod brush;

@@ -1,0 +1,104 @@
+//! The painting application driven through egui_kittest with its wgpu renderer (lavapipe in
+//! CI): the start-up window, and a stroke across the 3D view with undo.
+
+use egui::pos2;
+use egui_kittest::Harness;
+use marrow::app::{default_lattice, MarrowApp};
+use marrow_lattice::MapSource;
+
+fn harness() -> Harness<'static, MarrowApp> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join("marrow-xdg");
+        let _ = std::fs::create_dir_all(&d);
+        std::env::set_var("XDG_RUNTIME_DIR", d);
+    }
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| MarrowApp::new(cc, default_lattice(), "default character".into()))
+}
+
+fn map_of(app: &MarrowApp) -> Vec<f32> {
+    match app.lattice.source(0).unwrap() {
+        MapSource::Image(m) => m.texels.clone(),
+        _ => panic!("the default channel has an image map"),
+    }
+}
+
+fn values_of(app: &MarrowApp) -> Vec<u64> {
+    (0..app.lattice.geometry.site_count())
+        .map(|r| app.lattice.value(0, r).to_bits())
+        .collect()
+}
+
+#[test]
+fn startup_window() {
+    let mut h = harness();
+    h.run_steps(3);
+    // the default character is baked and shown at once
+    assert!(h.state().lattice.geometry.site_count() > 1000);
+    h.snapshot("startup");
+}
+
+#[test]
+fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
+    let mut h = harness();
+    h.run_steps(2);
+    let map0 = map_of(h.state());
+    let values0 = values_of(h.state());
+    // a stroke across the chest (the middle of the 3D view, a little above its centre)
+    let path: Vec<egui::Pos2> = (0..8)
+        .map(|i| pos2(600.0 + 8.0 * i as f32, 280.0))
+        .collect();
+    h.hover_at(path[0]);
+    h.run();
+    h.drag_at(path[0]);
+    h.run();
+    for p in &path[1..] {
+        h.hover_at(*p);
+        h.run();
+    }
+    h.drop_at(*path.last().unwrap());
+    h.run();
+    let app = h.state();
+    let map1 = map_of(app);
+    let changed: Vec<usize> = (0..map0.len()).filter(|&i| map0[i] != map1[i]).collect();
+    assert!(!changed.is_empty(), "the stroke painted nothing");
+    // the chest is part 1 of the atlas: column 1 (u in 0.25..0.5), row 0 (v in 0..0.5); the
+    // brush (radius 4% of the diagonal) reaches only the chest there, so every changed texel
+    // lies in that cell
+    let w = 512;
+    for &i in &changed {
+        let (u, v) = ((i % w) as f64 / w as f64, (i / w) as f64 / w as f64);
+        assert!(
+            (0.25..0.5).contains(&u) && (0.0..0.5).contains(&v),
+            "texel ({u}, {v}) changed"
+        );
+    }
+    // the lattice changed, only near the stroke, and equals a full recompute
+    let values1 = values_of(app);
+    let g = &app.lattice.geometry;
+    let changed_sites: Vec<usize> = (0..values0.len())
+        .filter(|&r| values0[r] != values1[r])
+        .collect();
+    assert!(!changed_sites.is_empty());
+    let chest = [0.0, 1.28, 0.0];
+    for &r in &changed_sites {
+        let c = g.grid.site_centre(g.grid.ijk(g.linear(r)));
+        let d = ((c[0] - chest[0]).powi(2) + (c[1] - chest[1]).powi(2)).sqrt();
+        assert!(d < 0.35, "site {r} at {c:?} changed, {d} from the chest");
+    }
+    // undo restores both bit for bit
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(map_of(h.state()), map0);
+    assert_eq!(values_of(h.state()), values0);
+    // and redo brings the stroke back
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    assert_eq!(map_of(h.state()), map1);
+    assert_eq!(values_of(h.state()), values1);
+}
