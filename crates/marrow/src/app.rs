@@ -128,7 +128,7 @@ impl MarrowApp {
             channel: 0,
             picker,
             camera,
-            cut_on: true,
+            cut_on: false,
             cut_axis: 2,
             cut_fraction: 0.5,
             field: Field::Value(0),
@@ -359,13 +359,36 @@ impl MarrowApp {
         }
         self.hover = response.hover_pos().and_then(|p| {
             let pixel = [(p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp];
-            self.picker.pick(
-                &self.lattice.geometry.skin,
-                &self.camera,
-                pixel,
-                px,
-                self.cut(),
-            )
+            let cut = self.cut();
+            let hit =
+                self.picker
+                    .pick(&self.lattice.geometry.skin, &self.camera, pixel, px, cut)?;
+            // the cut face hides what lies behind it: no painting through it
+            if let Some(cut) = cut {
+                let (o, d) = self.camera.ray(pixel, px);
+                let a = cut.axis;
+                if d[a].abs() > 1e-12 {
+                    let t = (cut.position as f64 - o[a]) / d[a];
+                    let q = [0, 1, 2].map(|k| o[k] + t * d[k]);
+                    let to_hit = (0..3)
+                        .map(|k| (hit.world[k] - o[k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    let g = &self.lattice.geometry;
+                    let ijk =
+                        [0, 1, 2].map(|k| ((q[k] - g.grid.origin[k]) / g.grid.cell_size).floor());
+                    let in_grid = ijk
+                        .iter()
+                        .zip(g.grid.dims)
+                        .all(|(&c, n)| c >= 0.0 && (c as usize) < n);
+                    let inside =
+                        in_grid && g.rank_at(g.grid.linear(ijk.map(|c| c as usize))).is_some();
+                    if t > 0.0 && t < to_hit && inside {
+                        return None;
+                    }
+                }
+            }
+            Some(hit)
         });
         if response.dragged_by(PointerButton::Primary) && !alt {
             if let Some(hit) = self.hover {
