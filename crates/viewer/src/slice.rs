@@ -151,7 +151,7 @@ impl SliceRenderer {
 
     /// Draws slice `index` across `axis` into `target` (clearing it).
     pub fn render(
-        &self,
+        &mut self,
         gpu: &Gpu,
         scene: &SceneRenderer,
         view: &View,
@@ -159,36 +159,7 @@ impl SliceRenderer {
         index: usize,
         target: &wgpu::TextureView,
     ) {
-        gpu.queue.write_buffer(
-            &self.frame_buf,
-            0,
-            bytemuck::bytes_of(&scene.frame_uniform(view)),
-        );
-        gpu.queue.write_buffer(
-            &self.slice_buf,
-            0,
-            bytemuck::bytes_of(&SliceUniform {
-                axis_index: [axis as u32, index as u32, 0, 0],
-            }),
-        );
-        let bg = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("slice"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&scene.field_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: self.slice_buf.as_entire_binding(),
-                },
-            ],
-        });
+        self.prepare(gpu, scene, view, axis, index);
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -207,16 +178,14 @@ impl SliceRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bg, &[]);
-            pass.draw(0..3, 0..1);
+            self.draw(&mut pass);
         }
         gpu.queue.submit([enc.finish()]);
     }
 
     /// Renders slice `index` across `axis` at `pixels_per_site` and reads it back (RGBA8).
     pub fn render_to_pixels(
-        &self,
+        &mut self,
         gpu: &Gpu,
         scene: &SceneRenderer,
         view: &View,

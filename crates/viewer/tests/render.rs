@@ -29,22 +29,7 @@ fn lattice(mesh: marrow_lattice::Mesh, n: u32) -> Lattice {
 
 /// The viridis polynomial of common.wgsl, on the CPU, to 8 bits.
 fn viridis(t: f32) -> [u8; 3] {
-    let c: [[f32; 3]; 7] = [
-        [0.277_727_33, 0.005_407_344_5, 0.334_099_8],
-        [0.105_093_04, 1.404_613_5, 1.384_590_2],
-        [-0.330_861_83, 0.214_847_56, 0.095_095_16],
-        [-4.634_230_6, -5.799_101, -19.332_441],
-        [6.228_27, 14.179_933, 56.690_55],
-        [4.776_385, -13.745_146, -65.353_03],
-        [-5.435_456, 4.645_852_6, 26.312_435],
-    ];
-    let x = t.clamp(0.0, 1.0);
-    [0, 1, 2].map(|k| {
-        let v = c[0][k]
-            + x * (c[1][k]
-                + x * (c[2][k] + x * (c[3][k] + x * (c[4][k] + x * (c[5][k] + x * c[6][k])))));
-        (v.clamp(0.0, 1.0) * 255.0).round() as u8
-    })
+    marrow_viewer::viridis_u8(t)
 }
 
 #[test]
@@ -52,7 +37,7 @@ fn sphere_slice_shows_the_distance_rings_exactly() {
     let gpu = gpu();
     let lat = lattice(uv_sphere([0.0; 3], 1.0, 48, 24), 24);
     let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, None, Field::Distance);
-    let slices = SliceRenderer::new(&gpu, OFFSCREEN_FORMAT);
+    let mut slices = SliceRenderer::new(&gpu, OFFSCREEN_FORMAT);
     let g = &lat.geometry;
     let k = g.grid.dims[2] / 2;
     let view = View::new(
