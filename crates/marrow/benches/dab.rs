@@ -1,0 +1,118 @@
+//! Time from a brush dab to the updated slice data (issue 5's budget: median under 16 ms at
+//! N = 256): the dab on the map, the incremental lattice update and the in-place upload of
+//! the changed box of the field texture (waited for), on the generated humanoid with a
+//! 1024 x 1024 map, at N = 128 and 256. Besides criterion's figures it prints the median
+//! and the 95th percentile of 300 dabs.
+
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use marrow::brush::{dab, Brush};
+use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow_viewer::{Field, Gpu, Picker, SceneRenderer, OFFSCREEN_FORMAT};
+
+struct Setup {
+    lat: Lattice,
+    picker: Picker,
+    scene: SceneRenderer,
+    gpu: Gpu,
+    centres: Vec<[f64; 3]>,
+    brush: Brush,
+}
+
+fn setup(n: u32) -> Setup {
+    let mut lat = Lattice::bake(
+        marrow_lattice::shapes::humanoid(),
+        Settings {
+            resolution: n,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    lat.add_channel(
+        Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
+        MapSource::Image(MapImage::filled(1024, 1024, 0.5)),
+    )
+    .unwrap();
+    let picker = Picker::new(&lat.geometry.skin);
+    let gpu = Gpu::headless().unwrap();
+    let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(0), Field::Value(0));
+    let nb = lat.geometry.boundary_count();
+    let centres = (0..97)
+        .map(|i| lat.geometry.registration(i * 7919 % nb).hit.point)
+        .collect();
+    let brush = Brush {
+        radius: 0.04 * lat.geometry.skin.diagonal,
+        ..Default::default()
+    };
+    Setup {
+        lat,
+        picker,
+        scene,
+        gpu,
+        centres,
+        brush,
+    }
+}
+
+fn one(s: &mut Setup, k: usize) {
+    let skin = s.lat.geometry.skin.clone();
+    s.brush.value = (k % 5) as f64 / 4.0;
+    let Ok(MapSource::Image(map)) = s.lat.source_mut(0) else {
+        unreachable!()
+    };
+    let before = dab(
+        &skin,
+        s.picker.bvh(),
+        map,
+        &s.brush,
+        s.centres[k % s.centres.len()],
+        1.0,
+        0.33,
+    );
+    let report = s
+        .lat
+        .update(0, &Dirty::Texels(before.keys().copied().collect()))
+        .unwrap();
+    if let Some((lo, hi)) = report.bounds(&s.lat.geometry) {
+        s.scene.update_field_box(&s.gpu, &s.lat, lo, hi);
+        s.gpu.queue.submit([]);
+        s.gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .unwrap();
+    }
+}
+
+fn dabs(c: &mut Criterion) {
+    for n in [128, 256] {
+        let mut s = setup(n);
+        let mut times: Vec<f64> = (0..300)
+            .map(|k| {
+                let t = Instant::now();
+                one(&mut s, k);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(|a, b| a.total_cmp(b));
+        eprintln!(
+            "humanoid N={n} ({} sites): dab to slice data: median {:.2} ms, p95 {:.2} ms over 300 dabs",
+            s.lat.geometry.site_count(),
+            times[150],
+            times[285]
+        );
+        let mut g = c.benchmark_group(format!("humanoid_N{n}"));
+        g.sample_size(50).measurement_time(Duration::from_secs(5));
+        let mut k = 0;
+        g.bench_function("dab_to_slice_data", |b| {
+            b.iter(|| {
+                k += 1;
+                one(&mut s, k);
+            })
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(app, dabs);
+criterion_main!(app);
