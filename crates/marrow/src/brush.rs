@@ -142,19 +142,11 @@ pub fn dab(
     }
     let mut before = Before::new();
     let (w, h) = (map.width as i64, map.height as i64);
-    let old: Vec<(u32, f32)> = weights
-        .keys()
-        .map(|&i| (i, map.texels[i as usize]))
-        .collect();
-    let value_at = |i: u32| -> f32 {
-        old.iter()
-            .find(|o| o.0 == i)
-            .map_or(map.texels[i as usize], |o| o.1)
-    };
     let mut updates = Vec::with_capacity(weights.len());
     for (&i, &wt) in &weights {
         let wt = (wt * brush.strength * pressure).clamp(0.0, 1.0);
-        let t = value_at(i) as f64;
+        // every new value is computed from the map before the dab (applied below)
+        let t = map.texels[i as usize] as f64;
         let new = match brush.mode {
             Mode::Add => t + 0.25 * wt,
             Mode::Subtract => t - 0.25 * wt,
