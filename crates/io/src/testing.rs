@@ -44,3 +44,31 @@ pub fn reference_mesh_files() -> Vec<PathBuf> {
     assert!(!v.is_empty(), "no .glb or .gltf file in {}", dir.display());
     v
 }
+
+/// The names of the crates `package` depends on (normal dependencies, transitively, itself
+/// included), from `cargo tree`: for the tests that keep a crate's dependencies one-way.
+pub fn normal_dependencies(package: &str) -> Vec<String> {
+    let out = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args([
+            "tree",
+            "-p",
+            package,
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo tree runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .collect()
+}

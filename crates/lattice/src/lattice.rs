@@ -532,6 +532,20 @@ impl Geometry {
         })
     }
 
+    /// One line for status bars and reports: dimensions, sites, boundary sites, depth.
+    pub fn summary(&self) -> String {
+        let d = self.grid.dims;
+        format!(
+            "{} x {} x {} lattice: {} sites inside ({} on the boundary), {} deep",
+            d[0],
+            d[1],
+            d[2],
+            self.site_count(),
+            self.boundary_count(),
+            self.largest_distance()
+        )
+    }
+
     /// Number of occupied sites.
     pub fn site_count(&self) -> usize {
         self.lin.len()

@@ -659,26 +659,7 @@ fn grid_of_a_placed_lattice_matches_spec() {
 
 #[test]
 fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    let out = std::process::Command::new(env!("CARGO"))
-        .args([
-            "tree",
-            "-p",
-            "marrow-lattice",
-            "-e",
-            "normal",
-            "--prefix",
-            "none",
-            "--offline",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo tree runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let deps = marrow_io::testing::normal_dependencies("marrow-lattice");
     // only these may appear: the crate itself, rayon, robust, thiserror and their own deps
     let allowed = [
         "marrow-lattice",
@@ -696,11 +677,10 @@ fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
         "syn",
         "unicode-ident",
     ];
-    for line in text.lines().filter(|l| !l.trim().is_empty()) {
-        let name = line.split_whitespace().next().unwrap();
+    for name in &deps {
         assert!(
-            allowed.contains(&name),
-            "marrow-lattice depends on {name}: {line}"
+            allowed.contains(&name.as_str()),
+            "marrow-lattice depends on {name}"
         );
     }
 }

@@ -724,15 +724,9 @@ impl eframe::App for MarrowApp {
             });
         });
         egui::Panel::bottom("status").show(ui, |ui| {
-            let g = &self.lattice.geometry;
             ui.label(format!(
-                "lattice {} x {} x {}: {} sites ({} boundary), depth {} | last update {:.2} ms | {} strokes to undo",
-                g.grid.dims[0],
-                g.grid.dims[1],
-                g.grid.dims[2],
-                g.site_count(),
-                g.boundary_count(),
-                g.largest_distance(),
+                "{} | last update {:.2} ms | {} strokes to undo",
+                self.lattice.geometry.summary(),
                 self.last_update_ms,
                 self.undo.len()
             ));

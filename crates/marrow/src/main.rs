@@ -222,15 +222,9 @@ fn bake(args: BakeArgs) -> Result<()> {
     let arrays = SiteArrays::from_lattice(&lat, &maps);
     marrow_io::export(&out, &arrays)?;
     steps.push(("export".into(), t.elapsed().as_secs_f64()));
-    let g = &lat.geometry;
     say(format!(
-        "baked a {}x{}x{} lattice: {} sites inside ({} on the boundary), {} deep, into {}",
-        g.grid.dims[0],
-        g.grid.dims[1],
-        g.grid.dims[2],
-        g.site_count(),
-        g.boundary_count(),
-        g.largest_distance(),
+        "baked a {} into {}",
+        lat.geometry.summary(),
         out.display()
     ));
     say(format!(

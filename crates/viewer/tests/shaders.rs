@@ -28,34 +28,12 @@ fn every_shader_validates_with_naga() {
 
 #[test]
 fn viewer_depends_on_no_ui_or_window_crate() {
-    let out = std::process::Command::new(env!("CARGO"))
-        .args([
-            "tree",
-            "-p",
-            "marrow-viewer",
-            "-e",
-            "normal",
-            "--prefix",
-            "none",
-            "--offline",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo tree runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    for line in text.lines() {
-        let name = line.split_whitespace().next().unwrap_or("");
-        for banned in ["egui", "eframe", "winit", "egui-wgpu", "egui_kittest"] {
-            assert_ne!(name, banned, "marrow-viewer depends on {name}");
-        }
+    let deps = marrow_io::testing::normal_dependencies("marrow-viewer");
+    for banned in ["egui", "eframe", "winit", "egui-wgpu", "egui_kittest"] {
+        assert!(
+            !deps.iter().any(|d| d == banned),
+            "marrow-viewer depends on {banned}"
+        );
     }
-    assert!(
-        text.lines().any(|l| l.starts_with("wgpu ")),
-        "wgpu is a dependency"
-    );
+    assert!(deps.iter().any(|d| d == "wgpu"), "wgpu is a dependency");
 }
