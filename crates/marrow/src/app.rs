@@ -64,6 +64,13 @@ pub struct Stroke {
     before: HashMap<u32, f32>,
 }
 
+/// A rebake in the background: its settings, where its result arrives, when it started.
+type Rebake = (
+    Settings,
+    std::sync::mpsc::Receiver<Result<Lattice, String>>,
+    Instant,
+);
+
 /// The application state.
 pub struct MarrowApp {
     /// The lattice and its channels (the document).
@@ -95,6 +102,12 @@ pub struct MarrowApp {
     name: String,
     /// Unsaved changes.
     pub modified: bool,
+    /// Lattice settings being edited (applied by a rebake).
+    pub pending_settings: Settings,
+    /// A rebake running in the background: its settings and where its result arrives.
+    rebake: Option<Rebake>,
+    /// The last rebake's error, shown until the next one.
+    pub error: Option<String>,
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -149,8 +162,12 @@ impl MarrowApp {
             show_help: false,
             name,
             modified: false,
+            pending_settings: Settings::default(),
+            rebake: None,
+            error: None,
             lattice,
         };
+        app.pending_settings = app.lattice.geometry.settings;
         if let Some(rs) = cc.wgpu_render_state.as_ref() {
             let gpu = Gpu {
                 device: rs.device.clone(),
@@ -170,6 +187,70 @@ impl MarrowApp {
             app.gpu = Some(gpu);
         }
         app
+    }
+
+    /// Whether a rebake is running (the old lattice stays shown until it is ready).
+    pub fn rebaking(&self) -> bool {
+        self.rebake.is_some()
+    }
+
+    /// Starts rebaking the lattice with `settings` in a background thread, with the
+    /// current channels and maps.
+    pub fn request_rebake(&mut self, settings: Settings) {
+        let mesh = self.lattice.geometry.skin.mesh.clone();
+        let channels: Vec<(Channel, MapSource)> = self
+            .lattice
+            .channels()
+            .iter()
+            .map(|c| (c.channel.clone(), c.source().clone()))
+            .collect();
+        let d_max = self.lattice.d_max_setting();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let result = (|| {
+                let mut lat = Lattice::bake(mesh, settings)?;
+                lat.set_d_max(d_max)?;
+                for (c, src) in channels {
+                    lat.add_channel(c, src)?;
+                }
+                Ok::<_, marrow_lattice::LatticeError>(lat)
+            })();
+            let _ = tx.send(result.map_err(|e| e.to_string()));
+        });
+        self.error = None;
+        self.rebake = Some((settings, rx, Instant::now()));
+    }
+
+    /// Takes a finished rebake's lattice, if any (called every frame).
+    pub fn poll_rebake(&mut self) {
+        let Some((_, rx, _)) = &self.rebake else {
+            return;
+        };
+        let result = match rx.try_recv() {
+            Ok(r) => r,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => Err("the rebake stopped".into()),
+        };
+        self.rebake = None;
+        match result {
+            Ok(lat) => {
+                self.lattice = lat;
+                self.picker = Picker::new(&self.lattice.geometry.skin);
+                let dims = self.lattice.geometry.grid.dims;
+                self.slice = [dims[0] / 2, dims[1] / 2, dims[2] / 2];
+                self.modified = true;
+                if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
+                    s.scene = SceneRenderer::new(
+                        gpu,
+                        marrow_viewer::OFFSCREEN_FORMAT,
+                        &self.lattice,
+                        Some(self.channel),
+                        self.field,
+                    );
+                }
+            }
+            Err(e) => self.error = Some(e),
+        }
     }
 
     fn map(&self) -> Option<&MapImage> {
@@ -595,14 +676,62 @@ impl MarrowApp {
         ));
         ui.separator();
         ui.heading("Lattice");
-        let g = &self.lattice.geometry;
-        ui.label(format!(
-            "resolution {}, tau {}, normals {}",
-            g.settings.resolution,
-            g.settings.tau,
-            g.settings.normals.name()
-        ));
-        ui.label(format!("d_max {}", self.lattice.d_max()));
+        let mut ps = self.pending_settings;
+        ui.add(egui::Slider::new(&mut ps.resolution, 16..=256).text("resolution"))
+            .on_hover_text("Cells along the longest axis of the skin's bounding box.");
+        ui.add(egui::Slider::new(&mut ps.tau, 0.0..=1.0).text("tau"))
+            .on_hover_text("Influence threshold: inward neighbours whose carried normal is less aligned than this do not pass paint on.");
+        egui::ComboBox::from_label("normals")
+            .selected_text(ps.normals.name())
+            .show_ui(ui, |ui| {
+                ui.selectable_value(
+                    &mut ps.normals,
+                    marrow_lattice::NormalMode::Lattice,
+                    "lattice",
+                );
+                ui.selectable_value(&mut ps.normals, marrow_lattice::NormalMode::Mesh, "mesh");
+            })
+            .response
+            .on_hover_text("Boundary normals: the lattice rule, or the skin's own normals.");
+        self.pending_settings = ps;
+        let changed = ps != self.lattice.geometry.settings;
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(changed && !self.rebaking(), egui::Button::new("Rebake"))
+                .on_hover_text("Build the lattice again with these settings (in the background).")
+                .clicked()
+            {
+                self.request_rebake(ps);
+            }
+            if let Some((s, _, t)) = &self.rebake {
+                ui.spinner();
+                ui.label(format!(
+                    "baking at {} ({:.1} s)",
+                    s.resolution,
+                    t.elapsed().as_secs_f64()
+                ));
+            }
+        });
+        if let Some(e) = &self.error {
+            ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
+        }
+        let mut auto = self.lattice.d_max_setting().is_none();
+        let mut d_max = self.lattice.d_max();
+        let top = self.lattice.geometry.largest_distance().max(2);
+        let r1 = ui
+            .checkbox(&mut auto, "d_max: the lattice's depth")
+            .on_hover_text("How deep paint reaches, in sites.");
+        let r2 = ui.add_enabled(
+            !auto,
+            egui::Slider::new(&mut d_max, 2..=top.max(3) * 2).text("d_max"),
+        );
+        if r1.changed() || r2.changed() {
+            let _ = self
+                .lattice
+                .set_d_max(if auto { None } else { Some(d_max) });
+            let field = self.field;
+            self.set_field(frame, field);
+        }
         ui.separator();
         ui.heading("Channels");
         for (i, c) in self.lattice.channels().iter().enumerate() {
@@ -687,6 +816,10 @@ fn map_image(map: &MapImage, rect: [u32; 4]) -> egui::ColorImage {
 impl eframe::App for MarrowApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        self.poll_rebake();
+        if self.rebaking() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
         self.shortcuts(&ctx, frame);
         let title = format!(
             "{}{} - Marrow",

@@ -102,3 +102,52 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     assert_eq!(map_of(h.state()), map1);
     assert_eq!(values_of(h.state()), values1);
 }
+
+#[test]
+fn rebake_runs_in_the_background_and_keeps_the_paint() {
+    let mut h = harness();
+    h.run_steps(2);
+    // paint first, so the rebake has a map to carry over
+    let p = pos2(620.0, 280.0);
+    h.hover_at(p);
+    h.run();
+    h.drag_at(p);
+    h.run();
+    h.hover_at(pos2(640.0, 280.0));
+    h.run();
+    h.drop_at(pos2(640.0, 280.0));
+    h.run();
+    let map0 = map_of(h.state());
+    let old_dims = h.state().lattice.geometry.grid.dims;
+    let mut s = h.state().lattice.geometry.settings;
+    s.resolution = 40;
+    h.state_mut().request_rebake(s);
+    assert!(h.state().rebaking());
+    let t = std::time::Instant::now();
+    while h.state().rebaking() {
+        assert!(t.elapsed().as_secs() < 60, "the rebake did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    let app = h.state();
+    assert_eq!(app.error, None);
+    assert_eq!(app.lattice.geometry.settings.resolution, 40);
+    assert_ne!(app.lattice.geometry.grid.dims, old_dims);
+    assert_eq!(*app.lattice.geometry.grid.dims.iter().max().unwrap(), 42);
+    // the map is kept, and the new lattice is propagated from it
+    assert_eq!(map_of(app), map0);
+    let mut check = marrow_lattice::Lattice::bake(marrow_lattice::shapes::humanoid(), s).unwrap();
+    check
+        .add_channel(
+            app.lattice.channels()[0].channel.clone(),
+            app.lattice.channels()[0].source().clone(),
+        )
+        .unwrap();
+    let g = &app.lattice.geometry;
+    for r in (0..g.site_count()).step_by(7) {
+        assert_eq!(
+            app.lattice.value(0, r).to_bits(),
+            check.value(0, r).to_bits()
+        );
+    }
+}
