@@ -64,6 +64,36 @@ pub struct Stroke {
     before: HashMap<u32, f32>,
 }
 
+/// The channel form of the side panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelEdit {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Minimum (map value 0).
+    pub min: f64,
+    /// Maximum (map value 1).
+    pub max: f64,
+    /// Default.
+    pub default: f64,
+    /// Logarithmic scale.
+    pub log: bool,
+}
+
+impl ChannelEdit {
+    fn of(c: &Channel) -> ChannelEdit {
+        ChannelEdit {
+            name: c.name.clone(),
+            unit: c.unit.clone(),
+            min: c.min,
+            max: c.max,
+            default: c.default,
+            log: c.scale == Scale::Log,
+        }
+    }
+}
+
 /// A rebake in the background: its settings, where its result arrives, when it started.
 type Rebake = (
     Settings,
@@ -108,6 +138,9 @@ pub struct MarrowApp {
     rebake: Option<Rebake>,
     /// The last rebake's error, shown until the next one.
     pub error: Option<String>,
+    /// The channel form.
+    pub channel_edit: ChannelEdit,
+    channel_error: Option<String>,
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -165,6 +198,8 @@ impl MarrowApp {
             pending_settings: Settings::default(),
             rebake: None,
             error: None,
+            channel_edit: ChannelEdit::of(&lattice.channels()[0].channel),
+            channel_error: None,
             lattice,
         };
         app.pending_settings = app.lattice.geometry.settings;
@@ -734,18 +769,136 @@ impl MarrowApp {
         }
         ui.separator();
         ui.heading("Channels");
+        let mut pick = None;
         for (i, c) in self.lattice.channels().iter().enumerate() {
             let d = &c.channel;
-            ui.label(format!(
-                "{}{}: {} to {} {} ({}), default {}",
-                if i == self.channel { "> " } else { "" },
+            let label = format!(
+                "{} ({} to {} {}, {})",
                 d.name,
                 d.min,
                 d.max,
                 d.unit,
-                d.scale.name(),
-                d.default
-            ));
+                d.scale.name()
+            );
+            if ui
+                .selectable_label(i == self.channel, label)
+                .on_hover_text("Paint and show this channel.")
+                .clicked()
+            {
+                pick = Some(i);
+            }
+        }
+        if let Some(i) = pick {
+            self.select_channel(frame, i);
+        }
+        let e = &mut self.channel_edit;
+        ui.horizontal(|ui| {
+            ui.label("name");
+            ui.text_edit_singleline(&mut e.name)
+                .on_hover_text("The channel's name in exports.");
+        });
+        ui.horizontal(|ui| {
+            ui.label("unit");
+            ui.text_edit_singleline(&mut e.unit)
+                .on_hover_text("Free text: kPa, kg/m3, ...");
+        });
+        ui.horizontal(|ui| {
+            ui.add(egui::DragValue::new(&mut e.min).speed(0.1).prefix("min "))
+                .on_hover_text("The value where the map is 0.");
+            ui.add(egui::DragValue::new(&mut e.max).speed(0.1).prefix("max "))
+                .on_hover_text("The value where the map is 1.");
+        });
+        ui.add(
+            egui::DragValue::new(&mut e.default)
+                .speed(0.1)
+                .prefix("default "),
+        )
+        .on_hover_text("The value where nothing is painted or the paint does not reach.");
+        ui.checkbox(&mut e.log, "logarithmic").on_hover_text(
+            "Map and average in ln(value): for quantities spanning decades, like Young's modulus.",
+        );
+        ui.horizontal(|ui| {
+            if ui
+                .button("Apply")
+                .on_hover_text("Change the selected channel to these settings.")
+                .clicked()
+            {
+                self.apply_channel_edit(frame, false);
+            }
+            if ui
+                .button("Add")
+                .on_hover_text("Add a new channel with these settings and an unpainted map.")
+                .clicked()
+            {
+                self.apply_channel_edit(frame, true);
+            }
+            let can_remove = self.lattice.channels().len() > 1;
+            if ui
+                .add_enabled(can_remove, egui::Button::new("Remove"))
+                .on_hover_text("Remove the selected channel.")
+                .clicked()
+            {
+                let _ = self.lattice.remove_channel(self.channel);
+                self.undo.retain(|s| s.channel != self.channel);
+                self.redo.retain(|s| s.channel != self.channel);
+                for s in self.undo.iter_mut().chain(self.redo.iter_mut()) {
+                    if s.channel > self.channel {
+                        s.channel -= 1;
+                    }
+                }
+                self.modified = true;
+                self.select_channel(frame, self.channel.saturating_sub(1));
+            }
+        });
+        if let Some(err) = &self.channel_error {
+            ui.colored_label(egui::Color32::from_rgb(230, 110, 90), err);
+        }
+    }
+
+    /// Shows and paints channel `i`.
+    pub fn select_channel(&mut self, frame: &eframe::Frame, i: usize) {
+        if i >= self.lattice.channels().len() {
+            return;
+        }
+        self.channel = i;
+        self.channel_edit = ChannelEdit::of(&self.lattice.channels()[i].channel);
+        self.channel_error = None;
+        self.map_texture = None;
+        let field = match self.field {
+            Field::Value(_) => Field::Value(i),
+            Field::Propagated(_) => Field::Propagated(i),
+            f => f,
+        };
+        self.field = field;
+        let map = self.map().cloned();
+        self.with_gpu_scene(frame, |gpu, s, lat| {
+            s.scene.set_map(gpu, map.as_ref());
+            s.scene.set_field(gpu, lat, field);
+        });
+    }
+
+    fn apply_channel_edit(&mut self, frame: &eframe::Frame, add: bool) {
+        let e = &self.channel_edit;
+        let scale = if e.log { Scale::Log } else { Scale::Linear };
+        let result = Channel::new(e.name.trim(), e.unit.trim(), e.default, e.min, e.max, scale)
+            .and_then(|c| {
+                if add {
+                    let source = match self.map() {
+                        Some(m) => MapSource::Image(MapImage::filled(m.width, m.height, 0.0)),
+                        None => MapSource::None,
+                    };
+                    self.lattice.add_channel(c, source).map(Some)
+                } else {
+                    self.lattice.set_channel(self.channel, c).map(|_| None)
+                }
+            });
+        match result {
+            Ok(added) => {
+                self.modified = true;
+                let i = added.unwrap_or(self.channel);
+                self.select_channel(frame, i);
+            }
+            Err(err) => self.channel_error = Some(err.to_string()),
         }
     }
 

@@ -151,3 +151,39 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
         );
     }
 }
+
+#[test]
+fn channels_are_added_edited_and_refused_with_a_message() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().channel_edit = marrow::app::ChannelEdit {
+        name: "density".into(),
+        unit: "kg/m3".into(),
+        min: 900.0,
+        max: 1100.0,
+        default: 1000.0,
+        log: false,
+    };
+    h.get_by_label("Add").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.lattice.channels().len(), 2);
+    assert_eq!(app.channel, 1);
+    assert_eq!(app.lattice.channels()[1].channel.unit, "kg/m3");
+    // an unpainted map is t = 0: the boundary takes the minimum
+    assert!((app.lattice.value(1, 0) - 900.0).abs() < 1e-9);
+    // an empty range is refused, and the channel stays as it was
+    h.state_mut().channel_edit.max = 800.0;
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+    assert_eq!(h.state().lattice.channels()[1].channel.max, 1100.0);
+    assert!(h
+        .query_by_label_contains("range [900, 800] is empty")
+        .is_some());
+    // removing it returns to the first channel
+    h.get_by_label("Remove").click();
+    h.run_steps(3);
+    assert_eq!(h.state().lattice.channels().len(), 1);
+    assert_eq!(h.state().channel, 0);
+}
