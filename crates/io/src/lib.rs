@@ -19,7 +19,7 @@ pub use error::{IoError, Result};
 pub use export::{export, read_json, write_atomic, write_json, Format};
 pub use gltf_import::{load_gltf, ImportReport};
 pub use maps::read_map;
-pub use npz::{npz_arrays, read_npz, write_npz, NpyArray};
+pub use npz::{npz_arrays, read_npz, read_zip, write_npz, write_zip, NpyArray};
 pub use obj::load_obj;
 pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;

@@ -187,10 +187,15 @@ pub fn write_npz(path: &Path, s: &SiteArrays) -> Result<()> {
                 .into(),
         });
     }
+    write_zip(path, &members)
+}
+
+/// Writes a zip of stored (uncompressed) members, atomically.
+pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)]) -> Result<()> {
     crate::export::write_atomic(path, |w| {
         let mut central = Vec::new();
         let mut offset = 0u32;
-        for (name, data) in &members {
+        for (name, data) in members {
             let crc = crc32fast::hash(data);
             let mut local = Vec::new();
             local.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
@@ -233,40 +238,12 @@ pub fn write_npz(path: &Path, s: &SiteArrays) -> Result<()> {
 
 /// Reads an `.npz` written by [`write_npz`] (stored members only).
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>> {
-    let b = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
     let bad = |m: &str| IoError::Export {
         path: path.to_owned(),
         message: m.to_string(),
     };
-    let u16_at = |i: usize| {
-        b.get(i..i + 2)
-            .map(|x| u16::from_le_bytes(x.try_into().unwrap()) as usize)
-    };
-    let u32_at = |i: usize| {
-        b.get(i..i + 4)
-            .map(|x| u32::from_le_bytes(x.try_into().unwrap()) as usize)
-    };
     let mut out = BTreeMap::new();
-    let mut i = 0;
-    while u32_at(i) == Some(0x0403_4b50) {
-        let method = u16_at(i + 8).ok_or_else(|| bad("truncated"))?;
-        let size = u32_at(i + 18).ok_or_else(|| bad("truncated"))?;
-        let nlen = u16_at(i + 26).ok_or_else(|| bad("truncated"))?;
-        let xlen = u16_at(i + 28).ok_or_else(|| bad("truncated"))?;
-        let name = b
-            .get(i + 30..i + 30 + nlen)
-            .ok_or_else(|| bad("truncated"))?;
-        let name = String::from_utf8_lossy(name).to_string();
-        let start = i + 30 + nlen + xlen;
-        let data = b
-            .get(start..start + size)
-            .ok_or_else(|| bad("truncated member"))?;
-        if method != 0 {
-            return Err(bad("compressed members are not supported"));
-        }
+    for (name, data) in read_zip(path)? {
         if data.len() < 10 || &data[..6] != b"\x93NUMPY" {
             return Err(bad(&format!("{name} is not an .npy array")));
         }
@@ -294,10 +271,51 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>> {
             name.trim_end_matches(".npy").to_string(),
             NpyArray::new(&descr, shape, data[10 + hl..].to_vec()),
         );
+    }
+    Ok(out)
+}
+
+/// Reads the members of a zip of stored members (as [`write_zip`] writes).
+pub fn read_zip(path: &Path) -> Result<Vec<(String, Vec<u8>)>> {
+    let b = std::fs::read(path).map_err(|error| IoError::Read {
+        path: path.to_owned(),
+        error,
+    })?;
+    let bad = |m: &str| IoError::Export {
+        path: path.to_owned(),
+        message: m.to_string(),
+    };
+    let u16_at = |i: usize| {
+        b.get(i..i + 2)
+            .map(|x| u16::from_le_bytes(x.try_into().unwrap()) as usize)
+    };
+    let u32_at = |i: usize| {
+        b.get(i..i + 4)
+            .map(|x| u32::from_le_bytes(x.try_into().unwrap()) as usize)
+    };
+    let mut out = Vec::new();
+    let mut i = 0;
+    while u32_at(i) == Some(0x0403_4b50) {
+        let method = u16_at(i + 8).ok_or_else(|| bad("truncated"))?;
+        let size = u32_at(i + 18).ok_or_else(|| bad("truncated"))?;
+        let nlen = u16_at(i + 26).ok_or_else(|| bad("truncated"))?;
+        let xlen = u16_at(i + 28).ok_or_else(|| bad("truncated"))?;
+        let name = b
+            .get(i + 30..i + 30 + nlen)
+            .ok_or_else(|| bad("truncated"))?;
+        let name = String::from_utf8_lossy(name).to_string();
+        let start = i + 30 + nlen + xlen;
+        let data = b
+            .get(start..start + size)
+            .ok_or_else(|| bad("truncated member"))?;
+        if method != 0 {
+            return Err(bad("compressed members are not supported"));
+        }
+        out.push((name, data.to_vec()));
         i = start + size;
     }
     if out.is_empty() {
-        return Err(bad("not an .npz archive"));
+        return Err(bad("not a zip archive of stored members"));
     }
     Ok(out)
 }
