@@ -10,6 +10,7 @@ mod gltf_import;
 mod maps;
 mod npz;
 mod obj;
+mod project;
 mod sites;
 pub mod testing;
 mod vti;
@@ -21,6 +22,7 @@ pub use gltf_import::{load_gltf, ImportReport};
 pub use maps::read_map;
 pub use npz::{npz_arrays, read_npz, read_zip, write_npz, write_zip, NpyArray};
 pub use obj::load_obj;
+pub use project::{open_project, save_project, Project};
 pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;
 

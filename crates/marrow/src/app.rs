@@ -141,6 +141,19 @@ pub struct MarrowApp {
     /// The channel form.
     pub channel_edit: ChannelEdit,
     channel_error: Option<String>,
+    /// Where the document was last saved or opened as a project.
+    pub project_path: Option<std::path::PathBuf>,
+    /// The path typed in the open / save-as window, and which window is open.
+    path_field: String,
+    path_window: Option<PathAction>,
+    /// The last file error, shown until dismissed.
+    pub file_error: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PathAction {
+    Open,
+    SaveAs,
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -200,6 +213,10 @@ impl MarrowApp {
             error: None,
             channel_edit: ChannelEdit::of(&lattice.channels()[0].channel),
             channel_error: None,
+            project_path: None,
+            path_field: String::new(),
+            path_window: None,
+            file_error: None,
             lattice,
         };
         app.pending_settings = app.lattice.geometry.settings;
@@ -222,6 +239,106 @@ impl MarrowApp {
             app.gpu = Some(gpu);
         }
         app
+    }
+
+    /// The document as a project.
+    pub fn project(&self) -> marrow_io::Project {
+        marrow_io::Project {
+            mesh: self.lattice.geometry.skin.mesh.clone(),
+            settings: self.lattice.geometry.settings,
+            d_max: self.lattice.d_max_setting(),
+            channels: self
+                .lattice
+                .channels()
+                .iter()
+                .map(|c| (c.channel.clone(), c.source().clone()))
+                .collect(),
+        }
+    }
+
+    /// Saves the document as a project (atomically).
+    pub fn save_to(&mut self, path: &std::path::Path) -> Result<(), String> {
+        marrow_io::save_project(path, &self.project()).map_err(|e| e.to_string())?;
+        self.project_path = Some(path.to_owned());
+        self.name = path
+            .file_name()
+            .map_or("project".into(), |n| n.to_string_lossy().to_string());
+        self.modified = false;
+        Ok(())
+    }
+
+    /// Opens a project (.marrow) or a mesh; on failure the open document is left untouched.
+    pub fn open_path(&mut self, path: &std::path::Path) -> Result<(), String> {
+        let is_project = path.extension().and_then(|e| e.to_str()) == Some("marrow");
+        let lattice = (|| -> Result<Lattice, String> {
+            if is_project {
+                let p = marrow_io::open_project(path).map_err(|e| e.to_string())?;
+                let mut lat = Lattice::bake(p.mesh, p.settings).map_err(|e| e.to_string())?;
+                lat.set_d_max(p.d_max).map_err(|e| e.to_string())?;
+                for (c, src) in p.channels {
+                    lat.add_channel(c, src).map_err(|e| e.to_string())?;
+                }
+                if lat.channels().is_empty() {
+                    return Err(format!("{}: the project has no channel", path.display()));
+                }
+                Ok(lat)
+            } else {
+                let (mesh, _) = marrow_io::load_mesh(path).map_err(|e| e.to_string())?;
+                let source = if mesh.texcoords.is_some() {
+                    MapSource::Image(MapImage::filled(1024, 1024, 0.5))
+                } else {
+                    MapSource::None
+                };
+                let mut lat = Lattice::bake(
+                    mesh,
+                    Settings {
+                        resolution: 64,
+                        ..Default::default()
+                    },
+                )
+                .map_err(|e| e.to_string())?;
+                lat.add_channel(
+                    Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).expect("valid"),
+                    source,
+                )
+                .map_err(|e| e.to_string())?;
+                Ok(lat)
+            }
+        })()?;
+        self.lattice = lattice;
+        self.after_new_lattice();
+        self.undo.clear();
+        self.redo.clear();
+        self.stroke = None;
+        self.channel = 0;
+        self.channel_edit = ChannelEdit::of(&self.lattice.channels()[0].channel);
+        self.field = Field::Value(0);
+        self.map_texture = None;
+        self.pending_settings = self.lattice.geometry.settings;
+        self.name = path
+            .file_name()
+            .map_or("document".into(), |n| n.to_string_lossy().to_string());
+        self.project_path = is_project.then(|| path.to_owned());
+        self.modified = false;
+        let s = &self.lattice.geometry.skin;
+        self.camera = Camera::framing(s.lo, s.hi, ViewPreset::Front);
+        if let (Some(gpu), Some(g)) = (&self.gpu, &mut self.gpu_scene) {
+            g.scene = SceneRenderer::new(
+                gpu,
+                marrow_viewer::OFFSCREEN_FORMAT,
+                &self.lattice,
+                Some(self.channel),
+                self.field,
+            );
+        }
+        Ok(())
+    }
+
+    /// After the lattice was replaced: picking and slice positions follow it.
+    fn after_new_lattice(&mut self) {
+        self.picker = Picker::new(&self.lattice.geometry.skin);
+        let dims = self.lattice.geometry.grid.dims;
+        self.slice = [dims[0] / 2, dims[1] / 2, dims[2] / 2];
     }
 
     /// Whether a rebake is running (the old lattice stays shown until it is ready).
@@ -270,9 +387,7 @@ impl MarrowApp {
         match result {
             Ok(lat) => {
                 self.lattice = lat;
-                self.picker = Picker::new(&self.lattice.geometry.skin);
-                let dims = self.lattice.geometry.grid.dims;
-                self.slice = [dims[0] / 2, dims[1] / 2, dims[2] / 2];
+                self.after_new_lattice();
                 self.modified = true;
                 if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
                     s.scene = SceneRenderer::new(
@@ -902,7 +1017,21 @@ impl MarrowApp {
         }
     }
 
+    fn save_or_ask(&mut self) {
+        match self.project_path.clone() {
+            Some(p) => {
+                if let Err(e) = self.save_to(&p) {
+                    self.file_error = Some(e);
+                }
+            }
+            None => self.path_window = Some(PathAction::SaveAs),
+        }
+    }
+
     fn shortcuts(&mut self, ctx: &egui::Context, frame: &eframe::Frame) {
+        if ctx.input(|i| i.modifiers.command && i.key_pressed(egui::Key::S)) {
+            self.save_or_ask();
+        }
         let (undo, redo, grow, shrink, home, help) = ctx.input(|i| {
             let cmd = i.modifiers.command;
             (
@@ -985,6 +1114,21 @@ impl eframe::App for MarrowApp {
         }
         egui::Panel::top("menu").show(ui, |ui| {
             ui.horizontal(|ui| {
+                ui.menu_button("File", |ui| {
+                    if ui
+                        .button("Open...")
+                        .on_hover_text("Open a project (.marrow) or a mesh (.glb, .gltf, .obj).")
+                        .clicked()
+                    {
+                        self.path_window = Some(PathAction::Open);
+                    }
+                    if ui.button("Save (Ctrl+S)").clicked() {
+                        self.save_or_ask();
+                    }
+                    if ui.button("Save as...").clicked() {
+                        self.path_window = Some(PathAction::SaveAs);
+                    }
+                });
                 ui.menu_button("Edit", |ui| {
                     if ui
                         .add_enabled(!self.undo.is_empty(), egui::Button::new("Undo (Ctrl+Z)"))
@@ -1035,6 +1179,57 @@ impl eframe::App for MarrowApp {
                 });
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, frame));
+        if let Some(action) = self.path_window {
+            let mut open = true;
+            let title = if action == PathAction::Open {
+                "Open"
+            } else {
+                "Save as"
+            };
+            egui::Window::new(title)
+                .collapsible(false)
+                .open(&mut open)
+                .show(&ctx, |ui| {
+                    ui.label(if action == PathAction::Open {
+                        "Project (.marrow) or mesh (.glb, .gltf, .obj):"
+                    } else {
+                        "Project file (.marrow):"
+                    });
+                    ui.text_edit_singleline(&mut self.path_field);
+                    if ui.button(title).clicked() {
+                        let path = std::path::PathBuf::from(self.path_field.trim());
+                        let result = match action {
+                            PathAction::Open => self.open_path(&path),
+                            PathAction::SaveAs => {
+                                let path = if path.extension().is_none() {
+                                    path.with_extension("marrow")
+                                } else {
+                                    path
+                                };
+                                self.save_to(&path)
+                            }
+                        };
+                        match result {
+                            Ok(()) => self.path_window = None,
+                            Err(e) => self.file_error = Some(e),
+                        }
+                    }
+                });
+            if !open {
+                self.path_window = None;
+            }
+        }
+        if let Some(e) = self.file_error.clone() {
+            egui::Window::new("Could not complete that")
+                .collapsible(false)
+                .show(&ctx, |ui| {
+                    ui.label(e);
+                    ui.label("The open document is unchanged.");
+                    if ui.button("OK").clicked() {
+                        self.file_error = None;
+                    }
+                });
+        }
         if self.show_help {
             egui::Window::new("Shortcuts")
                 .collapsible(false)

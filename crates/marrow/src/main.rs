@@ -570,37 +570,6 @@ fn render(a: RenderArgs) -> Result<()> {
 
 /// Opens the painting application on `file` (a mesh) or the built-in character.
 fn run_app(file: Option<PathBuf>) -> Result<()> {
-    let (lattice, name) = match &file {
-        None => (
-            marrow::app::default_lattice(),
-            "default character".to_string(),
-        ),
-        Some(p) => {
-            let (mesh, _) = marrow_io::load_mesh(p)?;
-            let has_uv = mesh.texcoords.is_some();
-            let mut lat = Lattice::bake(
-                mesh,
-                Settings {
-                    resolution: 64,
-                    ..Default::default()
-                },
-            )?;
-            let source = if has_uv {
-                MapSource::Image(marrow_lattice::MapImage::filled(1024, 1024, 0.5))
-            } else {
-                MapSource::None
-            };
-            lat.add_channel(
-                Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
-                source,
-            )?;
-            (
-                lat,
-                p.file_name()
-                    .map_or("mesh".into(), |n| n.to_string_lossy().to_string()),
-            )
-        }
-    };
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 800.0])
@@ -608,7 +577,20 @@ fn run_app(file: Option<PathBuf>) -> Result<()> {
         depth_buffer: 32,
         ..Default::default()
     };
-    eframe::run_native("Marrow", options, Box::new(move |cc| Ok(Box::new(marrow::app::MarrowApp::new(cc, lattice, name)))))
+    eframe::run_native(
+        "Marrow",
+        options,
+        Box::new(move |cc| {
+            let mut app = marrow::app::MarrowApp::new(cc, marrow::app::default_lattice(), "default character".into());
+            if let Some(f) = &file {
+                // a file that cannot be opened leaves the default character, with the reason
+                if let Err(e) = app.open_path(f) {
+                    app.file_error = Some(e);
+                }
+            }
+            Ok(Box::new(app))
+        }),
+    )
         .map_err(|e| anyhow::anyhow!("the window could not open ({e}); on Linux install libxkbcommon-x11-0, libxcursor1 and libxi6, and run under X11 or Wayland"))
 }
 

@@ -187,3 +187,42 @@ fn channels_are_added_edited_and_refused_with_a_message() {
     assert_eq!(h.state().lattice.channels().len(), 1);
     assert_eq!(h.state().channel, 0);
 }
+
+#[test]
+fn save_then_open_gives_an_identical_lattice_and_a_broken_file_changes_nothing() {
+    let mut h = harness();
+    h.run_steps(2);
+    let p = pos2(620.0, 280.0);
+    h.hover_at(p);
+    h.run();
+    h.drag_at(p);
+    h.run();
+    h.hover_at(pos2(650.0, 300.0));
+    h.run();
+    h.drop_at(pos2(650.0, 300.0));
+    h.run();
+    let dir = std::env::temp_dir().join(format!("marrow-app-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("painted.marrow");
+    let before = marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]);
+    h.state_mut().save_to(&file).unwrap();
+    assert!(!h.state().modified);
+    // a broken file: an error, and the document stays as it was
+    let broken = dir.join("broken.marrow");
+    std::fs::write(&broken, b"PK\x03\x04 not really").unwrap();
+    let err = h.state_mut().open_path(&broken).unwrap_err();
+    assert!(err.contains("not a Marrow project"), "{err}");
+    assert_eq!(
+        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
+        before
+    );
+    // opening the saved project gives the same lattice export
+    h.state_mut().open_path(&file).unwrap();
+    h.run_steps(2);
+    assert_eq!(
+        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
+        before
+    );
+    assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
