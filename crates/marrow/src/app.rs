@@ -148,12 +148,17 @@ pub struct MarrowApp {
     path_window: Option<PathAction>,
     /// The last file error, shown until dismissed.
     pub file_error: Option<String>,
+    /// A close was requested with unsaved changes: asking.
+    confirm_close: bool,
+    /// The user chose to quit without saving.
+    allow_close: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum PathAction {
     Open,
     SaveAs,
+    ExportLattice,
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -217,6 +222,8 @@ impl MarrowApp {
             path_field: String::new(),
             path_window: None,
             file_error: None,
+            confirm_close: false,
+            allow_close: false,
             lattice,
         };
         app.pending_settings = app.lattice.geometry.settings;
@@ -783,6 +790,13 @@ impl MarrowApp {
             .response
             .on_hover_text("Paint mirrored across the skin's middle plane.");
         self.brush.mirror = (mirror < 3).then_some(mirror);
+        if ui
+            .button("Flood fill")
+            .on_hover_text("Set the whole map of this channel to the brush value (undoable).")
+            .clicked()
+        {
+            self.flood_fill(frame);
+        }
         ui.separator();
         ui.heading("Display");
         let mut field = self.field;
@@ -1017,6 +1031,33 @@ impl MarrowApp {
         }
     }
 
+    /// Fills the whole map of the current channel with the brush value (one undoable stroke).
+    pub fn flood_fill(&mut self, frame: &eframe::Frame) {
+        let channel = self.channel;
+        let value = self.brush.value as f32;
+        let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
+            return;
+        };
+        let mut before = HashMap::new();
+        for (i, t) in map.texels.iter_mut().enumerate() {
+            if t.to_bits() != value.to_bits() {
+                before.insert(i as u32, *t);
+                *t = value;
+            }
+        }
+        let texels: Vec<u32> = before.keys().copied().collect();
+        self.end_stroke();
+        self.undo.push(Stroke { channel, before });
+        self.redo.clear();
+        self.apply_change(frame, channel, texels);
+    }
+
+    /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
+    pub fn export_lattice(&self, path: &std::path::Path) -> Result<(), String> {
+        let arrays = marrow_io::SiteArrays::from_lattice(&self.lattice, &[]);
+        marrow_io::export(path, &arrays).map_err(|e| e.to_string())
+    }
+
     fn save_or_ask(&mut self) {
         match self.project_path.clone() {
             Some(p) => {
@@ -1099,6 +1140,45 @@ impl eframe::App for MarrowApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_rebake();
+        // dropped files open like File > Open
+        let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        });
+        if let Some(path) = dropped.first() {
+            if let Err(e) = self.open_path(path) {
+                self.file_error = Some(e);
+            }
+        }
+        // quitting with unsaved changes asks first
+        if ctx.input(|i| i.viewport().close_requested()) && self.modified && !self.allow_close {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm_close = true;
+        }
+        if self.confirm_close {
+            egui::Window::new("Unsaved changes")
+                .collapsible(false)
+                .show(&ctx, |ui| {
+                    ui.label("The document has changes that are not saved.");
+                    ui.horizontal(|ui| {
+                        if ui.button("Save").clicked() {
+                            self.confirm_close = false;
+                            self.save_or_ask();
+                        }
+                        if ui.button("Quit without saving").clicked() {
+                            self.allow_close = true;
+                            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                        }
+                        if ui.button("Cancel").clicked() {
+                            self.confirm_close = false;
+                        }
+                    });
+                });
+        }
         if self.rebaking() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
@@ -1127,6 +1207,15 @@ impl eframe::App for MarrowApp {
                     }
                     if ui.button("Save as...").clicked() {
                         self.path_window = Some(PathAction::SaveAs);
+                    }
+                    if ui
+                        .button("Export lattice...")
+                        .on_hover_text(
+                            "Write the lattice as .json, .mlat, .vti or .npz, as marrow bake does.",
+                        )
+                        .clicked()
+                    {
+                        self.path_window = Some(PathAction::ExportLattice);
                     }
                 });
                 ui.menu_button("Edit", |ui| {
@@ -1208,6 +1297,7 @@ impl eframe::App for MarrowApp {
                                 };
                                 self.save_to(&path)
                             }
+                            PathAction::ExportLattice => self.export_lattice(&path),
                         };
                         match result {
                             Ok(()) => self.path_window = None,

@@ -226,3 +226,40 @@ fn save_then_open_gives_an_identical_lattice_and_a_broken_file_changes_nothing()
     assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    let map0 = map_of(h.state());
+    let values0 = values_of(h.state());
+    h.state_mut().brush.value = 0.9;
+    h.get_by_label("Flood fill").click();
+    h.run_steps(3);
+    assert!(map_of(h.state()).iter().all(|&t| t == 0.9));
+    // every boundary site is painted now
+    let lat = &h.state().lattice;
+    let want = lat.channels()[0].channel.t_to_unit(0.9f32 as f64);
+    assert!((lat.value(0, 0) - want).abs() < 1e-3 * want);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(map_of(h.state()), map0);
+    assert_eq!(values_of(h.state()), values0);
+    // File > Export lattice writes the same arrays as marrow bake would
+    let dir = std::env::temp_dir().join(format!("marrow-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("lattice.mlat");
+    h.state().export_lattice(&out).unwrap();
+    let back = marrow_io::read_binary(&out).unwrap();
+    assert_eq!(
+        back.index,
+        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]).index
+    );
+    assert!(h
+        .state()
+        .export_lattice(&dir.join("lattice.xyz"))
+        .unwrap_err()
+        .contains(".mlat"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
