@@ -503,6 +503,31 @@ impl MarrowApp {
         self.apply_change(frame, channel, texels);
     }
 
+    /// One texture-space dab at texel coordinates `c`; the radius follows the 3D brush's
+    /// (its share of the skin's diagonal, as a share of the map's width, doubled).
+    pub fn dab_texture_at(&mut self, frame: &eframe::Frame, c: [f64; 2]) {
+        let channel = self.channel;
+        let d = &self.lattice.channels()[channel].channel;
+        let default_t =
+            ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
+        let brush = self.brush;
+        let diag = self.lattice.geometry.skin.diagonal;
+        let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
+            return;
+        };
+        let radius = 2.0 * brush.radius / diag * map.width as f64;
+        let before = brush::dab_texture(map, &brush, c, radius, 1.0, default_t);
+        let texels: Vec<u32> = before.keys().copied().collect();
+        let stroke = self.stroke.get_or_insert_with(|| Stroke {
+            channel,
+            before: HashMap::new(),
+        });
+        for (k, v) in before {
+            stroke.before.entry(k).or_insert(v);
+        }
+        self.apply_change(frame, channel, texels);
+    }
+
     fn end_stroke(&mut self) {
         if let Some(s) = self.stroke.take() {
             if !s.before.is_empty() {
@@ -705,13 +730,17 @@ impl MarrowApp {
         }
     }
 
-    fn texture_view(&mut self, ui: &mut egui::Ui) {
+    fn texture_view(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
         let Some(map) = self.map() else {
             ui.label("This channel has no image map.");
             return;
         };
-        if self.map_texture.is_none() {
-            let img = map_image(map, [0, 0, map.width, map.height]);
+        let (mw, mh) = (map.width as f64, map.height as f64);
+        let img = self
+            .map_texture
+            .is_none()
+            .then(|| map_image(map, [0, 0, map.width, map.height]));
+        if let Some(img) = img {
             self.map_texture = Some(ui.ctx().load_texture(
                 "material map",
                 img,
@@ -720,7 +749,20 @@ impl MarrowApp {
         }
         let w = ui.available_width().min(280.0);
         let tex = self.map_texture.as_ref().expect("created above");
-        let response = ui.add(egui::Image::new((tex.id(), egui::vec2(w, w))).sense(Sense::hover()));
+        let response = ui
+            .add(egui::Image::new((tex.id(), egui::vec2(w, w))).sense(Sense::click_and_drag()))
+            .on_hover_text("Paint here in texture space (left drag).");
+        let texel_of = |p: egui::Pos2, r: egui::Rect| {
+            [
+                ((p.x - r.min.x) / r.width()) as f64 * mw,
+                ((p.y - r.min.y) / r.height()) as f64 * mh,
+            ]
+        };
+        let paint_at = response
+            .interact_pointer_pos()
+            .filter(|_| response.dragged_by(PointerButton::Primary) || response.clicked())
+            .map(|p| texel_of(p, response.rect));
+        let stopped = response.drag_stopped() || response.clicked();
         // the UV layout over the map
         let rect = response.rect;
         let skin = &self.lattice.geometry.skin;
@@ -745,6 +787,12 @@ impl MarrowApp {
                     painter.line_segment([p[2], p[0]], stroke);
                 }
             }
+        }
+        if let Some(c) = paint_at {
+            self.dab_texture_at(frame, c);
+        }
+        if stopped {
+            self.end_stroke();
         }
     }
 
@@ -1264,7 +1312,7 @@ impl eframe::App for MarrowApp {
                     self.slices(ui);
                     ui.separator();
                     ui.label("Material map (texture space)");
-                    self.texture_view(ui);
+                    self.texture_view(ui, frame);
                 });
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, frame));

@@ -140,10 +140,46 @@ pub fn dab(
         m[axis] = 2.0 * mid - centre[axis];
         collect_weights(skin, bvh, map, brush, m, &mut weights);
     }
+    apply(map, brush, &weights, pressure, default_t)
+}
+
+/// A dab in texture space: the texels within `radius` texels of `centre` (texel
+/// coordinates, x right, y down), with the brush's falloff, strength and mode.
+pub fn dab_texture(
+    map: &mut MapImage,
+    brush: &Brush,
+    centre: [f64; 2],
+    radius: f64,
+    pressure: f64,
+    default_t: f64,
+) -> Before {
+    let mut weights: HashMap<u32, f64> = HashMap::new();
+    let (w, h) = (map.width as i64, map.height as i64);
+    let r = radius.max(0.5);
+    for y in (centre[1] - r).floor() as i64..=(centre[1] + r).ceil() as i64 {
+        for x in (centre[0] - r).floor() as i64..=(centre[0] + r).ceil() as i64 {
+            let d = ((x as f64 + 0.5 - centre[0]).powi(2) + (y as f64 + 0.5 - centre[1]).powi(2))
+                .sqrt();
+            if d <= r && (0..w).contains(&x) && (0..h).contains(&y) {
+                weights.insert((x + w * y) as u32, brush.falloff.weight(d / r));
+            }
+        }
+    }
+    apply(map, brush, &weights, pressure, default_t)
+}
+
+/// Applies weighted changes to the map; returns the texels changed with their old values.
+fn apply(
+    map: &mut MapImage,
+    brush: &Brush,
+    weights: &HashMap<u32, f64>,
+    pressure: f64,
+    default_t: f64,
+) -> Before {
     let mut before = Before::new();
     let (w, h) = (map.width as i64, map.height as i64);
     let mut updates = Vec::with_capacity(weights.len());
-    for (&i, &wt) in &weights {
+    for (&i, &wt) in weights {
         let wt = (wt * brush.strength * pressure).clamp(0.0, 1.0);
         // every new value is computed from the map before the dab (applied below)
         let t = map.texels[i as usize] as f64;
@@ -316,6 +352,29 @@ mod tests {
         assert!(map.texels.iter().all(|&t| t == 0.5 || t == 0.75));
         let b = bounds(&map, touched).unwrap();
         assert!(b[2] - b[0] < 32);
+    }
+
+    #[test]
+    fn a_texture_space_dab_paints_a_disc_of_texels() {
+        let mut map = MapImage::filled(32, 32, 0.0);
+        let brush = Brush {
+            falloff: Falloff::Constant,
+            strength: 1.0,
+            mode: Mode::Set,
+            value: 1.0,
+            ..Default::default()
+        };
+        let before = dab_texture(&mut map, &brush, [16.0, 16.0], 4.0, 1.0, 0.0);
+        for y in 0..32 {
+            for x in 0..32 {
+                let d = ((x as f64 + 0.5 - 16.0).powi(2) + (y as f64 + 0.5 - 16.0).powi(2)).sqrt();
+                assert_eq!(map.texels[x + 32 * y] == 1.0, d <= 4.0, "({x}, {y})");
+            }
+        }
+        assert_eq!(
+            before.len(),
+            map.texels.iter().filter(|&&t| t == 1.0).count()
+        );
     }
 
     #[test]

@@ -263,3 +263,54 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
         .contains(".mlat"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
+    let mut h = harness();
+    h.run_steps(2);
+    let map0 = map_of(h.state());
+    // the texture view sits at the bottom of the right-hand panel
+    let a = pos2(1140.0, 720.0);
+    h.hover_at(a);
+    h.run();
+    h.drag_at(a);
+    h.run();
+    h.hover_at(pos2(1150.0, 722.0));
+    h.run();
+    h.drop_at(pos2(1150.0, 722.0));
+    h.run();
+    let map1 = map_of(h.state());
+    let changed: Vec<usize> = (0..map0.len()).filter(|&i| map0[i] != map1[i]).collect();
+    assert!(!changed.is_empty(), "nothing painted");
+    // all of it in one compact patch (the brush's disc along a short stroke)
+    let (xs, ys): (Vec<usize>, Vec<usize>) = changed.iter().map(|&i| (i % 512, i / 512)).unzip();
+    let (x0, x1) = (*xs.iter().min().unwrap(), *xs.iter().max().unwrap());
+    let (y0, y1) = (*ys.iter().min().unwrap(), *ys.iter().max().unwrap());
+    assert!(
+        x1 - x0 < 120 && y1 - y0 < 100,
+        "patch {x0}..{x1} x {y0}..{y1}"
+    );
+    // the lattice follows: it equals a fresh propagation of the painted map
+    let app = h.state();
+    let mut check = marrow_lattice::Lattice::bake(
+        marrow_lattice::shapes::humanoid(),
+        app.lattice.geometry.settings,
+    )
+    .unwrap();
+    check
+        .add_channel(
+            app.lattice.channels()[0].channel.clone(),
+            app.lattice.channels()[0].source().clone(),
+        )
+        .unwrap();
+    for r in (0..app.lattice.geometry.site_count()).step_by(5) {
+        assert_eq!(
+            app.lattice.value(0, r).to_bits(),
+            check.value(0, r).to_bits()
+        );
+    }
+    // and undo removes it
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(map_of(h.state()), map0);
+}
