@@ -159,6 +159,8 @@ enum PathAction {
     Open,
     SaveAs,
     ExportLattice,
+    ImportMap,
+    ExportMap,
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -427,11 +429,7 @@ impl MarrowApp {
         })
     }
 
-    fn with_gpu_scene(
-        &mut self,
-        _frame: &eframe::Frame,
-        f: impl FnOnce(&Gpu, &mut GpuScene, &Lattice),
-    ) {
+    fn with_gpu_scene(&mut self, f: impl FnOnce(&Gpu, &mut GpuScene, &Lattice)) {
         if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
             f(gpu, s, &self.lattice);
         }
@@ -439,7 +437,7 @@ impl MarrowApp {
 
     /// Applies the texels a dab (or an undo) changed: the incremental lattice update, then the
     /// in-place uploads of the map rectangle and the changed box of the field.
-    fn apply_change(&mut self, frame: &eframe::Frame, channel: usize, texels: Vec<u32>) {
+    fn apply_change(&mut self, channel: usize, texels: Vec<u32>) {
         if texels.is_empty() {
             return;
         }
@@ -455,7 +453,7 @@ impl MarrowApp {
         };
         let rect = brush::bounds(&map, texels.iter().copied());
         let bounds = report.bounds(&self.lattice.geometry);
-        self.with_gpu_scene(frame, |gpu, s, lat| {
+        self.with_gpu_scene(|gpu, s, lat| {
             if let Some(r) = rect {
                 s.scene.update_map_rect(gpu, &map, r);
             }
@@ -473,7 +471,7 @@ impl MarrowApp {
     }
 
     /// One dab at a point on the skin.
-    pub fn dab_at(&mut self, frame: &eframe::Frame, centre: [f64; 3]) {
+    pub fn dab_at(&mut self, centre: [f64; 3]) {
         let channel = self.channel;
         let d = &self.lattice.channels()[channel].channel;
         let default_t =
@@ -500,12 +498,12 @@ impl MarrowApp {
         for (k, v) in before {
             stroke.before.entry(k).or_insert(v);
         }
-        self.apply_change(frame, channel, texels);
+        self.apply_change(channel, texels);
     }
 
     /// One texture-space dab at texel coordinates `c`; the radius follows the 3D brush's
     /// (its share of the skin's diagonal, as a share of the map's width, doubled).
-    pub fn dab_texture_at(&mut self, frame: &eframe::Frame, c: [f64; 2]) {
+    pub fn dab_texture_at(&mut self, c: [f64; 2]) {
         let channel = self.channel;
         let d = &self.lattice.channels()[channel].channel;
         let default_t =
@@ -525,7 +523,7 @@ impl MarrowApp {
         for (k, v) in before {
             stroke.before.entry(k).or_insert(v);
         }
-        self.apply_change(frame, channel, texels);
+        self.apply_change(channel, texels);
     }
 
     fn end_stroke(&mut self) {
@@ -538,23 +536,23 @@ impl MarrowApp {
     }
 
     /// Undoes the last stroke (restores its texels and updates the lattice from them).
-    pub fn undo(&mut self, frame: &eframe::Frame) {
+    pub fn undo(&mut self) {
         self.end_stroke();
         if let Some(s) = self.undo.pop() {
-            let redo = self.swap(frame, s);
+            let redo = self.swap(s);
             self.redo.push(redo);
         }
     }
 
     /// Redoes the last undone stroke.
-    pub fn redo(&mut self, frame: &eframe::Frame) {
+    pub fn redo(&mut self) {
         if let Some(s) = self.redo.pop() {
-            let undo = self.swap(frame, s);
+            let undo = self.swap(s);
             self.undo.push(undo);
         }
     }
 
-    fn swap(&mut self, frame: &eframe::Frame, s: Stroke) -> Stroke {
+    fn swap(&mut self, s: Stroke) -> Stroke {
         let mut other = Stroke {
             channel: s.channel,
             before: HashMap::new(),
@@ -565,13 +563,13 @@ impl MarrowApp {
                 map.texels[i as usize] = v;
             }
         }
-        self.apply_change(frame, s.channel, s.before.keys().copied().collect());
+        self.apply_change(s.channel, s.before.keys().copied().collect());
         other
     }
 
-    fn set_field(&mut self, frame: &eframe::Frame, field: Field) {
+    fn set_field(&mut self, field: Field) {
         self.field = field;
-        self.with_gpu_scene(frame, |gpu, s, lat| {
+        self.with_gpu_scene(|gpu, s, lat| {
             s.scene.set_field(gpu, lat, field);
         });
     }
@@ -590,7 +588,7 @@ impl MarrowApp {
         v
     }
 
-    fn viewport(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
+    fn viewport(&mut self, ui: &mut egui::Ui) {
         let size = ui.available_size();
         let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
         // the background of the 3D view (a modelling tool's dark grey)
@@ -655,7 +653,7 @@ impl MarrowApp {
         });
         if response.dragged_by(PointerButton::Primary) && !alt {
             if let Some(hit) = self.hover {
-                self.dab_at(frame, hit.world);
+                self.dab_at(hit.world);
             }
         }
         if response.drag_stopped() {
@@ -730,7 +728,7 @@ impl MarrowApp {
         }
     }
 
-    fn texture_view(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
+    fn texture_view(&mut self, ui: &mut egui::Ui) {
         let Some(map) = self.map() else {
             ui.label("This channel has no image map.");
             return;
@@ -789,14 +787,14 @@ impl MarrowApp {
             }
         }
         if let Some(c) = paint_at {
-            self.dab_texture_at(frame, c);
+            self.dab_texture_at(c);
         }
         if stopped {
             self.end_stroke();
         }
     }
 
-    fn settings(&mut self, ui: &mut egui::Ui, frame: &eframe::Frame) {
+    fn settings(&mut self, ui: &mut egui::Ui) {
         ui.heading("Brush");
         let diag = self.lattice.geometry.skin.diagonal;
         ui.add(
@@ -843,7 +841,7 @@ impl MarrowApp {
             .on_hover_text("Set the whole map of this channel to the brush value (undoable).")
             .clicked()
         {
-            self.flood_fill(frame);
+            self.flood_fill();
         }
         ui.separator();
         ui.heading("Display");
@@ -865,7 +863,7 @@ impl MarrowApp {
             .response
             .on_hover_text("What the cut face and the slices show.");
         if field != self.field {
-            self.set_field(frame, field);
+            self.set_field(field);
         }
         ui.checkbox(&mut self.cut_on, "cross-section")
             .on_hover_text("Cut the skin away to show the interior.");
@@ -942,7 +940,7 @@ impl MarrowApp {
                 .lattice
                 .set_d_max(if auto { None } else { Some(d_max) });
             let field = self.field;
-            self.set_field(frame, field);
+            self.set_field(field);
         }
         ui.separator();
         ui.heading("Channels");
@@ -966,7 +964,7 @@ impl MarrowApp {
             }
         }
         if let Some(i) = pick {
-            self.select_channel(frame, i);
+            self.select_channel(i);
         }
         let e = &mut self.channel_edit;
         ui.horizontal(|ui| {
@@ -1000,14 +998,14 @@ impl MarrowApp {
                 .on_hover_text("Change the selected channel to these settings.")
                 .clicked()
             {
-                self.apply_channel_edit(frame, false);
+                self.apply_channel_edit(false);
             }
             if ui
                 .button("Add")
                 .on_hover_text("Add a new channel with these settings and an unpainted map.")
                 .clicked()
             {
-                self.apply_channel_edit(frame, true);
+                self.apply_channel_edit(true);
             }
             let can_remove = self.lattice.channels().len() > 1;
             if ui
@@ -1024,7 +1022,7 @@ impl MarrowApp {
                     }
                 }
                 self.modified = true;
-                self.select_channel(frame, self.channel.saturating_sub(1));
+                self.select_channel(self.channel.saturating_sub(1));
             }
         });
         if let Some(err) = &self.channel_error {
@@ -1033,7 +1031,7 @@ impl MarrowApp {
     }
 
     /// Shows and paints channel `i`.
-    pub fn select_channel(&mut self, frame: &eframe::Frame, i: usize) {
+    pub fn select_channel(&mut self, i: usize) {
         if i >= self.lattice.channels().len() {
             return;
         }
@@ -1048,13 +1046,13 @@ impl MarrowApp {
         };
         self.field = field;
         let map = self.map().cloned();
-        self.with_gpu_scene(frame, |gpu, s, lat| {
+        self.with_gpu_scene(|gpu, s, lat| {
             s.scene.set_map(gpu, map.as_ref());
             s.scene.set_field(gpu, lat, field);
         });
     }
 
-    fn apply_channel_edit(&mut self, frame: &eframe::Frame, add: bool) {
+    fn apply_channel_edit(&mut self, add: bool) {
         let e = &self.channel_edit;
         let scale = if e.log { Scale::Log } else { Scale::Linear };
         let result = Channel::new(e.name.trim(), e.unit.trim(), e.default, e.min, e.max, scale)
@@ -1073,14 +1071,14 @@ impl MarrowApp {
             Ok(added) => {
                 self.modified = true;
                 let i = added.unwrap_or(self.channel);
-                self.select_channel(frame, i);
+                self.select_channel(i);
             }
             Err(err) => self.channel_error = Some(err.to_string()),
         }
     }
 
     /// Fills the whole map of the current channel with the brush value (one undoable stroke).
-    pub fn flood_fill(&mut self, frame: &eframe::Frame) {
+    pub fn flood_fill(&mut self) {
         let channel = self.channel;
         let value = self.brush.value as f32;
         let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
@@ -1097,13 +1095,72 @@ impl MarrowApp {
         self.end_stroke();
         self.undo.push(Stroke { channel, before });
         self.redo.clear();
-        self.apply_change(frame, channel, texels);
+        self.apply_change(channel, texels);
     }
 
     /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
     pub fn export_lattice(&self, path: &std::path::Path) -> Result<(), String> {
         let arrays = marrow_io::SiteArrays::from_lattice(&self.lattice, &[]);
         marrow_io::export(path, &arrays).map_err(|e| e.to_string())
+    }
+
+    /// Replaces the current channel's map with an image (undoable where the size matches).
+    pub fn import_map(&mut self, path: &std::path::Path) -> Result<(), String> {
+        let mut img = marrow_io::read_map(path).map_err(|e| e.to_string())?;
+        let channel = self.channel;
+        let same_size = self
+            .map()
+            .is_some_and(|m| m.width == img.width && m.height == img.height);
+        if same_size {
+            let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
+                unreachable!()
+            };
+            img.wrap = map.wrap;
+            let mut before = HashMap::new();
+            for (i, (t, new)) in map.texels.iter_mut().zip(&img.texels).enumerate() {
+                if t.to_bits() != new.to_bits() {
+                    before.insert(i as u32, *t);
+                    *t = *new;
+                }
+            }
+            let texels: Vec<u32> = before.keys().copied().collect();
+            self.end_stroke();
+            self.undo.push(Stroke { channel, before });
+            self.redo.clear();
+            self.apply_change(channel, texels);
+        } else {
+            if self.lattice.geometry.skin.mesh.texcoords.is_none() {
+                return Err(
+                    "the mesh has no texture coordinates, so an image map cannot be laid on it"
+                        .into(),
+                );
+            }
+            self.lattice
+                .set_source(channel, MapSource::Image(img))
+                .map_err(|e| e.to_string())?;
+            // strokes of this channel refer to the old map's texels
+            self.undo.retain(|s| s.channel != channel);
+            self.redo.retain(|s| s.channel != channel);
+            self.modified = true;
+            self.select_channel(channel);
+        }
+        Ok(())
+    }
+
+    /// Writes the current channel's map as a 16-bit grey PNG (atomically).
+    pub fn export_map(&self, path: &std::path::Path) -> Result<(), String> {
+        let map = self.map().ok_or("this channel has no image map")?;
+        let img =
+            image::ImageBuffer::<image::Luma<u16>, _>::from_fn(map.width, map.height, |x, y| {
+                image::Luma([
+                    (map.texels[(x + map.width * y) as usize].clamp(0.0, 1.0) * 65535.0).round()
+                        as u16,
+                ])
+            });
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut bytes, image::ImageFormat::Png)
+            .map_err(|e| e.to_string())?;
+        marrow_io::write_atomic(path, |w| w.write_all(bytes.get_ref())).map_err(|e| e.to_string())
     }
 
     fn save_or_ask(&mut self) {
@@ -1117,7 +1174,7 @@ impl MarrowApp {
         }
     }
 
-    fn shortcuts(&mut self, ctx: &egui::Context, frame: &eframe::Frame) {
+    fn shortcuts(&mut self, ctx: &egui::Context) {
         if ctx.input(|i| i.modifiers.command && i.key_pressed(egui::Key::S)) {
             self.save_or_ask();
         }
@@ -1134,13 +1191,18 @@ impl MarrowApp {
             )
         });
         if undo {
-            self.undo(frame);
+            self.undo();
         }
         if redo {
-            self.redo(frame);
+            self.redo();
         }
         if grow {
             self.brush.radius *= 1.15;
+        }
+        // F held: horizontal mouse motion changes the radius (as Blender's F)
+        let (f_down, dx) = ctx.input(|i| (i.key_down(egui::Key::F), i.pointer.delta().x));
+        if f_down && dx != 0.0 {
+            self.brush.radius = (self.brush.radius * (1.0 + 0.01 * dx as f64)).max(1e-6);
         }
         if shrink {
             self.brush.radius /= 1.15;
@@ -1185,7 +1247,7 @@ fn map_image(map: &MapImage, rect: [u32; 4]) -> egui::ColorImage {
 }
 
 impl eframe::App for MarrowApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_rebake();
         // dropped files open like File > Open
@@ -1230,7 +1292,7 @@ impl eframe::App for MarrowApp {
         if self.rebaking() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
-        self.shortcuts(&ctx, frame);
+        self.shortcuts(&ctx);
         let title = format!(
             "{}{} - Marrow",
             if self.modified { "* " } else { "" },
@@ -1256,6 +1318,12 @@ impl eframe::App for MarrowApp {
                     if ui.button("Save as...").clicked() {
                         self.path_window = Some(PathAction::SaveAs);
                     }
+                    if ui.button("Import map...").on_hover_text("Replace this channel's map with an image (PNG or EXR; the first channel is the value).").clicked() {
+                        self.path_window = Some(PathAction::ImportMap);
+                    }
+                    if ui.button("Export map...").on_hover_text("Write this channel's map as a 16-bit grey PNG.").clicked() {
+                        self.path_window = Some(PathAction::ExportMap);
+                    }
                     if ui
                         .button("Export lattice...")
                         .on_hover_text(
@@ -1271,7 +1339,7 @@ impl eframe::App for MarrowApp {
                         .add_enabled(!self.undo.is_empty(), egui::Button::new("Undo (Ctrl+Z)"))
                         .clicked()
                     {
-                        self.undo(frame);
+                        self.undo();
                     }
                     if ui
                         .add_enabled(
@@ -1280,7 +1348,7 @@ impl eframe::App for MarrowApp {
                         )
                         .clicked()
                     {
-                        self.redo(frame);
+                        self.redo();
                     }
                 });
                 ui.menu_button("Help", |ui| {
@@ -1302,7 +1370,7 @@ impl eframe::App for MarrowApp {
             .resizable(true)
             .default_size(250.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.settings(ui, frame));
+                egui::ScrollArea::vertical().show(ui, |ui| self.settings(ui));
             });
         egui::Panel::right("slices")
             .resizable(true)
@@ -1312,10 +1380,10 @@ impl eframe::App for MarrowApp {
                     self.slices(ui);
                     ui.separator();
                     ui.label("Material map (texture space)");
-                    self.texture_view(ui, frame);
+                    self.texture_view(ui);
                 });
             });
-        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, frame));
+        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
         if let Some(action) = self.path_window {
             let mut open = true;
             let title = if action == PathAction::Open {
@@ -1346,6 +1414,8 @@ impl eframe::App for MarrowApp {
                                 self.save_to(&path)
                             }
                             PathAction::ExportLattice => self.export_lattice(&path),
+                            PathAction::ImportMap => self.import_map(&path),
+                            PathAction::ExportMap => self.export_map(&path),
                         };
                         match result {
                             Ok(()) => self.path_window = None,

@@ -314,3 +314,35 @@ fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
     h.run();
     assert_eq!(map_of(h.state()), map0);
 }
+
+#[test]
+fn maps_export_as_16_bit_png_and_import_back() {
+    let mut h = harness();
+    h.run_steps(2);
+    let p = pos2(620.0, 280.0);
+    h.hover_at(p);
+    h.run();
+    h.drag_at(p);
+    h.run();
+    h.drop_at(pos2(640.0, 280.0));
+    h.run();
+    let painted = map_of(h.state());
+    let dir = std::env::temp_dir().join(format!("marrow-maps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("stiffness.png");
+    h.state().export_map(&file).unwrap();
+    // start again, import the exported map: the 16-bit values come back within 1/65535
+    h.state_mut().brush.value = 0.0;
+    h.state_mut().flood_fill();
+    h.state_mut().import_map(&file).unwrap();
+    let back = map_of(h.state());
+    for (a, b) in painted.iter().zip(&back) {
+        assert!((a - b).abs() <= 0.5 / 65535.0 + 1e-7, "{a} vs {b}");
+    }
+    // a file that is not an image: the message, and nothing changes
+    std::fs::write(dir.join("junk.png"), b"junk").unwrap();
+    let err = h.state_mut().import_map(&dir.join("junk.png")).unwrap_err();
+    assert!(err.contains("cannot read the map image"), "{err}");
+    assert_eq!(map_of(h.state()), back);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
