@@ -148,6 +148,8 @@ pub struct MarrowApp {
     path_window: Option<PathAction>,
     /// The last file error, shown until dismissed.
     pub file_error: Option<String>,
+    /// The pen's last pressure in this stroke (1 without a pen).
+    pressure: f64,
     /// A close was requested with unsaved changes: asking.
     confirm_close: bool,
     /// The user chose to quit without saving.
@@ -225,6 +227,7 @@ impl MarrowApp {
             path_window: None,
             file_error: None,
             confirm_close: false,
+            pressure: 1.0,
             allow_close: false,
             lattice,
         };
@@ -471,25 +474,29 @@ impl MarrowApp {
     }
 
     /// One dab at a point on the skin.
-    pub fn dab_at(&mut self, centre: [f64; 3]) {
+    pub fn dab_at(&mut self, centre: [f64; 3], pressure: f64) {
         let channel = self.channel;
         let d = &self.lattice.channels()[channel].channel;
         let default_t =
             ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
         let brush = self.brush;
-        let skin = self.lattice.geometry.skin.clone();
-        let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
+        // the map is taken out for the dab, so the skin can be read while it is written
+        let Ok(MapSource::Image(slot)) = self.lattice.source_mut(channel) else {
             return;
         };
+        let mut map = std::mem::replace(slot, MapImage::filled(1, 1, 0.0));
         let before = brush::dab(
-            &skin,
+            &self.lattice.geometry.skin,
             self.picker.bvh(),
-            map,
+            &mut map,
             &brush,
             centre,
-            1.0,
+            pressure,
             default_t,
         );
+        if let Ok(MapSource::Image(slot)) = self.lattice.source_mut(channel) {
+            *slot = map;
+        }
         let texels: Vec<u32> = before.keys().copied().collect();
         let stroke = self.stroke.get_or_insert_with(|| Stroke {
             channel,
@@ -652,11 +659,22 @@ impl MarrowApp {
             Some(hit)
         });
         if response.dragged_by(PointerButton::Primary) && !alt {
+            // a pen's pressure where the device reports one (egui's touch force), else full
+            let pressure = ui.input(|i| {
+                i.events.iter().rev().find_map(|e| match e {
+                    egui::Event::Touch { force: Some(f), .. } => Some(*f as f64),
+                    _ => None,
+                })
+            });
+            if let Some(p) = pressure {
+                self.pressure = p.clamp(0.0, 1.0);
+            }
             if let Some(hit) = self.hover {
-                self.dab_at(hit.world);
+                self.dab_at(hit.world, self.pressure);
             }
         }
         if response.drag_stopped() {
+            self.pressure = 1.0;
             self.end_stroke();
         }
         let view = self.view(px);
