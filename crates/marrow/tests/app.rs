@@ -18,6 +18,20 @@ fn harness() -> Harness<'static, MarrowApp> {
         .build_eframe(|cc| MarrowApp::new(cc, default_lattice(), "default character".into()))
 }
 
+/// A left-button stroke through `path` (screen points), one frame per point.
+fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
+    h.hover_at(path[0]);
+    h.run();
+    h.drag_at(path[0]);
+    h.run();
+    for p in &path[1..] {
+        h.hover_at(*p);
+        h.run();
+    }
+    h.drop_at(*path.last().unwrap());
+    h.run();
+}
+
 fn map_of(app: &MarrowApp) -> Vec<f32> {
     match app.lattice.source(0).unwrap() {
         MapSource::Image(m) => m.texels.clone(),
@@ -50,16 +64,7 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     let path: Vec<egui::Pos2> = (0..8)
         .map(|i| pos2(600.0 + 8.0 * i as f32, 280.0))
         .collect();
-    h.hover_at(path[0]);
-    h.run();
-    h.drag_at(path[0]);
-    h.run();
-    for p in &path[1..] {
-        h.hover_at(*p);
-        h.run();
-    }
-    h.drop_at(*path.last().unwrap());
-    h.run();
+    stroke(&mut h, &path);
     let app = h.state();
     let map1 = map_of(app);
     let changed: Vec<usize> = (0..map0.len()).filter(|&i| map0[i] != map1[i]).collect();
@@ -109,14 +114,7 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
     h.run_steps(2);
     // paint first, so the rebake has a map to carry over
     let p = pos2(620.0, 280.0);
-    h.hover_at(p);
-    h.run();
-    h.drag_at(p);
-    h.run();
-    h.hover_at(pos2(640.0, 280.0));
-    h.run();
-    h.drop_at(pos2(640.0, 280.0));
-    h.run();
+    stroke(&mut h, &[p, pos2(640.0, 280.0)]);
     let map0 = map_of(h.state());
     let old_dims = h.state().lattice.geometry.grid.dims;
     let mut s = h.state().lattice.geometry.settings;
@@ -193,14 +191,7 @@ fn save_then_open_gives_an_identical_lattice_and_a_broken_file_changes_nothing()
     let mut h = harness();
     h.run_steps(2);
     let p = pos2(620.0, 280.0);
-    h.hover_at(p);
-    h.run();
-    h.drag_at(p);
-    h.run();
-    h.hover_at(pos2(650.0, 300.0));
-    h.run();
-    h.drop_at(pos2(650.0, 300.0));
-    h.run();
+    stroke(&mut h, &[p, pos2(650.0, 300.0)]);
     let dir = std::env::temp_dir().join(format!("marrow-app-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("painted.marrow");
@@ -271,14 +262,7 @@ fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
     let map0 = map_of(h.state());
     // the texture view sits at the bottom of the right-hand panel
     let a = pos2(1140.0, 720.0);
-    h.hover_at(a);
-    h.run();
-    h.drag_at(a);
-    h.run();
-    h.hover_at(pos2(1150.0, 722.0));
-    h.run();
-    h.drop_at(pos2(1150.0, 722.0));
-    h.run();
+    stroke(&mut h, &[a, pos2(1150.0, 722.0)]);
     let map1 = map_of(h.state());
     let changed: Vec<usize> = (0..map0.len()).filter(|&i| map0[i] != map1[i]).collect();
     assert!(!changed.is_empty(), "nothing painted");
@@ -320,12 +304,7 @@ fn maps_export_as_16_bit_png_and_import_back() {
     let mut h = harness();
     h.run_steps(2);
     let p = pos2(620.0, 280.0);
-    h.hover_at(p);
-    h.run();
-    h.drag_at(p);
-    h.run();
-    h.drop_at(pos2(640.0, 280.0));
-    h.run();
+    stroke(&mut h, &[p, pos2(640.0, 280.0)]);
     let painted = map_of(h.state());
     let dir = std::env::temp_dir().join(format!("marrow-maps-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
