@@ -107,6 +107,20 @@ impl Lattice {
 
     /// Adds a channel painted from `source` and propagates it; returns its index.
     pub fn add_channel(&mut self, channel: Channel, source: MapSource) -> Result<usize> {
+        self.insert_channel(self.channels.len(), channel, source)
+    }
+
+    /// Inserts a channel at `index` (at most the number of channels), painted from `source`
+    /// and propagated; the channels from `index` on move up by one.
+    pub fn insert_channel(
+        &mut self,
+        index: usize,
+        channel: Channel,
+        source: MapSource,
+    ) -> Result<usize> {
+        if index > self.channels.len() {
+            return Err(LatticeError::NoChannel(index));
+        }
         if self.channel_index(&channel.name).is_some() {
             return Err(LatticeError::Parameter(format!(
                 "a channel named {} exists already; give each channel its own name",
@@ -121,8 +135,8 @@ impl Lattice {
             p: vec![f32::NAN; self.geometry.site_count()],
         };
         propagate_full(&self.geometry, &mut layer);
-        self.channels.push(layer);
-        Ok(self.channels.len() - 1)
+        self.channels.insert(index, layer);
+        Ok(index)
     }
 
     /// Removes a channel.

@@ -356,6 +356,24 @@ fn channels_share_the_geometry() {
     assert_eq!(lat.propagated(b, 0), Some(5.0));
     assert!(lat.add_channel(linear("a"), MapSource::None).is_err());
     assert!(lat.update(a, &Dirty::Vertices(vec![0])).is_err());
+    // a channel inserted in front moves the others up; past the end is refused
+    let c = lat
+        .insert_channel(
+            0,
+            linear("c"),
+            MapSource::Image(MapImage::filled(4, 4, 0.0)),
+        )
+        .unwrap();
+    assert_eq!(c, 0);
+    let names: Vec<&str> = lat
+        .channels()
+        .iter()
+        .map(|l| l.channel.name.as_str())
+        .collect();
+    assert_eq!(names, ["c", "a", "b"]);
+    assert_eq!(lat.propagated(0, 0), Some(0.0));
+    assert_eq!(lat.propagated(1, 0), Some(10.0));
+    assert!(lat.insert_channel(4, linear("d"), MapSource::None).is_err());
 }
 
 #[test]

@@ -4,12 +4,17 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use egui::{PointerButton, Sense};
-use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow_lattice::{Channel, Dirty, Geometry, Lattice, MapImage, MapSource, Scale, Settings};
 use marrow_viewer::{
     Camera, Cursor, Cut, Field, Gpu, Pick, Picker, SceneRenderer, SliceRenderer, View, ViewPreset,
 };
 
 use crate::brush::{self, Brush, Falloff, Mode};
+use crate::files::{Browser, Choice, NativeDialog, Purpose, Recent};
+use crate::history::{Action, Stroke};
+
+/// How many changes undo keeps.
+pub const UNDO_DEPTH: usize = 200;
 
 /// The GPU side: the renderers and the targets egui shows as textures (the 3D view and the
 /// three slices are rendered offscreen each frame and composited by egui, which keeps the
@@ -20,6 +25,21 @@ pub struct GpuScene {
     /// 3D view and slice targets with their egui texture ids.
     targets: [Option<(marrow_viewer::Offscreen, egui::TextureId)>; 4],
     renderer: std::sync::Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
+    /// Bumped whenever the scene's data change (a dab, a field, a new lattice).
+    generation: u64,
+    /// What each target shows now: a target is rendered again only when this changes.
+    drawn: [Option<DrawKey>; 4],
+    /// How many times each target was rendered (the tests check that idle frames render
+    /// nothing).
+    pub renders: [u64; 4],
+}
+
+/// What a target's image depends on: the view (the 3D view) or the slice index and colormap
+/// (a slice), and the scene's data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum DrawKey {
+    View(View, u64),
+    Slice(usize, [u32; 2], bool, u64),
 }
 
 impl GpuScene {
@@ -51,17 +71,21 @@ impl GpuScene {
                 }
             };
             self.targets[slot] = Some((t, id));
+            self.drawn[slot] = None;
         }
         let (t, id) = self.targets[slot].as_ref().expect("created above");
         (t.color_view.clone(), t.depth_view.clone(), *id)
     }
-}
 
-/// One undoable stroke: the texels it changed, with their values before.
-#[derive(Debug, Clone, Default)]
-pub struct Stroke {
-    channel: usize,
-    before: HashMap<u32, f32>,
+    /// Whether target `slot` must be rendered again to show `key` (and notes that it will).
+    fn needs_render(&mut self, slot: usize, key: DrawKey) -> bool {
+        if self.drawn[slot] == Some(key) {
+            return false;
+        }
+        self.drawn[slot] = Some(key);
+        self.renders[slot] += 1;
+        true
+    }
 }
 
 /// The channel form of the side panel.
@@ -94,12 +118,36 @@ impl ChannelEdit {
     }
 }
 
-/// A rebake in the background: its settings, where its result arrives, when it started.
-type Rebake = (
-    Settings,
-    std::sync::mpsc::Receiver<Result<Lattice, String>>,
-    Instant,
-);
+/// What a rebake's thread sends: the step it starts, then the geometry.
+enum RebakeMsg {
+    Step(String),
+    Done(Box<Result<Geometry, String>>),
+}
+
+/// The steps of a geometry bake, as [`Geometry::build_with_progress`] names them.
+const BAKE_STEPS: [&str; 4] = [
+    "occupancy",
+    "distance",
+    "registration",
+    "normals and weights",
+];
+
+/// A rebake in the background: its settings, where its messages arrive, when it started, and
+/// the step it is in.
+struct Rebake {
+    settings: Settings,
+    rx: std::sync::mpsc::Receiver<RebakeMsg>,
+    started: Instant,
+    step: String,
+}
+
+impl Rebake {
+    /// The share of the bake done (by steps; the channels' propagation after them is short).
+    fn fraction(&self) -> f32 {
+        let i = BAKE_STEPS.iter().position(|s| *s == self.step).unwrap_or(0);
+        (i as f32 + 0.5) / BAKE_STEPS.len() as f32
+    }
+}
 
 /// The application state.
 pub struct MarrowApp {
@@ -118,9 +166,11 @@ pub struct MarrowApp {
     /// Brush settings.
     pub brush: Brush,
     slice: [usize; 3],
-    undo: Vec<Stroke>,
-    redo: Vec<Stroke>,
+    undo: Vec<Action>,
+    redo: Vec<Action>,
     stroke: Option<Stroke>,
+    /// The d_max slider is being dragged: its changes merge into one undo step.
+    dmax_dragging: bool,
     gpu: Option<Gpu>,
     gpu_scene: Option<GpuScene>,
     title: String,
@@ -143,9 +193,14 @@ pub struct MarrowApp {
     channel_error: Option<String>,
     /// Where the document was last saved or opened as a project.
     pub project_path: Option<std::path::PathBuf>,
-    /// The path typed in the open / save-as window, and which window is open.
-    path_field: String,
-    path_window: Option<PathAction>,
+    /// The file dialog open, if any.
+    dialog: Option<Dialog>,
+    /// Use the platform's file dialog (else the built-in browser).
+    pub native_dialogs: bool,
+    /// The folder a file was last chosen in.
+    last_dir: Option<std::path::PathBuf>,
+    /// Recently opened and saved files.
+    pub recent: Recent,
     /// The last file error, shown until dismissed.
     pub file_error: Option<String>,
     /// The pen's last pressure in this stroke (1 without a pen).
@@ -156,13 +211,10 @@ pub struct MarrowApp {
     allow_close: bool,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum PathAction {
-    Open,
-    SaveAs,
-    ExportLattice,
-    ImportMap,
-    ExportMap,
+/// A file dialog: the platform's (on its own thread) or the built-in browser.
+enum Dialog {
+    Native(NativeDialog),
+    Browser(Browser),
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -208,6 +260,7 @@ impl MarrowApp {
             undo: Vec::new(),
             redo: Vec::new(),
             stroke: None,
+            dmax_dragging: false,
             gpu: None,
             gpu_scene: None,
             title: String::new(),
@@ -223,8 +276,10 @@ impl MarrowApp {
             channel_edit: ChannelEdit::of(&lattice.channels()[0].channel),
             channel_error: None,
             project_path: None,
-            path_field: String::new(),
-            path_window: None,
+            dialog: None,
+            native_dialogs: crate::files::native_available(),
+            last_dir: None,
+            recent: Recent::user(),
             file_error: None,
             confirm_close: false,
             pressure: 1.0,
@@ -247,6 +302,9 @@ impl MarrowApp {
                 slices,
                 targets: [None, None, None, None],
                 renderer: rs.renderer.clone(),
+                generation: 0,
+                drawn: [None; 4],
+                renders: [0; 4],
             });
             app.gpu = Some(gpu);
         }
@@ -271,6 +329,7 @@ impl MarrowApp {
     /// Saves the document as a project (atomically).
     pub fn save_to(&mut self, path: &std::path::Path) -> Result<(), String> {
         marrow_io::save_project(path, &self.project()).map_err(|e| e.to_string())?;
+        self.recent.add(path);
         self.project_path = Some(path.to_owned());
         self.name = path
             .file_name()
@@ -317,6 +376,7 @@ impl MarrowApp {
                 Ok(lat)
             }
         })()?;
+        self.recent.add(path);
         self.lattice = lattice;
         self.after_new_lattice();
         self.undo.clear();
@@ -332,18 +392,25 @@ impl MarrowApp {
             .map_or("document".into(), |n| n.to_string_lossy().to_string());
         self.project_path = is_project.then(|| path.to_owned());
         self.modified = false;
+        self.rebake = None;
         let s = &self.lattice.geometry.skin;
         self.camera = Camera::framing(s.lo, s.hi, ViewPreset::Front);
-        if let (Some(gpu), Some(g)) = (&self.gpu, &mut self.gpu_scene) {
+        self.new_scene();
+        Ok(())
+    }
+
+    /// Uploads the whole lattice anew (after it was replaced).
+    fn new_scene(&mut self) {
+        let (channel, field) = (self.channel, self.field);
+        self.with_gpu_scene(|gpu, g, lat| {
             g.scene = SceneRenderer::new(
                 gpu,
                 marrow_viewer::OFFSCREEN_FORMAT,
-                &self.lattice,
-                Some(self.channel),
-                self.field,
+                lat,
+                Some(channel),
+                field,
             );
-        }
-        Ok(())
+        });
     }
 
     /// After the lattice was replaced: picking and slice positions follow it.
@@ -358,60 +425,91 @@ impl MarrowApp {
         self.rebake.is_some()
     }
 
-    /// Starts rebaking the lattice with `settings` in a background thread, with the
-    /// current channels and maps.
-    pub fn request_rebake(&mut self, settings: Settings) {
-        let mesh = self.lattice.geometry.skin.mesh.clone();
-        let channels: Vec<(Channel, MapSource)> = self
-            .lattice
-            .channels()
-            .iter()
-            .map(|c| (c.channel.clone(), c.source().clone()))
-            .collect();
-        let d_max = self.lattice.d_max_setting();
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let result = (|| {
-                let mut lat = Lattice::bake(mesh, settings)?;
-                lat.set_d_max(d_max)?;
-                for (c, src) in channels {
-                    lat.add_channel(c, src)?;
-                }
-                Ok::<_, marrow_lattice::LatticeError>(lat)
-            })();
-            let _ = tx.send(result.map_err(|e| e.to_string()));
-        });
-        self.error = None;
-        self.rebake = Some((settings, rx, Instant::now()));
+    /// The lattice settings of the document: those of a rebake under way, else the lattice's.
+    pub fn document_settings(&self) -> Settings {
+        self.rebake
+            .as_ref()
+            .map_or(self.lattice.geometry.settings, |r| r.settings)
     }
 
-    /// Takes a finished rebake's lattice, if any (called every frame).
+    /// Changes the lattice settings (undoable): rebakes in the background.
+    pub fn change_settings(&mut self, settings: Settings) {
+        let before = self.document_settings();
+        if settings != before {
+            self.push_action(Action::Settings(before));
+            self.request_rebake(settings);
+        }
+    }
+
+    /// Starts rebaking the lattice geometry with `settings` in a background thread (a rebake
+    /// already running is dropped). The channels and maps are laid on the new geometry when it
+    /// arrives, as they are then, so painting during a rebake is kept.
+    pub fn request_rebake(&mut self, settings: Settings) {
+        self.pending_settings = settings;
+        self.error = None;
+        if settings == self.lattice.geometry.settings {
+            self.rebake = None;
+            return;
+        }
+        let mesh = self.lattice.geometry.skin.mesh.clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let progress = |step: &str| {
+                let _ = tx.send(RebakeMsg::Step(step.to_string()));
+            };
+            let result = Geometry::build_with_progress(mesh, settings, &progress);
+            let _ = tx.send(RebakeMsg::Done(Box::new(result.map_err(|e| e.to_string()))));
+        });
+        self.rebake = Some(Rebake {
+            settings,
+            rx,
+            started: Instant::now(),
+            step: BAKE_STEPS[0].to_string(),
+        });
+    }
+
+    /// Takes a finished rebake's geometry, if any, and lays the channels on it (called every
+    /// frame).
     pub fn poll_rebake(&mut self) {
-        let Some((_, rx, _)) = &self.rebake else {
+        let Some(r) = &mut self.rebake else {
             return;
         };
-        let result = match rx.try_recv() {
-            Ok(r) => r,
-            Err(std::sync::mpsc::TryRecvError::Empty) => return,
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => Err("the rebake stopped".into()),
+        let result = loop {
+            match r.rx.try_recv() {
+                Ok(RebakeMsg::Step(s)) => r.step = s,
+                Ok(RebakeMsg::Done(g)) => break *g,
+                Err(std::sync::mpsc::TryRecvError::Empty) => return,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    break Err("the rebake stopped".into())
+                }
+            }
         };
         self.rebake = None;
-        match result {
+        let lattice = result.and_then(|geometry| {
+            let mut lat = Lattice::new(geometry);
+            lat.set_d_max(self.lattice.d_max_setting())
+                .map_err(|e| e.to_string())?;
+            for c in self.lattice.channels() {
+                lat.add_channel(c.channel.clone(), c.source().clone())
+                    .map_err(|e| e.to_string())?;
+            }
+            Ok(lat)
+        });
+        match lattice {
             Ok(lat) => {
                 self.lattice = lat;
                 self.after_new_lattice();
                 self.modified = true;
-                if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
-                    s.scene = SceneRenderer::new(
-                        gpu,
-                        marrow_viewer::OFFSCREEN_FORMAT,
-                        &self.lattice,
-                        Some(self.channel),
-                        self.field,
-                    );
-                }
+                self.new_scene();
             }
-            Err(e) => self.error = Some(e),
+            Err(e) => {
+                // the settings stay as they were: the change leaves the history
+                if matches!(self.undo.last(), Some(Action::Settings(_))) {
+                    self.undo.pop();
+                }
+                self.pending_settings = self.lattice.geometry.settings;
+                self.error = Some(e);
+            }
         }
     }
 
@@ -432,10 +530,17 @@ impl MarrowApp {
         })
     }
 
+    /// Runs `f` on the GPU scene (when there is one) and notes that the scene changed.
     fn with_gpu_scene(&mut self, f: impl FnOnce(&Gpu, &mut GpuScene, &Lattice)) {
         if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
             f(gpu, s, &self.lattice);
+            s.generation += 1;
         }
+    }
+
+    /// How many times the 3D view and the three slices were rendered (none without a GPU).
+    pub fn render_counts(&self) -> [u64; 4] {
+        self.gpu_scene.as_ref().map_or([0; 4], |s| s.renders)
     }
 
     /// Applies the texels a dab (or an undo) changed: the incremental lattice update, then the
@@ -497,15 +602,24 @@ impl MarrowApp {
         if let Ok(MapSource::Image(slot)) = self.lattice.source_mut(channel) {
             *slot = map;
         }
-        let texels: Vec<u32> = before.keys().copied().collect();
-        let stroke = self.stroke.get_or_insert_with(|| Stroke {
-            channel,
-            before: HashMap::new(),
-        });
-        for (k, v) in before {
-            stroke.before.entry(k).or_insert(v);
+        self.record_dab(channel, before);
+    }
+
+    /// Adds a dab's changed texels (with their values before) to the stroke under way, and
+    /// carries them into the lattice.
+    fn record_dab(&mut self, channel: usize, before: HashMap<u32, f32>) {
+        if before.is_empty() {
+            return;
         }
-        self.apply_change(channel, texels);
+        if self.stroke.as_ref().is_some_and(|s| s.channel != channel) {
+            self.end_stroke();
+        }
+        if let Ok(MapSource::Image(map)) = self.lattice.source(channel) {
+            self.stroke
+                .get_or_insert_with(|| Stroke::new(channel))
+                .record(map, &before);
+        }
+        self.apply_change(channel, before.into_keys().collect());
     }
 
     /// One texture-space dab at texel coordinates `c`; the radius follows the 3D brush's
@@ -522,56 +636,124 @@ impl MarrowApp {
         };
         let radius = 2.0 * brush.radius / diag * map.width as f64;
         let before = brush::dab_texture(map, &brush, c, radius, 1.0, default_t);
-        let texels: Vec<u32> = before.keys().copied().collect();
-        let stroke = self.stroke.get_or_insert_with(|| Stroke {
-            channel,
-            before: HashMap::new(),
-        });
-        for (k, v) in before {
-            stroke.before.entry(k).or_insert(v);
-        }
-        self.apply_change(channel, texels);
+        self.record_dab(channel, before);
     }
 
     fn end_stroke(&mut self) {
         if let Some(s) = self.stroke.take() {
-            if !s.before.is_empty() {
-                self.undo.push(s);
-                self.redo.clear();
+            if !s.is_empty() {
+                self.push_action(Action::Paint(s));
             }
         }
     }
 
-    /// Undoes the last stroke (restores its texels and updates the lattice from them).
+    /// Adds a change to the history (the redo list is dropped, as in every editor).
+    fn push_action(&mut self, a: Action) {
+        self.undo.push(a);
+        if self.undo.len() > UNDO_DEPTH {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        self.modified = true;
+    }
+
+    /// What undo would take back, if anything.
+    pub fn undo_name(&self) -> Option<&'static str> {
+        self.undo.last().map(Action::name)
+    }
+
+    /// What redo would bring back, if anything.
+    pub fn redo_name(&self) -> Option<&'static str> {
+        self.redo.last().map(Action::name)
+    }
+
+    /// Undoes the last change (a stroke, a settings or channel change).
     pub fn undo(&mut self) {
         self.end_stroke();
-        if let Some(s) = self.undo.pop() {
-            let redo = self.swap(s);
-            self.redo.push(redo);
-        }
-    }
-
-    /// Redoes the last undone stroke.
-    pub fn redo(&mut self) {
-        if let Some(s) = self.redo.pop() {
-            let undo = self.swap(s);
-            self.undo.push(undo);
-        }
-    }
-
-    fn swap(&mut self, s: Stroke) -> Stroke {
-        let mut other = Stroke {
-            channel: s.channel,
-            before: HashMap::new(),
-        };
-        if let Ok(MapSource::Image(map)) = self.lattice.source_mut(s.channel) {
-            for (&i, &v) in &s.before {
-                other.before.insert(i, map.texels[i as usize]);
-                map.texels[i as usize] = v;
+        if let Some(a) = self.undo.pop() {
+            if let Some(inverse) = self.apply_action(a) {
+                self.redo.push(inverse);
             }
         }
-        self.apply_change(s.channel, s.before.keys().copied().collect());
-        other
+    }
+
+    /// Redoes the last undone change.
+    pub fn redo(&mut self) {
+        if let Some(a) = self.redo.pop() {
+            if let Some(inverse) = self.apply_action(a) {
+                self.undo.push(inverse);
+            }
+        }
+    }
+
+    /// Applies a change from the history; returns the change that takes it back.
+    fn apply_action(&mut self, a: Action) -> Option<Action> {
+        self.modified = true;
+        let inverse = match a {
+            Action::Paint(mut s) => {
+                let Ok(MapSource::Image(map)) = self.lattice.source_mut(s.channel) else {
+                    return None;
+                };
+                let changed = s.swap(map);
+                let channel = s.channel;
+                self.apply_change(channel, changed);
+                Action::Paint(s)
+            }
+            Action::Settings(settings) => {
+                let current = self.document_settings();
+                self.request_rebake(settings);
+                Action::Settings(current)
+            }
+            Action::DMax(d) => {
+                let current = self.lattice.d_max_setting();
+                self.lattice.set_d_max(d).ok()?;
+                let field = self.field;
+                self.set_field(field);
+                Action::DMax(current)
+            }
+            Action::Channel { index, channel } => {
+                let current = self.lattice.channels().get(index)?.channel.clone();
+                self.lattice.set_channel(index, channel).ok()?;
+                self.select_channel(index);
+                Action::Channel {
+                    index,
+                    channel: current,
+                }
+            }
+            Action::Insert {
+                index,
+                channel,
+                source,
+            } => {
+                self.lattice.insert_channel(index, channel, source).ok()?;
+                self.select_channel(index);
+                Action::Remove { index }
+            }
+            Action::Remove { index } => {
+                if self.lattice.channels().len() < 2 {
+                    return None;
+                }
+                let layer = self.lattice.remove_channel(index).ok()?;
+                let n = self.lattice.channels().len();
+                self.channel = self.channel.min(n - 1);
+                self.select_channel(index.saturating_sub(1).min(n - 1));
+                Action::Insert {
+                    index,
+                    channel: layer.channel.clone(),
+                    source: layer.source().clone(),
+                }
+            }
+            Action::Source { index, source } => {
+                let current = self.lattice.source(index).ok()?.clone();
+                self.lattice.set_source(index, source).ok()?;
+                self.select_channel(index);
+                Action::Source {
+                    index,
+                    source: current,
+                }
+            }
+        };
+        Some(inverse)
     }
 
     fn set_field(&mut self, field: Field) {
@@ -680,7 +862,9 @@ impl MarrowApp {
         let view = self.view(px);
         if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
             let (color, depth, id) = s.target(gpu, 0, px);
-            s.scene.render(gpu, &color, &depth, &view);
+            if s.needs_render(0, DrawKey::View(view, s.generation)) {
+                s.scene.render(gpu, &color, &depth, &view);
+            }
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
         }
@@ -721,7 +905,10 @@ impl MarrowApp {
             let index = self.slice[axis];
             if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
                 let (color, _, id) = s.target(gpu, 1 + axis, px);
-                s.slices[axis].render(gpu, &s.scene, &view, axis, index, &color);
+                let key = DrawKey::Slice(index, px, view.diverging, s.generation);
+                if s.needs_render(1 + axis, key) {
+                    s.slices[axis].render(gpu, &s.scene, &view, axis, index, &color);
+                }
                 let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
                 ui.painter().image(id, rect, uv, egui::Color32::WHITE);
             }
@@ -922,24 +1109,41 @@ impl MarrowApp {
             .response
             .on_hover_text("Boundary normals: the lattice rule, or the skin's own normals.");
         self.pending_settings = ps;
-        let changed = ps != self.lattice.geometry.settings;
+        let changed = ps != self.document_settings();
+        let mut cancel = false;
         ui.horizontal(|ui| {
             if ui
-                .add_enabled(changed && !self.rebaking(), egui::Button::new("Rebake"))
-                .on_hover_text("Build the lattice again with these settings (in the background).")
+                .add_enabled(changed, egui::Button::new("Rebake"))
+                .on_hover_text(
+                    "Build the lattice again with these settings, in the background (undoable).",
+                )
                 .clicked()
             {
-                self.request_rebake(ps);
+                self.change_settings(ps);
             }
-            if let Some((s, _, t)) = &self.rebake {
-                ui.spinner();
-                ui.label(format!(
-                    "baking at {} ({:.1} s)",
-                    s.resolution,
-                    t.elapsed().as_secs_f64()
-                ));
+            if self.rebaking() {
+                cancel = ui
+                    .button("Cancel")
+                    .on_hover_text("Stop the rebake and keep the lattice as it is.")
+                    .clicked();
             }
         });
+        if let Some(r) = &self.rebake {
+            ui.add(egui::ProgressBar::new(r.fraction()).text(format!(
+                "baking at {}: {} ({:.1} s)",
+                r.settings.resolution,
+                r.step,
+                r.started.elapsed().as_secs_f64()
+            )))
+            .on_hover_text("The old lattice stays shown and paintable until the new one is ready.");
+        }
+        if cancel {
+            // the change is dropped, as if it had not been asked for
+            if matches!(self.undo.last(), Some(Action::Settings(_))) {
+                self.undo.pop();
+            }
+            self.request_rebake(self.lattice.geometry.settings);
+        }
         if let Some(e) = &self.error {
             ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
         }
@@ -954,12 +1158,18 @@ impl MarrowApp {
             egui::Slider::new(&mut d_max, 2..=top.max(3) * 2).text("d_max"),
         );
         if r1.changed() || r2.changed() {
+            let before = self.lattice.d_max_setting();
+            // one undo step per drag of the slider
+            if !(self.dmax_dragging && matches!(self.undo.last(), Some(Action::DMax(_)))) {
+                self.push_action(Action::DMax(before));
+            }
             let _ = self
                 .lattice
                 .set_d_max(if auto { None } else { Some(d_max) });
             let field = self.field;
             self.set_field(field);
         }
+        self.dmax_dragging = r2.dragged();
         ui.separator();
         ui.heading("Channels");
         let mut pick = None;
@@ -1031,16 +1241,7 @@ impl MarrowApp {
                 .on_hover_text("Remove the selected channel.")
                 .clicked()
             {
-                let _ = self.lattice.remove_channel(self.channel);
-                self.undo.retain(|s| s.channel != self.channel);
-                self.redo.retain(|s| s.channel != self.channel);
-                for s in self.undo.iter_mut().chain(self.redo.iter_mut()) {
-                    if s.channel > self.channel {
-                        s.channel -= 1;
-                    }
-                }
-                self.modified = true;
-                self.select_channel(self.channel.saturating_sub(1));
+                self.remove_channel(self.channel);
             }
         });
         if let Some(err) = &self.channel_error {
@@ -1070,9 +1271,19 @@ impl MarrowApp {
         });
     }
 
+    /// Removes channel `index` (undoable); the last channel stays.
+    pub fn remove_channel(&mut self, index: usize) {
+        self.end_stroke();
+        if let Some(inverse) = self.apply_action(Action::Remove { index }) {
+            self.push_action(inverse);
+        }
+    }
+
     fn apply_channel_edit(&mut self, add: bool) {
+        self.end_stroke();
         let e = &self.channel_edit;
         let scale = if e.log { Scale::Log } else { Scale::Linear };
+        let old = self.lattice.channels()[self.channel].channel.clone();
         let result = Channel::new(e.name.trim(), e.unit.trim(), e.default, e.min, e.max, scale)
             .and_then(|c| {
                 if add {
@@ -1087,7 +1298,13 @@ impl MarrowApp {
             });
         match result {
             Ok(added) => {
-                self.modified = true;
+                self.push_action(match added {
+                    Some(index) => Action::Remove { index },
+                    None => Action::Channel {
+                        index: self.channel,
+                        channel: old,
+                    },
+                });
                 let i = added.unwrap_or(self.channel);
                 self.select_channel(i);
             }
@@ -1109,11 +1326,9 @@ impl MarrowApp {
                 *t = value;
             }
         }
-        let texels: Vec<u32> = before.keys().copied().collect();
         self.end_stroke();
-        self.undo.push(Stroke { channel, before });
-        self.redo.clear();
-        self.apply_change(channel, texels);
+        self.record_dab(channel, before);
+        self.end_stroke();
     }
 
     /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
@@ -1141,11 +1356,9 @@ impl MarrowApp {
                     *t = *new;
                 }
             }
-            let texels: Vec<u32> = before.keys().copied().collect();
             self.end_stroke();
-            self.undo.push(Stroke { channel, before });
-            self.redo.clear();
-            self.apply_change(channel, texels);
+            self.record_dab(channel, before);
+            self.end_stroke();
         } else {
             if self.lattice.geometry.skin.mesh.texcoords.is_none() {
                 return Err(
@@ -1153,13 +1366,19 @@ impl MarrowApp {
                         .into(),
                 );
             }
+            self.end_stroke();
+            let old = self
+                .lattice
+                .source(channel)
+                .map_err(|e| e.to_string())?
+                .clone();
             self.lattice
                 .set_source(channel, MapSource::Image(img))
                 .map_err(|e| e.to_string())?;
-            // strokes of this channel refer to the old map's texels
-            self.undo.retain(|s| s.channel != channel);
-            self.redo.retain(|s| s.channel != channel);
-            self.modified = true;
+            self.push_action(Action::Source {
+                index: channel,
+                source: old,
+            });
             self.select_channel(channel);
         }
         Ok(())
@@ -1188,13 +1407,126 @@ impl MarrowApp {
                     self.file_error = Some(e);
                 }
             }
-            None => self.path_window = Some(PathAction::SaveAs),
+            None => self.choose_file(Purpose::SaveAs),
+        }
+    }
+
+    /// Opens a file dialog for `purpose`: the platform's where there is one, else the
+    /// built-in browser; it starts in the folder last used, with a name proposed.
+    pub fn choose_file(&mut self, purpose: Purpose) {
+        let dir = self.last_dir.clone().or_else(|| {
+            self.project_path
+                .as_ref()
+                .and_then(|p| p.parent().map(Into::into))
+        });
+        let stem = std::path::Path::new(&self.name)
+            .file_stem()
+            .map_or("untitled".into(), |s| s.to_string_lossy().replace(' ', "-"));
+        let name = match purpose {
+            Purpose::Open | Purpose::ImportMap => String::new(),
+            Purpose::SaveAs => format!("{stem}.marrow"),
+            Purpose::ExportLattice => format!("{stem}.mlat"),
+            Purpose::ExportMap => {
+                format!("{}.png", self.lattice.channels()[self.channel].channel.name)
+            }
+        };
+        self.dialog = Some(if self.native_dialogs {
+            Dialog::Native(NativeDialog::open(purpose, dir, name))
+        } else {
+            Dialog::Browser(Browser::new(purpose, dir, name))
+        });
+    }
+
+    /// Whether the built-in file browser is open (for the tests).
+    pub fn browser_mut(&mut self) -> Option<&mut Browser> {
+        match &mut self.dialog {
+            Some(Dialog::Browser(b)) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Does what a file was chosen for.
+    pub fn use_file(&mut self, purpose: Purpose, path: &std::path::Path) -> Result<(), String> {
+        self.last_dir = path.parent().map(Into::into);
+        let known: Vec<&str> = purpose
+            .filters()
+            .iter()
+            .flat_map(|f| f.1.iter().copied())
+            .collect();
+        let path = if purpose.writes() {
+            crate::files::with_extension(path.to_path_buf(), &known)
+        } else {
+            path.to_path_buf()
+        };
+        match purpose {
+            Purpose::Open => self.open_path(&path),
+            Purpose::SaveAs => self.save_to(&path),
+            Purpose::ExportLattice => self.export_lattice(&path),
+            Purpose::ImportMap => self.import_map(&path),
+            Purpose::ExportMap => self.export_map(&path),
+        }
+    }
+
+    /// The open file dialog's frame: shows the browser, or looks for the platform dialog's
+    /// answer.
+    fn file_dialog(&mut self, ctx: &egui::Context) {
+        let (purpose, choice) = match &mut self.dialog {
+            None => return,
+            Some(Dialog::Native(d)) => {
+                // the platform dialog runs on its own thread: look again soon
+                ctx.request_repaint_after(std::time::Duration::from_millis(100));
+                match d.poll() {
+                    None => (d.purpose, Choice::Open),
+                    Some(Some(p)) => (d.purpose, Choice::Chosen(p)),
+                    Some(None) => (d.purpose, Choice::Cancelled),
+                }
+            }
+            Some(Dialog::Browser(b)) => (b.purpose, b.show(ctx)),
+        };
+        match choice {
+            Choice::Open => {}
+            Choice::Cancelled => self.dialog = None,
+            Choice::Chosen(p) => {
+                self.dialog = None;
+                if let Err(e) = self.use_file(purpose, &p) {
+                    self.file_error = Some(e);
+                }
+            }
+        }
+    }
+
+    /// Opens a file of the recent list (a file gone since is dropped from it, with a message).
+    pub fn open_recent(&mut self, path: &std::path::Path) {
+        if !path.exists() {
+            self.recent.remove(path);
+            self.file_error = Some(format!(
+                "{} no longer exists (moved or deleted); it is removed from the recent files",
+                path.display()
+            ));
+            return;
+        }
+        if let Err(e) = self.open_path(path) {
+            self.file_error = Some(e);
         }
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.input(|i| i.modifiers.command && i.key_pressed(egui::Key::S)) {
+        let (save, save_as, open) = ctx.input(|i| {
+            let cmd = i.modifiers.command;
+            (
+                cmd && !i.modifiers.shift && i.key_pressed(egui::Key::S),
+                cmd && i.modifiers.shift && i.key_pressed(egui::Key::S),
+                cmd && i.key_pressed(egui::Key::O),
+            )
+        });
+        if save {
             self.save_or_ask();
+        }
+        if save_as {
+            self.choose_file(Purpose::SaveAs);
+        }
+        if open {
+            self.choose_file(Purpose::Open);
         }
         let (undo, redo, grow, shrink, home, help) = ctx.input(|i| {
             let cmd = i.modifiers.command;
@@ -1324,23 +1656,60 @@ impl eframe::App for MarrowApp {
             ui.horizontal(|ui| {
                 ui.menu_button("File", |ui| {
                     if ui
-                        .button("Open...")
+                        .add(egui::Button::new("Open...").shortcut_text("Ctrl+O"))
                         .on_hover_text("Open a project (.marrow) or a mesh (.glb, .gltf, .obj).")
                         .clicked()
                     {
-                        self.path_window = Some(PathAction::Open);
+                        self.choose_file(Purpose::Open);
                     }
-                    if ui.button("Save (Ctrl+S)").clicked() {
+                    ui.menu_button("Open recent", |ui| {
+                        if self.recent.paths.is_empty() {
+                            ui.label("No recent files");
+                        }
+                        let mut pick = None;
+                        for p in &self.recent.paths {
+                            let name = p
+                                .file_name()
+                                .map_or(p.display().to_string(), |n| n.to_string_lossy().to_string());
+                            if ui
+                                .button(name)
+                                .on_hover_text(p.display().to_string())
+                                .clicked()
+                            {
+                                pick = Some(p.clone());
+                            }
+                        }
+                        if let Some(p) = pick {
+                            self.open_recent(&p);
+                        }
+                        ui.separator();
+                        if ui
+                            .add_enabled(!self.recent.paths.is_empty(), egui::Button::new("Clear list"))
+                            .clicked()
+                        {
+                            self.recent.clear();
+                        }
+                    });
+                    if ui
+                        .add(egui::Button::new("Save").shortcut_text("Ctrl+S"))
+                        .on_hover_text("Save the project (painted maps, channels, settings, mesh).")
+                        .clicked()
+                    {
                         self.save_or_ask();
                     }
-                    if ui.button("Save as...").clicked() {
-                        self.path_window = Some(PathAction::SaveAs);
+                    if ui
+                        .add(egui::Button::new("Save as...").shortcut_text("Ctrl+Shift+S"))
+                        .on_hover_text("Save the project under a new name.")
+                        .clicked()
+                    {
+                        self.choose_file(Purpose::SaveAs);
                     }
+                    ui.separator();
                     if ui.button("Import map...").on_hover_text("Replace this channel's map with an image (PNG or EXR; the first channel is the value).").clicked() {
-                        self.path_window = Some(PathAction::ImportMap);
+                        self.choose_file(Purpose::ImportMap);
                     }
                     if ui.button("Export map...").on_hover_text("Write this channel's map as a 16-bit grey PNG.").clicked() {
-                        self.path_window = Some(PathAction::ExportMap);
+                        self.choose_file(Purpose::ExportMap);
                     }
                     if ui
                         .button("Export lattice...")
@@ -1349,21 +1718,28 @@ impl eframe::App for MarrowApp {
                         )
                         .clicked()
                     {
-                        self.path_window = Some(PathAction::ExportLattice);
+                        self.choose_file(Purpose::ExportLattice);
                     }
+                    ui.separator();
+                    ui.checkbox(&mut self.native_dialogs, "System file dialogs")
+                        .on_hover_text("Use the desktop's own file dialog (the XDG portal or zenity on Linux); off: Marrow's built-in browser.");
                 });
                 ui.menu_button("Edit", |ui| {
+                    let undo = self.undo_name().map_or("Undo".into(), |n| format!("Undo {n}"));
                     if ui
-                        .add_enabled(!self.undo.is_empty(), egui::Button::new("Undo (Ctrl+Z)"))
+                        .add_enabled(!self.undo.is_empty(), egui::Button::new(undo).shortcut_text("Ctrl+Z"))
+                        .on_hover_text("Take back the last stroke or settings change.")
                         .clicked()
                     {
                         self.undo();
                     }
+                    let redo = self.redo_name().map_or("Redo".into(), |n| format!("Redo {n}"));
                     if ui
                         .add_enabled(
                             !self.redo.is_empty(),
-                            egui::Button::new("Redo (Ctrl+Shift+Z)"),
+                            egui::Button::new(redo).shortcut_text("Ctrl+Shift+Z"),
                         )
+                        .on_hover_text("Bring back what undo took back.")
                         .clicked()
                     {
                         self.redo();
@@ -1378,7 +1754,7 @@ impl eframe::App for MarrowApp {
         });
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.label(format!(
-                "{} | last update {:.2} ms | {} strokes to undo",
+                "{} | last update {:.2} ms | undo: {}",
                 self.lattice.geometry.summary(),
                 self.last_update_ms,
                 self.undo.len()
@@ -1402,49 +1778,7 @@ impl eframe::App for MarrowApp {
                 });
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
-        if let Some(action) = self.path_window {
-            let mut open = true;
-            let title = if action == PathAction::Open {
-                "Open"
-            } else {
-                "Save as"
-            };
-            egui::Window::new(title)
-                .collapsible(false)
-                .open(&mut open)
-                .show(&ctx, |ui| {
-                    ui.label(if action == PathAction::Open {
-                        "Project (.marrow) or mesh (.glb, .gltf, .obj):"
-                    } else {
-                        "Project file (.marrow):"
-                    });
-                    ui.text_edit_singleline(&mut self.path_field);
-                    if ui.button(title).clicked() {
-                        let path = std::path::PathBuf::from(self.path_field.trim());
-                        let result = match action {
-                            PathAction::Open => self.open_path(&path),
-                            PathAction::SaveAs => {
-                                let path = if path.extension().is_none() {
-                                    path.with_extension("marrow")
-                                } else {
-                                    path
-                                };
-                                self.save_to(&path)
-                            }
-                            PathAction::ExportLattice => self.export_lattice(&path),
-                            PathAction::ImportMap => self.import_map(&path),
-                            PathAction::ExportMap => self.export_map(&path),
-                        };
-                        match result {
-                            Ok(()) => self.path_window = None,
-                            Err(e) => self.file_error = Some(e),
-                        }
-                    }
-                });
-            if !open {
-                self.path_window = None;
-            }
-        }
+        self.file_dialog(&ctx);
         if let Some(e) = self.file_error.clone() {
             egui::Window::new("Could not complete that")
                 .collapsible(false)
@@ -1467,7 +1801,9 @@ impl eframe::App for MarrowApp {
                         ("Wheel", "zoom"),
                         ("Home or .", "frame all"),
                         ("[ and ]", "brush radius"),
-                        ("Ctrl+Z", "undo a stroke"),
+                        ("F + mouse motion", "brush radius (as Blender's F)"),
+                        ("Ctrl+O / Ctrl+S / Ctrl+Shift+S", "open, save, save as"),
+                        ("Ctrl+Z", "undo a stroke or a settings change"),
                         ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
                         ("F1", "this help"),
                     ] {

@@ -3,3 +3,5 @@
 
 pub mod app;
 pub mod brush;
+pub mod files;
+pub mod history;

@@ -12,6 +12,12 @@ fn harness() -> Harness<'static, MarrowApp> {
         let _ = std::fs::create_dir_all(&d);
         std::env::set_var("XDG_RUNTIME_DIR", d);
     }
+    // the tests use the built-in file browser, and keep their recent files to themselves
+    std::env::set_var("MARROW_FILE_DIALOG", "builtin");
+    std::env::set_var(
+        "MARROW_CONFIG_DIR",
+        std::env::temp_dir().join(format!("marrow-config-{}", std::process::id())),
+    );
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
@@ -30,6 +36,59 @@ fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
     }
     h.drop_at(*path.last().unwrap());
     h.run();
+}
+
+/// A pen stroke: as [`stroke`], with the pen's pressure `force` reported on every frame (as
+/// egui's touch events carry it).
+fn pen_stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2], force: f32) {
+    // kittest gives each queued event a frame of its own; egui-winit sends the touch in the
+    // same frame as the pointer events it derives from it, before them
+    let touch = |h: &mut Harness<'static, MarrowApp>, pos: egui::Pos2, phase: egui::TouchPhase| {
+        h.input_mut().events.push(egui::Event::Touch {
+            device_id: egui::TouchDeviceId(1),
+            id: egui::TouchId(0),
+            phase,
+            pos,
+            force: Some(force),
+        });
+    };
+    h.hover_at(path[0]);
+    h.run();
+    touch(h, path[0], egui::TouchPhase::Start);
+    h.drag_at(path[0]);
+    h.run();
+    for p in &path[1..] {
+        touch(h, *p, egui::TouchPhase::Move);
+        h.hover_at(*p);
+        h.run();
+    }
+    let last = *path.last().unwrap();
+    touch(h, last, egui::TouchPhase::End);
+    h.drop_at(last);
+    h.run();
+}
+
+/// Steps the app until its rebake has finished.
+fn wait_for_rebake(h: &mut Harness<'static, MarrowApp>) {
+    let t = std::time::Instant::now();
+    while h.state().rebaking() {
+        assert!(t.elapsed().as_secs() < 60, "the rebake did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    assert_eq!(h.state().error, None);
+}
+
+/// The channel form filled in for a density channel.
+fn density() -> marrow::app::ChannelEdit {
+    marrow::app::ChannelEdit {
+        name: "density".into(),
+        unit: "kg/m3".into(),
+        min: 900.0,
+        max: 1100.0,
+        default: 1000.0,
+        log: false,
+    }
 }
 
 fn map_of(app: &MarrowApp) -> Vec<f32> {
@@ -155,14 +214,7 @@ fn channels_are_added_edited_and_refused_with_a_message() {
     use egui_kittest::kittest::Queryable;
     let mut h = harness();
     h.run_steps(2);
-    h.state_mut().channel_edit = marrow::app::ChannelEdit {
-        name: "density".into(),
-        unit: "kg/m3".into(),
-        min: 900.0,
-        max: 1100.0,
-        default: 1000.0,
-        log: false,
-    };
+    h.state_mut().channel_edit = density();
     h.get_by_label("Add").click();
     h.run_steps(3);
     let app = h.state();
@@ -323,5 +375,218 @@ fn maps_export_as_16_bit_png_and_import_back() {
     let err = h.state_mut().import_map(&dir.join("junk.png")).unwrap_err();
     assert!(err.contains("cannot read the map image"), "{err}");
     assert_eq!(map_of(h.state()), back);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn pen_pressure_scales_the_dab() {
+    let path: Vec<egui::Pos2> = (0..4)
+        .map(|i| pos2(600.0 + 14.0 * i as f32, 280.0))
+        .collect();
+    let painted = |force: Option<f32>| {
+        let mut h = harness();
+        h.run_steps(2);
+        // add mode, weak enough that nothing reaches 1 and clamps
+        h.state_mut().brush.mode = marrow::brush::Mode::Add;
+        h.state_mut().brush.strength = 0.2;
+        let before = map_of(h.state());
+        match force {
+            Some(f) => pen_stroke(&mut h, &path, f),
+            None => stroke(&mut h, &path),
+        }
+        let after = map_of(h.state());
+        before
+            .iter()
+            .zip(&after)
+            .map(|(a, b)| (b - a) as f64)
+            .collect::<Vec<f64>>()
+    };
+    let full = painted(None);
+    let pen = painted(Some(0.25));
+    let touched: Vec<usize> = (0..full.len()).filter(|&i| full[i] > 1e-4).collect();
+    assert!(
+        touched.len() > 50,
+        "the stroke painted {} texels",
+        touched.len()
+    );
+    // the same dabs at a quarter of the pressure add a quarter as much, texel by texel
+    for &i in &touched {
+        let ratio = pen[i] / full[i];
+        assert!(
+            (ratio - 0.25).abs() < 0.01,
+            "texel {i}: {} vs {}",
+            pen[i],
+            full[i]
+        );
+    }
+    // and nothing outside the full-pressure stroke (tiny changes may round away at 0.25)
+    assert!((0..full.len()).all(|i| pen[i] == 0.0 || full[i] != 0.0));
+}
+
+#[test]
+fn settings_and_channel_changes_undo_and_redo() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    let values0 = values_of(h.state());
+    let s0 = h.state().lattice.geometry.settings;
+    // a resolution change rebakes; undo rebakes back to the same lattice, bit for bit
+    let mut s1 = s0;
+    s1.resolution = 40;
+    h.state_mut().change_settings(s1);
+    wait_for_rebake(&mut h);
+    assert_eq!(h.state().lattice.geometry.settings, s1);
+    assert_eq!(h.state().undo_name(), Some("lattice settings"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    // undo of a settings change rebakes (it may be done already)
+    assert_eq!(h.state().document_settings(), s0);
+    wait_for_rebake(&mut h);
+    assert_eq!(h.state().lattice.geometry.settings, s0);
+    assert_eq!(values_of(h.state()), values0);
+    // the stroke before it is still undoable, after the settings
+    assert_eq!(h.state().undo_name(), Some("paint stroke"));
+    assert_eq!(h.state().redo_name(), Some("lattice settings"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Y);
+    h.run();
+    wait_for_rebake(&mut h);
+    assert_eq!(h.state().lattice.geometry.settings, s1);
+    h.state_mut().undo();
+    wait_for_rebake(&mut h);
+
+    // a second channel, painted, then removed: undo brings it back with its paint
+    h.state_mut().channel_edit = density();
+    h.get_by_label("Add").click();
+    h.run_steps(2);
+    assert_eq!(h.state().channel, 1);
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    let density = h.state().lattice.channels()[1].source().clone();
+    let density_values: Vec<u64> = (0..h.state().lattice.geometry.site_count())
+        .map(|r| h.state().lattice.value(1, r).to_bits())
+        .collect();
+    h.get_by_label("Remove").click();
+    h.run_steps(2);
+    assert_eq!(h.state().lattice.channels().len(), 1);
+    h.state_mut().undo();
+    h.run();
+    let lat = &h.state().lattice;
+    assert_eq!(lat.channels().len(), 2);
+    assert_eq!(lat.channels()[1].channel.name, "density");
+    assert!(matches!(
+        (lat.channels()[1].source(), &density),
+        (marrow_lattice::MapSource::Image(a), marrow_lattice::MapSource::Image(b)) if a.texels == b.texels
+    ));
+    let back: Vec<u64> = (0..lat.geometry.site_count())
+        .map(|r| lat.value(1, r).to_bits())
+        .collect();
+    assert_eq!(back, density_values);
+    // undo the stroke on it, then its adding: one channel again, the first one's paint kept
+    h.state_mut().undo();
+    h.state_mut().undo();
+    h.run();
+    assert_eq!(h.state().lattice.channels().len(), 1);
+    assert_eq!(values_of(h.state()), values0);
+    // a channel's range change and a d_max change undo too
+    h.state_mut().select_channel(0);
+    h.state_mut().channel_edit.max = 2000.0;
+    h.get_by_label("Apply").click();
+    h.run_steps(2);
+    assert_eq!(h.state().lattice.channels()[0].channel.max, 2000.0);
+    h.state_mut().undo();
+    h.run();
+    assert_eq!(h.state().lattice.channels()[0].channel.max, 1000.0);
+    assert_eq!(values_of(h.state()), values0);
+}
+
+#[test]
+fn idle_frames_render_nothing_and_a_dab_renders_the_views_again() {
+    let mut h = harness();
+    h.run_steps(3);
+    let c0 = h.state().render_counts();
+    assert!(
+        c0.iter().all(|&c| c >= 1),
+        "every view was rendered: {c0:?}"
+    );
+    // frames with nothing changed: nothing is rendered again
+    h.run_steps(5);
+    assert_eq!(h.state().render_counts(), c0);
+    // a stroke: the 3D view and the slices (whose lattice data changed) are rendered again
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    let c1 = h.state().render_counts();
+    assert!(c1.iter().zip(&c0).all(|(a, b)| a > b), "{c0:?} -> {c1:?}");
+}
+
+#[test]
+fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
+    use egui_kittest::kittest::Queryable;
+    let dir = std::env::temp_dir().join(format!("marrow-browser-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("characters")).unwrap();
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().recent = marrow::files::Recent::load(dir.join("recent-files.txt"));
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    let painted = marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]);
+    // File > Save as... opens the browser; it goes to the folder, the name is typed
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label_contains("Save as...").click();
+    h.run();
+    let b = h
+        .state_mut()
+        .browser_mut()
+        .expect("the built-in browser is open");
+    b.go(dir.join("characters"));
+    b.name = "hero".into();
+    h.run();
+    h.get_by_label("Save").click();
+    h.run();
+    let file = dir.join("characters").join("hero.marrow");
+    assert_eq!(h.state().file_error, None);
+    assert!(h.state_mut().browser_mut().is_none(), "the browser closed");
+    assert!(file.is_file(), "saved with the project extension added");
+    assert!(h.state_mut().browser_mut().is_none());
+    assert!(!h.state().modified);
+    // saving again under that name asks before replacing it
+    h.state_mut().choose_file(marrow::files::Purpose::SaveAs);
+    h.state_mut().browser_mut().unwrap().name = "hero".into();
+    h.run();
+    h.get_by_label("Save").click();
+    h.run();
+    assert!(h.query_by_label_contains("exists already").is_some());
+    h.get_by_label("Replace").click();
+    h.run();
+    assert!(h.state_mut().browser_mut().is_none());
+    // change the document; the saved project is first in the recent list
+    h.state_mut().flood_fill();
+    assert_eq!(h.state().recent.paths[0], file);
+    // Open... shows the folder: the project is listed; a click names it, Open opens it
+    h.state_mut().choose_file(marrow::files::Purpose::Open);
+    h.state_mut().browser_mut().unwrap().go(dir.clone());
+    h.run();
+    h.get_by_label("characters/").click();
+    h.run();
+    h.get_by_label("hero.marrow").click();
+    h.run();
+    h.get_by_label("Open").click();
+    h.run();
+    assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
+    assert_eq!(
+        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
+        painted
+    );
+    // the recent list, kept on disk, newest first; a file gone since is dropped with a message
+    let kept = marrow::files::Recent::load(dir.join("recent-files.txt"));
+    assert_eq!(kept.paths, vec![file.clone()]);
+    std::fs::remove_file(&file).unwrap();
+    h.state_mut().open_recent(&file);
+    assert!(h
+        .state()
+        .file_error
+        .as_ref()
+        .unwrap()
+        .contains("no longer exists"));
+    assert!(h.state().recent.paths.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
