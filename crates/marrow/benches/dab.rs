@@ -1,13 +1,16 @@
 //! Time from a brush dab to the updated slice data (issue 5's budget: median under 16 ms at
 //! N = 256): the dab on the map, the incremental lattice update and the in-place upload of
 //! the changed box of the field texture (waited for), on the generated humanoid with a
-//! 1024 x 1024 map, at N = 128 and 256. Besides criterion's figures it prints the median
-//! and the 95th percentile of 300 dabs.
+//! 1024 x 1024 map, at N = 128 and 256. As in the app, the map is taken out of the lattice
+//! for the dab (no copy of the skin) and the dab is recorded in the stroke's undo tiles (a new
+//! stroke every 20 dabs). Besides criterion's figures it prints the median and the 95th
+//! percentile of 300 dabs.
 
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use marrow::brush::{dab, Brush};
+use marrow::history::Stroke;
 use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
 use marrow_viewer::{Field, Gpu, Picker, SceneRenderer, OFFSCREEN_FORMAT};
 
@@ -18,6 +21,7 @@ struct Setup {
     gpu: Gpu,
     centres: Vec<[f64; 3]>,
     brush: Brush,
+    stroke: Stroke,
 }
 
 fn setup(n: u32) -> Setup {
@@ -52,24 +56,32 @@ fn setup(n: u32) -> Setup {
         gpu,
         centres,
         brush,
+        stroke: Stroke::new(0),
     }
 }
 
 fn one(s: &mut Setup, k: usize) {
-    let skin = s.lat.geometry.skin.clone();
     s.brush.value = (k % 5) as f64 / 4.0;
-    let Ok(MapSource::Image(map)) = s.lat.source_mut(0) else {
+    let Ok(MapSource::Image(slot)) = s.lat.source_mut(0) else {
         unreachable!()
     };
+    let mut map = std::mem::replace(slot, MapImage::filled(1, 1, 0.0));
     let before = dab(
-        &skin,
+        &s.lat.geometry.skin,
         s.picker.bvh(),
-        map,
+        &mut map,
         &s.brush,
         s.centres[k % s.centres.len()],
         1.0,
         0.33,
     );
+    if k.is_multiple_of(20) {
+        s.stroke = Stroke::new(0);
+    }
+    s.stroke.record(&map, &before);
+    if let Ok(MapSource::Image(slot)) = s.lat.source_mut(0) {
+        *slot = map;
+    }
     let report = s
         .lat
         .update(0, &Dirty::Texels(before.keys().copied().collect()))

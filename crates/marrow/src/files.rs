@@ -369,36 +369,45 @@ impl Browser {
                                 .max_height(size.y - 12.0)
                                 .auto_shrink([false, false])
                                 .show(ui, |ui| {
-                                    let shown: Vec<Entry> = self
-                                        .entries
-                                        .iter()
-                                        .filter(|e| self.shown(e))
-                                        .cloned()
-                                        .collect();
-                                    for e in &shown {
-                                        // folders end in a slash, as in a shell listing
-                                        let label = if e.dir {
-                                            format!("{}/", e.name)
-                                        } else {
-                                            e.name.clone()
-                                        };
-                                        let r = ui
-                                            .selectable_label(!e.dir && self.name == e.name, label);
-                                        if r.double_clicked() {
-                                            if e.dir {
-                                                go = Some(self.dir.join(&e.name));
+                                    // one entry per row, each row clickable across the list
+                                    let layout = egui::Layout::top_down_justified(egui::Align::Min);
+                                    ui.with_layout(layout, |ui| {
+                                        let shown: Vec<Entry> = self
+                                            .entries
+                                            .iter()
+                                            .filter(|e| self.shown(e))
+                                            .cloned()
+                                            .collect();
+                                        if shown.is_empty() {
+                                            ui.weak("No folders or files of this type here.");
+                                        }
+                                        for e in &shown {
+                                            // folders end in a slash, as in a shell listing
+                                            let label = if e.dir {
+                                                format!("{}/", e.name)
                                             } else {
-                                                self.name = e.name.clone();
-                                                choice = Choice::Chosen(self.dir.join(&e.name));
-                                            }
-                                        } else if r.clicked() {
-                                            if e.dir {
-                                                go = Some(self.dir.join(&e.name));
-                                            } else {
-                                                self.name = e.name.clone();
+                                                e.name.clone()
+                                            };
+                                            let r = ui.selectable_label(
+                                                !e.dir && self.name == e.name,
+                                                label,
+                                            );
+                                            if r.double_clicked() {
+                                                if e.dir {
+                                                    go = Some(self.dir.join(&e.name));
+                                                } else {
+                                                    self.name = e.name.clone();
+                                                    choice = Choice::Chosen(self.dir.join(&e.name));
+                                                }
+                                            } else if r.clicked() {
+                                                if e.dir {
+                                                    go = Some(self.dir.join(&e.name));
+                                                } else {
+                                                    self.name = e.name.clone();
+                                                }
                                             }
                                         }
-                                    }
+                                    });
                                 });
                         });
                     },
