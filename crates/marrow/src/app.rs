@@ -16,6 +16,16 @@ use crate::history::{Action, Stroke};
 /// How many changes undo keeps.
 pub const UNDO_DEPTH: usize = 200;
 
+/// Distance between the dabs of a stroke, as a share of the brush radius.
+pub const STROKE_SPACING: f64 = 0.25;
+
+/// At most this many dabs are placed in one frame (a very fast stroke is thinned out).
+const MAX_DABS_PER_FRAME: usize = 64;
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 /// The GPU side: the renderers and the targets egui shows as textures (the 3D view and the
 /// three slices are rendered offscreen each frame and composited by egui, which keeps the
 /// passes independent of egui's own pass: its format, depth buffer and sample count).
@@ -171,6 +181,10 @@ pub struct MarrowApp {
     stroke: Option<Stroke>,
     /// The d_max slider is being dragged: its changes merge into one undo step.
     dmax_dragging: bool,
+    /// The last dab of the stroke in the 3D view: world point and screen position.
+    last_dab: Option<([f64; 3], egui::Pos2)>,
+    /// The last dab of the stroke in the texture view, in texels.
+    last_texture_dab: Option<[f64; 2]>,
     gpu: Option<Gpu>,
     gpu_scene: Option<GpuScene>,
     title: String,
@@ -207,6 +221,8 @@ pub struct MarrowApp {
     pressure: f64,
     /// A close was requested with unsaved changes: asking.
     confirm_close: bool,
+    /// A file to open once the user has said what becomes of the unsaved changes.
+    pub pending_open: Option<std::path::PathBuf>,
     /// The user chose to quit without saving.
     allow_close: bool,
 }
@@ -261,6 +277,8 @@ impl MarrowApp {
             redo: Vec::new(),
             stroke: None,
             dmax_dragging: false,
+            last_dab: None,
+            last_texture_dab: None,
             gpu: None,
             gpu_scene: None,
             title: String::new(),
@@ -282,6 +300,7 @@ impl MarrowApp {
             recent: Recent::user(),
             file_error: None,
             confirm_close: false,
+            pending_open: None,
             pressure: 1.0,
             allow_close: false,
             lattice,
@@ -630,13 +649,19 @@ impl MarrowApp {
         let default_t =
             ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
         let brush = self.brush;
-        let diag = self.lattice.geometry.skin.diagonal;
+        let radius = self.texture_radius();
         let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
             return;
         };
-        let radius = 2.0 * brush.radius / diag * map.width as f64;
         let before = brush::dab_texture(map, &brush, c, radius, 1.0, default_t);
         self.record_dab(channel, before);
+    }
+
+    /// The texture-space brush radius in texels of the current map (0 without one).
+    fn texture_radius(&self) -> f64 {
+        let diag = self.lattice.geometry.skin.diagonal;
+        self.map()
+            .map_or(0.0, |m| 2.0 * self.brush.radius / diag * m.width as f64)
     }
 
     fn end_stroke(&mut self) {
@@ -777,6 +802,34 @@ impl MarrowApp {
         v
     }
 
+    /// The skin under `pixel` of a view `px` pixels large, unless the cut face hides it (no
+    /// painting through the cross-section).
+    fn pick_surface(&self, pixel: [f32; 2], px: [u32; 2]) -> Option<Pick> {
+        let cut = self.cut();
+        let hit = self
+            .picker
+            .pick(&self.lattice.geometry.skin, &self.camera, pixel, px, cut)?;
+        if let Some(cut) = cut {
+            let (o, d) = self.camera.ray(pixel, px);
+            let a = cut.axis;
+            if d[a].abs() > 1e-12 {
+                let t = (cut.position as f64 - o[a]) / d[a];
+                let q = [0, 1, 2].map(|k| o[k] + t * d[k]);
+                let g = &self.lattice.geometry;
+                let ijk = [0, 1, 2].map(|k| ((q[k] - g.grid.origin[k]) / g.grid.cell_size).floor());
+                let in_grid = ijk
+                    .iter()
+                    .zip(g.grid.dims)
+                    .all(|(&c, n)| c >= 0.0 && (c as usize) < n);
+                let inside = in_grid && g.rank_at(g.grid.linear(ijk.map(|c| c as usize))).is_some();
+                if t > 0.0 && t < distance(hit.world, o) && inside {
+                    return None;
+                }
+            }
+        }
+        Some(hit)
+    }
+
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let size = ui.available_size();
         let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
@@ -807,39 +860,10 @@ impl MarrowApp {
                 self.camera.dolly((-scroll * 0.002).exp());
             }
         }
-        self.hover = response.hover_pos().and_then(|p| {
-            let pixel = [(p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp];
-            let cut = self.cut();
-            let hit =
-                self.picker
-                    .pick(&self.lattice.geometry.skin, &self.camera, pixel, px, cut)?;
-            // the cut face hides what lies behind it: no painting through it
-            if let Some(cut) = cut {
-                let (o, d) = self.camera.ray(pixel, px);
-                let a = cut.axis;
-                if d[a].abs() > 1e-12 {
-                    let t = (cut.position as f64 - o[a]) / d[a];
-                    let q = [0, 1, 2].map(|k| o[k] + t * d[k]);
-                    let to_hit = (0..3)
-                        .map(|k| (hit.world[k] - o[k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt();
-                    let g = &self.lattice.geometry;
-                    let ijk =
-                        [0, 1, 2].map(|k| ((q[k] - g.grid.origin[k]) / g.grid.cell_size).floor());
-                    let in_grid = ijk
-                        .iter()
-                        .zip(g.grid.dims)
-                        .all(|(&c, n)| c >= 0.0 && (c as usize) < n);
-                    let inside =
-                        in_grid && g.rank_at(g.grid.linear(ijk.map(|c| c as usize))).is_some();
-                    if t > 0.0 && t < to_hit && inside {
-                        return None;
-                    }
-                }
-            }
-            Some(hit)
-        });
+        let pick = |app: &MarrowApp, p: egui::Pos2| {
+            app.pick_surface([(p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp], px)
+        };
+        self.hover = response.hover_pos().and_then(|p| pick(self, p));
         if response.dragged_by(PointerButton::Primary) && !alt {
             // a pen's pressure where the device reports one (egui's touch force), else full
             let pressure = ui.input(|i| {
@@ -851,12 +875,51 @@ impl MarrowApp {
             if let Some(p) = pressure {
                 self.pressure = p.clamp(0.0, 1.0);
             }
+            // the stroke starts where the button went down, then dabs follow the pointer
+            // spaced along the surface (Blender's "space" stroke)
+            if self.last_dab.is_none() {
+                let origin = ui.input(|i| i.pointer.press_origin());
+                if let Some((o, hit)) = origin.and_then(|o| Some((o, pick(self, o)?))) {
+                    self.dab_at(hit.world, self.pressure);
+                    self.last_dab = Some((hit.world, o));
+                }
+            }
+            if let (Some(p), Some(hit)) = (response.hover_pos(), self.hover) {
+                match self.last_dab {
+                    None => {
+                        self.dab_at(hit.world, self.pressure);
+                        self.last_dab = Some((hit.world, p));
+                    }
+                    Some((w0, p0)) => {
+                        let spacing = STROKE_SPACING * self.brush.radius;
+                        let dist = distance(w0, hit.world);
+                        let steps = ((dist / spacing).floor() as usize).min(MAX_DABS_PER_FRAME);
+                        for i in 1..=steps {
+                            let t = if i == steps {
+                                1.0
+                            } else {
+                                (i as f64 * spacing / dist) as f32
+                            };
+                            let q = p0 + (p - p0) * t;
+                            if let Some(h) = pick(self, q) {
+                                self.dab_at(h.world, self.pressure);
+                                self.last_dab = Some((h.world, q));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // a click without a drag paints one dab
+        if response.clicked_by(PointerButton::Primary) && !alt {
             if let Some(hit) = self.hover {
                 self.dab_at(hit.world, self.pressure);
             }
+            self.end_stroke();
         }
         if response.drag_stopped() {
             self.pressure = 1.0;
+            self.last_dab = None;
             self.end_stroke();
         }
         let view = self.view(px);
@@ -965,6 +1028,11 @@ impl MarrowApp {
             .interact_pointer_pos()
             .filter(|_| response.dragged_by(PointerButton::Primary) || response.clicked())
             .map(|p| texel_of(p, response.rect));
+        // a stroke starts where the button went down
+        let origin = ui
+            .input(|i| i.pointer.press_origin())
+            .filter(|_| paint_at.is_some() && self.last_texture_dab.is_none())
+            .map(|p| texel_of(p, response.rect));
         let stopped = response.drag_stopped() || response.clicked();
         // the UV layout over the map
         let rect = response.rect;
@@ -991,10 +1059,36 @@ impl MarrowApp {
                 }
             }
         }
+        if let Some(o) = origin {
+            self.dab_texture_at(o);
+            self.last_texture_dab = Some(o);
+        }
         if let Some(c) = paint_at {
-            self.dab_texture_at(c);
+            match self.last_texture_dab {
+                None => {
+                    self.dab_texture_at(c);
+                    self.last_texture_dab = Some(c);
+                }
+                Some(c0) => {
+                    // dabs spaced along the path, as in the 3D view
+                    let spacing = (STROKE_SPACING * self.texture_radius()).max(0.5);
+                    let dist = ((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2)).sqrt();
+                    let steps = ((dist / spacing).floor() as usize).min(MAX_DABS_PER_FRAME);
+                    for i in 1..=steps {
+                        let t = if i == steps {
+                            1.0
+                        } else {
+                            i as f64 * spacing / dist
+                        };
+                        let q = [c0[0] + t * (c[0] - c0[0]), c0[1] + t * (c[1] - c0[1])];
+                        self.dab_texture_at(q);
+                        self.last_texture_dab = Some(q);
+                    }
+                }
+            }
         }
         if stopped {
+            self.last_texture_dab = None;
             self.end_stroke();
         }
     }
@@ -1459,7 +1553,7 @@ impl MarrowApp {
             path.to_path_buf()
         };
         match purpose {
-            Purpose::Open => self.open_path(&path),
+            Purpose::Open => self.request_open(&path),
             Purpose::SaveAs => self.save_to(&path),
             Purpose::ExportLattice => self.export_lattice(&path),
             Purpose::ImportMap => self.import_map(&path),
@@ -1505,8 +1599,66 @@ impl MarrowApp {
             ));
             return;
         }
-        if let Err(e) = self.open_path(path) {
+        if let Err(e) = self.request_open(path) {
             self.file_error = Some(e);
+        }
+    }
+
+    /// Opens `path` as File > Open does: at once, or, with unsaved changes, after asking
+    /// whether to save them first (the question shows until answered).
+    pub fn request_open(&mut self, path: &std::path::Path) -> Result<(), String> {
+        if self.modified {
+            self.pending_open = Some(path.to_owned());
+            Ok(())
+        } else {
+            self.open_path(path)
+        }
+    }
+
+    /// The question before opening over unsaved changes.
+    fn confirm_open(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.pending_open.clone() else {
+            return;
+        };
+        let name = path.file_name().map_or(path.display().to_string(), |n| {
+            n.to_string_lossy().to_string()
+        });
+        let mut answer = None;
+        egui::Window::new("Open over unsaved changes")
+            .collapsible(false)
+            .show(ctx, |ui| {
+                ui.label(format!(
+                    "The document has changes that are not saved. Open {name} anyway?"
+                ));
+                ui.horizontal(|ui| {
+                    let can_save = self.project_path.is_some();
+                    if ui
+                        .add_enabled(can_save, egui::Button::new("Save, then open"))
+                        .on_hover_text("Save the project where it was saved last, then open.")
+                        .on_disabled_hover_text(
+                            "The document was never saved: use File > Save as first.",
+                        )
+                        .clicked()
+                    {
+                        answer = Some(true);
+                    }
+                    if ui.button("Open without saving").clicked() {
+                        answer = Some(false);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        self.pending_open = None;
+                    }
+                });
+            });
+        if let Some(save) = answer {
+            self.pending_open = None;
+            let saved = match (save, self.project_path.clone()) {
+                (true, Some(p)) => self.save_to(&p),
+                _ => Ok(()),
+            };
+            if let Err(e) = saved.and_then(|()| self.open_path(&path)) {
+                self.file_error = Some(e);
+            }
         }
     }
 
@@ -1610,10 +1762,11 @@ impl eframe::App for MarrowApp {
                 .collect()
         });
         if let Some(path) = dropped.first() {
-            if let Err(e) = self.open_path(path) {
+            if let Err(e) = self.request_open(path) {
                 self.file_error = Some(e);
             }
         }
+        self.confirm_open(&ctx);
         // quitting with unsaved changes asks first
         if ctx.input(|i| i.viewport().close_requested()) && self.modified && !self.allow_close {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);

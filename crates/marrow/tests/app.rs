@@ -571,10 +571,13 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     h.run();
     h.get_by_label("Open").click();
     h.run();
+    // the flood fill is not saved: asked first
+    h.get_by_label("Open without saving").click();
+    h.run();
     assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
-    assert_eq!(
-        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
-        painted
+    assert!(
+        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]) == painted,
+        "the project opened is not what was saved"
     );
     // the recent list, kept on disk, newest first; a file gone since is dropped with a message
     let kept = marrow::files::Recent::load(dir.join("recent-files.txt"));
@@ -588,5 +591,80 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
         .unwrap()
         .contains("no longer exists"));
     assert!(h.state().recent.paths.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn dabs_are_spaced_along_the_stroke_whatever_the_pointer_speed() {
+    let painted = |path: &[egui::Pos2]| {
+        let mut h = harness();
+        h.run_steps(2);
+        let before = map_of(h.state());
+        stroke(&mut h, path);
+        // a stroke is one undo step however many dabs it took
+        assert_eq!(h.state().undo_name(), Some("paint stroke"));
+        let after = map_of(h.state());
+        (0..before.len())
+            .filter(|&i| before[i] != after[i])
+            .collect::<std::collections::BTreeSet<usize>>()
+    };
+    // across the chest in 4-pixel steps, and the same in one jump of 80 pixels
+    let fine: Vec<egui::Pos2> = (0..=20)
+        .map(|i| pos2(590.0 + 4.0 * i as f32, 280.0))
+        .collect();
+    let slow = painted(&fine);
+    let fast = painted(&[fine[0], *fine.last().unwrap()]);
+    // the jump is filled with dabs: it paints the same band, not two discs with a gap
+    let common = slow.intersection(&fast).count();
+    assert!(
+        common as f64 >= 0.97 * slow.len() as f64,
+        "{common} of {} texels",
+        slow.len()
+    );
+    assert!((fast.len() as f64) < 1.03 * slow.len() as f64);
+    // a click paints one dab, and a stroke starts where the button went down: both strokes
+    // cover the click's dab at their first point
+    let click = painted(&fine[..1]);
+    assert!(click.len() > 20, "a click painted {} texels", click.len());
+    assert!(click.is_subset(&slow) && click.is_subset(&fast));
+}
+
+#[test]
+fn opening_over_unsaved_changes_asks_first() {
+    use egui_kittest::kittest::Queryable;
+    let dir = std::env::temp_dir().join(format!("marrow-ask-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut h = harness();
+    h.run_steps(2);
+    let file = dir.join("plain.marrow");
+    h.state_mut().save_to(&file).unwrap();
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    assert!(h.state().modified);
+    let painted = map_of(h.state());
+    // File > Open of another file (here the saved one) asks; Cancel keeps everything
+    h.state_mut().request_open(&file).unwrap();
+    h.run();
+    assert!(h
+        .query_by_label_contains("changes that are not saved")
+        .is_some());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert_eq!(h.state().pending_open, None);
+    assert_eq!(map_of(h.state()), painted);
+    // "Save, then open" saves the paint into the project it came from and opens the file
+    h.state_mut().request_open(&file).unwrap();
+    h.run();
+    h.get_by_label("Save, then open").click();
+    h.run();
+    assert!(!h.state().modified);
+    assert_eq!(map_of(h.state()), painted, "the saved paint came back");
+    // "Open without saving" drops the changes
+    h.state_mut().brush.value = 0.0;
+    h.state_mut().flood_fill();
+    h.state_mut().request_open(&file).unwrap();
+    h.run();
+    h.get_by_label("Open without saving").click();
+    h.run();
+    assert_eq!(map_of(h.state()), painted);
     std::fs::remove_dir_all(&dir).unwrap();
 }
