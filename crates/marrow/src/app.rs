@@ -1250,7 +1250,8 @@ impl MarrowApp {
         let r2 = ui.add_enabled(
             !auto,
             egui::Slider::new(&mut d_max, 2..=top.max(3) * 2).text("d_max"),
-        );
+        )
+        .on_hover_text("Paint fades linearly from the skin to the channel's default at this depth, in sites (applies at once, undoable).");
         if r1.changed() || r2.changed() {
             let before = self.lattice.d_max_setting();
             // one undo step per drag of the slider
@@ -1642,10 +1643,20 @@ impl MarrowApp {
                     {
                         answer = Some(true);
                     }
-                    if ui.button("Open without saving").clicked() {
+                    if ui
+                        .button("Open without saving")
+                        .on_hover_text(
+                            "Open the file; the changes since the last save are dropped.",
+                        )
+                        .clicked()
+                    {
                         answer = Some(false);
                     }
-                    if ui.button("Cancel").clicked() {
+                    if ui
+                        .button("Cancel")
+                        .on_hover_text("Keep the document open as it is.")
+                        .clicked()
+                    {
                         self.pending_open = None;
                     }
                 });
@@ -1778,15 +1789,15 @@ impl eframe::App for MarrowApp {
                 .show(&ctx, |ui| {
                     ui.label("The document has changes that are not saved.");
                     ui.horizontal(|ui| {
-                        if ui.button("Save").clicked() {
+                        if ui.button("Save").on_hover_text("Save the project (asks for a name if it has none), then quit again.").clicked() {
                             self.confirm_close = false;
                             self.save_or_ask();
                         }
-                        if ui.button("Quit without saving").clicked() {
+                        if ui.button("Quit without saving").on_hover_text("Quit; the changes since the last save are lost.").clicked() {
                             self.allow_close = true;
                             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                         }
-                        if ui.button("Cancel").clicked() {
+                        if ui.button("Cancel").on_hover_text("Keep working.").clicked() {
                             self.confirm_close = false;
                         }
                     });
@@ -1838,6 +1849,7 @@ impl eframe::App for MarrowApp {
                         ui.separator();
                         if ui
                             .add_enabled(!self.recent.paths.is_empty(), egui::Button::new("Clear list"))
+                            .on_hover_text("Forget the recent files (the files stay).")
                             .clicked()
                         {
                             self.recent.clear();
@@ -1899,7 +1911,7 @@ impl eframe::App for MarrowApp {
                     }
                 });
                 ui.menu_button("Help", |ui| {
-                    if ui.button("Shortcuts (F1)").clicked() {
+                    if ui.button("Shortcuts (F1)").on_hover_text("The list of mouse and keyboard shortcuts.").clicked() {
                         self.show_help = true;
                     }
                 });
@@ -1938,7 +1950,11 @@ impl eframe::App for MarrowApp {
                 .show(&ctx, |ui| {
                     ui.label(e);
                     ui.label("The open document is unchanged.");
-                    if ui.button("OK").clicked() {
+                    if ui
+                        .button("OK")
+                        .on_hover_text("Close this message.")
+                        .clicked()
+                    {
                         self.file_error = None;
                     }
                 });
@@ -1965,7 +1981,11 @@ impl eframe::App for MarrowApp {
                             ui.label(what);
                         });
                     }
-                    if ui.button("Close").clicked() {
+                    if ui
+                        .button("Close")
+                        .on_hover_text("Close the shortcut list (F1 again also does).")
+                        .clicked()
+                    {
                         self.show_help = false;
                     }
                 });

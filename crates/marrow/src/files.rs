@@ -421,7 +421,8 @@ impl Browser {
                                 .desired_width(260.0)
                                 .id_salt("file browser name"),
                         )
-                        .labelled_by(label.id);
+                        .labelled_by(label.id)
+                        .on_hover_text("The file's name (or a whole path); Enter confirms.");
                     if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
                         choice = self.confirm();
                     }
@@ -437,7 +438,11 @@ impl Browser {
                             for i in 0..=filters.len() {
                                 ui.selectable_value(&mut self.filter, i, label(i));
                             }
-                        });
+                        })
+                        .response
+                        .on_hover_text(
+                            "Which files the list shows (and the extension a new name gets).",
+                        );
                 });
                 if let Some(e) = &self.error {
                     ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
@@ -448,11 +453,19 @@ impl Browser {
                         format!("{} exists already. Replace it?", p.display()),
                     );
                     ui.horizontal(|ui| {
-                        if ui.button("Replace").clicked() {
+                        if ui
+                            .button("Replace")
+                            .on_hover_text("Write over the existing file.")
+                            .clicked()
+                        {
                             choice = Choice::Chosen(p);
                             self.confirm = None;
                         }
-                        if ui.button("Keep it").clicked() {
+                        if ui
+                            .button("Keep it")
+                            .on_hover_text("Leave the existing file; choose another name.")
+                            .clicked()
+                        {
                             self.confirm = None;
                         }
                     });
@@ -465,7 +478,11 @@ impl Browser {
                     {
                         choice = self.confirm();
                     }
-                    if ui.button("Cancel").clicked() {
+                    if ui
+                        .button("Cancel")
+                        .on_hover_text("Close without choosing a file.")
+                        .clicked()
+                    {
                         choice = Choice::Cancelled;
                     }
                 });
