@@ -22,6 +22,12 @@ pub const STROKE_SPACING: f64 = 0.25;
 /// At most this many dabs are placed in one frame (a very fast stroke is thinned out).
 const MAX_DABS_PER_FRAME: usize = 64;
 
+/// The screen step, in points, at which a stroke's path in the 3D view is followed.
+const STROKE_STEP_PX: f32 = 1.5;
+
+/// At most this many screen steps are followed in one frame.
+const MAX_STROKE_STEPS: usize = 2048;
+
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -181,8 +187,10 @@ pub struct MarrowApp {
     stroke: Option<Stroke>,
     /// The d_max slider is being dragged: its changes merge into one undo step.
     dmax_dragging: bool,
-    /// The last dab of the stroke in the 3D view: world point and screen position.
-    last_dab: Option<([f64; 3], egui::Pos2)>,
+    /// The last dab of the stroke in the 3D view (world).
+    last_dab: Option<[f64; 3]>,
+    /// Where the stroke's path in the 3D view was last followed to (screen).
+    stroke_screen: Option<egui::Pos2>,
     /// The last dab of the stroke in the texture view, in texels.
     last_texture_dab: Option<[f64; 2]>,
     gpu: Option<Gpu>,
@@ -278,6 +286,7 @@ impl MarrowApp {
             stroke: None,
             dmax_dragging: false,
             last_dab: None,
+            stroke_screen: None,
             last_texture_dab: None,
             gpu: None,
             gpu_scene: None,
@@ -875,39 +884,37 @@ impl MarrowApp {
             if let Some(p) = pressure {
                 self.pressure = p.clamp(0.0, 1.0);
             }
-            // the stroke starts where the button went down, then dabs follow the pointer
-            // spaced along the surface (Blender's "space" stroke)
-            if self.last_dab.is_none() {
-                let origin = ui.input(|i| i.pointer.press_origin());
-                if let Some((o, hit)) = origin.and_then(|o| Some((o, pick(self, o)?))) {
-                    self.dab_at(hit.world, self.pressure);
-                    self.last_dab = Some((hit.world, o));
-                }
-            }
-            if let (Some(p), Some(hit)) = (response.hover_pos(), self.hover) {
-                match self.last_dab {
-                    None => {
-                        self.dab_at(hit.world, self.pressure);
-                        self.last_dab = Some((hit.world, p));
-                    }
-                    Some((w0, p0)) => {
-                        let spacing = STROKE_SPACING * self.brush.radius;
-                        let dist = distance(w0, hit.world);
-                        let steps = ((dist / spacing).floor() as usize).min(MAX_DABS_PER_FRAME);
-                        for i in 1..=steps {
-                            let t = if i == steps {
-                                1.0
-                            } else {
-                                (i as f64 * spacing / dist) as f32
-                            };
-                            let q = p0 + (p - p0) * t;
-                            if let Some(h) = pick(self, q) {
-                                self.dab_at(h.world, self.pressure);
-                                self.last_dab = Some((h.world, q));
-                            }
-                        }
+            // the stroke starts where the button went down; the pointer's path is walked in
+            // small screen steps and a dab is placed wherever the skin under it lies a
+            // spacing away from the last dab (Blender's "space" stroke): fast strokes leave
+            // no gaps, a resting pointer adds nothing, and a path that leaves the skin
+            // paints up to its silhouette
+            let from = self
+                .stroke_screen
+                .or_else(|| ui.input(|i| i.pointer.press_origin()));
+            if let (Some(p0), Some(p)) = (from, response.interact_pointer_pos()) {
+                let spacing = STROKE_SPACING * self.brush.radius;
+                let first = self.stroke_screen.is_none();
+                let n = ((p - p0).length() / STROKE_STEP_PX).ceil() as usize;
+                let n = n.min(MAX_STROKE_STEPS);
+                for i in (if first { 0 } else { 1 })..=n {
+                    let q = if n == 0 {
+                        p
+                    } else {
+                        p0 + (p - p0) * (i as f32 / n as f32)
+                    };
+                    let Some(h) = pick(self, q) else {
+                        continue;
+                    };
+                    if self
+                        .last_dab
+                        .is_none_or(|w| distance(w, h.world) >= spacing)
+                    {
+                        self.dab_at(h.world, self.pressure);
+                        self.last_dab = Some(h.world);
                     }
                 }
+                self.stroke_screen = Some(p);
             }
         }
         // a click without a drag paints one dab
@@ -920,6 +927,7 @@ impl MarrowApp {
         if response.drag_stopped() {
             self.pressure = 1.0;
             self.last_dab = None;
+            self.stroke_screen = None;
             self.end_stroke();
         }
         let view = self.view(px);

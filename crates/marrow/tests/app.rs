@@ -614,14 +614,22 @@ fn dabs_are_spaced_along_the_stroke_whatever_the_pointer_speed() {
         .collect();
     let slow = painted(&fine);
     let fast = painted(&[fine[0], *fine.last().unwrap()]);
-    // the jump is filled with dabs: it paints the same band, not two discs with a gap
+    // the jump is filled with dabs: it paints the same band (up to where the dabs fall, a
+    // step of the path apart), not two discs with a gap between them
     let common = slow.intersection(&fast).count();
     assert!(
-        common as f64 >= 0.97 * slow.len() as f64,
+        common as f64 >= 0.9 * slow.len() as f64,
         "{common} of {} texels",
         slow.len()
     );
-    assert!((fast.len() as f64) < 1.03 * slow.len() as f64);
+    assert!((fast.len() as f64) < 1.1 * slow.len() as f64);
+    let middle = painted(&fine[10..11]);
+    let covered = middle.intersection(&fast).count();
+    assert!(
+        covered as f64 >= 0.9 * middle.len() as f64,
+        "the middle of the jump: {covered} of {} texels",
+        middle.len()
+    );
     // a click paints one dab, and a stroke starts where the button went down: both strokes
     // cover the click's dab at their first point
     let click = painted(&fine[..1]);
