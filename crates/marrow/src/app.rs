@@ -176,6 +176,10 @@ pub struct MarrowApp {
     pub camera: Camera,
     /// Cross-section on.
     pub cut_on: bool,
+    /// The diverging colormap instead of viridis.
+    pub diverging: bool,
+    /// Triangle edges over the skin.
+    pub wireframe: bool,
     cut_axis: usize,
     cut_fraction: f32,
     field: Field,
@@ -273,6 +277,8 @@ impl MarrowApp {
             picker,
             camera,
             cut_on: false,
+            diverging: false,
+            wireframe: false,
             cut_axis: 2,
             cut_fraction: 0.5,
             field: Field::Value(0),
@@ -600,7 +606,7 @@ impl MarrowApp {
         if let (Some(tex), Some(r)) = (&mut self.map_texture, rect) {
             tex.set_partial(
                 [r[0] as usize, r[1] as usize],
-                map_image(&map, r),
+                map_image(&map, r, self.diverging),
                 egui::TextureOptions::NEAREST,
             );
         }
@@ -803,6 +809,8 @@ impl MarrowApp {
         v.linear_output = false;
         v.cut = self.cut();
         v.show_map = self.map().is_some();
+        v.diverging = self.diverging;
+        v.wireframe = self.wireframe;
         v.cursor = self.hover.map(|p| Cursor {
             centre: p.world.map(|x| x as f32),
             normal: p.normal.map(|x| x as f32),
@@ -1013,7 +1021,7 @@ impl MarrowApp {
         let img = self
             .map_texture
             .is_none()
-            .then(|| map_image(map, [0, 0, map.width, map.height]));
+            .then(|| map_image(map, [0, 0, map.width, map.height], self.diverging));
         if let Some(img) = img {
             self.map_texture = Some(ui.ctx().load_texture(
                 "material map",
@@ -1172,6 +1180,25 @@ impl MarrowApp {
         if field != self.field {
             self.set_field(field);
         }
+        let mut diverging = self.diverging;
+        egui::ComboBox::from_label("colormap")
+            .selected_text(if diverging { "cool-warm" } else { "viridis" })
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut diverging, false, "viridis");
+                ui.selectable_value(&mut diverging, true, "cool-warm");
+            })
+            .response
+            .on_hover_text(
+                "Viridis (perceptually uniform) or a diverging cool-warm map (white in the middle \
+                 of the range) for the skin, the cut face, the slices and the map view.",
+            );
+        if diverging != self.diverging {
+            self.diverging = diverging;
+            // the map view's texture is drawn through the colormap on the CPU
+            self.map_texture = None;
+        }
+        ui.checkbox(&mut self.wireframe, "wireframe")
+            .on_hover_text("The skin's triangle edges over it.");
         ui.checkbox(&mut self.cut_on, "cross-section")
             .on_hover_text("Cut the skin away to show the interior.");
         ui.horizontal(|ui| {
@@ -1755,12 +1782,12 @@ fn field_name(lat: &Lattice, f: Field) -> String {
 }
 
 /// The map's texels in `rect` as a colormapped image.
-fn map_image(map: &MapImage, rect: [u32; 4]) -> egui::ColorImage {
+fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool) -> egui::ColorImage {
     let (w, h) = ((rect[2] - rect[0]) as usize, (rect[3] - rect[1]) as usize);
     let mut pixels = Vec::with_capacity(w * h);
     for y in rect[1]..rect[3] {
         for x in rect[0]..rect[2] {
-            let c = marrow_viewer::viridis_u8(map.texels[(x + map.width * y) as usize]);
+            let c = marrow_viewer::colormap_u8(map.texels[(x + map.width * y) as usize], diverging);
             pixels.push(egui::Color32::from_rgb(c[0], c[1], c[2]));
         }
     }

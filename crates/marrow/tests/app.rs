@@ -676,3 +676,39 @@ fn opening_over_unsaved_changes_asks_first() {
     assert_eq!(map_of(h.state()), painted);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_colormap_choice_reaches_every_view() {
+    let mut h = harness();
+    h.run_steps(2);
+    // the map view at the bottom right shows the unpainted map, t = 0.5: viridis' teal, or
+    // the diverging map's light grey middle
+    let light = |h: &mut Harness<'static, MarrowApp>| {
+        let img = h.render().unwrap();
+        let mut n = 0;
+        for y in 700..770 {
+            for x in 1020..1260 {
+                let p = img.get_pixel(x, y);
+                if p[0] > 180 && p[1] > 180 && p[2] > 180 {
+                    n += 1;
+                }
+            }
+        }
+        n as f64 / (70.0 * 240.0)
+    };
+    assert!(light(&mut h) < 0.05);
+    let renders = h.state().render_counts();
+    use egui_kittest::kittest::Queryable;
+    h.get_by_label("colormap").click();
+    h.run();
+    h.get_by_label("cool-warm").click();
+    h.run_steps(2);
+    assert!(h.state().diverging);
+    assert!(light(&mut h) > 0.6);
+    // and the 3D view and the slices were drawn again with it
+    let again = h.state().render_counts();
+    assert!(
+        again.iter().zip(&renders).all(|(a, b)| a > b),
+        "{renders:?} -> {again:?}"
+    );
+}

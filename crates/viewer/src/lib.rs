@@ -44,6 +44,32 @@ pub enum ViewerError {
     NoAdapter(String),
 }
 
+/// The diverging (cool-warm) colormap of `common.wgsl`, evaluated on the CPU, as 8-bit RGB.
+pub fn diverging_u8(t: f32) -> [u8; 3] {
+    let x = t.clamp(0.0, 1.0);
+    let (cold, mid, warm) = (
+        [0.230f32, 0.299, 0.754],
+        [0.865f32, 0.865, 0.865],
+        [0.706f32, 0.016, 0.150],
+    );
+    let mix = |a: [f32; 3], b: [f32; 3], s: f32| [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s);
+    let c = if x < 0.5 {
+        mix(cold, mid, x * 2.0)
+    } else {
+        mix(mid, warm, (x - 0.5) * 2.0)
+    };
+    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+}
+
+/// The colormap views use (viridis, or the diverging one), on the CPU, as 8-bit RGB.
+pub fn colormap_u8(t: f32, diverging: bool) -> [u8; 3] {
+    if diverging {
+        diverging_u8(t)
+    } else {
+        viridis_u8(t)
+    }
+}
+
 /// The viridis colormap of `common.wgsl`, evaluated on the CPU, as 8-bit RGB.
 pub fn viridis_u8(t: f32) -> [u8; 3] {
     let c: [[f32; 3]; 7] = [

@@ -40,39 +40,44 @@ fn sphere_slice_shows_the_distance_rings_exactly() {
     let mut slices = SliceRenderer::new(&gpu, OFFSCREEN_FORMAT);
     let g = &lat.geometry;
     let k = g.grid.dims[2] / 2;
-    let view = View::new(
+    let mut view = View::new(
         Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
         [64, 64],
     );
-    let (px, size) = slices.render_to_pixels(&gpu, &scene, &view, 2, k, 1);
-    // across z, the image's x runs along x and its y upwards along y: one pixel per site
-    assert_eq!(size, [g.grid.dims[0] as u32, g.grid.dims[1] as u32]);
-    let top = g.largest_distance().max(2) as f32;
-    let mut rings = std::collections::BTreeSet::new();
-    for y in 0..size[1] as usize {
-        for x in 0..size[0] as usize {
-            let j = size[1] as usize - 1 - y;
-            let p = &px[(y * size[0] as usize + x) * 4..][..3];
-            match g.rank_at(g.grid.linear([x, j, k])) {
-                Some(r) => {
-                    let d = g.distance(r);
-                    rings.insert(d);
-                    let want = viridis((d as f32 - 1.0) / (top - 1.0));
-                    // the GPU evaluates the same polynomial in f32 and rounds to 8 bits: one
-                    // level of difference allowed for rounding at .5
-                    for c in 0..3 {
-                        assert!(
-                            (p[c] as i32 - want[c] as i32).abs() <= 1,
-                            "site ({x}, {j}): {p:?} vs {want:?}"
-                        );
+    // both colormaps: the CPU ones the app's map view uses match the shaders'
+    for diverging in [false, true] {
+        view.diverging = diverging;
+        let (px, size) = slices.render_to_pixels(&gpu, &scene, &view, 2, k, 1);
+        // across z, the image's x runs along x and its y upwards along y: one pixel per site
+        assert_eq!(size, [g.grid.dims[0] as u32, g.grid.dims[1] as u32]);
+        let top = g.largest_distance().max(2) as f32;
+        let mut rings = std::collections::BTreeSet::new();
+        for y in 0..size[1] as usize {
+            for x in 0..size[0] as usize {
+                let j = size[1] as usize - 1 - y;
+                let p = &px[(y * size[0] as usize + x) * 4..][..3];
+                match g.rank_at(g.grid.linear([x, j, k])) {
+                    Some(r) => {
+                        let d = g.distance(r);
+                        rings.insert(d);
+                        let want =
+                            marrow_viewer::colormap_u8((d as f32 - 1.0) / (top - 1.0), diverging);
+                        // the GPU evaluates the same polynomial in f32 and rounds to 8 bits: one
+                        // level of difference allowed for rounding at .5
+                        for c in 0..3 {
+                            assert!(
+                                (p[c] as i32 - want[c] as i32).abs() <= 1,
+                                "site ({x}, {j}): {p:?} vs {want:?}"
+                            );
+                        }
                     }
+                    None => assert_eq!(p, [20, 20, 23], "outside at ({x}, {j})"),
                 }
-                None => assert_eq!(p, [20, 20, 23], "outside at ({x}, {j})"),
             }
         }
+        // a ball 12 sites in radius has a ring for every depth
+        assert!(rings.len() >= 11, "{rings:?}");
     }
-    // a ball 12 sites in radius has a ring for every depth
-    assert!(rings.len() >= 11, "{rings:?}");
 }
 
 /// A shape with a known map, rendered and compared with a stored image.
