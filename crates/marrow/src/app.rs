@@ -186,8 +186,13 @@ pub struct MarrowApp {
     /// Brush settings.
     pub brush: Brush,
     slice: [usize; 3],
-    undo: Vec<Action>,
-    redo: Vec<Action>,
+    /// The history, each change with the id of the document state it leads to.
+    undo: Vec<(u64, Action)>,
+    redo: Vec<(u64, Action)>,
+    /// The id the next change gets.
+    next_id: u64,
+    /// The id of the state last saved or opened (0: the state with no change).
+    saved_id: u64,
     stroke: Option<Stroke>,
     /// The d_max slider is being dragged: its changes merge into one undo step.
     dmax_dragging: bool,
@@ -206,8 +211,6 @@ pub struct MarrowApp {
     map_texture: Option<egui::TextureHandle>,
     show_help: bool,
     name: String,
-    /// Unsaved changes.
-    pub modified: bool,
     /// Lattice settings being edited (applied by a rebake).
     pub pending_settings: Settings,
     /// A rebake running in the background: its settings and where its result arrives.
@@ -302,7 +305,8 @@ impl MarrowApp {
             map_texture: None,
             show_help: false,
             name,
-            modified: false,
+            next_id: 1,
+            saved_id: 0,
             pending_settings: Settings::default(),
             rebake: None,
             error: None,
@@ -362,13 +366,14 @@ impl MarrowApp {
 
     /// Saves the document as a project (atomically).
     pub fn save_to(&mut self, path: &std::path::Path) -> Result<(), String> {
+        self.end_stroke();
         marrow_io::save_project(path, &self.project()).map_err(|e| e.to_string())?;
+        self.saved_id = self.state_id();
         self.recent.add(path);
         self.project_path = Some(path.to_owned());
         self.name = path
             .file_name()
             .map_or("project".into(), |n| n.to_string_lossy().to_string());
-        self.modified = false;
         Ok(())
     }
 
@@ -425,7 +430,7 @@ impl MarrowApp {
             .file_name()
             .map_or("document".into(), |n| n.to_string_lossy().to_string());
         self.project_path = is_project.then(|| path.to_owned());
-        self.modified = false;
+        self.saved_id = 0;
         self.rebake = None;
         let s = &self.lattice.geometry.skin;
         self.camera = Camera::framing(s.lo, s.hi, ViewPreset::Front);
@@ -533,12 +538,11 @@ impl MarrowApp {
             Ok(lat) => {
                 self.lattice = lat;
                 self.after_new_lattice();
-                self.modified = true;
                 self.new_scene();
             }
             Err(e) => {
                 // the settings stay as they were: the change leaves the history
-                if matches!(self.undo.last(), Some(Action::Settings(_))) {
+                if matches!(self.undo.last(), Some((_, Action::Settings(_)))) {
                     self.undo.pop();
                 }
                 self.pending_settings = self.lattice.geometry.settings;
@@ -589,7 +593,6 @@ impl MarrowApp {
             Err(_) => return,
         };
         self.last_update_ms = t.elapsed().as_secs_f64() * 1e3;
-        self.modified = true;
         let Some(map) = self.map().cloned() else {
             return;
         };
@@ -689,46 +692,57 @@ impl MarrowApp {
 
     /// Adds a change to the history (the redo list is dropped, as in every editor).
     fn push_action(&mut self, a: Action) {
-        self.undo.push(a);
+        self.undo.push((self.next_id, a));
+        self.next_id += 1;
         if self.undo.len() > UNDO_DEPTH {
             self.undo.remove(0);
         }
         self.redo.clear();
-        self.modified = true;
+    }
+
+    /// The id of the document's state: the last change's in the history (0: none).
+    fn state_id(&self) -> u64 {
+        self.undo.last().map_or(0, |e| e.0)
+    }
+
+    /// Whether the document differs from what was last saved or opened: a stroke under way,
+    /// or a history that does not end where it did then (so undoing back to the saved state
+    /// makes the document clean again).
+    pub fn is_modified(&self) -> bool {
+        self.stroke.as_ref().is_some_and(|s| !s.is_empty()) || self.state_id() != self.saved_id
     }
 
     /// What undo would take back, if anything.
     pub fn undo_name(&self) -> Option<&'static str> {
-        self.undo.last().map(Action::name)
+        self.undo.last().map(|e| e.1.name())
     }
 
     /// What redo would bring back, if anything.
     pub fn redo_name(&self) -> Option<&'static str> {
-        self.redo.last().map(Action::name)
+        self.redo.last().map(|e| e.1.name())
     }
 
     /// Undoes the last change (a stroke, a settings or channel change).
     pub fn undo(&mut self) {
         self.end_stroke();
-        if let Some(a) = self.undo.pop() {
+        if let Some((id, a)) = self.undo.pop() {
             if let Some(inverse) = self.apply_action(a) {
-                self.redo.push(inverse);
+                self.redo.push((id, inverse));
             }
         }
     }
 
     /// Redoes the last undone change.
     pub fn redo(&mut self) {
-        if let Some(a) = self.redo.pop() {
+        if let Some((id, a)) = self.redo.pop() {
             if let Some(inverse) = self.apply_action(a) {
-                self.undo.push(inverse);
+                self.undo.push((id, inverse));
             }
         }
     }
 
     /// Applies a change from the history; returns the change that takes it back.
     fn apply_action(&mut self, a: Action) -> Option<Action> {
-        self.modified = true;
         let inverse = match a {
             Action::Paint(mut s) => {
                 let Ok(MapSource::Image(map)) = self.lattice.source_mut(s.channel) else {
@@ -1268,7 +1282,7 @@ impl MarrowApp {
         }
         if cancel {
             // the change is dropped, as if it had not been asked for
-            if matches!(self.undo.last(), Some(Action::Settings(_))) {
+            if matches!(self.undo.last(), Some((_, Action::Settings(_)))) {
                 self.undo.pop();
             }
             self.request_rebake(self.lattice.geometry.settings);
@@ -1290,7 +1304,7 @@ impl MarrowApp {
         if r1.changed() || r2.changed() {
             let before = self.lattice.d_max_setting();
             // one undo step per drag of the slider
-            if !(self.dmax_dragging && matches!(self.undo.last(), Some(Action::DMax(_)))) {
+            if !(self.dmax_dragging && matches!(self.undo.last(), Some((_, Action::DMax(_))))) {
                 self.push_action(Action::DMax(before));
             }
             let _ = self
@@ -1643,7 +1657,7 @@ impl MarrowApp {
     /// Opens `path` as File > Open does: at once, or, with unsaved changes, after asking
     /// whether to save them first (the question shows until answered).
     pub fn request_open(&mut self, path: &std::path::Path) -> Result<(), String> {
-        if self.modified {
+        if self.is_modified() {
             self.pending_open = Some(path.to_owned());
             Ok(())
         } else {
@@ -1814,7 +1828,8 @@ impl eframe::App for MarrowApp {
         }
         self.confirm_open(&ctx);
         // quitting with unsaved changes asks first
-        if ctx.input(|i| i.viewport().close_requested()) && self.modified && !self.allow_close {
+        if ctx.input(|i| i.viewport().close_requested()) && self.is_modified() && !self.allow_close
+        {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.confirm_close = true;
         }
@@ -1844,7 +1859,7 @@ impl eframe::App for MarrowApp {
         self.shortcuts(&ctx);
         let title = format!(
             "{}{} - Marrow",
-            if self.modified { "* " } else { "" },
+            if self.is_modified() { "* " } else { "" },
             self.name
         );
         if title != self.title {

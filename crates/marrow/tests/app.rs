@@ -249,7 +249,7 @@ fn save_then_open_gives_an_identical_lattice_and_a_broken_file_changes_nothing()
     let file = dir.join("painted.marrow");
     let before = marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]);
     h.state_mut().save_to(&file).unwrap();
-    assert!(!h.state().modified);
+    assert!(!h.state().is_modified());
     // a broken file: an error, and the document stays as it was
     let broken = dir.join("broken.marrow");
     std::fs::write(&broken, b"PK\x03\x04 not really").unwrap();
@@ -547,7 +547,7 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     assert!(h.state_mut().browser_mut().is_none(), "the browser closed");
     assert!(file.is_file(), "saved with the project extension added");
     assert!(h.state_mut().browser_mut().is_none());
-    assert!(!h.state().modified);
+    assert!(!h.state().is_modified());
     // saving again under that name asks before replacing it
     h.state_mut().choose_file(marrow::files::Purpose::SaveAs);
     h.state_mut().browser_mut().unwrap().name = "hero".into();
@@ -647,7 +647,12 @@ fn opening_over_unsaved_changes_asks_first() {
     let file = dir.join("plain.marrow");
     h.state_mut().save_to(&file).unwrap();
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
-    assert!(h.state().modified);
+    assert!(h.state().is_modified());
+    // undo back to the saved state is clean again (no question, no "*"), redo is not
+    h.state_mut().undo();
+    assert!(!h.state().is_modified());
+    h.state_mut().redo();
+    assert!(h.state().is_modified());
     let painted = map_of(h.state());
     // File > Open of another file (here the saved one) asks; Cancel keeps everything
     h.state_mut().request_open(&file).unwrap();
@@ -664,7 +669,7 @@ fn opening_over_unsaved_changes_asks_first() {
     h.run();
     h.get_by_label("Save, then open").click();
     h.run();
-    assert!(!h.state().modified);
+    assert!(!h.state().is_modified());
     assert_eq!(map_of(h.state()), painted, "the saved paint came back");
     // "Open without saving" drops the changes
     h.state_mut().brush.value = 0.0;
