@@ -13,6 +13,22 @@ use crate::brush::{self, Brush, Falloff, Mode};
 use crate::files::{Browser, Choice, NativeDialog, Purpose, Recent};
 use crate::history::{Action, Stroke};
 
+/// The whole map, in texture coordinates.
+const FULL_UV: egui::Rect = egui::Rect {
+    min: egui::pos2(0.0, 0.0),
+    max: egui::pos2(1.0, 1.0),
+};
+
+/// A square window on the map kept inside it.
+fn clamp_uv_view(v: egui::Rect) -> egui::Rect {
+    let size = v.width().clamp(1.0 / 64.0, 1.0);
+    let min = egui::pos2(
+        v.min.x.clamp(0.0, 1.0 - size),
+        v.min.y.clamp(0.0, 1.0 - size),
+    );
+    egui::Rect::from_min_size(min, egui::vec2(size, size))
+}
+
 /// How many changes undo keeps.
 pub const UNDO_DEPTH: usize = 200;
 
@@ -202,6 +218,12 @@ pub struct MarrowApp {
     stroke_screen: Option<egui::Pos2>,
     /// The last dab of the stroke in the texture view, in texels.
     last_texture_dab: Option<[f64; 2]>,
+    /// The part of the map the texture view shows (texture coordinates).
+    pub tex_view: egui::Rect,
+    /// Where the texture view was drawn last (screen points).
+    tex_rect: Option<egui::Rect>,
+    /// What the middle of the window shows.
+    pub layout: Layout,
     gpu: Option<Gpu>,
     gpu_scene: Option<GpuScene>,
     title: String,
@@ -240,6 +262,17 @@ pub struct MarrowApp {
     pub pending_open: Option<std::path::PathBuf>,
     /// The user chose to quit without saving.
     allow_close: bool,
+}
+
+/// What the middle of the window shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// The 3D view (the map is in the side panel).
+    Model,
+    /// The 3D view and a large map side by side.
+    Split,
+    /// A large map.
+    Map,
 }
 
 /// A file dialog: the platform's (on its own thread) or the built-in browser.
@@ -297,6 +330,9 @@ impl MarrowApp {
             last_dab: None,
             stroke_screen: None,
             last_texture_dab: None,
+            tex_view: FULL_UV,
+            tex_rect: None,
+            layout: Layout::Model,
             gpu: None,
             gpu_scene: None,
             title: String::new(),
@@ -574,6 +610,11 @@ impl MarrowApp {
             f(gpu, s, &self.lattice);
             s.generation += 1;
         }
+    }
+
+    /// Where the texture view was drawn in the last frame (screen points), if it was.
+    pub fn texture_view_rect(&self) -> Option<egui::Rect> {
+        self.tex_rect
     }
 
     /// How many times the 3D view and the three slices were rendered (none without a GPU).
@@ -1026,7 +1067,8 @@ impl MarrowApp {
         }
     }
 
-    fn texture_view(&mut self, ui: &mut egui::Ui) {
+    /// The texture-space view of the map, `max_side` points square at most.
+    fn texture_view(&mut self, ui: &mut egui::Ui, max_side: f32) {
         let Some(map) = self.map() else {
             ui.label("This channel has no image map.");
             return;
@@ -1043,16 +1085,53 @@ impl MarrowApp {
                 egui::TextureOptions::NEAREST,
             ));
         }
-        let w = ui.available_width().min(280.0);
+        ui.horizontal(|ui| {
+            ui.label(format!("zoom {:.0}%", 100.0 / self.tex_view.width()));
+            if ui
+                .add_enabled(self.tex_view != FULL_UV, egui::Button::new("Fit"))
+                .on_hover_text("Show the whole map again.")
+                .clicked()
+            {
+                self.tex_view = FULL_UV;
+            }
+        });
+        let w = ui.available_width().min(max_side).max(32.0);
         let tex = self.map_texture.as_ref().expect("created above");
         let response = ui
-            .add(egui::Image::new((tex.id(), egui::vec2(w, w))).sense(Sense::click_and_drag()))
-            .on_hover_text("Paint here in texture space (left drag).");
-        let texel_of = |p: egui::Pos2, r: egui::Rect| {
-            [
-                ((p.x - r.min.x) / r.width()) as f64 * mw,
-                ((p.y - r.min.y) / r.height()) as f64 * mh,
-            ]
+            .add(
+                egui::Image::new((tex.id(), egui::vec2(w, w)))
+                    .uv(self.tex_view)
+                    .sense(Sense::click_and_drag()),
+            )
+            .on_hover_text(
+                "Paint here in texture space (left drag); the wheel zooms, middle drag pans.",
+            );
+        // zoom about the pointer with the wheel, pan with the middle button
+        let r = response.rect;
+        self.tex_rect = Some(r);
+        let uv_of =
+            |p: egui::Pos2, view: egui::Rect| view.min + ((p - r.min) / r.size()) * view.size();
+        if let Some(p) = response.hover_pos() {
+            let scroll = ui.input_mut(|i| {
+                // the wheel zooms the map: the side panel does not scroll under it
+                std::mem::take(&mut i.smooth_scroll_delta).y
+            });
+            if scroll != 0.0 {
+                let at = uv_of(p, self.tex_view);
+                let size = (self.tex_view.width() * (-scroll * 0.004).exp()).clamp(1.0 / 64.0, 1.0);
+                let min = at - (p - r.min) / r.size() * size;
+                self.tex_view =
+                    clamp_uv_view(egui::Rect::from_min_size(min, egui::vec2(size, size)));
+            }
+        }
+        if response.dragged_by(PointerButton::Middle) {
+            let d = response.drag_delta() / r.size() * self.tex_view.size();
+            self.tex_view = clamp_uv_view(self.tex_view.translate(-d));
+        }
+        let view = self.tex_view;
+        let texel_of = |p: egui::Pos2, _: egui::Rect| {
+            let uv = uv_of(p, view);
+            [uv.x as f64 * mw, uv.y as f64 * mh]
         };
         let paint_at = response
             .interact_pointer_pos()
@@ -1077,10 +1156,10 @@ impl MarrowApp {
                 let tri = skin.mesh.triangles[t as usize];
                 let p = tri.map(|v| {
                     let uv = tc[v as usize];
-                    egui::pos2(
-                        rect.min.x + uv[0] as f32 * rect.width(),
-                        rect.min.y + uv[1] as f32 * rect.height(),
-                    )
+                    rect.min
+                        + (egui::vec2(uv[0] as f32, uv[1] as f32) - view.min.to_vec2())
+                            / view.size()
+                            * rect.size()
                 });
                 if p.iter().all(|q| q.x.is_finite()) {
                     painter.line_segment([p[0], p[1]], stroke);
@@ -1088,6 +1167,15 @@ impl MarrowApp {
                     painter.line_segment([p[2], p[0]], stroke);
                 }
             }
+        }
+        // the brush's reach on the map around the pointer
+        if let Some(p) = response.hover_pos() {
+            let radius = self.texture_radius() as f32 / mw as f32 / view.width() * rect.width();
+            ui.painter_at(rect).circle_stroke(
+                p,
+                radius,
+                egui::Stroke::new(1.0, egui::Color32::from_rgb(255, 220, 80)),
+            );
         }
         if let Some(o) = origin {
             self.dab_texture_at(o);
@@ -1960,6 +2048,22 @@ impl eframe::App for MarrowApp {
                         self.redo();
                     }
                 });
+                ui.menu_button("View", |ui| {
+                    for (l, name, tip) in [
+                        (Layout::Model, "3D view", "The 3D view in the middle; the map in the side panel."),
+                        (Layout::Split, "3D view and map", "The 3D view and a large texture-space map side by side."),
+                        (Layout::Map, "Map", "A large texture-space map in the middle."),
+                    ] {
+                        if ui
+                            .radio(self.layout == l, name)
+                            .on_hover_text(tip)
+                            .clicked()
+                        {
+                            self.layout = l;
+                            ui.close();
+                        }
+                    }
+                });
                 ui.menu_button("Help", |ui| {
                     if ui.button("Shortcuts (F1)").on_hover_text("The list of mouse and keyboard shortcuts.").clicked() {
                         self.show_help = true;
@@ -1981,18 +2085,45 @@ impl eframe::App for MarrowApp {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.settings(ui));
             });
+        let layout = self.layout;
         egui::Panel::right("slices")
             .resizable(true)
             .default_size(280.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     self.slices(ui);
-                    ui.separator();
-                    ui.label("Material map (texture space)");
-                    self.texture_view(ui);
+                    if layout == Layout::Model {
+                        ui.separator();
+                        ui.label("Material map (texture space)");
+                        self.texture_view(ui, 280.0);
+                    }
                 });
             });
-        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui));
+        egui::CentralPanel::no_frame().show(ui, |ui| match layout {
+            Layout::Model => self.viewport(ui),
+            Layout::Split => {
+                let full = ui.available_rect_before_wrap();
+                let (left, right) = full.split_left_right_at_fraction(0.5);
+                ui.painter()
+                    .rect_filled(right, 0.0, ui.visuals().panel_fill);
+                ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
+                    self.viewport(ui)
+                });
+                ui.scope_builder(egui::UiBuilder::new().max_rect(right.shrink(8.0)), |ui| {
+                    let side = ui.available_width().min(ui.available_height() - 32.0);
+                    self.texture_view(ui, side);
+                });
+            }
+            Layout::Map => {
+                let full = ui.available_rect_before_wrap();
+                ui.painter().rect_filled(full, 0.0, ui.visuals().panel_fill);
+                let full = full.shrink(8.0);
+                ui.scope_builder(egui::UiBuilder::new().max_rect(full), |ui| {
+                    let side = ui.available_width().min(ui.available_height() - 32.0);
+                    self.texture_view(ui, side);
+                });
+            }
+        });
         self.file_dialog(&ctx);
         if let Some(e) = self.file_error.clone() {
             egui::Window::new("Could not complete that")

@@ -717,3 +717,92 @@ fn the_colormap_choice_reaches_every_view() {
         "{renders:?} -> {again:?}"
     );
 }
+
+#[test]
+fn the_texture_view_zooms_about_the_pointer_and_paints_where_it_shows() {
+    let mut h = harness();
+    h.run_steps(2);
+    let r = h
+        .state()
+        .texture_view_rect()
+        .expect("the map view is shown");
+    // (the view's top lies on the screen; the side panel scrolls to show the rest)
+    assert!(r.min.y + 0.15 * r.height() < 780.0, "{r:?}");
+    // the wheel over a point zooms about it
+    let at = r.min + r.size() * egui::vec2(0.25, 0.08);
+    h.hover_at(at);
+    h.run();
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 350.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+        modifiers: egui::Modifiers::NONE,
+    });
+    // egui spreads a wheel step over a few frames
+    h.run_steps(12);
+    let v = h.state().tex_view;
+    assert!(v.width() < 0.5, "zoomed to {v:?}");
+    // the point under the pointer stays put: texture coordinates (0.25, 0.08)
+    let under = v.min + (at - r.min) / r.size() * v.size();
+    assert!(
+        (under.x - 0.25).abs() < 1e-3 && (under.y - 0.08).abs() < 1e-3,
+        "{under:?}"
+    );
+    // a click paints around the texel the zoomed view shows under it
+    let before = map_of(h.state());
+    let f = egui::vec2(0.6, 0.12);
+    let c = r.min + r.size() * f;
+    stroke(&mut h, &[c]);
+    let after = map_of(h.state());
+    let changed: Vec<usize> = (0..before.len())
+        .filter(|&i| before[i] != after[i])
+        .collect();
+    assert!(!changed.is_empty());
+    let n = changed.len() as f64;
+    let cx = changed.iter().map(|&i| (i % 512) as f64).sum::<f64>() / n / 512.0;
+    let cy = changed.iter().map(|&i| (i / 512) as f64).sum::<f64>() / n / 512.0;
+    let want = v.min + f * v.size();
+    assert!(
+        (cx - want.x as f64).abs() < 0.01 && (cy - want.y as f64).abs() < 0.01,
+        "painted around ({cx}, {cy}), the view shows {want:?} there"
+    );
+    // Fit shows the whole map again
+    use egui_kittest::kittest::Queryable;
+    h.get_by_label("Fit").click();
+    h.run();
+    assert_eq!(
+        h.state().tex_view,
+        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0))
+    );
+}
+
+#[test]
+fn the_view_menu_shows_a_large_map_beside_the_3d_view() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    let small = h.state().texture_view_rect().unwrap();
+    h.get_by_label("View").click();
+    h.run();
+    h.get_by_label("3D view and map").click();
+    h.run_steps(2);
+    let big = h.state().texture_view_rect().unwrap();
+    // the map fills the right half of the middle, square, and on the screen
+    assert!(big.width() > 1.3 * small.width(), "{small:?} -> {big:?}");
+    assert!((big.width() - big.height()).abs() < 1.0);
+    assert!(big.max.y <= 790.0 && big.max.x < 1000.0, "{big:?}");
+    // painting there paints the map; the 3D view beside it still paints too
+    let before = map_of(h.state());
+    stroke(
+        &mut h,
+        &[big.center(), big.center() + egui::vec2(10.0, 0.0)],
+    );
+    assert_ne!(map_of(h.state()), before);
+    // back to the 3D view alone
+    h.get_by_label("View").click();
+    h.run();
+    h.get_by_label("3D view").click();
+    h.run_steps(2);
+    assert_eq!(h.state().layout, marrow::app::Layout::Model);
+}
