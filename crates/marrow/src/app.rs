@@ -224,6 +224,12 @@ pub struct MarrowApp {
     tex_rect: Option<egui::Rect>,
     /// What the middle of the window shows.
     pub layout: Layout,
+    /// The modifier keys held this frame.
+    modifiers: egui::Modifiers,
+    /// The map value under the pointer in the texture view.
+    texture_hover: Option<f64>,
+    /// What lies under the pointer in a slice view: (axis, site).
+    slice_hover: Option<(usize, [usize; 3])>,
     gpu: Option<Gpu>,
     gpu_scene: Option<GpuScene>,
     title: String,
@@ -333,6 +339,9 @@ impl MarrowApp {
             tex_view: FULL_UV,
             tex_rect: None,
             layout: Layout::Model,
+            texture_hover: None,
+            slice_hover: None,
+            modifiers: egui::Modifiers::NONE,
             gpu: None,
             gpu_scene: None,
             title: String::new(),
@@ -662,7 +671,7 @@ impl MarrowApp {
         let d = &self.lattice.channels()[channel].channel;
         let default_t =
             ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
-        let brush = self.brush;
+        let brush = self.effective_brush();
         // the map is taken out for the dab, so the skin can be read while it is written
         let Ok(MapSource::Image(slot)) = self.lattice.source_mut(channel) else {
             return;
@@ -707,13 +716,61 @@ impl MarrowApp {
         let d = &self.lattice.channels()[channel].channel;
         let default_t =
             ((d.to_work(d.default) - d.to_work(d.min)) / d.work_range()).clamp(0.0, 1.0);
-        let brush = self.brush;
+        let brush = self.effective_brush();
         let radius = self.texture_radius();
         let Ok(MapSource::Image(map)) = self.lattice.source_mut(channel) else {
             return;
         };
         let before = brush::dab_texture(map, &brush, c, radius, 1.0, default_t);
         self.record_dab(channel, before);
+    }
+
+    /// What lies under the pointer, for the status bar: the channel's value on the skin (3D
+    /// view or map view) or at a lattice site (slice views).
+    pub fn readout(&self) -> Option<String> {
+        let c = &self.lattice.channels().get(self.channel)?.channel;
+        let unit = |v: f64| format!("{} {:.4} {}", c.name, v, c.unit);
+        if let Some((_, ijk)) = self.slice_hover {
+            let g = &self.lattice.geometry;
+            let Some(r) = g.rank_at(g.grid.linear(ijk)) else {
+                return Some(format!("site {ijk:?}: outside the skin"));
+            };
+            let reached = self.lattice.propagated(self.channel, r).is_some();
+            let defined = if reached {
+                ""
+            } else {
+                ", paint does not reach it (default)"
+            };
+            return Some(format!(
+                "site {ijk:?}, depth {}: {}{defined}",
+                g.distance(r),
+                unit(self.lattice.value(self.channel, r))
+            ));
+        }
+        let t = self
+            .hover
+            .filter(|h| h.uv[0].is_finite())
+            .and_then(|h| Some(self.map()?.sample(h.uv)))
+            .or(self.texture_hover)?;
+        Some(format!("skin: {} (map {:.3})", unit(c.t_to_unit(t)), t))
+    }
+
+    /// The brush with the held modifier keys applied (as in Blender): Shift smooths, Ctrl
+    /// inverts (add and subtract swap, set and erase-to-default swap).
+    fn effective_brush(&self) -> Brush {
+        let mut b = self.brush;
+        if self.modifiers.shift {
+            b.mode = Mode::Smooth;
+        } else if self.modifiers.command {
+            b.mode = match b.mode {
+                Mode::Add => Mode::Subtract,
+                Mode::Subtract => Mode::Add,
+                Mode::Set => Mode::Erase,
+                Mode::Erase => Mode::Set,
+                Mode::Smooth => Mode::Smooth,
+            };
+        }
+        b
     }
 
     /// The texture-space brush radius in texels of the current map (0 without one).
@@ -1019,6 +1076,17 @@ impl MarrowApp {
             let h = (w * d[1] / d[0]).min(220.0);
             let (rect, response) =
                 ui.allocate_exact_size(egui::vec2(w, h), Sense::click_and_drag());
+            if let Some(p) = response.hover_pos() {
+                let u = ((p.x - rect.min.x) / rect.width() * d[0]).clamp(0.0, d[0] - 1.0) as usize;
+                let v = ((rect.max.y - p.y) / rect.height() * d[1]).clamp(0.0, d[1] - 1.0) as usize;
+                let mut ijk = [0; 3];
+                ijk[axis] = self.slice[axis];
+                ijk[(axis + 1) % 3] = u;
+                ijk[(axis + 2) % 3] = v;
+                self.slice_hover = Some((axis, ijk));
+            } else if self.slice_hover.is_some_and(|(a, _)| a == axis) {
+                self.slice_hover = None;
+            }
             if let Some(p) = response.interact_pointer_pos() {
                 if response.clicked() || response.dragged() {
                     // a click moves the planes of the other two slices (linked crosshair)
@@ -1168,6 +1236,14 @@ impl MarrowApp {
                 }
             }
         }
+        // the map under the pointer, for S and the status bar
+        self.texture_hover = response.hover_pos().and_then(|p| {
+            let c = texel_of(p, rect);
+            let m = self.map()?;
+            let (x, y) = (c[0].floor() as i64, c[1].floor() as i64);
+            let inside = (0..m.width as i64).contains(&x) && (0..m.height as i64).contains(&y);
+            inside.then(|| m.texels[(x + y * m.width as i64) as usize] as f64)
+        });
         // the brush's reach on the map around the pointer
         if let Some(p) = response.hover_pos() {
             let radius = self.texture_radius() as f32 / mw as f32 / view.width() * rect.width();
@@ -1828,7 +1904,11 @@ impl MarrowApp {
         if open {
             self.choose_file(Purpose::Open);
         }
-        let (undo, redo, grow, shrink, home, help) = ctx.input(|i| {
+        // while a text field has the keyboard, its keys are its own (its own undo too)
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (undo, redo, grow, shrink, home, help, sample) = ctx.input(|i| {
             let cmd = i.modifiers.command;
             (
                 cmd && !i.modifiers.shift && i.key_pressed(egui::Key::Z),
@@ -1838,8 +1918,20 @@ impl MarrowApp {
                 i.key_pressed(egui::Key::OpenBracket),
                 i.key_pressed(egui::Key::Home) || i.key_pressed(egui::Key::Period),
                 i.key_pressed(egui::Key::F1),
+                !cmd && i.key_pressed(egui::Key::S),
             )
         });
+        // S samples the map under the pointer into the brush value (Blender's sample colour)
+        if sample {
+            let t = self
+                .hover
+                .filter(|h| h.uv[0].is_finite())
+                .and_then(|h| Some(self.map()?.sample(h.uv)))
+                .or(self.texture_hover);
+            if let Some(t) = t {
+                self.brush.value = t.clamp(0.0, 1.0);
+            }
+        }
         if undo {
             self.undo();
         }
@@ -1900,6 +1992,7 @@ impl eframe::App for MarrowApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_rebake();
+        self.modifiers = ctx.input(|i| i.modifiers);
         // dropped files open like File > Open
         let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {
             i.raw
@@ -2071,12 +2164,14 @@ impl eframe::App for MarrowApp {
                 });
             });
         });
+        let readout = self.readout();
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.label(format!(
-                "{} | last update {:.2} ms | undo: {}",
+                "{} | last update {:.2} ms | undo: {}{}",
                 self.lattice.geometry.summary(),
                 self.last_update_ms,
-                self.undo.len()
+                self.undo.len(),
+                readout.map_or(String::new(), |r| format!(" | {r}"))
             ));
         });
         egui::Panel::left("settings")
@@ -2151,6 +2246,13 @@ impl eframe::App for MarrowApp {
                         ("Wheel", "zoom"),
                         ("Home or .", "frame all"),
                         ("[ and ]", "brush radius"),
+                        ("Shift + left drag", "smooth"),
+                        (
+                            "Ctrl + left drag",
+                            "invert: subtract for add, erase for set",
+                        ),
+                        ("S", "sample the map under the pointer into the brush value"),
+                        ("Wheel / middle drag on the map", "zoom / pan the map view"),
                         ("F + mouse motion", "brush radius (as Blender's F)"),
                         ("Ctrl+O / Ctrl+S / Ctrl+Shift+S", "open, save, save as"),
                         ("Ctrl+Z", "undo a stroke or a settings change"),

@@ -806,3 +806,45 @@ fn the_view_menu_shows_a_large_map_beside_the_3d_view() {
     h.run_steps(2);
     assert_eq!(h.state().layout, marrow::app::Layout::Model);
 }
+
+#[test]
+fn ctrl_inverts_the_brush_s_samples_and_the_status_bar_reads_values() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().brush.mode = marrow::brush::Mode::Add;
+    let before = map_of(h.state());
+    // Ctrl held: add becomes subtract
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.run();
+    let after = map_of(h.state());
+    let changed: Vec<usize> = (0..before.len())
+        .filter(|&i| before[i] != after[i])
+        .collect();
+    assert!(!changed.is_empty());
+    assert!(
+        changed.iter().all(|&i| after[i] < before[i]),
+        "Ctrl subtracts"
+    );
+    // S over the painted chest takes its map value into the brush
+    h.state_mut().brush.value = 1.0;
+    h.hover_at(pos2(630.0, 280.0));
+    h.run();
+    h.key_press(egui::Key::S);
+    h.run();
+    let v = h.state().brush.value;
+    assert!(v < 0.5, "sampled {v}");
+    // the status bar reads the value under the pointer, in the channel's unit
+    assert!(h.query_by_label_contains("skin: stiffness").is_some());
+    assert!(h.query_by_label_contains("kPa (map").is_some());
+    // over the z slice: the site, its depth and its value
+    h.hover_at(pos2(1140.0, 540.0));
+    h.run();
+    assert!(
+        h.query_by_label_contains(", depth ").is_some(),
+        "{:?}",
+        h.state().readout()
+    );
+}
