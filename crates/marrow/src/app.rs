@@ -150,6 +150,13 @@ impl ChannelEdit {
     }
 }
 
+/// A file opened on a thread: its path, where its lattice arrives, when it started.
+type OpeningFile = (
+    std::path::PathBuf,
+    std::sync::mpsc::Receiver<Result<Lattice, String>>,
+    Instant,
+);
+
 /// What a rebake's thread sends: the step it starts, then the geometry.
 enum RebakeMsg {
     Step(String),
@@ -264,6 +271,8 @@ pub struct MarrowApp {
     pressure: f64,
     /// A close was requested with unsaved changes: asking.
     confirm_close: bool,
+    /// A file being opened on a thread: its path, where the lattice arrives, when it started.
+    opening: Option<OpeningFile>,
     /// A file to open once the user has said what becomes of the unsaved changes.
     pub pending_open: Option<std::path::PathBuf>,
     /// The user chose to quit without saving.
@@ -285,6 +294,48 @@ pub enum Layout {
 enum Dialog {
     Native(NativeDialog),
     Browser(Browser),
+}
+
+fn is_project_path(path: &std::path::Path) -> bool {
+    path.extension().and_then(|e| e.to_str()) == Some("marrow")
+}
+
+/// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an
+/// unpainted stiffness channel, a 1024 x 1024 map where it has texture coordinates).
+pub fn load_document(path: &std::path::Path) -> Result<Lattice, String> {
+    if is_project_path(path) {
+        let p = marrow_io::open_project(path).map_err(|e| e.to_string())?;
+        let mut lat = Lattice::bake(p.mesh, p.settings).map_err(|e| e.to_string())?;
+        lat.set_d_max(p.d_max).map_err(|e| e.to_string())?;
+        for (c, src) in p.channels {
+            lat.add_channel(c, src).map_err(|e| e.to_string())?;
+        }
+        if lat.channels().is_empty() {
+            return Err(format!("{}: the project has no channel", path.display()));
+        }
+        Ok(lat)
+    } else {
+        let (mesh, _) = marrow_io::load_mesh(path).map_err(|e| e.to_string())?;
+        let source = if mesh.texcoords.is_some() {
+            MapSource::Image(MapImage::filled(1024, 1024, 0.5))
+        } else {
+            MapSource::None
+        };
+        let mut lat = Lattice::bake(
+            mesh,
+            Settings {
+                resolution: 64,
+                ..Default::default()
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        lat.add_channel(
+            Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).expect("valid"),
+            source,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(lat)
+    }
 }
 
 /// The built-in default character: the generated humanoid at N = 64 with an unpainted
@@ -365,6 +416,7 @@ impl MarrowApp {
             file_error: None,
             confirm_close: false,
             pending_open: None,
+            opening: None,
             pressure: 1.0,
             allow_close: false,
             lattice,
@@ -424,42 +476,61 @@ impl MarrowApp {
 
     /// Opens a project (.marrow) or a mesh; on failure the open document is left untouched.
     pub fn open_path(&mut self, path: &std::path::Path) -> Result<(), String> {
-        let is_project = path.extension().and_then(|e| e.to_str()) == Some("marrow");
-        let lattice = (|| -> Result<Lattice, String> {
-            if is_project {
-                let p = marrow_io::open_project(path).map_err(|e| e.to_string())?;
-                let mut lat = Lattice::bake(p.mesh, p.settings).map_err(|e| e.to_string())?;
-                lat.set_d_max(p.d_max).map_err(|e| e.to_string())?;
-                for (c, src) in p.channels {
-                    lat.add_channel(c, src).map_err(|e| e.to_string())?;
-                }
-                if lat.channels().is_empty() {
-                    return Err(format!("{}: the project has no channel", path.display()));
-                }
-                Ok(lat)
-            } else {
-                let (mesh, _) = marrow_io::load_mesh(path).map_err(|e| e.to_string())?;
-                let source = if mesh.texcoords.is_some() {
-                    MapSource::Image(MapImage::filled(1024, 1024, 0.5))
-                } else {
-                    MapSource::None
-                };
-                let mut lat = Lattice::bake(
-                    mesh,
-                    Settings {
-                        resolution: 64,
-                        ..Default::default()
-                    },
-                )
-                .map_err(|e| e.to_string())?;
-                lat.add_channel(
-                    Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).expect("valid"),
-                    source,
-                )
-                .map_err(|e| e.to_string())?;
-                Ok(lat)
+        let lattice = load_document(path)?;
+        self.install_document(path, lattice);
+        Ok(())
+    }
+
+    /// Opens `path` on a thread (the window keeps drawing, with the old document shown and a
+    /// note that blocks editing until the new one is in); an error is shown when it arrives.
+    pub fn open_in_background(&mut self, path: &std::path::Path) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let p = path.to_owned();
+        std::thread::spawn(move || {
+            let _ = tx.send(load_document(&p));
+        });
+        self.opening = Some((path.to_owned(), rx, Instant::now()));
+    }
+
+    /// Whether a file is being opened in the background.
+    pub fn opening(&self) -> bool {
+        self.opening.is_some()
+    }
+
+    /// Takes the document being opened when it is ready (called every frame), and shows
+    /// that it is under way meanwhile.
+    fn poll_opening(&mut self, ctx: &egui::Context) {
+        let Some((path, rx, started)) = &self.opening else {
+            return;
+        };
+        match rx.try_recv() {
+            Err(std::sync::mpsc::TryRecvError::Empty) => {
+                let name = path.file_name().map_or(path.display().to_string(), |n| {
+                    n.to_string_lossy().to_string()
+                });
+                let secs = started.elapsed().as_secs_f64();
+                egui::Modal::new(egui::Id::unique("opening")).show(ctx, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.spinner();
+                        ui.label(format!("Opening {name} ({secs:.1} s)"));
+                    });
+                });
+                ctx.request_repaint_after(std::time::Duration::from_millis(50));
             }
-        })()?;
+            result => {
+                let path = path.clone();
+                self.opening = None;
+                match result.unwrap_or_else(|_| Err("the file could not be opened".into())) {
+                    Ok(lattice) => self.install_document(&path, lattice),
+                    Err(e) => self.file_error = Some(e),
+                }
+            }
+        }
+    }
+
+    /// Makes `lattice`, read from `path`, the document.
+    fn install_document(&mut self, path: &std::path::Path, lattice: Lattice) {
+        let is_project = is_project_path(path);
         self.recent.add(path);
         self.lattice = lattice;
         self.after_new_lattice();
@@ -479,8 +550,10 @@ impl MarrowApp {
         self.rebake = None;
         let s = &self.lattice.geometry.skin;
         self.camera = Camera::framing(s.lo, s.hi, ViewPreset::Front);
+        // the brush keeps its share of the character's size, whatever the file's units
+        self.brush.radius = 0.04 * s.diagonal;
+        self.tex_view = FULL_UV;
         self.new_scene();
-        Ok(())
     }
 
     /// Uploads the whole lattice anew (after it was replaced).
@@ -1823,10 +1896,10 @@ impl MarrowApp {
     pub fn request_open(&mut self, path: &std::path::Path) -> Result<(), String> {
         if self.is_modified() {
             self.pending_open = Some(path.to_owned());
-            Ok(())
         } else {
-            self.open_path(path)
+            self.open_in_background(path);
         }
+        Ok(())
     }
 
     /// The question before opening over unsaved changes.
@@ -1880,8 +1953,9 @@ impl MarrowApp {
                 (true, Some(p)) => self.save_to(&p),
                 _ => Ok(()),
             };
-            if let Err(e) = saved.and_then(|()| self.open_path(&path)) {
-                self.file_error = Some(e);
+            match saved {
+                Ok(()) => self.open_in_background(&path),
+                Err(e) => self.file_error = Some(e),
             }
         }
     }
@@ -1992,6 +2066,7 @@ impl eframe::App for MarrowApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_rebake();
+        self.poll_opening(&ctx);
         self.modifiers = ctx.input(|i| i.modifiers);
         // dropped files open like File > Open
         let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {

@@ -583,10 +583,9 @@ fn run_app(file: Option<PathBuf>) -> Result<()> {
         Box::new(move |cc| {
             let mut app = marrow::app::MarrowApp::new(cc, marrow::app::default_lattice(), "default character".into());
             if let Some(f) = &file {
-                // a file that cannot be opened leaves the default character, with the reason
-                if let Err(e) = app.open_path(f) {
-                    app.file_error = Some(e);
-                }
+                // opened in the background: the window shows at once; a file that cannot be
+                // opened leaves the default character, with the reason
+                app.open_in_background(f);
             }
             Ok(Box::new(app))
         }),

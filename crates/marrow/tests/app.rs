@@ -68,6 +68,17 @@ fn pen_stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2], force: f
     h.run();
 }
 
+/// Steps the app until the file it opens in the background is in.
+fn wait_for_open(h: &mut Harness<'static, MarrowApp>) {
+    let t = std::time::Instant::now();
+    while h.state().opening() {
+        assert!(t.elapsed().as_secs() < 60, "the file did not open");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    h.run();
+}
+
 /// Steps the app until its rebake has finished.
 fn wait_for_rebake(h: &mut Harness<'static, MarrowApp>) {
     let t = std::time::Instant::now();
@@ -571,9 +582,10 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     h.run();
     h.get_by_label("Open").click();
     h.run();
-    // the flood fill is not saved: asked first
+    // the flood fill is not saved: asked first; then it opens in the background
     h.get_by_label("Open without saving").click();
-    h.run();
+    h.step();
+    wait_for_open(&mut h);
     assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
     assert!(
         marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]) == painted,
@@ -668,7 +680,9 @@ fn opening_over_unsaved_changes_asks_first() {
     h.state_mut().request_open(&file).unwrap();
     h.run();
     h.get_by_label("Save, then open").click();
-    h.run();
+    h.step();
+    assert!(h.state().opening(), "opens in the background");
+    wait_for_open(&mut h);
     assert!(!h.state().is_modified());
     assert_eq!(map_of(h.state()), painted, "the saved paint came back");
     // "Open without saving" drops the changes
@@ -677,7 +691,8 @@ fn opening_over_unsaved_changes_asks_first() {
     h.state_mut().request_open(&file).unwrap();
     h.run();
     h.get_by_label("Open without saving").click();
-    h.run();
+    h.step();
+    wait_for_open(&mut h);
     assert_eq!(map_of(h.state()), painted);
     std::fs::remove_dir_all(&dir).unwrap();
 }
