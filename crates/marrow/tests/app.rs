@@ -68,25 +68,25 @@ fn pen_stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2], force: f
     h.run();
 }
 
-/// Steps the app until the file it opens in the background is in.
-fn wait_for_open(h: &mut Harness<'static, MarrowApp>) {
+/// Steps the app while `busy` holds (a background task), a minute at most.
+fn step_while(h: &mut Harness<'static, MarrowApp>, busy: fn(&MarrowApp) -> bool, what: &str) {
     let t = std::time::Instant::now();
-    while h.state().opening() {
-        assert!(t.elapsed().as_secs() < 60, "the file did not open");
+    while busy(h.state()) {
+        assert!(t.elapsed().as_secs() < 60, "{what} did not finish");
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.step();
     }
+}
+
+/// Steps the app until the file it opens in the background is in.
+fn wait_for_open(h: &mut Harness<'static, MarrowApp>) {
+    step_while(h, MarrowApp::opening, "opening the file");
     h.run();
 }
 
 /// Steps the app until its rebake has finished.
 fn wait_for_rebake(h: &mut Harness<'static, MarrowApp>) {
-    let t = std::time::Instant::now();
-    while h.state().rebaking() {
-        assert!(t.elapsed().as_secs() < 60, "the rebake did not finish");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        h.step();
-    }
+    step_while(h, MarrowApp::rebaking, "the rebake");
     assert_eq!(h.state().error, None);
 }
 
@@ -191,12 +191,7 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
     s.resolution = 40;
     h.state_mut().request_rebake(s);
     assert!(h.state().rebaking());
-    let t = std::time::Instant::now();
-    while h.state().rebaking() {
-        assert!(t.elapsed().as_secs() < 60, "the rebake did not finish");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        h.step();
-    }
+    wait_for_rebake(&mut h);
     let app = h.state();
     assert_eq!(app.error, None);
     assert_eq!(app.lattice.geometry.settings.resolution, 40);
