@@ -150,6 +150,9 @@ impl ChannelEdit {
     }
 }
 
+/// The UV layout image for a view window and pixel size.
+type UvOverlay = ((egui::Rect, [usize; 2]), egui::TextureHandle);
+
 /// A file opened on a thread: its path, where its lattice arrives, when it started.
 type OpeningFile = (
     std::path::PathBuf,
@@ -229,6 +232,8 @@ pub struct MarrowApp {
     pub tex_view: egui::Rect,
     /// Where the texture view was drawn last (screen points).
     tex_rect: Option<egui::Rect>,
+    /// The UV layout drawn for a view window and pixel size.
+    uv_overlay: Option<UvOverlay>,
     /// What the middle of the window shows.
     pub layout: Layout,
     /// The modifier keys held this frame.
@@ -389,6 +394,7 @@ impl MarrowApp {
             last_texture_dab: None,
             tex_view: FULL_UV,
             tex_rect: None,
+            uv_overlay: None,
             layout: Layout::Model,
             texture_hover: None,
             slice_hover: None,
@@ -553,6 +559,7 @@ impl MarrowApp {
         // the brush keeps its share of the character's size, whatever the file's units
         self.brush.radius = 0.04 * s.diagonal;
         self.tex_view = FULL_UV;
+        self.uv_overlay = None;
         self.new_scene();
     }
 
@@ -1284,30 +1291,26 @@ impl MarrowApp {
             .filter(|_| paint_at.is_some() && self.last_texture_dab.is_none())
             .map(|p| texel_of(p, response.rect));
         let stopped = response.drag_stopped() || response.clicked();
-        // the UV layout over the map
+        // the UV layout over the map: every triangle's edges, drawn into a texture of the
+        // view's pixel size whenever the view changes (one textured quad per frame however
+        // dense the mesh)
         let rect = response.rect;
-        let skin = &self.lattice.geometry.skin;
-        if let Some(tc) = &skin.mesh.texcoords {
-            let painter = ui.painter_at(rect);
-            let stroke = egui::Stroke::new(
-                0.5,
-                egui::Color32::from_rgba_unmultiplied(255, 255, 255, 60),
-            );
-            for &t in skin.kept.iter().take(20_000) {
-                let tri = skin.mesh.triangles[t as usize];
-                let p = tri.map(|v| {
-                    let uv = tc[v as usize];
-                    rect.min
-                        + (egui::vec2(uv[0] as f32, uv[1] as f32) - view.min.to_vec2())
-                            / view.size()
-                            * rect.size()
-                });
-                if p.iter().all(|q| q.x.is_finite()) {
-                    painter.line_segment([p[0], p[1]], stroke);
-                    painter.line_segment([p[1], p[2]], stroke);
-                    painter.line_segment([p[2], p[0]], stroke);
-                }
-            }
+        let ppp = ui.ctx().pixels_per_point();
+        let px = [
+            (rect.width() * ppp).round().max(1.0) as usize,
+            (rect.height() * ppp).round().max(1.0) as usize,
+        ];
+        let key = (view, px);
+        if self.uv_overlay.as_ref().is_none_or(|(k, _)| *k != key) {
+            let img = uv_layout_image(&self.lattice.geometry.skin, view, px);
+            let tex = ui
+                .ctx()
+                .load_texture("uv layout", img, egui::TextureOptions::NEAREST);
+            self.uv_overlay = Some((key, tex));
+        }
+        if let Some((_, tex)) = &self.uv_overlay {
+            ui.painter_at(rect)
+                .image(tex.id(), rect, FULL_UV, egui::Color32::WHITE);
         }
         // the map under the pointer, for S and the status bar
         self.texture_hover = response.hover_pos().and_then(|p| {
@@ -2049,6 +2052,57 @@ fn field_name(lat: &Lattice, f: Field) -> String {
     }
 }
 
+/// The edges of `skin`'s triangles in texture space, as seen through the window `view` (in
+/// texture coordinates) on an image of `size` pixels: faint white lines on transparent.
+pub fn uv_layout_image(
+    skin: &marrow_lattice::Skin,
+    view: egui::Rect,
+    size: [usize; 2],
+) -> egui::ColorImage {
+    let (w, h) = (size[0], size[1]);
+    let mut pixels = vec![egui::Color32::TRANSPARENT; w * h];
+    let Some(tc) = &skin.mesh.texcoords else {
+        return egui::ColorImage::new(size, pixels);
+    };
+    let line = egui::Color32::from_rgba_unmultiplied(255, 255, 255, 70);
+    let to_px = |uv: [f64; 2]| {
+        [
+            (uv[0] as f32 - view.min.x) / view.width() * w as f32,
+            (uv[1] as f32 - view.min.y) / view.height() * h as f32,
+        ]
+    };
+    for &t in &skin.kept {
+        let tri = skin.mesh.triangles[t as usize];
+        let p = tri.map(|v| to_px(tc[v as usize]));
+        if p.iter().any(|q| !q[0].is_finite() || !q[1].is_finite()) {
+            continue;
+        }
+        // triangles wholly to one side of the image are skipped
+        let outside =
+            |k: usize, lo: f32, hi: f32| p.iter().all(|q| q[k] < lo) || p.iter().all(|q| q[k] > hi);
+        if outside(0, 0.0, w as f32) || outside(1, 0.0, h as f32) {
+            continue;
+        }
+        for (a, b) in [(p[0], p[1]), (p[1], p[2]), (p[2], p[0])] {
+            let steps = (b[0] - a[0])
+                .abs()
+                .max((b[1] - a[1]).abs())
+                .ceil()
+                .clamp(1.0, 65_536.0);
+            let n = steps as usize;
+            for i in 0..=n {
+                let s = i as f32 / steps;
+                let x = a[0] + s * (b[0] - a[0]);
+                let y = a[1] + s * (b[1] - a[1]);
+                if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
+                    pixels[y as usize * w + x as usize] = line;
+                }
+            }
+        }
+    }
+    egui::ColorImage::new(size, pixels)
+}
+
 /// The map's texels in `rect` as a colormapped image.
 fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool) -> egui::ColorImage {
     let (w, h) = ((rect[2] - rect[0]) as usize, (rect[3] - rect[1]) as usize);
@@ -2348,5 +2402,37 @@ impl eframe::App for MarrowApp {
                     }
                 });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_uv_layout_draws_every_edge_through_the_view_window() {
+        // one triangle, its corners at texture coordinates (0, 0), (1, 0) and (0, 1)
+        let skin = marrow_lattice::Mesh {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+            texcoords: Some(vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+            normals: None,
+            vertex_values: None,
+        }
+        .prepare()
+        .unwrap();
+        let set = |img: &egui::ColorImage, x: usize, y: usize| img.pixels[y * 20 + x].a() > 0;
+        let img = uv_layout_image(&skin, FULL_UV, [20, 20]);
+        // the two legs along the top and left edges, and the diagonal between them
+        assert!(set(&img, 10, 0) && set(&img, 0, 10) && set(&img, 10, 10));
+        // nothing inside the triangle or beyond the diagonal
+        assert!(!set(&img, 5, 5) && !set(&img, 15, 15));
+        let lit = img.pixels.iter().filter(|p| p.a() > 0).count();
+        assert!((55..=65).contains(&lit), "{lit} pixels");
+        // zoomed on the top-right quarter: only the top edge and the diagonal's part there
+        let quarter = egui::Rect::from_min_max(egui::pos2(0.5, 0.0), egui::pos2(1.0, 0.5));
+        let img = uv_layout_image(&skin, quarter, [20, 20]);
+        assert!(set(&img, 10, 0) && set(&img, 10, 10));
+        assert!(!set(&img, 0, 10) && !set(&img, 19, 19));
     }
 }
