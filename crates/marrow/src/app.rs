@@ -9,6 +9,7 @@ use marrow_viewer::{
     Camera, Cursor, Cut, Field, Gpu, Pick, Picker, SceneRenderer, SliceRenderer, View, ViewPreset,
 };
 
+use crate::autosave::Autosave;
 use crate::brush::{self, Brush, Falloff, Mode};
 use crate::files::{Browser, Choice, NativeDialog, Purpose, Recent};
 use crate::history::{Action, Stroke};
@@ -278,6 +279,14 @@ pub struct MarrowApp {
     confirm_close: bool,
     /// A file being opened on a thread: its path, where the lattice arrives, when it started.
     opening: Option<OpeningFile>,
+    /// Copies of unsaved work, for recovery after a crash.
+    pub autosave: Autosave,
+    /// The last autosave error (shown in the status bar).
+    autosave_error: Option<String>,
+    /// Unsaved work a Marrow that did not end normally left: offered at start.
+    pub recovery: Option<(std::path::PathBuf, std::time::SystemTime)>,
+    /// The copy being recovered (opened in the background).
+    recovering: Option<std::path::PathBuf>,
     /// A file to open once the user has said what becomes of the unsaved changes.
     pub pending_open: Option<std::path::PathBuf>,
     /// The user chose to quit without saving.
@@ -423,6 +432,10 @@ impl MarrowApp {
             confirm_close: false,
             pending_open: None,
             opening: None,
+            autosave: Autosave::new(crate::autosave::folder()),
+            autosave_error: None,
+            recovery: None,
+            recovering: None,
             pressure: 1.0,
             allow_close: false,
             lattice,
@@ -472,6 +485,7 @@ impl MarrowApp {
         self.end_stroke();
         marrow_io::save_project(path, &self.project()).map_err(|e| e.to_string())?;
         self.saved_id = self.state_id();
+        self.autosave.discard();
         self.recent.add(path);
         self.project_path = Some(path.to_owned());
         self.name = path
@@ -527,9 +541,19 @@ impl MarrowApp {
                 let path = path.clone();
                 self.opening = None;
                 match result.unwrap_or_else(|_| Err("the file could not be opened".into())) {
-                    Ok(lattice) => self.install_document(&path, lattice),
+                    Ok(lattice) => {
+                        self.install_document(&path, lattice);
+                        if self.recovering.as_ref() == Some(&path) {
+                            // recovered work is unsaved work: it has no file of its own yet
+                            self.project_path = None;
+                            self.name = "recovered work".into();
+                            self.saved_id = u64::MAX;
+                            let _ = std::fs::remove_file(&path);
+                        }
+                    }
                     Err(e) => self.file_error = Some(e),
                 }
+                self.recovering = None;
             }
         }
     }
@@ -1879,6 +1903,60 @@ impl MarrowApp {
         }
     }
 
+    /// Looks in `folder` for work a Marrow that did not end normally left unsaved; if there
+    /// is some, the window offers to recover it.
+    pub fn check_recovery(&mut self, folder: Option<std::path::PathBuf>) {
+        self.recovery = folder.and_then(|f| crate::autosave::find_orphan(&f));
+    }
+
+    /// Opens the work offered for recovery (in the background); it arrives unsaved.
+    pub fn recover(&mut self) {
+        if let Some((path, _)) = self.recovery.take() {
+            self.recovering = Some(path.clone());
+            self.open_in_background(&path);
+        }
+    }
+
+    /// The offer to recover unsaved work from a Marrow that did not end normally.
+    fn recovery_window(&mut self, ctx: &egui::Context) {
+        let Some((path, time)) = self.recovery.clone() else {
+            return;
+        };
+        let minutes = time.elapsed().map_or(0, |d| d.as_secs() / 60);
+        egui::Window::new("Recover unsaved work")
+            .collapsible(false)
+            .show(ctx, |ui| {
+                ui.label(format!(
+                    "Marrow found work that was not saved, autosaved {minutes} min ago by a \
+                     session that did not end normally."
+                ));
+                ui.horizontal(|ui| {
+                    if ui
+                        .button("Recover")
+                        .on_hover_text("Open it (unsaved: save it under a name of your choice).")
+                        .clicked()
+                    {
+                        self.recover();
+                    }
+                    if ui
+                        .button("Discard")
+                        .on_hover_text("Delete the autosaved copy.")
+                        .clicked()
+                    {
+                        let _ = std::fs::remove_file(&path);
+                        self.recovery = None;
+                    }
+                    if ui
+                        .button("Not now")
+                        .on_hover_text("Keep the copy; Marrow asks again next time.")
+                        .clicked()
+                    {
+                        self.recovery = None;
+                    }
+                });
+            });
+    }
+
     /// Opens a file of the recent list (a file gone since is dropped from it, with a message).
     pub fn open_recent(&mut self, path: &std::path::Path) {
         if !path.exists() {
@@ -2117,10 +2195,35 @@ fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool) -> egui::ColorImag
 }
 
 impl eframe::App for MarrowApp {
+    fn on_exit(&mut self) {
+        // quitting normally: the autosaved copy is not needed for recovery
+        self.autosave.discard();
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_rebake();
         self.poll_opening(&ctx);
+        self.recovery_window(&ctx);
+        if let Some(e) = self.autosave.poll() {
+            self.autosave_error = Some(e);
+        }
+        if self
+            .autosave
+            .due(self.is_modified() && !self.rebaking() && !self.opening())
+        {
+            self.autosave_error = None;
+            let project = self.project();
+            self.autosave.start(project);
+        }
+        // come back for the next copy even when nothing else happens
+        if self.is_modified() {
+            ctx.request_repaint_after(
+                self.autosave
+                    .interval
+                    .max(std::time::Duration::from_secs(1)),
+            );
+        }
         self.modifiers = ctx.input(|i| i.modifiers);
         // dropped files open like File > Open
         let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {
@@ -2302,6 +2405,9 @@ impl eframe::App for MarrowApp {
                 self.undo.len(),
                 readout.map_or(String::new(), |r| format!(" | {r}"))
             ));
+            if let Some(e) = &self.autosave_error {
+                ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
+            }
         });
         egui::Panel::left("settings")
             .resizable(true)

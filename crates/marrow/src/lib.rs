@@ -2,6 +2,7 @@
 //! the binary (`main.rs`) adds the command line.
 
 pub mod app;
+pub mod autosave;
 pub mod brush;
 pub mod files;
 pub mod history;

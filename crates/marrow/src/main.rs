@@ -582,6 +582,7 @@ fn run_app(file: Option<PathBuf>) -> Result<()> {
         options,
         Box::new(move |cc| {
             let mut app = marrow::app::MarrowApp::new(cc, marrow::app::default_lattice(), "default character".into());
+            app.check_recovery(marrow::autosave::folder());
             if let Some(f) = &file {
                 // opened in the background: the window shows at once; a file that cannot be
                 // opened leaves the default character, with the reason

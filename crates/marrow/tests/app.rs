@@ -858,3 +858,52 @@ fn ctrl_inverts_the_brush_s_samples_and_the_status_bar_reads_values() {
         h.state().readout()
     );
 }
+
+#[test]
+fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
+    use egui_kittest::kittest::Queryable;
+    use marrow::autosave::Autosave;
+    let dir = std::env::temp_dir().join(format!("marrow-recover-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().autosave = Autosave::new(Some(dir.clone()));
+    h.state_mut().autosave.interval = std::time::Duration::ZERO;
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(650.0, 290.0)]);
+    let painted = map_of(h.state());
+    // the copy is written on a thread, atomically
+    let copy = dir.join(format!("{}.marrow", std::process::id()));
+    step_while(&mut h, |a| a.autosave.written_at.is_none(), "the autosave");
+    // (a copy of the interval-0 autosave may be under way: it replaces the file atomically)
+    let saved = marrow_io::open_project(&copy).unwrap();
+    assert!(matches!(&saved.channels[0].1, MapSource::Image(m) if m.texels == painted));
+    // the process "dies": its copy is left under a pid that runs no Marrow
+    let orphan = dir.join("4294967295.marrow");
+    h.state_mut().autosave.interval = std::time::Duration::from_secs(3600);
+    h.step();
+    std::fs::rename(&copy, &orphan).unwrap();
+    drop(h);
+    // the next start offers it; Recover brings the paint back, unsaved
+    let mut h = harness();
+    h.run_steps(2);
+    h.state_mut().check_recovery(Some(dir.clone()));
+    h.run();
+    assert!(h
+        .query_by_label_contains("work that was not saved")
+        .is_some());
+    h.get_by_label("Recover").click();
+    h.step();
+    wait_for_open(&mut h);
+    assert_eq!(map_of(h.state()), painted);
+    assert!(h.state().is_modified());
+    assert_eq!(h.state().project_path, None);
+    assert!(!orphan.exists(), "the recovered copy is removed");
+    // its own copy goes once it is saved
+    h.state_mut().autosave = Autosave::new(Some(dir.clone()));
+    h.state_mut().autosave.interval = std::time::Duration::ZERO;
+    step_while(&mut h, |a| a.autosave.written_at.is_none(), "the autosave");
+    h.state_mut().save_to(&dir.join("kept.marrow")).unwrap();
+    assert!(!copy.exists());
+    assert!(!h.state().is_modified());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
