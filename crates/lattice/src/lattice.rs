@@ -141,13 +141,22 @@ pub fn estimate_bytes(grid: &Grid) -> u64 {
     grid.len() as u64 * BYTES_PER_CELL + grid.len() as u64 / 2 * BYTES_PER_SITE
 }
 
+/// The steps of [`Geometry::build_with_progress`], in order, as it names them.
+pub const BUILD_STEPS: [&str; 4] = [
+    "occupancy",
+    "distance",
+    "registration",
+    "normals and weights",
+];
+
 impl Geometry {
     /// Builds the lattice geometry of `mesh` (SPEC 1 to 6, without maps).
     pub fn build(mesh: Mesh, settings: Settings) -> Result<Geometry> {
         Geometry::build_with_progress(mesh, settings, &|_| {})
     }
 
-    /// [`Geometry::build`], telling `progress` the name of each step as it starts.
+    /// [`Geometry::build`], telling `progress` the name of each step as it starts (the
+    /// names of [`BUILD_STEPS`], in order).
     pub fn build_with_progress(
         mesh: Mesh,
         settings: Settings,
@@ -173,7 +182,7 @@ impl Geometry {
             clock = now;
         };
 
-        progress("occupancy");
+        progress(BUILD_STEPS[0]);
         let (occ, occ_stats) = occupancy(&skin, &grid);
         stats.occupancy = occ_stats;
         lap(&mut stats, "occupancy");
@@ -200,7 +209,7 @@ impl Geometry {
         mut stats: BakeStats,
         progress: &(dyn Fn(&str) + Sync),
     ) -> Result<Geometry> {
-        progress("distance");
+        progress(BUILD_STEPS[1]);
         if occ.len() != grid.len() {
             return Err(LatticeError::Parameter(format!(
                 "occupancy has {} entries for a grid of {}",
@@ -287,7 +296,7 @@ impl Geometry {
             .collect();
         drop(dense);
         lap(&mut stats, "ranks");
-        progress("registration");
+        progress(BUILD_STEPS[2]);
 
         let nb = layer_start[1] as usize;
         let bvh = Bvh::new(&skin);
@@ -308,7 +317,7 @@ impl Geometry {
             })
             .collect();
         lap(&mut stats, "registration");
-        progress("normals and weights");
+        progress(BUILD_STEPS[3]);
 
         // SPEC 4: boundary normals
         let mut n = vec![[0.0f64; 3]; m];

@@ -34,7 +34,7 @@ pub use error::{LatticeError, Result};
 pub use grid::{Grid, AXES, CEIL_EPS};
 pub use lattice::{
     depth_weight, estimate_bytes, BakeStats, Geometry, NormalMode, Registration, Settings,
-    BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET, EMPTY,
+    BUILD_STEPS, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET, EMPTY,
 };
 pub use maps::{Dirty, Footprint, MapImage, MapSource, Wrap};
 pub use mesh::{Mesh, Skin};

@@ -36,14 +36,40 @@ pub const UNDO_DEPTH: usize = 200;
 /// Distance between the dabs of a stroke, as a share of the brush radius.
 pub const STROKE_SPACING: f64 = 0.25;
 
-/// At most this many dabs are placed in one frame (a very fast stroke is thinned out).
-const MAX_DABS_PER_FRAME: usize = 64;
-
-/// The screen step, in points, at which a stroke's path in the 3D view is followed.
+/// The screen step, in points, at which a stroke's path is followed.
 const STROKE_STEP_PX: f32 = 1.5;
 
 /// At most this many screen steps are followed in one frame.
 const MAX_STROKE_STEPS: usize = 2048;
+
+/// The dabs of a stroke between two pointer positions (screen points): the path from `p0` to
+/// `p1` is followed in steps of [`STROKE_STEP_PX`] (its start too when the stroke begins
+/// there), and a dab goes at each point `at` finds on the canvas that lies `spacing` or more
+/// from the last dab (Blender's "space" stroke): fast strokes leave no gaps, a resting pointer
+/// adds nothing, and a path leaving the canvas paints up to its edge.
+fn stroke_dabs<P: Copy>(
+    p0: egui::Pos2,
+    p1: egui::Pos2,
+    first: bool,
+    mut at: impl FnMut(egui::Pos2) -> Option<P>,
+    dist: impl Fn(P, P) -> f64,
+    spacing: f64,
+    mut last: Option<P>,
+) -> Vec<P> {
+    let n = (((p1 - p0).length() / STROKE_STEP_PX).ceil() as usize).min(MAX_STROKE_STEPS);
+    let mut dabs = Vec::new();
+    for i in (if first { 0 } else { 1 })..=n {
+        let t = if n == 0 { 1.0 } else { i as f32 / n as f32 };
+        let Some(q) = at(p0 + (p1 - p0) * t) else {
+            continue;
+        };
+        if last.is_none_or(|l| dist(l, q) >= spacing) {
+            dabs.push(q);
+            last = Some(q);
+        }
+    }
+    dabs
+}
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
@@ -167,14 +193,6 @@ enum RebakeMsg {
     Done(Box<Result<Geometry, String>>),
 }
 
-/// The steps of a geometry bake, as [`Geometry::build_with_progress`] names them.
-const BAKE_STEPS: [&str; 4] = [
-    "occupancy",
-    "distance",
-    "registration",
-    "normals and weights",
-];
-
 /// A rebake in the background: its settings, where its messages arrive, when it started, and
 /// the step it is in.
 struct Rebake {
@@ -187,8 +205,9 @@ struct Rebake {
 impl Rebake {
     /// The share of the bake done (by steps; the channels' propagation after them is short).
     fn fraction(&self) -> f32 {
-        let i = BAKE_STEPS.iter().position(|s| *s == self.step).unwrap_or(0);
-        (i as f32 + 0.5) / BAKE_STEPS.len() as f32
+        let steps = marrow_lattice::BUILD_STEPS;
+        let i = steps.iter().position(|s| *s == self.step).unwrap_or(0);
+        (i as f32 + 0.5) / steps.len() as f32
     }
 }
 
@@ -229,6 +248,8 @@ pub struct MarrowApp {
     stroke_screen: Option<egui::Pos2>,
     /// The last dab of the stroke in the texture view, in texels.
     last_texture_dab: Option<[f64; 2]>,
+    /// Where the stroke's path in the texture view was last followed to (screen).
+    texture_stroke: Option<egui::Pos2>,
     /// The part of the map the texture view shows (texture coordinates).
     pub tex_view: egui::Rect,
     /// Where the texture view was drawn last (screen points).
@@ -239,8 +260,8 @@ pub struct MarrowApp {
     pub layout: Layout,
     /// The modifier keys held this frame.
     modifiers: egui::Modifiers,
-    /// The map value under the pointer in the texture view.
-    texture_hover: Option<f64>,
+    /// The texture coordinates under the pointer in the texture view.
+    texture_hover: Option<[f64; 2]>,
     /// What lies under the pointer in a slice view: (axis, site).
     slice_hover: Option<(usize, [usize; 3])>,
     gpu: Option<Gpu>,
@@ -401,6 +422,7 @@ impl MarrowApp {
             last_dab: None,
             stroke_screen: None,
             last_texture_dab: None,
+            texture_stroke: None,
             tex_view: FULL_UV,
             tex_rect: None,
             uv_overlay: None,
@@ -652,7 +674,7 @@ impl MarrowApp {
             settings,
             rx,
             started: Instant::now(),
-            step: BAKE_STEPS[0].to_string(),
+            step: marrow_lattice::BUILD_STEPS[0].to_string(),
         });
     }
 
@@ -741,29 +763,37 @@ impl MarrowApp {
         if texels.is_empty() {
             return;
         }
+        // the map rectangle is uploaded where the views show this channel's map
+        let rect = match self.lattice.source(channel) {
+            Ok(MapSource::Image(map)) if channel == self.channel => {
+                brush::bounds(map, texels.iter().copied())
+            }
+            _ => None,
+        };
         let t = Instant::now();
-        let report = match self.lattice.update(channel, &Dirty::Texels(texels.clone())) {
+        let report = match self.lattice.update(channel, &Dirty::Texels(texels)) {
             Ok(r) => r,
             Err(_) => return,
         };
         self.last_update_ms = t.elapsed().as_secs_f64() * 1e3;
-        let Some(map) = self.map().cloned() else {
+        let bounds = report.bounds(&self.lattice.geometry);
+        let Ok(MapSource::Image(map)) = self.lattice.source(channel) else {
             return;
         };
-        let rect = brush::bounds(&map, texels.iter().copied());
-        let bounds = report.bounds(&self.lattice.geometry);
-        self.with_gpu_scene(|gpu, s, lat| {
+        if let (Some(gpu), Some(s)) = (&self.gpu, &mut self.gpu_scene) {
             if let Some(r) = rect {
-                s.scene.update_map_rect(gpu, &map, r);
+                s.scene.update_map_rect(gpu, map, r);
             }
             if let Some((lo, hi)) = bounds {
-                s.scene.update_field_box(gpu, lat, lo, hi);
+                s.scene.update_field_box(gpu, &self.lattice, lo, hi);
             }
-        });
+            // as `with_gpu_scene` does (the map is borrowed from the lattice here)
+            s.generation += 1;
+        }
         if let (Some(tex), Some(r)) = (&mut self.map_texture, rect) {
             tex.set_partial(
                 [r[0] as usize, r[1] as usize],
-                map_image(&map, r, self.diverging),
+                map_image(map, r, self.diverging),
                 egui::TextureOptions::NEAREST,
             );
         }
@@ -851,12 +881,18 @@ impl MarrowApp {
                 unit(self.lattice.value(self.channel, r))
             ));
         }
-        let t = self
-            .hover
-            .filter(|h| h.uv[0].is_finite())
-            .and_then(|h| Some(self.map()?.sample(h.uv)))
-            .or(self.texture_hover)?;
+        let t = self.map_value_under_pointer()?;
         Some(format!("skin: {} (map {:.3})", unit(c.t_to_unit(t)), t))
+    }
+
+    /// The map value `t` under the pointer: on the skin in the 3D view, or in the map view.
+    fn map_value_under_pointer(&self) -> Option<f64> {
+        let uv = self
+            .hover
+            .map(|h| h.uv)
+            .filter(|uv| uv[0].is_finite())
+            .or(self.texture_hover)?;
+        Some(self.map()?.sample(uv))
     }
 
     /// The brush with the held modifier keys applied (as in Blender): Shift smooths, Ctrl
@@ -991,7 +1027,6 @@ impl MarrowApp {
                 }
                 let layer = self.lattice.remove_channel(index).ok()?;
                 let n = self.lattice.channels().len();
-                self.channel = self.channel.min(n - 1);
                 self.select_channel(index.saturating_sub(1).min(n - 1));
                 Action::Insert {
                     index,
@@ -1108,36 +1143,24 @@ impl MarrowApp {
             if let Some(p) = pressure {
                 self.pressure = p.clamp(0.0, 1.0);
             }
-            // the stroke starts where the button went down; the pointer's path is walked in
-            // small screen steps and a dab is placed wherever the skin under it lies a
-            // spacing away from the last dab (Blender's "space" stroke): fast strokes leave
-            // no gaps, a resting pointer adds nothing, and a path that leaves the skin
-            // paints up to its silhouette
+            // the stroke starts where the button went down, its dabs spaced on the skin
             let from = self
                 .stroke_screen
                 .or_else(|| ui.input(|i| i.pointer.press_origin()));
             if let (Some(p0), Some(p)) = (from, response.interact_pointer_pos()) {
-                let spacing = STROKE_SPACING * self.brush.radius;
-                let first = self.stroke_screen.is_none();
-                let n = ((p - p0).length() / STROKE_STEP_PX).ceil() as usize;
-                let n = n.min(MAX_STROKE_STEPS);
-                for i in (if first { 0 } else { 1 })..=n {
-                    let q = if n == 0 {
-                        p
-                    } else {
-                        p0 + (p - p0) * (i as f32 / n as f32)
-                    };
-                    let Some(h) = pick(self, q) else {
-                        continue;
-                    };
-                    if self
-                        .last_dab
-                        .is_none_or(|w| distance(w, h.world) >= spacing)
-                    {
-                        self.dab_at(h.world, self.pressure);
-                        self.last_dab = Some(h.world);
-                    }
+                let dabs = stroke_dabs(
+                    p0,
+                    p,
+                    self.stroke_screen.is_none(),
+                    |q| pick(self, q).map(|h| h.world),
+                    distance,
+                    STROKE_SPACING * self.brush.radius,
+                    self.last_dab,
+                );
+                for &w in &dabs {
+                    self.dab_at(w, self.pressure);
                 }
+                self.last_dab = dabs.last().copied().or(self.last_dab);
                 self.stroke_screen = Some(p);
             }
         }
@@ -1160,8 +1183,7 @@ impl MarrowApp {
             if s.needs_render(0, DrawKey::View(view, s.generation)) {
                 s.scene.render(gpu, &color, &depth, &view);
             }
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+            ui.painter().image(id, rect, FULL_UV, egui::Color32::WHITE);
         }
     }
 
@@ -1180,9 +1202,15 @@ impl MarrowApp {
             let h = (w * d[1] / d[0]).min(220.0);
             let (rect, response) =
                 ui.allocate_exact_size(egui::vec2(w, h), Sense::click_and_drag());
+            // the slice's site column and row under a point
+            let site_of = |p: egui::Pos2| {
+                (
+                    ((p.x - rect.min.x) / rect.width() * d[0]).clamp(0.0, d[0] - 1.0) as usize,
+                    ((rect.max.y - p.y) / rect.height() * d[1]).clamp(0.0, d[1] - 1.0) as usize,
+                )
+            };
             if let Some(p) = response.hover_pos() {
-                let u = ((p.x - rect.min.x) / rect.width() * d[0]).clamp(0.0, d[0] - 1.0) as usize;
-                let v = ((rect.max.y - p.y) / rect.height() * d[1]).clamp(0.0, d[1] - 1.0) as usize;
+                let (u, v) = site_of(p);
                 let mut ijk = [0; 3];
                 ijk[axis] = self.slice[axis];
                 ijk[(axis + 1) % 3] = u;
@@ -1194,10 +1222,7 @@ impl MarrowApp {
             if let Some(p) = response.interact_pointer_pos() {
                 if response.clicked() || response.dragged() {
                     // a click moves the planes of the other two slices (linked crosshair)
-                    let u =
-                        ((p.x - rect.min.x) / rect.width() * d[0]).clamp(0.0, d[0] - 1.0) as usize;
-                    let v =
-                        ((rect.max.y - p.y) / rect.height() * d[1]).clamp(0.0, d[1] - 1.0) as usize;
+                    let (u, v) = site_of(p);
                     self.slice[(axis + 1) % 3] = u;
                     self.slice[(axis + 2) % 3] = v;
                 }
@@ -1215,8 +1240,7 @@ impl MarrowApp {
                 if s.needs_render(1 + axis, key) {
                     s.slices[axis].render(gpu, &s.scene, &view, axis, index, &color);
                 }
-                let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-                ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+                ui.painter().image(id, rect, FULL_UV, egui::Color32::WHITE);
             }
             // the crosshair: where the other two slices cross this one
             let cu = (self.slice[(axis + 1) % 3] as f32 + 0.5) / d[0];
@@ -1301,19 +1325,18 @@ impl MarrowApp {
             self.tex_view = clamp_uv_view(self.tex_view.translate(-d));
         }
         let view = self.tex_view;
-        let texel_of = |p: egui::Pos2, _: egui::Rect| {
+        let texel_of = |p: egui::Pos2| {
             let uv = uv_of(p, view);
             [uv.x as f64 * mw, uv.y as f64 * mh]
         };
         let paint_at = response
             .interact_pointer_pos()
-            .filter(|_| response.dragged_by(PointerButton::Primary) || response.clicked())
-            .map(|p| texel_of(p, response.rect));
-        // a stroke starts where the button went down
-        let origin = ui
-            .input(|i| i.pointer.press_origin())
-            .filter(|_| paint_at.is_some() && self.last_texture_dab.is_none())
-            .map(|p| texel_of(p, response.rect));
+            .filter(|_| response.dragged_by(PointerButton::Primary) || response.clicked());
+        // a stroke starts where the button went down (a click: where it was released)
+        let from = self
+            .texture_stroke
+            .or_else(|| ui.input(|i| i.pointer.press_origin()))
+            .or(paint_at);
         let stopped = response.drag_stopped() || response.clicked();
         // the UV layout over the map: every triangle's edges, drawn into a texture of the
         // view's pixel size whenever the view changes (one textured quad per frame however
@@ -1337,12 +1360,9 @@ impl MarrowApp {
                 .image(tex.id(), rect, FULL_UV, egui::Color32::WHITE);
         }
         // the map under the pointer, for S and the status bar
-        self.texture_hover = response.hover_pos().and_then(|p| {
-            let c = texel_of(p, rect);
-            let m = self.map()?;
-            let (x, y) = (c[0].floor() as i64, c[1].floor() as i64);
-            let inside = (0..m.width as i64).contains(&x) && (0..m.height as i64).contains(&y);
-            inside.then(|| m.texels[(x + y * m.width as i64) as usize] as f64)
+        self.texture_hover = response.hover_pos().map(|p| {
+            let uv = uv_of(p, view);
+            [uv.x as f64, uv.y as f64]
         });
         // the brush's reach on the map around the pointer
         if let Some(p) = response.hover_pos() {
@@ -1353,36 +1373,26 @@ impl MarrowApp {
                 egui::Stroke::new(1.0, egui::Color32::from_rgb(255, 220, 80)),
             );
         }
-        if let Some(o) = origin {
-            self.dab_texture_at(o);
-            self.last_texture_dab = Some(o);
-        }
-        if let Some(c) = paint_at {
-            match self.last_texture_dab {
-                None => {
-                    self.dab_texture_at(c);
-                    self.last_texture_dab = Some(c);
-                }
-                Some(c0) => {
-                    // dabs spaced along the path, as in the 3D view
-                    let spacing = (STROKE_SPACING * self.texture_radius()).max(0.5);
-                    let dist = ((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2)).sqrt();
-                    let steps = ((dist / spacing).floor() as usize).min(MAX_DABS_PER_FRAME);
-                    for i in 1..=steps {
-                        let t = if i == steps {
-                            1.0
-                        } else {
-                            i as f64 * spacing / dist
-                        };
-                        let q = [c0[0] + t * (c[0] - c0[0]), c0[1] + t * (c[1] - c0[1])];
-                        self.dab_texture_at(q);
-                        self.last_texture_dab = Some(q);
-                    }
-                }
+        if let (Some(p0), Some(p)) = (from, paint_at) {
+            // dabs spaced along the path, as in the 3D view
+            let dabs = stroke_dabs(
+                p0,
+                p,
+                self.texture_stroke.is_none(),
+                |q| Some(texel_of(q)),
+                |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt(),
+                (STROKE_SPACING * self.texture_radius()).max(0.5),
+                self.last_texture_dab,
+            );
+            for &c in &dabs {
+                self.dab_texture_at(c);
             }
+            self.last_texture_dab = dabs.last().copied().or(self.last_texture_dab);
+            self.texture_stroke = Some(p);
         }
         if stopped {
             self.last_texture_dab = None;
+            self.texture_stroke = None;
             self.end_stroke();
         }
     }
@@ -1856,18 +1866,16 @@ impl MarrowApp {
     /// Does what a file was chosen for.
     pub fn use_file(&mut self, purpose: Purpose, path: &std::path::Path) -> Result<(), String> {
         self.last_dir = path.parent().map(Into::into);
-        let known: Vec<&str> = purpose
-            .filters()
-            .iter()
-            .flat_map(|f| f.1.iter().copied())
-            .collect();
         let path = if purpose.writes() {
-            crate::files::with_extension(path.to_path_buf(), &known)
+            purpose.name_to_write(path.to_path_buf(), 0)
         } else {
             path.to_path_buf()
         };
         match purpose {
-            Purpose::Open => self.request_open(&path),
+            Purpose::Open => {
+                self.request_open(&path);
+                Ok(())
+            }
             Purpose::SaveAs => self.save_to(&path),
             Purpose::ExportLattice => self.export_lattice(&path),
             Purpose::ImportMap => self.import_map(&path),
@@ -1967,20 +1975,17 @@ impl MarrowApp {
             ));
             return;
         }
-        if let Err(e) = self.request_open(path) {
-            self.file_error = Some(e);
-        }
+        self.request_open(path);
     }
 
     /// Opens `path` as File > Open does: at once, or, with unsaved changes, after asking
     /// whether to save them first (the question shows until answered).
-    pub fn request_open(&mut self, path: &std::path::Path) -> Result<(), String> {
+    pub fn request_open(&mut self, path: &std::path::Path) {
         if self.is_modified() {
             self.pending_open = Some(path.to_owned());
         } else {
             self.open_in_background(path);
         }
-        Ok(())
     }
 
     /// The question before opening over unsaved changes.
@@ -2078,12 +2083,7 @@ impl MarrowApp {
         });
         // S samples the map under the pointer into the brush value (Blender's sample colour)
         if sample {
-            let t = self
-                .hover
-                .filter(|h| h.uv[0].is_finite())
-                .and_then(|h| Some(self.map()?.sample(h.uv)))
-                .or(self.texture_hover);
-            if let Some(t) = t {
+            if let Some(t) = self.map_value_under_pointer() {
                 self.brush.value = t.clamp(0.0, 1.0);
             }
         }
@@ -2235,9 +2235,7 @@ impl eframe::App for MarrowApp {
                 .collect()
         });
         if let Some(path) = dropped.first() {
-            if let Err(e) = self.request_open(path) {
-                self.file_error = Some(e);
-            }
+            self.request_open(path);
         }
         self.confirm_open(&ctx);
         // quitting with unsaved changes asks first
@@ -2431,27 +2429,26 @@ impl eframe::App for MarrowApp {
             });
         egui::CentralPanel::no_frame().show(ui, |ui| match layout {
             Layout::Model => self.viewport(ui),
-            Layout::Split => {
+            Layout::Split | Layout::Map => {
                 let full = ui.available_rect_before_wrap();
-                let (left, right) = full.split_left_right_at_fraction(0.5);
+                let map_rect = if layout == Layout::Split {
+                    let (left, right) = full.split_left_right_at_fraction(0.5);
+                    ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
+                        self.viewport(ui)
+                    });
+                    right
+                } else {
+                    full
+                };
                 ui.painter()
-                    .rect_filled(right, 0.0, ui.visuals().panel_fill);
-                ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
-                    self.viewport(ui)
-                });
-                ui.scope_builder(egui::UiBuilder::new().max_rect(right.shrink(8.0)), |ui| {
-                    let side = ui.available_width().min(ui.available_height() - 32.0);
-                    self.texture_view(ui, side);
-                });
-            }
-            Layout::Map => {
-                let full = ui.available_rect_before_wrap();
-                ui.painter().rect_filled(full, 0.0, ui.visuals().panel_fill);
-                let full = full.shrink(8.0);
-                ui.scope_builder(egui::UiBuilder::new().max_rect(full), |ui| {
-                    let side = ui.available_width().min(ui.available_height() - 32.0);
-                    self.texture_view(ui, side);
-                });
+                    .rect_filled(map_rect, 0.0, ui.visuals().panel_fill);
+                ui.scope_builder(
+                    egui::UiBuilder::new().max_rect(map_rect.shrink(8.0)),
+                    |ui| {
+                        let side = ui.available_width().min(ui.available_height() - 32.0);
+                        self.texture_view(ui, side);
+                    },
+                );
             }
         });
         self.file_dialog(&ctx);

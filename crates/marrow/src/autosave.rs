@@ -92,11 +92,6 @@ impl Autosave {
         self.writing = Some(rx);
     }
 
-    /// Whether a copy is being written.
-    pub fn busy(&self) -> bool {
-        self.writing.is_some()
-    }
-
     /// Removes this process's copy (after a save, or when quitting normally).
     pub fn discard(&mut self) {
         // a write under way finishes first, so it cannot bring the copy back

@@ -70,6 +70,22 @@ impl Purpose {
             Purpose::ExportMap => &[("16-bit PNG", &["png"])],
         }
     }
+
+    /// The name a file written for this purpose gets: `path` as it is where its extension is
+    /// one of the purpose's types (it names the format), else with the first extension of
+    /// file type `filter` added (none past the types: all files).
+    pub fn name_to_write(self, path: PathBuf, filter: usize) -> PathBuf {
+        let known = self.filters().iter().any(|(_, ext)| {
+            path.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| ext.iter().any(|x| x.eq_ignore_ascii_case(e)))
+        });
+        if known {
+            path
+        } else {
+            with_extension(path, self.filters().get(filter).map_or(&[], |f| f.1))
+        }
+    }
 }
 
 /// `name` with the filter's first extension added where it has none of the filter's.
@@ -267,17 +283,7 @@ impl Browser {
         if !self.purpose.writes() {
             return Some(p);
         }
-        // a name with an extension the purpose knows keeps it (it names the format)
-        let known = self.purpose.filters().iter().any(|(_, ext)| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| ext.iter().any(|x| x.eq_ignore_ascii_case(e)))
-        });
-        Some(if known {
-            p
-        } else {
-            with_extension(p, self.extensions())
-        })
+        Some(self.purpose.name_to_write(p, self.filter))
     }
 
     /// Confirms the name field: opens a folder, or chooses the file (asking before an

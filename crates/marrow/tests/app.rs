@@ -662,7 +662,7 @@ fn opening_over_unsaved_changes_asks_first() {
     assert!(h.state().is_modified());
     let painted = map_of(h.state());
     // File > Open of another file (here the saved one) asks; Cancel keeps everything
-    h.state_mut().request_open(&file).unwrap();
+    h.state_mut().request_open(&file);
     h.run();
     assert!(h
         .query_by_label_contains("changes that are not saved")
@@ -672,7 +672,7 @@ fn opening_over_unsaved_changes_asks_first() {
     assert_eq!(h.state().pending_open, None);
     assert_eq!(map_of(h.state()), painted);
     // "Save, then open" saves the paint into the project it came from and opens the file
-    h.state_mut().request_open(&file).unwrap();
+    h.state_mut().request_open(&file);
     h.run();
     h.get_by_label("Save, then open").click();
     h.step();
@@ -683,7 +683,7 @@ fn opening_over_unsaved_changes_asks_first() {
     // "Open without saving" drops the changes
     h.state_mut().brush.value = 0.0;
     h.state_mut().flood_fill();
-    h.state_mut().request_open(&file).unwrap();
+    h.state_mut().request_open(&file);
     h.run();
     h.get_by_label("Open without saving").click();
     h.step();
