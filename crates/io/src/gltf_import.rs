@@ -3,8 +3,10 @@
 
 use std::path::Path;
 
+use glam::{DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
 use marrow_lattice::Mesh;
+use marrow_sim::rig;
 
 use crate::error::{IoError, Result};
 
@@ -132,6 +134,15 @@ thread_local! {
 /// validation); such a panic is caught here and reported as a malformed file, without the
 /// panic message on stderr.
 pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
+    load_gltf_rig(path).map(|(m, r, _)| (m, r))
+}
+
+/// Reads a .gltf or .glb file with its rig: every node, the joints of its skins (and the
+/// nodes of unskinned meshes, which their vertices follow rigidly), each vertex's
+/// position before skinning and its renormalized influences (in the mesh's vertex order),
+/// and every animation clip (translation, rotation and scale tracks; morph weights are not
+/// read).
+pub fn load_gltf_rig(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     static HOOK: std::sync::Once = std::sync::Once::new();
     HOOK.call_once(|| {
         let previous = std::panic::take_hook();
@@ -157,7 +168,7 @@ pub fn load_gltf(path: &Path) -> Result<(Mesh, ImportReport)> {
     })
 }
 
-fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
+fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     let bytes = std::fs::read(path).map_err(|error| IoError::Read {
         path: path.to_owned(),
         error,
@@ -238,6 +249,61 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
         let ch: Vec<usize> = nodes[i].children().map(|c| c.index()).collect();
         stack.extend(ch.into_iter().rev());
     }
+
+    let mut rg = rig::Rig {
+        nodes: nodes
+            .iter()
+            .map(|n| rig::RigNode {
+                name: n.name().unwrap_or_default().to_string(),
+                parent: parent[n.index()],
+                rest: match n.transform() {
+                    gltf::scene::Transform::Matrix { matrix } => {
+                        rig::Local::Matrix(DMat4::from_cols_array_2d(&matrix.map(|c| c.map(|v| v as f64))))
+                    }
+                    gltf::scene::Transform::Decomposed {
+                        translation,
+                        rotation,
+                        scale,
+                    } => rig::Local::Trs {
+                        t: DVec3::from_array(translation.map(|v| v as f64)),
+                        r: DQuat::from_array(rotation.map(|v| v as f64)).normalize(),
+                        s: DVec3::from_array(scale.map(|v| v as f64)),
+                    },
+                },
+            })
+            .collect(),
+        ..Default::default()
+    };
+    let mut skin_base = vec![0u32; doc.skins().len()];
+    for skin in doc.skins() {
+        skin_base[skin.index()] = rg.joints.len() as u32;
+        let reader = skin.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let ibm: Vec<[[f32; 4]; 4]> = reader
+            .read_inverse_bind_matrices()
+            .map(|it| it.collect())
+            .unwrap_or_default();
+        for (k, j) in skin.joints().enumerate() {
+            rg.joints.push(rig::Joint {
+                node: j.index(),
+                inverse_bind: ibm
+                    .get(k)
+                    .map_or(DMat4::IDENTITY, |m| DMat4::from_cols_array_2d(&m.map(|c| c.map(|v| v as f64)))),
+                bone: true,
+            });
+        }
+    }
+    let mut node_joint: Vec<Option<u32>> = vec![None; nodes.len()];
+    let mut node_joint_of = |rg: &mut rig::Rig, ni: usize| -> u32 {
+        *node_joint[ni].get_or_insert_with(|| {
+            rg.joints.push(rig::Joint {
+                node: ni,
+                inverse_bind: DMat4::IDENTITY,
+                bone: false,
+            });
+            rg.joints.len() as u32 - 1
+        })
+    };
+    read_clips(doc, &buffers, &mut rg);
 
     let mut out = Mesh::default();
     let mut uvs: Vec<[f64; 2]> = Vec::new();
@@ -340,7 +406,9 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
                 )),
                 _ => None,
             };
+            let locals = p.clone();
             if let Some((jm, js, ws)) = skin_data {
+                let base = node.skin().map_or(0, |s| skin_base[s.index()]);
                 let mut det_sign = vec![1.0f64; nv];
                 for v in 0..nv {
                     let (j, wv) = (
@@ -351,6 +419,18 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
                     if (sum - 1.0).abs() > 1e-3 {
                         report.renormalized_weights += 1;
                     }
+                    let mut influences = [(0u32, 0.0f64); 4];
+                    if sum > 0.0 {
+                        for k in 0..4 {
+                            influences[k] = (base + j[k] as u32, wv[k] as f64 / sum);
+                        }
+                    } else {
+                        influences[0] = (node_joint_of(&mut rg, ni), 1.0);
+                    }
+                    rg.vertices.push(rig::VertexSkin {
+                        local: DVec3::from_array(locals[v]),
+                        influences,
+                    });
                     let m = if sum > 0.0 {
                         let mut m = [[0.0; 4]; 4];
                         for k in 0..4 {
@@ -391,6 +471,11 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
                     }
                 }
             } else {
+                let joint = node_joint_of(&mut rg, ni);
+                rg.vertices.extend(locals.iter().map(|l| rig::VertexSkin {
+                    local: DVec3::from_array(*l),
+                    influences: [(joint, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)],
+                }));
                 let m = w[ni];
                 for v in p.iter_mut() {
                     *v = apply(&m, *v);
@@ -457,5 +542,59 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport)> {
     out.texcoords = any_uv.then_some(uvs);
     out.normals = any_normal.then_some(normals);
     out.vertex_values = any_color.then_some(colors);
-    Ok((out, report))
+    debug_assert_eq!(rg.vertices.len(), out.positions.len());
+    Ok((out, report, rg))
+}
+
+/// Every animation's translation, rotation and scale tracks.
+fn read_clips(doc: &gltf::Document, buffers: &[gltf::buffer::Data], rg: &mut rig::Rig) {
+    use gltf::animation::util::ReadOutputs;
+    for anim in doc.animations() {
+        let mut clip = rig::Clip {
+            name: anim
+                .name()
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("animation {}", anim.index())),
+            tracks: Vec::new(),
+        };
+        for ch in anim.channels() {
+            let reader = ch.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let Some(times) = reader.read_inputs() else { continue };
+            let times: Vec<f64> = times.map(|t| t as f64).collect();
+            let interpolation = match ch.sampler().interpolation() {
+                gltf::animation::Interpolation::Step => rig::Interpolation::Step,
+                gltf::animation::Interpolation::Linear => rig::Interpolation::Linear,
+                gltf::animation::Interpolation::CubicSpline => rig::Interpolation::CubicSpline,
+            };
+            let (property, values): (rig::Property, Vec<f64>) = match reader.read_outputs() {
+                Some(ReadOutputs::Translations(it)) => (
+                    rig::Property::Translation,
+                    it.flat_map(|v| v.map(|x| x as f64)).collect(),
+                ),
+                Some(ReadOutputs::Rotations(it)) => (
+                    rig::Property::Rotation,
+                    it.into_f32().flat_map(|v| v.map(|x| x as f64)).collect(),
+                ),
+                Some(ReadOutputs::Scales(it)) => (
+                    rig::Property::Scale,
+                    it.flat_map(|v| v.map(|x| x as f64)).collect(),
+                ),
+                _ => continue,
+            };
+            // times must increase; a broken sampler is skipped rather than misread
+            if times.windows(2).any(|w| !(w[1] >= w[0])) || times.iter().any(|t| !t.is_finite()) {
+                continue;
+            }
+            clip.tracks.push(rig::Track {
+                node: ch.target().node().index(),
+                property,
+                interpolation,
+                times,
+                values,
+            });
+        }
+        if !clip.tracks.is_empty() {
+            rg.clips.push(clip);
+        }
+    }
 }

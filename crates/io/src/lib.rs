@@ -8,6 +8,7 @@ mod error;
 mod export;
 mod gltf_import;
 mod maps;
+mod motion;
 mod npz;
 mod obj;
 mod project;
@@ -18,8 +19,9 @@ mod vti;
 pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
 pub use export::{export, read_json, write_atomic, write_json, Format};
-pub use gltf_import::{load_gltf, ImportReport};
+pub use gltf_import::{load_gltf, load_gltf_rig, ImportReport};
 pub use maps::read_map;
+pub use motion::{write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat};
 pub use npz::{npz_arrays, read_npz, read_zip, write_npz, write_zip, NpyArray};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project};
@@ -27,6 +29,21 @@ pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;
 
 use std::path::Path;
+
+/// Reads a mesh file with its rig where it has one (glTF; an OBJ has none).
+pub fn load_mesh_rig(
+    path: &Path,
+) -> Result<(marrow_lattice::Mesh, ImportReport, Option<marrow_sim::Rig>)> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "gltf" | "glb" => load_gltf_rig(path).map(|(m, r, g)| (m, r, Some(g))),
+        _ => load_mesh(path).map(|(m, r)| (m, r, None)),
+    }
+}
 
 /// Reads a mesh file, by its extension (.gltf, .glb, .obj).
 pub fn load_mesh(path: &Path) -> Result<(marrow_lattice::Mesh, ImportReport)> {

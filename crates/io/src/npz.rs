@@ -18,7 +18,8 @@ pub struct NpyArray {
 }
 
 impl NpyArray {
-    fn new(dtype: &str, shape: Vec<usize>, data: Vec<u8>) -> NpyArray {
+    /// An array from its dtype, shape and little-endian bytes.
+    pub fn new(dtype: &str, shape: Vec<usize>, data: Vec<u8>) -> NpyArray {
         NpyArray {
             dtype: dtype.into(),
             shape,
@@ -47,7 +48,8 @@ impl NpyArray {
             .collect()
     }
 
-    fn npy(&self) -> Vec<u8> {
+    /// The array as a `.npy` file.
+    pub fn npy(&self) -> Vec<u8> {
         let shape = match self.shape.len() {
             1 => format!("({},)", self.shape[0]),
             _ => format!(

@@ -36,7 +36,12 @@ enum Command {
     Info(InfoArgs),
     /// Render a picture of the skin, its map and a cross-section of the lattice (PNG).
     Render(RenderArgs),
+    /// Simulate the painted lattice (voxel finite elements) driven by the mesh's skeleton
+    /// and clip, or by pins, and write the skin's motion (.npz, .pc2 or .glb).
+    Simulate(simulate::SimulateArgs),
 }
+
+mod simulate;
 
 #[derive(clap::Args)]
 struct LatticeArgs {
@@ -174,16 +179,16 @@ enum MapArg {
     VertexColor,
 }
 
-fn load_mesh(path: Option<&Path>, say: &dyn Fn(String)) -> Result<Mesh> {
+fn load_mesh(path: Option<&Path>, say: &dyn Fn(String)) -> Result<(Mesh, Option<marrow_sim::Rig>)> {
     match path {
         Some(p) => {
-            let (m, report) = marrow_io::load_mesh(p)?;
+            let (m, report, rig) = marrow_io::load_mesh_rig(p)?;
             for w in &report.warnings {
                 say(format!("warning: {w}"));
             }
-            Ok(m)
+            Ok((m, rig))
         }
-        None => Ok(marrow_lattice::shapes::humanoid()),
+        None => Ok((marrow_lattice::shapes::humanoid(), None)),
     }
 }
 
@@ -211,7 +216,7 @@ fn bake(args: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
     let out = args.out;
     marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
-    let (lat, maps, mut steps) = bake_lattice(&args.lattice, t0)?;
+    let (lat, maps, mut steps, _) = bake_lattice(&args.lattice, t0)?;
     let quiet = args.lattice.quiet;
     let say = |s: String| {
         if !quiet {
@@ -241,8 +246,12 @@ fn bake(args: BakeArgs) -> Result<()> {
 
 type Steps = Vec<(String, f64)>;
 
-/// Loads the mesh and maps and bakes the lattice with its channels (bake and render share it).
-fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<(Lattice, Vec<Option<String>>, Steps)> {
+/// Loads the mesh and maps and bakes the lattice with its channels (bake, render and
+/// simulate share it); the mesh's rig comes back beside it.
+fn bake_lattice(
+    a: &LatticeArgs,
+    t0: Instant,
+) -> Result<(Lattice, Vec<Option<String>>, Steps, Option<marrow_sim::Rig>)> {
     let quiet = a.quiet;
     let say = |s: String| {
         if !quiet {
@@ -327,7 +336,7 @@ fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<(Lattice, Vec<Option<Str
     let bar = spinner(quiet);
     bar.set_message("loading");
     let mut steps: Vec<(String, f64)> = Vec::new();
-    let mesh = load_mesh(a.mesh.as_deref(), &|s| {
+    let (mesh, rig) = load_mesh(a.mesh.as_deref(), &|s| {
         bar.suspend(|| say(s));
     })?;
     let mut sources = Vec::new();
@@ -379,7 +388,7 @@ fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<(Lattice, Vec<Option<Str
     }
     steps.push(("channels".into(), t.elapsed().as_secs_f64()));
     bar.finish_and_clear();
-    Ok((lat, maps, steps))
+    Ok((lat, maps, steps, rig))
 }
 
 fn info(a: InfoArgs) -> Result<()> {
@@ -509,7 +518,7 @@ fn render(a: RenderArgs) -> Result<()> {
             a.out.display()
         )));
     }
-    let (lat, _, _) = bake_lattice(&a.lattice, t0)?;
+    let (lat, _, _, _) = bake_lattice(&a.lattice, t0)?;
     let field = marrow_viewer::Field::parse(&a.field, &lat).ok_or_else(|| {
         usage(format!(
             "--field {:?}: use distance, normal, influence, boundary, value[:CHANNEL] or propagated[:CHANNEL] (channels: {})",
@@ -600,6 +609,7 @@ fn main() -> ExitCode {
         Some(Command::Bake(a)) => bake(a),
         Some(Command::Info(a)) => info(a),
         Some(Command::Render(a)) => render(a),
+        Some(Command::Simulate(a)) => simulate::run(a),
         None => run_app(cli.file),
     };
     match result {

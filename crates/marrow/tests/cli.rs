@@ -462,3 +462,93 @@ fn render_writes_a_png_of_the_size_asked() {
     }
     assert!(!d.join("x.png").exists());
 }
+
+/// A bar of an OBJ file, 0.4 x 0.1 x 0.1, for the simulation tests.
+const OBJ_BAR: &str = "v 0 0 0\nv 0.4 0 0\nv 0.4 0.1 0\nv 0 0.1 0\nv 0 0 0.1\nv 0.4 0 0.1\nv 0.4 0.1 0.1\nv 0 0.1 0.1\n\
+f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 4 8 7 3\nf 1 5 8 4\nf 2 3 7 6\n";
+
+#[test]
+fn simulate_writes_npz_pc2_and_glb_that_read_back() {
+    let d = dir("simulate");
+    let mesh = d.join("bar.obj");
+    std::fs::write(&mesh, OBJ_BAR).unwrap();
+    let run = |out: &str| {
+        let mut c = marrow();
+        c.args(["simulate"])
+            .arg(&mesh)
+            .args(["-r", "16", "--channel", "stiffness:kPa:50:1:1000:log", "--pin", "x<0.05"])
+            .args(["--shake", "y:0.01:2", "--seconds", "0.25", "--fps", "40", "--out"])
+            .arg(d.join(out));
+        let err = stderr_of(&mut c, 0);
+        assert!(err.contains("simulated 11 frames"), "{err}");
+    };
+    run("m.npz");
+    run("m.pc2");
+    run("m.glb");
+    let nv = 8usize;
+    let a = read_npz(&d.join("m.npz")).unwrap();
+    assert_eq!(a["positions"].shape, vec![11, nv, 3]);
+    assert_eq!(a["lbs"].shape, vec![11, nv, 3]);
+    assert_eq!(a["rest"].shape, vec![nv, 3]);
+    assert_eq!(a["times"].shape, vec![11]);
+    let times = a["times"].f64s();
+    assert!((times[10] - 0.25).abs() < 1e-9);
+    // the first frame is the rest pose; the shake moves the pinned-only motion
+    let (p, lbs, rest) = (a["positions"].f32s(), a["lbs"].f32s(), a["rest"].f32s());
+    assert_eq!(&p[..3 * nv], &rest[..]);
+    let shake = 0.01 * (2.0 * std::f64::consts::PI * 2.0 * 0.25f64).sin();
+    assert!((lbs[10 * 3 * nv + 1] - rest[1] - shake as f32).abs() < 1e-6);
+
+    let pc2 = std::fs::read(d.join("m.pc2")).unwrap();
+    assert_eq!(&pc2[..12], b"POINTCACHE2\0");
+    let int = |o: usize| i32::from_le_bytes(pc2[o..o + 4].try_into().unwrap());
+    assert_eq!((int(12), int(16), int(28)), (1, nv as i32, 11));
+    assert_eq!(pc2.len(), 32 + 11 * nv * 12);
+    let last: Vec<f32> = pc2[32 + 10 * nv * 12..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(last, p[10 * 3 * nv..]);
+
+    let (doc, buffers, _) = gltf::import(d.join("m.glb")).unwrap();
+    let anim = doc.animations().next().expect("an animation");
+    assert_eq!(anim.name(), Some("simulation"));
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|b| Some(&buffers[b.index()]));
+    assert_eq!(reader.read_positions().unwrap().count(), nv);
+    let targets: Vec<_> = reader.read_morph_targets().collect();
+    assert_eq!(targets.len(), 11);
+    // rest + target 10 is the last frame
+    let base: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let delta: Vec<[f32; 3]> = targets[10].0.clone().unwrap().collect();
+    for v in 0..nv {
+        for a in 0..3 {
+            assert!((base[v][a] + delta[v][a] - p[10 * 3 * nv + 3 * v + a]).abs() < 1e-6);
+        }
+    }
+    let ch = anim.channels().next().unwrap();
+    let times: Vec<f32> = ch.reader(|b| Some(&buffers[b.index()])).read_inputs().unwrap().collect();
+    assert_eq!(times.len(), 11);
+}
+
+#[test]
+fn simulate_refuses_bad_settings_and_leaves_nothing() {
+    let d = dir("simulate-bad");
+    let mesh = d.join("bar.obj");
+    std::fs::write(&mesh, OBJ_BAR).unwrap();
+    let try_it = |args: &[&str], out: &str, code: i32| -> String {
+        let mut c = marrow();
+        c.args(["simulate"]).arg(&mesh).args(["-r", "8"]).args(args).arg("--out").arg(d.join(out));
+        let e = stderr_of(&mut c, code);
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+        e
+    };
+    assert!(try_it(&[], "a.npz", 2).contains("--pin"));
+    assert!(try_it(&["--pin", "x<0.1"], "a.txt", 2).contains(".pc2"));
+    assert!(try_it(&["--pin", "w<0.1"], "a.npz", 2).contains("AXIS<F"));
+    assert!(try_it(&["--pin", "x<0.1", "--channel", "muscle:%:0:0:1", "--youngs", "muscle"], "a.npz", 2).contains("Pa, kPa, MPa or GPa"));
+    assert!(try_it(&["--pin", "x<0.1", "--poisson", "0.5"], "a.npz", 2).contains("0.49"));
+    assert!(try_it(&["--pin", "x<0.1", "--clip", "walk"], "a.npz", 2).contains("no animation"));
+    assert!(try_it(&["--pin", "x<0.1", "--gravity", "0,1"], "a.npz", 2).contains("X,Y,Z"));
+    assert_no_output(&d, &["bar.obj"]);
+}

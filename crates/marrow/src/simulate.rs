@@ -1,0 +1,249 @@
+//! `marrow simulate`: bake the lattice as `bake` does, simulate it with the sim crate and
+//! write the skin's motion.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
+
+use crate::{bake_lattice, spinner, usage, LatticeArgs};
+
+#[derive(clap::Args)]
+pub(crate) struct SimulateArgs {
+    #[command(flatten)]
+    lattice: LatticeArgs,
+    /// The channel holding Young's modulus (its unit a pressure: Pa, kPa, MPa or GPa).
+    #[arg(long, default_value = "stiffness", value_name = "CHANNEL")]
+    youngs: String,
+    /// Density: kilograms per cubic metre, or a channel in kg/m3.
+    #[arg(long, default_value = "1000", value_name = "KG_M3|CHANNEL")]
+    density: String,
+    /// Poisson's ratio, 0 to 0.49 (flesh is nearly incompressible).
+    #[arg(long, default_value_t = 0.45)]
+    poisson: f64,
+    /// Stiffness-proportional damping, seconds (a mode of f Hz is damped with ratio pi f D); 0: none.
+    #[arg(long, default_value_t = 0.0)]
+    damping: f64,
+    /// A channel of attach in [0, 1] (1: follows the skinning exactly); without one, nodes
+    /// within 2.5% of the bounding box's longest side from a bone follow it.
+    #[arg(long, value_name = "CHANNEL")]
+    attach: Option<String>,
+    /// The clip to play, by name or index (default: the first).
+    #[arg(long, value_name = "NAME|INDEX")]
+    clip: Option<String>,
+    /// Seconds to simulate (default: the clip's length, or 2 without a clip).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Output frames a second.
+    #[arg(long, default_value_t = 60.0)]
+    fps: f64,
+    /// Solver steps per output frame.
+    #[arg(long, default_value_t = 1)]
+    substeps: usize,
+    /// Gravity, m/s^2, as X,Y,Z (y up, as in glTF).
+    #[arg(long, default_value = "0,-9.81,0", allow_hyphen_values = true)]
+    gravity: String,
+    /// Metres per mesh unit (glTF's convention: 1).
+    #[arg(long, default_value_t = 1.0)]
+    meters_per_unit: f64,
+    /// Hold the nodes in a fraction of the bounding box: 'AXIS<F' or 'AXIS>F' (meshes
+    /// without a skeleton), any number.
+    #[arg(long = "pin", value_name = "AXIS<F|AXIS>F")]
+    pins: Vec<String>,
+    /// Shake the pinned nodes: AXIS:AMPLITUDE:HZ, amplitude in mesh units.
+    #[arg(long)]
+    shake: Option<String>,
+    /// Elements along the longest axis of the simulation lattice (default: the lattice's
+    /// resolution); coarser runs faster, each element averaging the sites it covers.
+    #[arg(long)]
+    sim_resolution: Option<u32>,
+    /// Relative residual of each step's linear solve.
+    #[arg(long, default_value_t = 1e-6)]
+    tolerance: f64,
+    /// Output: .npz (NumPy), .pc2 (point cache) or .glb (glTF with the motion as morph targets).
+    #[arg(long, short = 'o')]
+    out: PathBuf,
+}
+
+fn sim_error(e: SimError) -> anyhow::Error {
+    match e {
+        SimError::Empty => anyhow::Error::new(e),
+        other => usage(other.to_string()),
+    }
+}
+
+pub(crate) fn run(a: SimulateArgs) -> Result<()> {
+    let t0 = Instant::now();
+    marrow_io::MotionFormat::of(&a.out).map_err(|e| usage(format!("--out: {e}")))?;
+    let pins = a
+        .pins
+        .iter()
+        .map(|p| {
+            Pin::parse(p).ok_or_else(|| {
+                usage(format!(
+                    "--pin {p:?}: use AXIS<F or AXIS>F with AXIS x, y or z and F from 0 to 1, for example 'y<0.05'"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let shake = match &a.shake {
+        None => None,
+        Some(s) => Some(Shake::parse(s).ok_or_else(|| {
+            usage(format!(
+                "--shake {s:?}: use AXIS:AMPLITUDE:HZ, for example x:0.05:2"
+            ))
+        })?),
+    };
+    let gravity: Vec<f64> = a
+        .gravity
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .ok()
+        .filter(|g: &Vec<f64>| g.len() == 3 && g.iter().all(|x| x.is_finite()))
+        .ok_or_else(|| {
+            usage(format!(
+                "--gravity {:?}: use X,Y,Z in m/s^2, for example 0,-9.81,0",
+                a.gravity
+            ))
+        })?;
+    if !(a.fps > 0.0 && a.fps <= 10_000.0) {
+        return Err(usage(format!("--fps {}: use 1 to 10000 frames a second", a.fps)));
+    }
+    if a.seconds.is_some_and(|s| !(s > 0.0 && s <= 3600.0)) {
+        return Err(usage("--seconds: use a positive number of seconds, at most 3600".into()));
+    }
+    if !(1..=1000).contains(&a.substeps) {
+        return Err(usage("--substeps: use 1 to 1000".into()));
+    }
+    if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
+        return Err(usage("--tolerance: use a relative residual between 0 and 1, for example 1e-6".into()));
+    }
+    let density = match a.density.parse::<f64>() {
+        Ok(v) => Density::Value(v),
+        Err(_) => Density::Channel(a.density.clone()),
+    };
+    let quiet = a.lattice.quiet;
+    let (lat, _, mut steps, rig) = bake_lattice(&a.lattice, t0)?;
+    let clip = match (&rig, &a.clip) {
+        (Some(r), Some(c)) => {
+            let found = c
+                .parse::<usize>()
+                .ok()
+                .filter(|&i| i < r.clips.len())
+                .or_else(|| r.clips.iter().position(|k| &k.name == c));
+            Some(found.ok_or_else(|| {
+                usage(format!(
+                    "--clip {c:?}: no such clip; the mesh has {}",
+                    if r.clips.is_empty() {
+                        "none".to_string()
+                    } else {
+                        r.clips
+                            .iter()
+                            .enumerate()
+                            .map(|(i, k)| format!("{i}: {:?} ({:.2} s)", k.name, k.duration()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                ))
+            })?)
+        }
+        (None, Some(c)) => {
+            return Err(usage(format!(
+                "--clip {c:?}: the mesh has no animation clips"
+            )))
+        }
+        (Some(r), None) if !r.clips.is_empty() => Some(0),
+        _ => None,
+    };
+    let settings = SimSettings {
+        youngs: a.youngs.clone(),
+        density,
+        poisson: a.poisson,
+        damping: a.damping,
+        attach: a.attach.clone(),
+        gravity: [gravity[0], gravity[1], gravity[2]],
+        meters_per_unit: a.meters_per_unit,
+        resolution: a.sim_resolution,
+        pins,
+        shake,
+        tolerance: a.tolerance,
+        ..SimSettings::default()
+    };
+    let bar = spinner(quiet);
+    bar.set_message("building the body");
+    let t = Instant::now();
+    let mut sim = marrow_sim::simulate(&lat, rig, clip, &settings).map_err(sim_error)?;
+    steps.push(("body".into(), t.elapsed().as_secs_f64()));
+    let seconds = a
+        .seconds
+        .or_else(|| sim.drive.clip_duration().filter(|&d| d > 0.0))
+        .unwrap_or(2.0);
+    let frames = (seconds * a.fps).round() as usize + 1;
+    let mut times = Vec::with_capacity(frames);
+    let mut positions = Vec::with_capacity(frames);
+    let mut kinematic = Vec::with_capacity(frames);
+    let f32s = |v: Vec<glam::DVec3>| -> Vec<[f32; 3]> {
+        v.into_iter().map(|p| p.as_vec3().to_array()).collect()
+    };
+    let t = Instant::now();
+    let mut iterations = 0usize;
+    for k in 0..frames {
+        if k > 0 {
+            iterations += sim.advance(1.0 / a.fps, a.substeps).iterations;
+        }
+        bar.set_message(format!("simulating frame {} of {frames}", k + 1));
+        let p = sim.skin_positions();
+        if p.iter().any(|v| !v.is_finite()) {
+            anyhow::bail!(
+                "the simulation became unstable at {:.3} s; raise --substeps or --damping",
+                sim.time()
+            );
+        }
+        times.push(sim.time());
+        positions.push(f32s(p));
+        kinematic.push(f32s(sim.skin_kinematic()));
+    }
+    let sim_seconds = t.elapsed().as_secs_f64();
+    steps.push(("simulate".into(), sim_seconds));
+    bar.set_message("writing");
+    let t = Instant::now();
+    let motion = marrow_io::Motion {
+        mesh: &lat.geometry.skin.mesh,
+        times,
+        positions,
+        kinematic,
+        fps: a.fps,
+    };
+    marrow_io::write_motion(&a.out, &motion)?;
+    steps.push(("write".into(), t.elapsed().as_secs_f64()));
+    bar.finish_and_clear();
+    if !quiet {
+        let per_frame = sim_seconds / (frames - 1).max(1) as f64;
+        eprintln!(
+            "simulated {frames} frames ({seconds:.2} s at {} fps) of {} elements, {} nodes ({} sites painted) into {}",
+            a.fps,
+            sim.body.element_count(),
+            sim.body.node_count(),
+            lat.geometry.site_count(),
+            a.out.display()
+        );
+        eprintln!(
+            "  {:.1} ms a frame ({:.2} x real time), {:.1} solver iterations a frame",
+            per_frame * 1e3,
+            (1.0 / a.fps) / per_frame,
+            iterations as f64 / (frames - 1).max(1) as f64
+        );
+        eprintln!(
+            "  {} (total {:.3} s)",
+            steps
+                .iter()
+                .map(|(n, s)| format!("{n} {s:.3} s"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,749 @@
+//! The simulated body: one hexahedral element per occupied site of the (possibly coarser)
+//! simulation lattice, nodes at the voxel corners shared between neighbours, the material of
+//! every element read from the lattice's channels, and the skin embedded in the elements.
+
+use glam::{DMat3, DVec3};
+use marrow_lattice::{Bvh, Lattice};
+use rayon::prelude::*;
+
+use crate::error::{Result, SimError};
+use crate::hex::{lame, UnitMatrices, CORNERS, SELF_SLOT};
+use crate::rig::{segment_distance, Rig};
+
+/// No node or element here.
+pub const NONE: u32 = u32::MAX;
+
+/// Density of the body.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Density {
+    /// One value in kg/m^3.
+    Value(f64),
+    /// A channel (unit kg/m3 or g/cm3).
+    Channel(String),
+}
+
+/// A pin: nodes whose rest position lies in a fraction of the bounding box along an axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pin {
+    /// 0, 1 or 2 for x, y, z.
+    pub axis: usize,
+    /// `AXIS<F` (true) or `AXIS>F` (false).
+    pub below: bool,
+    /// The fraction F in [0, 1].
+    pub fraction: f64,
+}
+
+impl Pin {
+    /// Parses `x<0.05` or `y>0.9`.
+    pub fn parse(s: &str) -> Option<Pin> {
+        let (below, (a, f)) = if let Some(p) = s.split_once('<') {
+            (true, p)
+        } else {
+            (false, s.split_once('>')?)
+        };
+        let axis = ["x", "y", "z"].iter().position(|&n| n == a.trim())?;
+        let fraction: f64 = f.trim().parse().ok()?;
+        (0.0..=1.0).contains(&fraction).then_some(Pin {
+            axis,
+            below,
+            fraction,
+        })
+    }
+
+    fn holds(&self, p: DVec3, lo: DVec3, hi: DVec3) -> bool {
+        let (l, h) = (lo[self.axis], hi[self.axis]);
+        let cut = l + self.fraction * (h - l);
+        if self.below {
+            p[self.axis] <= cut
+        } else {
+            p[self.axis] >= cut
+        }
+    }
+}
+
+impl std::fmt::Display for Pin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = ["x", "y", "z"][self.axis];
+        write!(f, "{a}{}{}", if self.below { '<' } else { '>' }, self.fraction)
+    }
+}
+
+/// A sinusoidal shake of the pinned nodes: `AXIS:AMPLITUDE:HZ`, amplitude in mesh units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shake {
+    /// 0, 1 or 2.
+    pub axis: usize,
+    /// Amplitude, mesh units.
+    pub amplitude: f64,
+    /// Frequency, Hz.
+    pub hz: f64,
+}
+
+impl Shake {
+    /// Parses `x:0.05:2`.
+    pub fn parse(s: &str) -> Option<Shake> {
+        let mut it = s.split(':');
+        let a = it.next()?.trim();
+        let axis = ["x", "y", "z"].iter().position(|&n| n == a)?;
+        let amplitude: f64 = it.next()?.trim().parse().ok()?;
+        let hz: f64 = it.next()?.trim().parse().ok()?;
+        (it.next().is_none() && amplitude.is_finite() && hz.is_finite() && hz >= 0.0).then_some(
+            Shake {
+                axis,
+                amplitude,
+                hz,
+            },
+        )
+    }
+
+    /// The offset at time t, mesh units.
+    pub fn offset(&self, t: f64) -> DVec3 {
+        let mut d = DVec3::ZERO;
+        d[self.axis] = self.amplitude * (2.0 * std::f64::consts::PI * self.hz * t).sin();
+        d
+    }
+}
+
+/// How the body is set up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// The channel that holds Young's modulus (a pressure).
+    pub youngs: String,
+    /// Density.
+    pub density: Density,
+    /// Poisson's ratio, in [0, 0.49].
+    pub poisson: f64,
+    /// Stiffness-proportional (Rayleigh) damping coefficient in seconds; 0: none. A mode of
+    /// frequency f is damped with ratio `pi f damping`.
+    pub damping: f64,
+    /// The channel of `attach` in [0, 1] (1: follows the skinning); without one, nodes
+    /// within `attach_radius` of a bone are attached.
+    pub attach: Option<String>,
+    /// Distance from the bones within which nodes follow the skinning (without an attach
+    /// channel), as a fraction of the bounding box's longest side.
+    pub attach_radius: f64,
+    /// Gravity, m/s^2.
+    pub gravity: [f64; 3],
+    /// Metres per mesh unit.
+    pub meters_per_unit: f64,
+    /// Elements along the longest axis of the simulation lattice (None: the painted
+    /// lattice's own resolution).
+    pub resolution: Option<u32>,
+    /// Pins (meshes without a skeleton).
+    pub pins: Vec<Pin>,
+    /// Shake of the pinned nodes.
+    pub shake: Option<Shake>,
+    /// Relative residual at which the linear solve of a step stops.
+    pub tolerance: f64,
+    /// Most conjugate-gradient iterations a step.
+    pub max_iterations: usize,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            youngs: "stiffness".into(),
+            density: Density::Value(1000.0),
+            poisson: 0.45,
+            damping: 0.0,
+            attach: None,
+            attach_radius: 0.025,
+            gravity: [0.0, -9.81, 0.0],
+            meters_per_unit: 1.0,
+            resolution: None,
+            pins: Vec::new(),
+            shake: None,
+            tolerance: 1e-6,
+            max_iterations: 2000,
+        }
+    }
+}
+
+/// Pressure units accepted for Young's modulus, in pascals.
+pub fn pressure_factor(unit: &str) -> Option<f64> {
+    match unit.trim() {
+        "Pa" => Some(1.0),
+        "kPa" => Some(1e3),
+        "MPa" => Some(1e6),
+        "GPa" => Some(1e9),
+        _ => None,
+    }
+}
+
+fn density_factor(unit: &str) -> Option<f64> {
+    match unit.trim() {
+        "kg/m3" | "kg/m^3" | "kg/m³" | "kg m-3" => Some(1.0),
+        "g/cm3" | "g/cm^3" | "g/cm³" => Some(1000.0),
+        _ => None,
+    }
+}
+
+/// Per-element material, SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Young's modulus, Pa.
+    pub youngs: f64,
+    /// Density, kg/m^3.
+    pub density: f64,
+    /// Attach in [0, 1] (from the attach channel; 0 without one).
+    pub attach: f64,
+}
+
+/// The simulated body at rest.
+pub struct Body {
+    /// Fine sites per element edge.
+    pub factor: usize,
+    /// Element edge, metres.
+    pub h: f64,
+    /// Element dims of the simulation grid.
+    pub dims: [usize; 3],
+    /// Corner of element (0, 0, 0), mesh units.
+    pub origin: [f64; 3],
+    /// Metres per mesh unit.
+    pub meters_per_unit: f64,
+    /// Linear cell index of each element (increasing).
+    pub element_cell: Vec<u32>,
+    /// The eight nodes of each element (corner order of [`CORNERS`]).
+    pub element_nodes: Vec<[u32; 8]>,
+    /// The fine lattice ranks inside each element: `fine[fine_start[e]..fine_start[e + 1]]`.
+    pub fine_start: Vec<u32>,
+    /// See `fine_start`.
+    pub fine: Vec<u32>,
+    /// Element of each fine rank.
+    pub element_of_rank: Vec<u32>,
+    /// Material of each element.
+    pub materials: Vec<Material>,
+    /// Lamé parameters (mu, lambda) of each element, Pa.
+    pub lame: Vec<(f64, f64)>,
+    /// Mass of each element, kg: density times the occupied part of its volume.
+    pub element_mass: Vec<f64>,
+    /// Rest position of each node, metres.
+    pub rest: Vec<DVec3>,
+    /// Incident (element, corner) of each node: `incident[incident_start[n]..]`.
+    pub incident_start: Vec<u32>,
+    /// See `incident_start`.
+    pub incident: Vec<(u32, u8)>,
+    /// Grid coordinates of each node (its corner of the simulation grid).
+    pub node_ijk: Vec<[u32; 3]>,
+    /// Neighbouring nodes in the 3 x 3 x 3 stencil (slot 13 is the node itself).
+    pub neighbours: Vec<[u32; 27]>,
+    /// Lumped mass of each node, kg.
+    pub mass: Vec<f64>,
+    /// Attach of each node in [0, 1]: 1 follows its kinematic target exactly.
+    pub attach: Vec<f64>,
+    /// Skinning influences of each node (joint, weight), from its closest skin point.
+    pub node_influences: Vec<[(u32, f64); 4]>,
+    /// Each skin vertex's element corners and trilinear weights.
+    pub embedding: Vec<([u32; 8], [f64; 8])>,
+    /// The unit-cube element matrices.
+    pub unit: UnitMatrices,
+    /// Poisson's ratio.
+    pub poisson: f64,
+    /// Channel indices read: Young's modulus, density, attach.
+    channels: (usize, Option<usize>, Option<usize>),
+    constant_density: f64,
+    youngs_factor: f64,
+    density_factor: f64,
+    /// Attach from the skeleton (1 within the radius of a bone), per node.
+    bone_attach: Vec<f64>,
+    /// Nodes held by a pin.
+    held: Vec<bool>,
+}
+
+fn channel_index(lattice: &Lattice, name: &str, role: &'static str) -> Result<usize> {
+    lattice.channel_index(name).ok_or_else(|| SimError::NoChannel {
+        name: name.into(),
+        role,
+        available: lattice
+            .channels()
+            .iter()
+            .map(|c| c.channel.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
+/// The mean of a channel over some ranks, averaged in its working space (ln for logarithmic
+/// channels, so a coarse element of soft and stiff sites takes their geometric mean).
+fn channel_mean(lattice: &Lattice, channel: usize, ranks: &[u32]) -> f64 {
+    let layer = &lattice.channels()[channel];
+    let sum: f64 = ranks
+        .iter()
+        .map(|&r| lattice.value_work(channel, r as usize))
+        .sum();
+    layer.channel.from_work(sum / ranks.len() as f64)
+}
+
+impl Body {
+    /// Builds the body of `lattice`; `rig` gives the skin's joints (None: a mesh without
+    /// one, held by the pins).
+    pub fn build(lattice: &Lattice, rig: Option<&Rig>, s: &SimSettings) -> Result<Body> {
+        if !(0.0..=0.49).contains(&s.poisson) {
+            return Err(SimError::Setting(format!(
+                "Poisson's ratio {} is out of range; use 0 to 0.49",
+                s.poisson
+            )));
+        }
+        if !(s.meters_per_unit > 0.0 && s.meters_per_unit.is_finite()) {
+            return Err(SimError::Setting(format!(
+                "meters per unit {} must be a positive number",
+                s.meters_per_unit
+            )));
+        }
+        if !(s.damping >= 0.0 && s.damping.is_finite()) {
+            return Err(SimError::Setting(format!(
+                "damping {} must be 0 or more",
+                s.damping
+            )));
+        }
+        let geo = &lattice.geometry;
+        let nsites = geo.site_count();
+        if nsites == 0 {
+            return Err(SimError::Empty);
+        }
+        let youngs = channel_index(lattice, &s.youngs, "Young's modulus")?;
+        let yc = &lattice.channels()[youngs].channel;
+        let youngs_factor = pressure_factor(&yc.unit).ok_or_else(|| SimError::NotAPressure {
+            channel: yc.name.clone(),
+            unit: yc.unit.clone(),
+        })?;
+        let (density, constant_density, density_factor) = match &s.density {
+            Density::Value(v) => {
+                if !(*v > 0.0 && v.is_finite()) {
+                    return Err(SimError::Setting(format!(
+                        "density {v} must be a positive number of kg/m3"
+                    )));
+                }
+                (None, *v, 1.0)
+            }
+            Density::Channel(name) => {
+                let c = channel_index(lattice, name, "density")?;
+                let ch = &lattice.channels()[c].channel;
+                let f = density_factor(&ch.unit).ok_or_else(|| SimError::NotADensity {
+                    channel: ch.name.clone(),
+                    unit: ch.unit.clone(),
+                })?;
+                (Some(c), 0.0, f)
+            }
+        };
+        let attach = match &s.attach {
+            Some(name) => Some(channel_index(lattice, name, "attach")?),
+            None => None,
+        };
+        let grid = geo.grid;
+        let fine_n = geo.settings.resolution as usize;
+        let factor = match s.resolution {
+            Some(m) if m >= 1 => fine_n.div_ceil(m as usize).max(1),
+            Some(_) => {
+                return Err(SimError::Setting(
+                    "the simulation resolution must be at least 1".into(),
+                ))
+            }
+            None => 1,
+        };
+        let dims = grid.dims.map(|d| d.div_ceil(factor));
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_of = |ijk: [usize; 3]| {
+            ijk[0] / factor + dims[0] * (ijk[1] / factor + dims[1] * (ijk[2] / factor))
+        };
+        // elements: occupied coarse cells in increasing linear order
+        let mut cell_elem = vec![NONE; ncell];
+        let mut count = vec![0u32; ncell];
+        let rank_cell: Vec<u32> = (0..nsites)
+            .map(|r| cell_of(grid.ijk(geo.linear(r))) as u32)
+            .collect();
+        for &c in &rank_cell {
+            count[c as usize] += 1;
+        }
+        let mut element_cell = Vec::new();
+        for (c, &n) in count.iter().enumerate() {
+            if n > 0 {
+                cell_elem[c] = element_cell.len() as u32;
+                element_cell.push(c as u32);
+            }
+        }
+        let ne = element_cell.len();
+        let mut fine_start = vec![0u32; ne + 1];
+        for (e, &c) in element_cell.iter().enumerate() {
+            fine_start[e + 1] = fine_start[e] + count[c as usize];
+        }
+        let mut fill = fine_start.clone();
+        let mut fine = vec![0u32; nsites];
+        let mut element_of_rank = vec![0u32; nsites];
+        for (r, &c) in rank_cell.iter().enumerate() {
+            let e = cell_elem[c as usize];
+            element_of_rank[r] = e;
+            fine[fill[e as usize] as usize] = r as u32;
+            fill[e as usize] += 1;
+        }
+        // nodes: corners of elements, numbered in increasing corner order
+        let nd = [dims[0] + 1, dims[1] + 1, dims[2] + 1];
+        let corner_lin = |ijk: [usize; 3]| ijk[0] + nd[0] * (ijk[1] + nd[1] * ijk[2]);
+        let cell_ijk = |c: usize| [c % dims[0], (c / dims[0]) % dims[1], c / (dims[0] * dims[1])];
+        let mut corner_node = vec![NONE; nd[0] * nd[1] * nd[2]];
+        for &c in &element_cell {
+            let ijk = cell_ijk(c as usize);
+            for off in CORNERS {
+                corner_node[corner_lin([ijk[0] + off[0], ijk[1] + off[1], ijk[2] + off[2]])] = 0;
+            }
+        }
+        let mut node_corner = Vec::new();
+        for (k, v) in corner_node.iter_mut().enumerate() {
+            if *v == 0 {
+                *v = node_corner.len() as u32;
+                node_corner.push(k);
+            }
+        }
+        let nn = node_corner.len();
+        let element_nodes: Vec<[u32; 8]> = element_cell
+            .iter()
+            .map(|&c| {
+                let ijk = cell_ijk(c as usize);
+                CORNERS.map(|off| {
+                    corner_node[corner_lin([ijk[0] + off[0], ijk[1] + off[1], ijk[2] + off[2]])]
+                })
+            })
+            .collect();
+        let mpu = s.meters_per_unit;
+        let hu = grid.cell_size * factor as f64; // mesh units
+        let h = hu * mpu;
+        let origin = grid.origin;
+        let node_ijk = |k: usize| [k % nd[0], (k / nd[0]) % nd[1], k / (nd[0] * nd[1])];
+        let rest_units: Vec<DVec3> = node_corner
+            .iter()
+            .map(|&k| {
+                let ijk = node_ijk(k);
+                DVec3::new(
+                    origin[0] + hu * ijk[0] as f64,
+                    origin[1] + hu * ijk[1] as f64,
+                    origin[2] + hu * ijk[2] as f64,
+                )
+            })
+            .collect();
+        let rest: Vec<DVec3> = rest_units.iter().map(|p| *p * mpu).collect();
+        // incident elements of each node, in element order
+        let mut incident_start = vec![0u32; nn + 1];
+        for en in &element_nodes {
+            for &n in en {
+                incident_start[n as usize + 1] += 1;
+            }
+        }
+        for i in 0..nn {
+            incident_start[i + 1] += incident_start[i];
+        }
+        let mut fill = incident_start.clone();
+        let mut incident = vec![(0u32, 0u8); incident_start[nn] as usize];
+        for (e, en) in element_nodes.iter().enumerate() {
+            for (a, &n) in en.iter().enumerate() {
+                incident[fill[n as usize] as usize] = (e as u32, a as u8);
+                fill[n as usize] += 1;
+            }
+        }
+        let neighbours: Vec<[u32; 27]> = node_corner
+            .par_iter()
+            .map(|&k| {
+                let ijk = node_ijk(k);
+                std::array::from_fn(|sl| {
+                    let d = [sl % 3, (sl / 3) % 3, sl / 9];
+                    let q = [0, 1, 2].map(|a| (ijk[a] + d[a]) as isize - 1);
+                    if (0..3).all(|a| q[a] >= 0 && (q[a] as usize) < nd[a]) {
+                        corner_node[corner_lin(q.map(|x| x as usize))]
+                    } else {
+                        NONE
+                    }
+                })
+            })
+            .collect();
+        debug_assert!(neighbours.iter().enumerate().all(|(i, n)| n[SELF_SLOT] == i as u32));
+
+        let mut body = Body {
+            factor,
+            h,
+            dims,
+            origin,
+            meters_per_unit: mpu,
+            element_cell,
+            element_nodes,
+            fine_start,
+            fine,
+            element_of_rank,
+            materials: vec![
+                Material {
+                    youngs: 0.0,
+                    density: 0.0,
+                    attach: 0.0
+                };
+                ne
+            ],
+            lame: vec![(0.0, 0.0); ne],
+            element_mass: vec![0.0; ne],
+            rest,
+            incident_start,
+            incident,
+            node_ijk: node_corner
+                .iter()
+                .map(|&k| node_ijk(k).map(|v| v as u32))
+                .collect(),
+            neighbours,
+            mass: vec![0.0; nn],
+            attach: vec![0.0; nn],
+            node_influences: vec![[(0, 0.0); 4]; nn],
+            embedding: Vec::new(),
+            unit: UnitMatrices::new(),
+            poisson: s.poisson,
+            channels: (youngs, density, attach),
+            constant_density,
+            youngs_factor,
+            density_factor,
+            bone_attach: Vec::new(),
+            held: Vec::new(),
+        };
+        let all: Vec<u32> = (0..ne as u32).collect();
+        body.refresh_elements(lattice, &all);
+        body.refresh_nodes(&(0..nn as u32).collect::<Vec<_>>());
+
+        // what holds the body
+        let skin = &geo.skin;
+        let (lo, hi) = (DVec3::from_array(skin.lo), DVec3::from_array(skin.hi));
+        let skinned = rig.is_some_and(|r| r.has_skeleton());
+        let mut held = vec![false; nn];
+        for pin in &s.pins {
+            let mut any = false;
+            for (i, p) in rest_units.iter().enumerate() {
+                if pin.holds(*p, lo, hi) {
+                    held[i] = true;
+                    any = true;
+                }
+            }
+            if !any {
+                return Err(SimError::EmptyPin(pin.to_string()));
+            }
+        }
+        if !skinned && s.pins.is_empty() && attach.is_none() {
+            return Err(SimError::Unheld);
+        }
+        let mut bone_attach = vec![0.0; nn];
+        if attach.is_none() {
+            if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
+                let segments = rig.bone_segments();
+                let radius = s.attach_radius * (hi - lo).max_element();
+                bone_attach = rest_units
+                    .par_iter()
+                    .map(|&p| {
+                        let near = segments
+                            .iter()
+                            .any(|&(a, b)| segment_distance(p, a, b) <= radius);
+                        if near {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+            }
+        }
+        body.bone_attach = bone_attach;
+        body.held = held;
+        body.refresh_nodes(&(0..nn as u32).collect::<Vec<_>>());
+
+        // skinning weights of the nodes and the skin's embedding
+        let bvh = Bvh::new(skin);
+        if let Some(rig) = rig {
+            let tris = &skin.mesh.triangles;
+            body.node_influences = rest_units
+                .par_iter()
+                .map(|&p| {
+                    let hit = bvh.closest(p.to_array(), None);
+                    let t = tris[hit.triangle as usize];
+                    let mut acc: Vec<(u32, f64)> = Vec::with_capacity(12);
+                    for (c, &v) in t.iter().enumerate() {
+                        let Some(vs) = rig.vertices.get(v as usize) else {
+                            continue;
+                        };
+                        for &(j, w) in &vs.influences {
+                            let w = w * hit.bary[c];
+                            if w <= 0.0 {
+                                continue;
+                            }
+                            match acc.iter_mut().find(|e| e.0 == j) {
+                                Some(e) => e.1 += w,
+                                None => acc.push((j, w)),
+                            }
+                        }
+                    }
+                    acc.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+                    acc.truncate(4);
+                    let sum: f64 = acc.iter().map(|e| e.1).sum();
+                    let mut out = [(0u32, 0.0); 4];
+                    for (o, e) in out.iter_mut().zip(&acc) {
+                        *o = (e.0, e.1 / sum);
+                    }
+                    out
+                })
+                .collect();
+        }
+        body.embedding = embed(&body, &skin.mesh.positions, &cell_elem);
+        Ok(body)
+    }
+
+    /// Number of elements.
+    pub fn element_count(&self) -> usize {
+        self.element_cell.len()
+    }
+
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.rest.len()
+    }
+
+    /// Whether node `i` follows its target exactly.
+    pub fn is_pinned(&self, i: usize) -> bool {
+        self.attach[i] >= 1.0 - 1e-9
+    }
+
+    /// Reads the material of `elements` from the lattice again (after a channel changed).
+    pub fn refresh_elements(&mut self, lattice: &Lattice, elements: &[u32]) {
+        let (youngs, density, attach) = self.channels;
+        let vol = self.h.powi(3);
+        let k3 = (self.factor * self.factor * self.factor) as f64;
+        for &e in elements {
+            let e = e as usize;
+            let ranks = &self.fine[self.fine_start[e] as usize..self.fine_start[e + 1] as usize];
+            let m = Material {
+                youngs: channel_mean(lattice, youngs, ranks) * self.youngs_factor,
+                density: match density {
+                    Some(c) => channel_mean(lattice, c, ranks) * self.density_factor,
+                    None => self.constant_density,
+                },
+                attach: match attach {
+                    Some(c) => channel_mean(lattice, c, ranks).clamp(0.0, 1.0),
+                    None => 0.0,
+                },
+            };
+            self.materials[e] = m;
+            self.lame[e] = lame(m.youngs.max(0.0), self.poisson);
+            self.element_mass[e] = m.density.max(0.0) * vol * ranks.len() as f64 / k3;
+        }
+    }
+
+    /// Recomputes mass and attach of `nodes` from their elements.
+    pub fn refresh_nodes(&mut self, nodes: &[u32]) {
+        for &n in nodes {
+            let n = n as usize;
+            let inc = &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
+            let mut m = 0.0;
+            let mut a = 0.0;
+            for &(e, _) in inc {
+                m += self.element_mass[e as usize] / 8.0;
+                a += self.materials[e as usize].attach;
+            }
+            self.mass[n] = m;
+            let mut att = a / inc.len() as f64;
+            if let Some(&b) = self.bone_attach.get(n) {
+                att = att.max(b);
+            }
+            if self.held.get(n).copied().unwrap_or(false) {
+                att = 1.0;
+            }
+            self.attach[n] = att;
+        }
+    }
+
+    /// Takes the channels' new values at the changed fine ranks (the lattice's
+    /// [`marrow_lattice::UpdateReport::changed`]): their elements' materials and their
+    /// nodes' masses and attach, in time proportional to what changed.
+    pub fn update_from_ranks(&mut self, lattice: &Lattice, changed: &[u32]) -> Vec<u32> {
+        let mut elements: Vec<u32> = changed
+            .iter()
+            .filter_map(|&r| self.element_of_rank.get(r as usize).copied())
+            .collect();
+        elements.sort_unstable();
+        elements.dedup();
+        self.refresh_elements(lattice, &elements);
+        let mut nodes: Vec<u32> = elements
+            .iter()
+            .flat_map(|&e| self.element_nodes[e as usize])
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        self.refresh_nodes(&nodes);
+        elements
+    }
+
+    /// The diagonal stiffness scale of a node (N/m): the mean diagonal entry of its block of
+    /// the rest stiffness matrix.
+    pub fn node_stiffness(&self, n: usize) -> f64 {
+        let inc = &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
+        let mut k = DMat3::ZERO;
+        for &(e, a) in inc {
+            let (mu, la) = self.lame[e as usize];
+            let a = a as usize;
+            k += (self.unit.k_mu[a][a] * mu + self.unit.k_lambda[a][a] * la) * self.h;
+        }
+        (k.x_axis.x + k.y_axis.y + k.z_axis.z) / 3.0
+    }
+
+    /// Nodes with a nonzero mass count; total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.mass.iter().sum()
+    }
+}
+
+/// Each skin vertex's element and trilinear weights: the element holding it, or the
+/// nearest occupied one (its weights at the vertex's closest point in that element).
+fn embed(body: &Body, positions: &[[f64; 3]], cell_elem: &[u32]) -> Vec<([u32; 8], [f64; 8])> {
+    let hu = body.h / body.meters_per_unit;
+    let dims = body.dims;
+    let o = body.origin;
+    positions
+        .par_iter()
+        .map(|p| {
+            let f = [0, 1, 2].map(|a| (p[a] - o[a]) / hu);
+            let c = f.map(|x| x.floor() as isize);
+            let mut best: Option<(f64, usize, [f64; 3])> = None;
+            // search growing shells of cells until the best found is nearer than the shell
+            for ring in 0..(dims.iter().max().copied().unwrap_or(1) as isize + 1) {
+                if let Some((d, _, _)) = best {
+                    if d < (ring as f64 - 1.0).max(0.0) {
+                        break;
+                    }
+                }
+                for dz in -ring..=ring {
+                    for dy in -ring..=ring {
+                        for dx in -ring..=ring {
+                            if dx.abs().max(dy.abs()).max(dz.abs()) != ring {
+                                continue;
+                            }
+                            let q = [c[0] + dx, c[1] + dy, c[2] + dz];
+                            if (0..3).any(|a| q[a] < 0 || q[a] as usize >= dims[a]) {
+                                continue;
+                            }
+                            let lin = q[0] as usize
+                                + dims[0] * (q[1] as usize + dims[1] * q[2] as usize);
+                            let e = cell_elem[lin];
+                            if e == NONE {
+                                continue;
+                            }
+                            let local = [0, 1, 2].map(|a| (f[a] - q[a] as f64).clamp(0.0, 1.0));
+                            let d = [0, 1, 2]
+                                .map(|a| (f[a] - q[a] as f64 - local[a]).powi(2))
+                                .iter()
+                                .sum::<f64>()
+                                .sqrt();
+                            if best.is_none_or(|(bd, be, _)| d < bd || (d == bd && (e as usize) < be)) {
+                                best = Some((d, e as usize, local));
+                            }
+                        }
+                    }
+                }
+            }
+            let (_, e, l) = best.expect("the body has an element");
+            let w = CORNERS.map(|c| {
+                (0..3)
+                    .map(|a| if c[a] == 1 { l[a] } else { 1.0 - l[a] })
+                    .product::<f64>()
+            });
+            (body.element_nodes[e], w)
+        })
+        .collect()
+}

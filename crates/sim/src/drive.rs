@@ -1,0 +1,141 @@
+//! What moves the body: a skeleton's clip (the nodes' kinematic targets skinned with the
+//! weights of their closest skin points) or pins with an optional shake.
+
+use glam::{DMat4, DVec3};
+use rayon::prelude::*;
+
+use crate::body::{Body, Shake};
+use crate::rig::Rig;
+
+/// The motion the body follows where it is attached.
+pub enum Drive {
+    /// A rig and one of its clips (None: the rest pose).
+    Rig {
+        /// The rig.
+        rig: Box<Rig>,
+        /// Index of the clip played.
+        clip: Option<usize>,
+        /// Inverses of the joints' rest-pose skinning matrices.
+        rest_inverse: Vec<DMat4>,
+        /// Metres per mesh unit.
+        meters_per_unit: f64,
+    },
+    /// Held by pins, shaken or still.
+    Pins {
+        /// The shake.
+        shake: Option<Shake>,
+        /// The skin at rest, mesh units.
+        rest_skin: Vec<DVec3>,
+        /// Metres per mesh unit.
+        meters_per_unit: f64,
+    },
+}
+
+impl Drive {
+    /// Driven by `clip` of `rig`.
+    pub fn rig(rig: Rig, clip: Option<usize>, meters_per_unit: f64) -> Drive {
+        let rest = rig.pose(None, 0.0);
+        let rest_inverse = rest
+            .joints
+            .iter()
+            .map(|m| {
+                if m.determinant().abs() > 1e-300 {
+                    m.inverse()
+                } else {
+                    DMat4::IDENTITY
+                }
+            })
+            .collect();
+        Drive::Rig {
+            rig: Box::new(rig),
+            clip,
+            rest_inverse,
+            meters_per_unit,
+        }
+    }
+
+    /// Held by pins; `rest_skin` in mesh units.
+    pub fn pins(shake: Option<Shake>, rest_skin: Vec<DVec3>, meters_per_unit: f64) -> Drive {
+        Drive::Pins {
+            shake,
+            rest_skin,
+            meters_per_unit,
+        }
+    }
+
+    /// Every node's kinematic target at time `t`, metres.
+    pub fn node_targets(&self, body: &Body, t: f64) -> Vec<DVec3> {
+        match self {
+            Drive::Rig {
+                rig,
+                clip,
+                rest_inverse,
+                meters_per_unit,
+            } => {
+                let pose = rig.pose(clip.and_then(|c| rig.clips.get(c)), t);
+                let relative: Vec<DMat4> = pose
+                    .joints
+                    .iter()
+                    .zip(rest_inverse)
+                    .map(|(p, r)| *p * *r)
+                    .collect();
+                let mpu = *meters_per_unit;
+                body.rest
+                    .par_iter()
+                    .zip(body.node_influences.par_iter())
+                    .map(|(x, inf)| {
+                        let xu = *x / mpu;
+                        let mut p = DVec3::ZERO;
+                        let mut sum = 0.0;
+                        for &(j, w) in inf {
+                            if w != 0.0 {
+                                p += w * relative[j as usize].transform_point3(xu);
+                                sum += w;
+                            }
+                        }
+                        if sum > 0.0 {
+                            p * mpu
+                        } else {
+                            *x
+                        }
+                    })
+                    .collect()
+            }
+            Drive::Pins {
+                shake,
+                meters_per_unit,
+                ..
+            } => {
+                let d = shake.map_or(DVec3::ZERO, |s| s.offset(t)) * *meters_per_unit;
+                body.rest.iter().map(|x| *x + d).collect()
+            }
+        }
+    }
+
+    /// The skin's kinematic (skinning-only or pinned-only) positions at `t`, mesh units.
+    pub fn skin_targets(&self, t: f64) -> Vec<DVec3> {
+        match self {
+            Drive::Rig { rig, clip, .. } => {
+                rig.skin(&rig.pose(clip.and_then(|c| rig.clips.get(c)), t))
+            }
+            Drive::Pins {
+                shake, rest_skin, ..
+            } => {
+                let d = shake.map_or(DVec3::ZERO, |s| s.offset(t));
+                rest_skin.iter().map(|x| *x + d).collect()
+            }
+        }
+    }
+
+    /// Length of the clip played, seconds (None without one).
+    pub fn clip_duration(&self) -> Option<f64> {
+        match self {
+            Drive::Rig {
+                rig,
+                clip: Some(c),
+                ..
+            } => rig.clips.get(*c).map(|c| c.duration()),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! # marrow-sim
+//!
+//! Marrow's lattice solver: what the painted stiffness does. Voxel finite elements (McAdams
+//! et al. 2011): every occupied site of the simulation lattice is a hexahedral element, the
+//! voxel around its centre, with nodes at the voxel corners shared between neighbours.
+//!
+//! - [`Body`] (`body.rs`): elements, nodes, the material of each element read from the
+//!   lattice's channels (Young's modulus from a pressure channel, density, attach), the skin
+//!   embedded in the elements, and the live update after a brush dab
+//!   ([`Body::update_from_ranks`]).
+//! - [`hex`]: the element (trilinear, corotated linear elasticity, selective reduced
+//!   integration against volume locking).
+//! - [`Simulation`] (`solver.rs`): BDF2 time steps, each a linear solve by preconditioned
+//!   conjugate gradients.
+//! - [`Rig`] (`rig.rs`) and [`Drive`] (`drive.rs`): skeletons, clips, skinning; what the
+//!   attached nodes follow.
+//!
+//! The crate depends on no GPU, window, UI or file-format crate (a test checks it).
+
+mod body;
+mod drive;
+mod error;
+pub mod hex;
+mod mg;
+pub mod rig;
+mod solver;
+
+pub use body::{pressure_factor, Body, Density, Material, Pin, Shake, SimSettings, NONE};
+pub use drive::Drive;
+pub use error::{Result, SimError};
+pub use rig::{Clip, Interpolation, Joint, Local, Pose, Property, Rig, RigNode, Track, VertexSkin};
+pub use solver::{Simulation, StepStats};
+
+/// Builds a body and a simulation of it in one call: driven by `rig`'s clip where the mesh
+/// has a skeleton, by the settings' pins otherwise.
+pub fn simulate(
+    lattice: &marrow_lattice::Lattice,
+    rig: Option<Rig>,
+    clip: Option<usize>,
+    settings: &SimSettings,
+) -> Result<Simulation> {
+    let body = Body::build(lattice, rig.as_ref(), settings)?;
+    let mpu = settings.meters_per_unit;
+    let drive = match rig {
+        Some(r) if r.has_skeleton() || r.is_animated() => Drive::rig(r, clip, mpu),
+        _ => Drive::pins(
+            settings.shake,
+            lattice
+                .geometry
+                .skin
+                .mesh
+                .positions
+                .iter()
+                .map(|p| glam::DVec3::from_array(*p))
+                .collect(),
+            mpu,
+        ),
+    };
+    Ok(Simulation::new(body, drive, settings))
+}

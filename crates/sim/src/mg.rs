@@ -1,0 +1,395 @@
+//! Geometric multigrid on the node grid, the preconditioner of the conjugate-gradient solve.
+//!
+//! Every level is a node grid with the same 27-slot block stencil: level 0 is the body's,
+//! each coarser level takes every other node along each axis. Prolongation is trilinear
+//! (a fine node halfway between coarse nodes takes half of each), restriction its transpose,
+//! and the coarse operator is Galerkin's `P^T A P` (so holes, thin parts and a 1:100,000
+//! material contrast are seen as they are, not as a re-meshed guess). Smoothing is
+//! Gauss-Seidel in eight colours (nodes of equal parity in x, y and z share no stencil
+//! entry, so each colour updates in parallel, in a fixed order): forward before the coarse
+//! correction, backward after, which makes the V-cycle symmetric, as conjugate gradients
+//! need. Pinned nodes are left out of every level.
+
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::body::NONE;
+use crate::hex::SELF_SLOT;
+
+/// Below this many nodes work runs on one thread (rayon's hand-off costs more).
+const SERIAL: usize = 256;
+
+/// One level of the hierarchy.
+struct Level {
+    /// Node grid coordinates at this level.
+    ijk: Vec<[u32; 3]>,
+    nbr: Vec<[u32; 27]>,
+    blocks: Vec<DMat3>,
+    inv_diag: Vec<DMat3>,
+    /// Nodes taking part (free, with a positive diagonal).
+    active: Vec<bool>,
+    colors: [Vec<u32>; 8],
+    /// Parents on the next coarser level of each node here: (coarse node, weight).
+    parents: Vec<[(u32, f64); 8]>,
+}
+
+/// A multigrid hierarchy for one linear system.
+pub(crate) struct Multigrid {
+    levels: Vec<Level>,
+    /// Pre- and post-smoothing sweeps.
+    sweeps: usize,
+    /// Symmetric sweeps on the coarsest level.
+    coarse_sweeps: usize,
+}
+
+fn colors_of(ijk: &[[u32; 3]], active: &[bool]) -> [Vec<u32>; 8] {
+    let mut c: [Vec<u32>; 8] = Default::default();
+    for (i, p) in ijk.iter().enumerate() {
+        if active[i] {
+            c[((p[0] & 1) + 2 * (p[1] & 1) + 4 * (p[2] & 1)) as usize].push(i as u32);
+        }
+    }
+    c
+}
+
+fn inverses(blocks: &[DMat3], active: &mut [bool]) -> Vec<DMat3> {
+    active
+        .par_iter_mut()
+        .enumerate()
+        .map(|(i, a)| {
+            let d = blocks[27 * i + SELF_SLOT];
+            if *a && d.determinant() > 0.0 {
+                d.inverse()
+            } else {
+                *a = false;
+                DMat3::ZERO
+            }
+        })
+        .collect()
+}
+
+impl Level {
+    fn new(ijk: Vec<[u32; 3]>, nbr: Vec<[u32; 27]>, blocks: Vec<DMat3>, mut active: Vec<bool>) -> Level {
+        let inv_diag = inverses(&blocks, &mut active);
+        let colors = colors_of(&ijk, &active);
+        Level {
+            ijk,
+            nbr,
+            blocks,
+            inv_diag,
+            active,
+            colors,
+            parents: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.ijk.len()
+    }
+
+    /// Row `i` of `A x`.
+    #[inline]
+    fn row(&self, i: usize, x: &[DVec3]) -> DVec3 {
+        let bl = &self.blocks[27 * i..27 * i + 27];
+        let mut s = DVec3::ZERO;
+        for (sl, &j) in self.nbr[i].iter().enumerate() {
+            if j != NONE {
+                s += bl[sl] * x[j as usize];
+            }
+        }
+        s
+    }
+
+    /// One Gauss-Seidel sweep over the colours in `order`.
+    fn sweep(&self, r: &[DVec3], x: &mut [DVec3], order: &[usize]) {
+        for &c in order {
+            let nodes = &self.colors[c];
+            if nodes.len() < SERIAL {
+                // small: in place (nodes of one colour share no stencil entry)
+                for &i in nodes {
+                    let i = i as usize;
+                    x[i] += self.inv_diag[i] * (r[i] - self.row(i, x));
+                }
+                continue;
+            }
+            let upd: Vec<DVec3> = nodes
+                .par_iter()
+                .map(|&i| {
+                    let i = i as usize;
+                    x[i] + self.inv_diag[i] * (r[i] - self.row(i, x))
+                })
+                .collect();
+            for (&i, u) in nodes.iter().zip(upd) {
+                x[i as usize] = u;
+            }
+        }
+    }
+
+    /// Builds the next coarser level (None when this one is small enough to be the last).
+    fn coarsen(&mut self) -> Option<Level> {
+        let n = self.len();
+        let count = self.active.iter().filter(|&&a| a).count();
+        if count <= 64 {
+            return None;
+        }
+        let hi = self.ijk.iter().fold([0u32; 3], |m, p| {
+            [m[0].max(p[0]), m[1].max(p[1]), m[2].max(p[2])]
+        });
+        let cd = hi.map(|h| (h / 2 + 2) as usize);
+        let clin = |c: [u32; 3]| c[0] as usize + cd[0] * (c[1] as usize + cd[1] * c[2] as usize);
+        // parents of every active fine node
+        let parents: Vec<[(u32, f64, [u32; 3]); 8]> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut out = [(NONE, 0.0, [0u32; 3]); 8];
+                if !self.active[i] {
+                    return out;
+                }
+                let p = self.ijk[i];
+                let opts = p.map(|v| {
+                    if v % 2 == 0 {
+                        [(v / 2, 1.0), (NONE, 0.0)]
+                    } else {
+                        [(v / 2, 0.5), (v / 2 + 1, 0.5)]
+                    }
+                });
+                let mut k = 0;
+                for a in opts[0] {
+                    for b in opts[1] {
+                        for c in opts[2] {
+                            if a.0 != NONE && b.0 != NONE && c.0 != NONE {
+                                out[k] = (0, a.1 * b.1 * c.1, [a.0, b.0, c.0]);
+                                k += 1;
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut cmap = vec![NONE; cd[0] * cd[1] * cd[2]];
+        for ps in &parents {
+            for &(_, w, c) in ps {
+                if w > 0.0 {
+                    cmap[clin(c)] = 0;
+                }
+            }
+        }
+        let mut cijk = Vec::new();
+        for (k, v) in cmap.iter_mut().enumerate() {
+            if *v == 0 {
+                *v = cijk.len() as u32;
+                cijk.push([
+                    (k % cd[0]) as u32,
+                    ((k / cd[0]) % cd[1]) as u32,
+                    (k / (cd[0] * cd[1])) as u32,
+                ]);
+            }
+        }
+        if cijk.len() * 2 > count {
+            return None; // coarsening no longer pays
+        }
+        self.parents = parents
+            .iter()
+            .map(|ps| ps.map(|(_, w, c)| if w > 0.0 { (cmap[clin(c)], w) } else { (NONE, 0.0) }))
+            .collect();
+        let nc = cijk.len();
+        let cnbr: Vec<[u32; 27]> = cijk
+            .par_iter()
+            .map(|c| {
+                std::array::from_fn(|sl| {
+                    let d = [sl % 3, (sl / 3) % 3, sl / 9];
+                    let q = [0, 1, 2].map(|a| c[a] as i64 + d[a] as i64 - 1);
+                    if (0..3).all(|a| q[a] >= 0 && (q[a] as usize) < cd[a]) {
+                        cmap[clin(q.map(|x| x as u32))]
+                    } else {
+                        NONE
+                    }
+                })
+            })
+            .collect();
+        // fine nodes by grid position, to find the children of a coarse node
+        let fd = hi.map(|h| h as usize + 1);
+        let flin = |c: [i64; 3]| -> Option<usize> {
+            if (0..3).all(|a| c[a] >= 0 && (c[a] as usize) < fd[a]) {
+                Some(c[0] as usize + fd[0] * (c[1] as usize + fd[1] * c[2] as usize))
+            } else {
+                None
+            }
+        };
+        let mut fmap = vec![NONE; fd[0] * fd[1] * fd[2]];
+        for (i, p) in self.ijk.iter().enumerate() {
+            if self.active[i] {
+                fmap[flin(p.map(|v| v as i64)).unwrap()] = i as u32;
+            }
+        }
+        let this = &*self;
+        let mut cblocks = vec![DMat3::ZERO; 27 * nc];
+        cblocks.par_chunks_mut(27).enumerate().for_each(|(ci, out)| {
+            let c = cijk[ci];
+            for o in 0..27 {
+                let d = [o % 3, (o / 3) % 3, o / 9];
+                let f = [0, 1, 2].map(|a| 2 * c[a] as i64 + d[a] as i64 - 1);
+                let Some(fl) = flin(f) else { continue };
+                let i = fmap[fl];
+                if i == NONE {
+                    continue;
+                }
+                let i = i as usize;
+                let wi = this.parents[i]
+                    .iter()
+                    .find(|p| p.0 == ci as u32)
+                    .map_or(0.0, |p| p.1);
+                if wi == 0.0 {
+                    continue;
+                }
+                let bl = &this.blocks[27 * i..27 * i + 27];
+                for (sl, &j) in this.nbr[i].iter().enumerate() {
+                    if j == NONE || !this.active[j as usize] {
+                        continue;
+                    }
+                    let a = bl[sl] * wi;
+                    for &(cj, wj) in &this.parents[j as usize] {
+                        if cj == NONE {
+                            continue;
+                        }
+                        let q = cijk[cj as usize];
+                        let s = (q[0] + 1 - c[0]) as usize
+                            + 3 * (q[1] + 1 - c[1]) as usize
+                            + 9 * (q[2] + 1 - c[2]) as usize;
+                        out[s] += a * wj;
+                    }
+                }
+            }
+        });
+        Some(Level::new(cijk, cnbr, cblocks, vec![true; nc]))
+    }
+}
+
+impl Multigrid {
+    /// A hierarchy for the system of `blocks` (27 per node) on the node grid `ijk`, pinned
+    /// nodes left out.
+    pub(crate) fn new(
+        ijk: Vec<[u32; 3]>,
+        nbr: Vec<[u32; 27]>,
+        blocks: Vec<DMat3>,
+        pinned: &[bool],
+    ) -> Multigrid {
+        let active: Vec<bool> = pinned.iter().map(|p| !p).collect();
+        let mut levels = vec![Level::new(ijk, nbr, blocks, active)];
+        while levels.len() < 12 {
+            let last = levels.last_mut().unwrap();
+            match last.coarsen() {
+                Some(l) => levels.push(l),
+                None => break,
+            }
+        }
+        Multigrid {
+            levels,
+            sweeps: 1,
+            coarse_sweeps: 16,
+        }
+    }
+
+    /// Number of levels.
+    pub(crate) fn depth(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// The fine-level operator's blocks (for the outer iteration's products).
+    pub(crate) fn apply(&self, x: &[DVec3], out: &mut [DVec3]) {
+        let l = &self.levels[0];
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            *o = if l.active[i] { l.row(i, x) } else { DVec3::ZERO };
+        });
+    }
+
+    /// Whether node i of the fine level takes part.
+    pub(crate) fn active(&self, i: usize) -> bool {
+        self.levels[0].active[i]
+    }
+
+    /// Takes a new fine-level operator (same nodes, same pins), keeping the coarse levels
+    /// of the old one: a still symmetric positive definite, slightly older, preconditioner.
+    pub(crate) fn refresh_fine(&mut self, blocks: Vec<DMat3>) {
+        let l = &mut self.levels[0];
+        l.blocks = blocks;
+        let mut active = l.active.clone();
+        l.inv_diag = inverses(&l.blocks, &mut active);
+        if active != l.active {
+            l.active = active;
+            l.colors = colors_of(&l.ijk, &l.active);
+        }
+    }
+
+    /// Takes the fine level's blocks out.
+    pub(crate) fn take_blocks(&mut self) -> Vec<DMat3> {
+        std::mem::take(&mut self.levels[0].blocks)
+    }
+
+    /// z = V-cycle(r): a symmetric positive definite approximation of `A^-1 r`.
+    pub(crate) fn precondition(&self, r: &[DVec3], z: &mut [DVec3]) {
+        self.vcycle(0, r, z);
+    }
+
+    fn vcycle(&self, l: usize, r: &[DVec3], z: &mut [DVec3]) {
+        const FORWARD: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
+        const BACKWARD: [usize; 8] = [7, 6, 5, 4, 3, 2, 1, 0];
+        let lv = &self.levels[l];
+        z.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        if l + 1 == self.levels.len() {
+            for _ in 0..self.coarse_sweeps {
+                lv.sweep(r, z, &FORWARD);
+                lv.sweep(r, z, &BACKWARD);
+            }
+            return;
+        }
+        for _ in 0..self.sweeps {
+            lv.sweep(r, z, &FORWARD);
+        }
+        // residual, restricted
+        let residual = |i: usize| {
+            if lv.active[i] {
+                r[i] - lv.row(i, z)
+            } else {
+                DVec3::ZERO
+            }
+        };
+        let res: Vec<DVec3> = if lv.len() < SERIAL {
+            (0..lv.len()).map(residual).collect()
+        } else {
+            (0..lv.len()).into_par_iter().map(residual).collect()
+        };
+        let coarse = &self.levels[l + 1];
+        let mut rc = vec![DVec3::ZERO; coarse.len()];
+        for (i, ps) in lv.parents.iter().enumerate() {
+            if !lv.active[i] {
+                continue;
+            }
+            for &(c, w) in ps {
+                if c != NONE {
+                    rc[c as usize] += w * res[i];
+                }
+            }
+        }
+        let mut zc = vec![DVec3::ZERO; coarse.len()];
+        self.vcycle(l + 1, &rc, &mut zc);
+        let prolong = |(i, zi): (usize, &mut DVec3)| {
+            if lv.active[i] {
+                for &(c, w) in &lv.parents[i] {
+                    if c != NONE {
+                        *zi += w * zc[c as usize];
+                    }
+                }
+            }
+        };
+        if lv.len() < SERIAL {
+            z.iter_mut().enumerate().for_each(prolong);
+        } else {
+            z.par_iter_mut().enumerate().for_each(prolong);
+        }
+        for _ in 0..self.sweeps {
+            lv.sweep(r, z, &BACKWARD);
+        }
+    }
+}

@@ -1,0 +1,495 @@
+//! Skeletons and their clips, independent of any file format: nodes with rest transforms,
+//! joints (a node and its inverse bind matrix), per-vertex skin influences and animation
+//! clips sampled at any time (glTF 2.0's model: translation, rotation and scale tracks with
+//! STEP, LINEAR or CUBICSPLINE interpolation).
+
+use glam::{DMat4, DQuat, DVec3};
+
+/// A node's local transform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Local {
+    /// Translation, rotation, scale (animatable).
+    Trs {
+        /// Translation.
+        t: DVec3,
+        /// Rotation.
+        r: DQuat,
+        /// Scale.
+        s: DVec3,
+    },
+    /// A fixed matrix (glTF forbids animating such nodes).
+    Matrix(DMat4),
+}
+
+impl Local {
+    fn matrix(&self) -> DMat4 {
+        match *self {
+            Local::Trs { t, r, s } => DMat4::from_scale_rotation_translation(s, r, t),
+            Local::Matrix(m) => m,
+        }
+    }
+}
+
+/// A node of the scene's hierarchy.
+#[derive(Debug, Clone)]
+pub struct RigNode {
+    /// Its name (may be empty).
+    pub name: String,
+    /// Its parent.
+    pub parent: Option<usize>,
+    /// Its rest transform relative to the parent.
+    pub rest: Local,
+}
+
+/// What a vertex or lattice node is bound to: a node and the matrix from the mesh's space to
+/// the node's (glTF's inverse bind matrix; the identity for an unskinned mesh node, whose
+/// vertices follow their node rigidly).
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// The node.
+    pub node: usize,
+    /// Inverse bind matrix.
+    pub inverse_bind: DMat4,
+    /// Whether it is a joint of a glTF skin (a bone), not an unskinned mesh's own node.
+    pub bone: bool,
+}
+
+/// One vertex: its position in the space its joints bind (before skinning) and up to four
+/// joints with weights summing to 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VertexSkin {
+    /// Position before skinning.
+    pub local: DVec3,
+    /// (joint, weight); unused entries have weight 0.
+    pub influences: [(u32, f64); 4],
+}
+
+/// Which property a track animates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Property {
+    /// Translation (3 values a key).
+    Translation,
+    /// Rotation (quaternion x, y, z, w).
+    Rotation,
+    /// Scale (3 values a key).
+    Scale,
+}
+
+/// How a track interpolates between keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Hold the previous key.
+    Step,
+    /// Linear (spherical for rotations).
+    Linear,
+    /// Cubic Hermite; each key holds in-tangent, value, out-tangent.
+    CubicSpline,
+}
+
+/// One animated property of one node.
+#[derive(Debug, Clone)]
+pub struct Track {
+    /// The node.
+    pub node: usize,
+    /// What it animates.
+    pub property: Property,
+    /// Interpolation.
+    pub interpolation: Interpolation,
+    /// Key times in seconds, increasing.
+    pub times: Vec<f64>,
+    /// Key values, 3 or 4 per key (three times that for cubic splines).
+    pub values: Vec<f64>,
+}
+
+/// A named animation clip.
+#[derive(Debug, Clone)]
+pub struct Clip {
+    /// Its name (may be empty).
+    pub name: String,
+    /// Its tracks.
+    pub tracks: Vec<Track>,
+}
+
+impl Clip {
+    /// First and last key time over all tracks.
+    pub fn span(&self) -> (f64, f64) {
+        let lo = self
+            .tracks
+            .iter()
+            .filter_map(|t| t.times.first().copied())
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .tracks
+            .iter()
+            .filter_map(|t| t.times.last().copied())
+            .fold(f64::NEG_INFINITY, f64::max);
+        if lo.is_finite() && hi.is_finite() {
+            (lo.min(hi), hi)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// The clip's length in seconds.
+    pub fn duration(&self) -> f64 {
+        let (lo, hi) = self.span();
+        hi - lo
+    }
+}
+
+impl Track {
+    fn width(&self) -> usize {
+        match self.property {
+            Property::Rotation => 4,
+            _ => 3,
+        }
+    }
+
+    /// The value at time `t` (clamped to the first and last keys).
+    pub fn sample(&self, t: f64) -> [f64; 4] {
+        let w = self.width();
+        let n = self.times.len();
+        let stride = if self.interpolation == Interpolation::CubicSpline {
+            3 * w
+        } else {
+            w
+        };
+        let value_at = |k: usize| -> [f64; 4] {
+            let off = k * stride + if self.interpolation == Interpolation::CubicSpline { w } else { 0 };
+            let mut v = [0.0; 4];
+            v[..w].copy_from_slice(&self.values[off..off + w]);
+            v
+        };
+        if n == 0 || self.values.len() < n * stride {
+            return [0.0, 0.0, 0.0, 1.0];
+        }
+        if t <= self.times[0] || n == 1 {
+            return value_at(0);
+        }
+        if t >= self.times[n - 1] {
+            return value_at(n - 1);
+        }
+        // the key interval holding t
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let (t0, t1) = (self.times[k], self.times[k + 1]);
+        let dt = t1 - t0;
+        let u = if dt > 0.0 { (t - t0) / dt } else { 0.0 };
+        let out = match self.interpolation {
+            Interpolation::Step => value_at(k),
+            Interpolation::Linear => {
+                let (a, b) = (value_at(k), value_at(k + 1));
+                if self.property == Property::Rotation {
+                    let qa = DQuat::from_array(a).normalize();
+                    let mut qb = DQuat::from_array(b).normalize();
+                    if qa.dot(qb) < 0.0 {
+                        qb = -qb;
+                    }
+                    qa.slerp(qb, u).to_array()
+                } else {
+                    std::array::from_fn(|i| a[i] + u * (b[i] - a[i]))
+                }
+            }
+            Interpolation::CubicSpline => {
+                let base0 = k * stride;
+                let base1 = (k + 1) * stride;
+                let (u2, u3) = (u * u, u * u * u);
+                let mut v = [0.0; 4];
+                for i in 0..w {
+                    let p0 = self.values[base0 + w + i];
+                    let m0 = self.values[base0 + 2 * w + i] * dt; // out-tangent of key k
+                    let p1 = self.values[base1 + w + i];
+                    let m1 = self.values[base1 + i] * dt; // in-tangent of key k + 1
+                    v[i] = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+                        + (u3 - 2.0 * u2 + u) * m0
+                        + (-2.0 * u3 + 3.0 * u2) * p1
+                        + (u3 - u2) * m1;
+                }
+                v
+            }
+        };
+        if self.property == Property::Rotation {
+            DQuat::from_array(out).normalize().to_array()
+        } else {
+            out
+        }
+    }
+}
+
+/// A skeleton, what the skin's vertices are bound to, and the clips that move it.
+#[derive(Debug, Clone, Default)]
+pub struct Rig {
+    /// Every node of the scene.
+    pub nodes: Vec<RigNode>,
+    /// Joints of skins, and the nodes of unskinned meshes.
+    pub joints: Vec<Joint>,
+    /// One entry per mesh vertex, in the imported mesh's vertex order.
+    pub vertices: Vec<VertexSkin>,
+    /// Animation clips.
+    pub clips: Vec<Clip>,
+}
+
+/// A pose: every joint's skinning matrix (node world transform times inverse bind).
+#[derive(Debug, Clone)]
+pub struct Pose {
+    /// Per joint.
+    pub joints: Vec<DMat4>,
+}
+
+impl Rig {
+    /// Whether any vertex is bound to a bone of a glTF skin.
+    pub fn has_skeleton(&self) -> bool {
+        self.joints.iter().any(|j| j.bone)
+    }
+
+    /// Whether anything moves: a skeleton, or clips that animate mesh nodes.
+    pub fn is_animated(&self) -> bool {
+        !self.clips.is_empty()
+    }
+
+    /// World matrices of every node, the clip (if any) sampled at `time` seconds of the clip
+    /// (looping over its span).
+    pub fn world_matrices(&self, clip: Option<&Clip>, time: f64) -> Vec<DMat4> {
+        let mut locals: Vec<Local> = self.nodes.iter().map(|n| n.rest).collect();
+        if let Some(clip) = clip {
+            let (lo, hi) = clip.span();
+            let t = if hi > lo {
+                lo + (time.max(0.0) % (hi - lo))
+            } else {
+                lo
+            };
+            for track in &clip.tracks {
+                let Some(Local::Trs { t: tr, r, s }) = locals.get_mut(track.node) else {
+                    continue;
+                };
+                let v = track.sample(t);
+                match track.property {
+                    Property::Translation => *tr = DVec3::new(v[0], v[1], v[2]),
+                    Property::Rotation => *r = DQuat::from_array(v),
+                    Property::Scale => *s = DVec3::new(v[0], v[1], v[2]),
+                }
+            }
+        }
+        let mut world: Vec<Option<DMat4>> = vec![None; self.nodes.len()];
+        fn resolve(
+            i: usize,
+            nodes: &[RigNode],
+            locals: &[Local],
+            world: &mut [Option<DMat4>],
+            depth: usize,
+        ) -> DMat4 {
+            if let Some(m) = world[i] {
+                return m;
+            }
+            let l = locals[i].matrix();
+            let m = match nodes[i].parent {
+                Some(p) if depth < 1000 && p < nodes.len() => {
+                    resolve(p, nodes, locals, world, depth + 1) * l
+                }
+                _ => l,
+            };
+            world[i] = Some(m);
+            m
+        }
+        (0..self.nodes.len())
+            .map(|i| resolve(i, &self.nodes, &locals, &mut world, 0))
+            .collect()
+    }
+
+    /// The pose at `time` of `clip` (the rest pose without one).
+    pub fn pose(&self, clip: Option<&Clip>, time: f64) -> Pose {
+        let world = self.world_matrices(clip, time);
+        Pose {
+            joints: self
+                .joints
+                .iter()
+                .map(|j| world.get(j.node).copied().unwrap_or(DMat4::IDENTITY) * j.inverse_bind)
+                .collect(),
+        }
+    }
+
+    /// The skin's vertices in a pose, by linear-blend skinning.
+    pub fn skin(&self, pose: &Pose) -> Vec<DVec3> {
+        self.vertices
+            .iter()
+            .map(|v| {
+                let mut p = DVec3::ZERO;
+                for &(j, w) in &v.influences {
+                    if w != 0.0 {
+                        p += w * pose.joints[j as usize].transform_point3(v.local);
+                    }
+                }
+                p
+            })
+            .collect()
+    }
+
+    /// Bone segments in the rest pose, world space: from each bone's joint to each child
+    /// bone's joint, and a point for a bone without a child bone.
+    pub fn bone_segments(&self) -> Vec<(DVec3, DVec3)> {
+        let world = self.world_matrices(None, 0.0);
+        let mut is_bone = vec![false; self.nodes.len()];
+        for j in &self.joints {
+            if j.bone && j.node < is_bone.len() {
+                is_bone[j.node] = true;
+            }
+        }
+        let at = |i: usize| world[i].transform_point3(DVec3::ZERO);
+        let mut out = Vec::new();
+        for i in 0..self.nodes.len() {
+            if !is_bone[i] {
+                continue;
+            }
+            let children: Vec<usize> = (0..self.nodes.len())
+                .filter(|&c| is_bone[c] && self.nodes[c].parent == Some(i))
+                .collect();
+            if children.is_empty() {
+                out.push((at(i), at(i)));
+            }
+            for c in children {
+                out.push((at(i), at(c)));
+            }
+        }
+        out
+    }
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+pub fn segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + t * ab - p).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(property: Property, interpolation: Interpolation, values: Vec<f64>) -> Track {
+        Track {
+            node: 0,
+            property,
+            interpolation,
+            times: vec![1.0, 3.0],
+            values,
+        }
+    }
+
+    #[test]
+    fn tracks_interpolate_as_gltf_says() {
+        let lin = track(
+            Property::Translation,
+            Interpolation::Linear,
+            vec![0.0, 0.0, 0.0, 2.0, 4.0, 6.0],
+        );
+        assert_eq!(lin.sample(2.0)[..3], [1.0, 2.0, 3.0]);
+        assert_eq!(lin.sample(0.0)[..3], [0.0, 0.0, 0.0]);
+        assert_eq!(lin.sample(9.0)[..3], [2.0, 4.0, 6.0]);
+        let step = track(
+            Property::Scale,
+            Interpolation::Step,
+            vec![1.0, 1.0, 1.0, 2.0, 2.0, 2.0],
+        );
+        assert_eq!(step.sample(2.9)[..3], [1.0; 3]);
+        assert_eq!(step.sample(3.0)[..3], [2.0; 3]);
+        // a cubic with zero tangents: smoothstep between the values
+        let cubic = track(
+            Property::Translation,
+            Interpolation::CubicSpline,
+            vec![0.0; 3]
+                .into_iter()
+                .chain([0.0, 0.0, 0.0])
+                .chain([0.0; 3])
+                .chain([0.0; 3])
+                .chain([4.0, 0.0, 0.0])
+                .chain([0.0; 3])
+                .collect(),
+        );
+        assert!((cubic.sample(1.5)[0] - 4.0 * (3.0 * 0.0625 - 2.0 * 0.015625)).abs() < 1e-12);
+        // a cubic with tangents equal to the slope is a straight line
+        let line = track(
+            Property::Translation,
+            Interpolation::CubicSpline,
+            vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 2.0, 0.0, 0.0],
+        );
+        assert!((line.sample(2.5)[0] - 3.0).abs() < 1e-12);
+        let q0 = DQuat::IDENTITY;
+        let q1 = DQuat::from_rotation_y(1.0);
+        let rot = track(
+            Property::Rotation,
+            Interpolation::Linear,
+            q0.to_array().into_iter().chain(q1.to_array()).collect(),
+        );
+        let q = DQuat::from_array(rot.sample(2.0));
+        assert!(q.dot(DQuat::from_rotation_y(0.5)).abs() > 1.0 - 1e-12);
+    }
+
+    #[test]
+    fn a_two_bone_rig_skins_and_loops() {
+        // root at the origin, child one unit up, rotating about z by a quarter turn in 1 s
+        let rig = Rig {
+            nodes: vec![
+                RigNode {
+                    name: "root".into(),
+                    parent: None,
+                    rest: Local::Trs {
+                        t: DVec3::ZERO,
+                        r: DQuat::IDENTITY,
+                        s: DVec3::ONE,
+                    },
+                },
+                RigNode {
+                    name: "tip".into(),
+                    parent: Some(0),
+                    rest: Local::Trs {
+                        t: DVec3::Y,
+                        r: DQuat::IDENTITY,
+                        s: DVec3::ONE,
+                    },
+                },
+            ],
+            joints: vec![
+                Joint {
+                    node: 0,
+                    inverse_bind: DMat4::IDENTITY,
+                    bone: true,
+                },
+                Joint {
+                    node: 1,
+                    inverse_bind: DMat4::from_translation(-DVec3::Y),
+                    bone: true,
+                },
+            ],
+            vertices: vec![VertexSkin {
+                local: DVec3::new(0.0, 2.0, 0.0),
+                influences: [(1, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)],
+            }],
+            clips: vec![Clip {
+                name: "bend".into(),
+                tracks: vec![Track {
+                    node: 1,
+                    property: Property::Rotation,
+                    interpolation: Interpolation::Linear,
+                    times: vec![0.0, 1.0],
+                    values: DQuat::IDENTITY
+                        .to_array()
+                        .into_iter()
+                        .chain(DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2).to_array())
+                        .collect(),
+                }],
+            }],
+        };
+        assert_eq!(rig.skin(&rig.pose(None, 0.0))[0], DVec3::new(0.0, 2.0, 0.0));
+        let p = rig.skin(&rig.pose(Some(&rig.clips[0]), 0.999999999))[0];
+        assert!((p - DVec3::new(-1.0, 1.0, 0.0)).length() < 1e-6, "{p}");
+        // 1.5 s loops to 0.5 s: an eighth of a turn
+        let p = rig.skin(&rig.pose(Some(&rig.clips[0]), 1.5))[0];
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((p - DVec3::new(-s, 1.0 + s, 0.0)).length() < 1e-9, "{p}");
+        assert_eq!(rig.bone_segments().len(), 2);
+    }
+}

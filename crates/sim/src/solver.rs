@@ -1,0 +1,457 @@
+//! Time integration of the body: corotated linear elasticity on the voxel elements, BDF2
+//! (second-order backward differences) with one linearisation a step, the linear system
+//! solved by conjugate gradients with a block-Jacobi preconditioner.
+//!
+//! Why this integrator: BDF2 is implicit and L-stable, so a stiffness ratio of 1:100,000 in
+//! one body at 60 steps a second stays bounded (the stiff part's high frequencies are damped
+//! away instead of blowing up), while its numerical damping of the slow modes the artist
+//! watches is fourth order in `omega dt` (a 5 Hz bending mode at 240 steps a second loses
+//! under 1% of its amplitude a second), unlike backward Euler, which visibly damps jiggle.
+//! Each step linearises the corotated forces about the step's start (rotations fixed, the
+//! stiffness matrix `R K R^T` of each element assembled), and the linear solve runs to a
+//! relative residual (`tolerance`, 1e-6 by default), so the motion shows the painted
+//! stiffness rather than the softness of an unconverged iteration. All sums run in a fixed
+//! order (fixed chunks, per-node gathers), so a run is bit-for-bit repeatable.
+
+use glam::{DMat3, DQuat, DVec3};
+use rayon::prelude::*;
+
+use crate::body::{Body, SimSettings};
+use crate::drive::Drive;
+use crate::hex::{extract_rotation, slot, SELF_SLOT};
+use crate::mg::Multigrid;
+
+const CHUNK: usize = 2048;
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Conjugate-gradient iterations.
+    pub iterations: usize,
+    /// Final relative residual.
+    pub residual: f64,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    /// The body.
+    pub body: Body,
+    /// What moves it.
+    pub drive: Drive,
+    gravity: DVec3,
+    damping: f64,
+    tolerance: f64,
+    max_iterations: usize,
+    time: f64,
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    /// Previous step's positions and velocities and its step size (BDF2).
+    prev: Option<(Vec<DVec3>, Vec<DVec3>, f64)>,
+    rot: Vec<DQuat>,
+    target: Vec<DVec3>,
+    external: Vec<DVec3>,
+    blocks: Vec<DMat3>,
+    /// Statistics of the last step.
+    pub last: StepStats,
+    /// Levels of the last step's multigrid hierarchy.
+    pub levels: usize,
+    /// The multigrid hierarchy, its age in steps and the pins it was built for.
+    mg: Option<(Multigrid, usize, Vec<bool>)>,
+    mg_age: usize,
+}
+
+/// Steps between rebuilds of the multigrid hierarchy's coarse levels.
+const REBUILD_EVERY: usize = 4;
+
+fn dot(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let parts: Vec<f64> = a
+        .par_chunks(CHUNK)
+        .zip(b.par_chunks(CHUNK))
+        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p.dot(*q)).sum::<f64>())
+        .collect();
+    parts.iter().sum()
+}
+
+impl Simulation {
+    /// A simulation of `body` at rest, at time 0, driven by `drive`.
+    pub fn new(body: Body, drive: Drive, s: &SimSettings) -> Simulation {
+        let n = body.node_count();
+        let mut sim = Simulation {
+            x: body.rest.clone(),
+            v: vec![DVec3::ZERO; n],
+            prev: None,
+            rot: vec![DQuat::IDENTITY; body.element_count()],
+            target: body.rest.clone(),
+            external: vec![DVec3::ZERO; n],
+            blocks: vec![DMat3::ZERO; 27 * n],
+            gravity: DVec3::from_array(s.gravity),
+            damping: s.damping,
+            tolerance: s.tolerance,
+            max_iterations: s.max_iterations,
+            time: 0.0,
+            body,
+            drive,
+            last: StepStats::default(),
+            levels: 0,
+            mg: None,
+            mg_age: 0,
+        };
+        sim.reset();
+        sim
+    }
+
+    /// Back to time 0: every node at its kinematic target, at rest.
+    pub fn reset(&mut self) {
+        self.time = 0.0;
+        self.target = self.drive.node_targets(&self.body, 0.0);
+        self.x = self.target.clone();
+        self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        self.prev = None;
+        self.rot.iter_mut().for_each(|q| *q = DQuat::IDENTITY);
+        self.update_rotations();
+    }
+
+    /// Simulated time, seconds.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Node positions, metres.
+    pub fn positions(&self) -> &[DVec3] {
+        &self.x
+    }
+
+    /// Node velocities, m/s.
+    pub fn velocities(&self) -> &[DVec3] {
+        &self.v
+    }
+
+    /// Kinematic targets of the nodes at the current time, metres.
+    pub fn targets(&self) -> &[DVec3] {
+        &self.target
+    }
+
+    /// External forces on the nodes (newtons), held until changed.
+    pub fn set_external_forces(&mut self, f: Vec<DVec3>) {
+        assert_eq!(f.len(), self.body.node_count());
+        self.external = f;
+    }
+
+    /// Advances by `frame` seconds in `substeps` equal steps.
+    pub fn advance(&mut self, frame: f64, substeps: usize) -> StepStats {
+        let n = substeps.max(1);
+        let mut total = StepStats::default();
+        for _ in 0..n {
+            let s = self.step(frame / n as f64);
+            total.iterations += s.iterations;
+            total.residual = total.residual.max(s.residual);
+        }
+        total
+    }
+
+    fn update_rotations(&mut self) {
+        let g = self.body.unit.centre_gradients;
+        let x = &self.x;
+        let en = &self.body.element_nodes;
+        self.rot.par_iter_mut().enumerate().for_each(|(e, q)| {
+            let nodes = en[e];
+            let x0 = x[nodes[0] as usize];
+            let mut f = DMat3::ZERO;
+            for b in 1..8 {
+                let d = x[nodes[b] as usize] - x0;
+                f += DMat3::from_cols(d * g[b].x, d * g[b].y, d * g[b].z);
+            }
+            // F = sum x_b grad N_b / h; the rotation ignores the positive scale 1/h
+            *q = extract_rotation(&f, *q, 12);
+        });
+    }
+
+    /// Element stiffness block (a, b) of element e, unrotated.
+    #[inline]
+    fn k_block(&self, e: usize, a: usize, b: usize) -> DMat3 {
+        let (mu, la) = self.body.lame[e];
+        (self.body.unit.k_mu[a][b] * mu + self.body.unit.k_lambda[a][b] * la) * self.body.h
+    }
+
+    /// Elastic forces at positions `x` with the current rotations, per node.
+    fn elastic_forces(&self, x: &[DVec3]) -> Vec<DVec3> {
+        let body = &self.body;
+        let per_element: Vec<[DVec3; 8]> = (0..body.element_count())
+            .into_par_iter()
+            .map(|e| {
+                let nodes = body.element_nodes[e];
+                let r = DMat3::from_quat(self.rot[e]);
+                let rt = r.transpose();
+                let (x0, r0) = (x[nodes[0] as usize], body.rest[nodes[0] as usize]);
+                let u: [DVec3; 8] = std::array::from_fn(|b| {
+                    let n = nodes[b] as usize;
+                    rt * (x[n] - x0) - (body.rest[n] - r0)
+                });
+                std::array::from_fn(|a| {
+                    let mut f = DVec3::ZERO;
+                    for (b, ub) in u.iter().enumerate() {
+                        f -= self.k_block(e, a, b) * *ub;
+                    }
+                    r * f
+                })
+            })
+            .collect();
+        (0..body.node_count())
+            .into_par_iter()
+            .map(|n| {
+                let inc = &body.incident
+                    [body.incident_start[n] as usize..body.incident_start[n + 1] as usize];
+                inc.iter()
+                    .map(|&(e, a)| per_element[e as usize][a as usize])
+                    .fold(DVec3::ZERO, |s, f| s + f)
+            })
+            .collect()
+    }
+
+    /// Assembles `M + c K' + diag(spring)` into the 27-slot blocks.
+    fn assemble(&mut self, c: f64, spring: &[f64]) {
+        let body = &self.body;
+        let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
+        let mut blocks = std::mem::take(&mut self.blocks);
+        let this = &*self;
+        blocks
+            .par_chunks_mut(27)
+            .enumerate()
+            .for_each(|(n, out)| {
+                out.iter_mut().for_each(|b| *b = DMat3::ZERO);
+                let inc = &body.incident
+                    [body.incident_start[n] as usize..body.incident_start[n + 1] as usize];
+                for &(e, a) in inc {
+                    let (e, a) = (e as usize, a as usize);
+                    let r = rot[e];
+                    let rt = r.transpose();
+                    for b in 0..8 {
+                        out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
+                    }
+                }
+                out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + spring[n]));
+            });
+        self.blocks = blocks;
+    }
+
+    /// One step of `dt` seconds.
+    pub fn step(&mut self, dt: f64) -> StepStats {
+        let n = self.body.node_count();
+        let t1 = self.time + dt;
+        let target1 = self.drive.node_targets(&self.body, t1);
+        // BDF2 needs the previous step of the same size; the first step is backward Euler
+        let (beta, xh, vh): (f64, Vec<DVec3>, Vec<DVec3>) = match &self.prev {
+            Some((xp, vp, dtp)) if (dtp - dt).abs() <= 1e-12 * dt => (
+                2.0 * dt / 3.0,
+                (0..n).map(|i| (4.0 * self.x[i] - xp[i]) / 3.0).collect(),
+                (0..n).map(|i| (4.0 * self.v[i] - vp[i]) / 3.0).collect(),
+            ),
+            _ => (dt, self.x.clone(), self.v.clone()),
+        };
+        let pinned: Vec<bool> = (0..n).map(|i| self.body.is_pinned(i)).collect();
+        let spring: Vec<f64> = (0..n)
+            .map(|i| {
+                let a = self.body.attach[i];
+                if pinned[i] || a <= 1e-9 {
+                    0.0
+                } else {
+                    a / (1.0 - a) * self.body.node_stiffness(i)
+                }
+            })
+            .collect();
+        let ts = std::time::Instant::now();
+        self.update_rotations();
+        let f = self.elastic_forces(&xh);
+        let c = beta * (beta + self.damping);
+        let spring_lhs: Vec<f64> = spring.iter().map(|k| beta * beta * k).collect();
+        self.assemble(c, &spring_lhs);
+        if std::env::var_os("MARROW_SIM_TRACE").is_some() {
+            eprintln!("forces + assembly {:?}", ts.elapsed());
+        }
+        let g = self.gravity;
+        let body = &self.body;
+        let b: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let m = body.mass[i];
+                m * vh[i]
+                    + beta
+                        * (f[i] + m * g + self.external[i] + spring[i] * (target1[i] - xh[i]))
+            })
+            .collect();
+        // prescribed velocities of pinned nodes; the free ones start from the last two
+        // velocities extrapolated
+        let mut v: Vec<DVec3> = (0..n)
+            .map(|i| {
+                if pinned[i] {
+                    (target1[i] - xh[i]) / beta
+                } else {
+                    match &self.prev {
+                        Some((_, vp, _)) => 2.0 * self.v[i] - vp[i],
+                        None => self.v[i],
+                    }
+                }
+            })
+            .collect();
+        let stats = self.solve(&b, &mut v, &pinned);
+        let xn: Vec<DVec3> = (0..n)
+            .map(|i| {
+                if pinned[i] {
+                    target1[i]
+                } else {
+                    xh[i] + beta * v[i]
+                }
+            })
+            .collect();
+        let xo = std::mem::replace(&mut self.x, xn);
+        let vo = std::mem::replace(&mut self.v, v);
+        self.prev = Some((xo, vo, dt));
+        self.target = target1;
+        self.time = t1;
+        self.last = stats;
+        stats
+    }
+
+    /// Solves `A v = b` for the free nodes, the pinned entries of `v` prescribed, by
+    /// conjugate gradients preconditioned with a multigrid V-cycle.
+    fn solve(&mut self, b: &[DVec3], v: &mut [DVec3], pinned: &[bool]) -> StepStats {
+        let n = v.len();
+        let t0 = std::time::Instant::now();
+        let blocks = std::mem::take(&mut self.blocks);
+        let mut mg = match self.mg.take() {
+            // the coarse levels are rebuilt every few steps (Galerkin products cost a few
+            // solver iterations); in between the fine level is always the current operator
+            Some((mut mg, age, ref p)) if age < REBUILD_EVERY && p == pinned => {
+                mg.refresh_fine(blocks);
+                self.mg_age = age + 1;
+                mg
+            }
+            _ => {
+                self.mg_age = 1;
+                Multigrid::new(
+                    self.body.node_ijk.clone(),
+                    self.body.neighbours.clone(),
+                    blocks,
+                    pinned,
+                )
+            }
+        };
+        // the right-hand side of the free unknowns: b minus the pinned columns
+        let vp: Vec<DVec3> = (0..n)
+            .map(|i| if pinned[i] { v[i] } else { DVec3::ZERO })
+            .collect();
+        let mut ap = vec![DVec3::ZERO; n];
+        mg.apply(&vp, &mut ap);
+        let rhs: Vec<DVec3> = (0..n)
+            .map(|i| if mg.active(i) { b[i] - ap[i] } else { DVec3::ZERO })
+            .collect();
+        let rhs_norm = dot(&rhs, &rhs).sqrt();
+        let t1 = std::time::Instant::now();
+        let mut x: Vec<DVec3> = (0..n)
+            .map(|i| if mg.active(i) { v[i] } else { DVec3::ZERO })
+            .collect();
+        let mut r = vec![DVec3::ZERO; n];
+        mg.apply(&x, &mut ap);
+        r.par_iter_mut()
+            .zip(rhs.par_iter().zip(ap.par_iter()))
+            .for_each(|(r, (b, a))| *r = *b - *a);
+        let mut z = vec![DVec3::ZERO; n];
+        mg.precondition(&r, &mut z);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        let goal = self.tolerance * rhs_norm;
+        let mut res = dot(&r, &r).sqrt();
+        let mut it = 0;
+        while res > goal && it < self.max_iterations && rhs_norm > 0.0 {
+            mg.apply(&p, &mut ap);
+            let pap = dot(&p, &ap);
+            if !(pap > 0.0) {
+                break;
+            }
+            let alpha = rz / pap;
+            x.par_iter_mut()
+                .zip(p.par_iter())
+                .for_each(|(x, p)| *x += alpha * *p);
+            r.par_iter_mut()
+                .zip(ap.par_iter())
+                .for_each(|(r, a)| *r -= alpha * *a);
+            mg.precondition(&r, &mut z);
+            let rz1 = dot(&r, &z);
+            let beta = rz1 / rz;
+            rz = rz1;
+            p.par_iter_mut()
+                .zip(z.par_iter())
+                .for_each(|(p, z)| *p = *z + beta * *p);
+            res = dot(&r, &r).sqrt();
+            it += 1;
+        }
+        for i in 0..n {
+            if !pinned[i] {
+                v[i] = if mg.active(i) { x[i] } else { DVec3::ZERO };
+            }
+        }
+        if std::env::var_os("MARROW_SIM_TRACE").is_some() {
+            eprintln!("mg build {:?}, solve {:?}", t1 - t0, t1.elapsed());
+        }
+        self.levels = mg.depth();
+        self.blocks = mg.take_blocks();
+        self.mg = Some((mg, self.mg_age, pinned.to_vec()));
+        StepStats {
+            iterations: it,
+            residual: if rhs_norm > 0.0 { res / rhs_norm } else { 0.0 },
+        }
+    }
+
+    /// Kinetic, elastic (corotated, at the current rotations) and gravitational energy, J.
+    pub fn energy(&self) -> (f64, f64, f64) {
+        let body = &self.body;
+        let kinetic: f64 = (0..body.node_count())
+            .map(|i| 0.5 * body.mass[i] * self.v[i].length_squared())
+            .sum();
+        let elastic: f64 = (0..body.element_count())
+            .map(|e| {
+                let nodes = body.element_nodes[e];
+                let r = DMat3::from_quat(self.rot[e]);
+                let rt = r.transpose();
+                let (x0, r0) = (self.x[nodes[0] as usize], body.rest[nodes[0] as usize]);
+                let u: [DVec3; 8] = std::array::from_fn(|b| {
+                    let n = nodes[b] as usize;
+                    rt * (self.x[n] - x0) - (body.rest[n] - r0)
+                });
+                let mut s = 0.0;
+                for a in 0..8 {
+                    for b in 0..8 {
+                        s += u[a].dot(self.k_block(e, a, b) * u[b]);
+                    }
+                }
+                0.5 * s
+            })
+            .sum();
+        let potential: f64 = (0..body.node_count())
+            .map(|i| -body.mass[i] * self.gravity.dot(self.x[i]))
+            .sum();
+        (kinetic, elastic, potential)
+    }
+
+    /// The skin's vertices now, mesh units: the skinning-only (or pinned-only) position plus
+    /// the interpolated deviation of its element's nodes from their targets.
+    pub fn skin_positions(&self) -> Vec<DVec3> {
+        let lbs = self.drive.skin_targets(self.time);
+        let mpu = self.body.meters_per_unit;
+        lbs.par_iter()
+            .zip(self.body.embedding.par_iter())
+            .map(|(p, (nodes, w))| {
+                let mut d = DVec3::ZERO;
+                for (n, w) in nodes.iter().zip(w) {
+                    let n = *n as usize;
+                    d += *w * (self.x[n] - self.target[n]);
+                }
+                *p + d / mpu
+            })
+            .collect()
+    }
+
+    /// The skinning-only (or pinned-only) positions of the skin now, mesh units.
+    pub fn skin_kinematic(&self) -> Vec<DVec3> {
+        self.drive.skin_targets(self.time)
+    }
+}
