@@ -257,9 +257,9 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 name: n.name().unwrap_or_default().to_string(),
                 parent: parent[n.index()],
                 rest: match n.transform() {
-                    gltf::scene::Transform::Matrix { matrix } => {
-                        rig::Local::Matrix(DMat4::from_cols_array_2d(&matrix.map(|c| c.map(|v| v as f64))))
-                    }
+                    gltf::scene::Transform::Matrix { matrix } => rig::Local::Matrix(
+                        DMat4::from_cols_array_2d(&matrix.map(|c| c.map(|v| v as f64))),
+                    ),
                     gltf::scene::Transform::Decomposed {
                         translation,
                         rotation,
@@ -285,9 +285,9 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         for (k, j) in skin.joints().enumerate() {
             rg.joints.push(rig::Joint {
                 node: j.index(),
-                inverse_bind: ibm
-                    .get(k)
-                    .map_or(DMat4::IDENTITY, |m| DMat4::from_cols_array_2d(&m.map(|c| c.map(|v| v as f64)))),
+                inverse_bind: ibm.get(k).map_or(DMat4::IDENTITY, |m| {
+                    DMat4::from_cols_array_2d(&m.map(|c| c.map(|v| v as f64)))
+                }),
                 bone: true,
             });
         }
@@ -559,7 +559,9 @@ fn read_clips(doc: &gltf::Document, buffers: &[gltf::buffer::Data], rg: &mut rig
         };
         for ch in anim.channels() {
             let reader = ch.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let Some(times) = reader.read_inputs() else { continue };
+            let Some(times) = reader.read_inputs() else {
+                continue;
+            };
             let times: Vec<f64> = times.map(|t| t as f64).collect();
             let interpolation = match ch.sampler().interpolation() {
                 gltf::animation::Interpolation::Step => rig::Interpolation::Step,

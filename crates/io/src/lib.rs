@@ -21,7 +21,9 @@ pub use error::{IoError, Result};
 pub use export::{export, read_json, write_atomic, write_json, Format};
 pub use gltf_import::{load_gltf, load_gltf_rig, ImportReport};
 pub use maps::read_map;
-pub use motion::{write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat};
+pub use motion::{
+    write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat,
+};
 pub use npz::{npz_arrays, read_npz, read_zip, write_npz, write_zip, NpyArray};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project};

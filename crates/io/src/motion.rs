@@ -75,7 +75,10 @@ pub fn write_motion_npz(path: &Path, m: &Motion) -> Result<()> {
     let nf = m.positions.len();
     let frames = |f: &[Vec<[f32; 3]>]| f32s(f.iter().flatten().flatten().copied());
     let arrays = [
-        ("positions", NpyArray::new("<f4", vec![nf, nv, 3], frames(&m.positions))),
+        (
+            "positions",
+            NpyArray::new("<f4", vec![nf, nv, 3], frames(&m.positions)),
+        ),
         (
             "rest",
             NpyArray::new(
@@ -84,7 +87,10 @@ pub fn write_motion_npz(path: &Path, m: &Motion) -> Result<()> {
                 f32s(m.mesh.positions.iter().flatten().map(|&x| x as f32)),
             ),
         ),
-        ("lbs", NpyArray::new("<f4", vec![nf, nv, 3], frames(&m.kinematic))),
+        (
+            "lbs",
+            NpyArray::new("<f4", vec![nf, nv, 3], frames(&m.kinematic)),
+        ),
         (
             "times",
             NpyArray::new(
@@ -164,11 +170,7 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
             (lo, hi)
         }
     };
-    let rest: Vec<[f32; 3]> = mesh
-        .positions
-        .iter()
-        .map(|p| p.map(|x| x as f32))
-        .collect();
+    let rest: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.map(|x| x as f32)).collect();
     let (lo, hi) = bounds(&mut rest.iter().copied());
     let pos = push(
         &mut bin,
@@ -185,7 +187,11 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
         json!({"componentType": 5125, "count": 3 * mesh.triangles.len(), "type": "SCALAR"}),
     );
     let mut attributes = json!({"POSITION": pos});
-    if let Some(tc) = mesh.texcoords.as_ref().filter(|tc| tc.iter().all(|t| t[0].is_finite() && t[1].is_finite())) {
+    if let Some(tc) = mesh
+        .texcoords
+        .as_ref()
+        .filter(|tc| tc.iter().all(|t| t[0].is_finite() && t[1].is_finite()))
+    {
         let uv = push(
             &mut bin,
             f32s(tc.iter().flatten().map(|&x| x as f32)),

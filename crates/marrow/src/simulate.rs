@@ -109,16 +109,23 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
             ))
         })?;
     if !(a.fps > 0.0 && a.fps <= 10_000.0) {
-        return Err(usage(format!("--fps {}: use 1 to 10000 frames a second", a.fps)));
+        return Err(usage(format!(
+            "--fps {}: use 1 to 10000 frames a second",
+            a.fps
+        )));
     }
     if a.seconds.is_some_and(|s| !(s > 0.0 && s <= 3600.0)) {
-        return Err(usage("--seconds: use a positive number of seconds, at most 3600".into()));
+        return Err(usage(
+            "--seconds: use a positive number of seconds, at most 3600".into(),
+        ));
     }
     if !(1..=1000).contains(&a.substeps) {
         return Err(usage("--substeps: use 1 to 1000".into()));
     }
     if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
-        return Err(usage("--tolerance: use a relative residual between 0 and 1, for example 1e-6".into()));
+        return Err(usage(
+            "--tolerance: use a relative residual between 0 and 1, for example 1e-6".into(),
+        ));
     }
     let density = match a.density.parse::<f64>() {
         Ok(v) => Density::Value(v),

@@ -476,8 +476,23 @@ fn simulate_writes_npz_pc2_and_glb_that_read_back() {
         let mut c = marrow();
         c.args(["simulate"])
             .arg(&mesh)
-            .args(["-r", "16", "--channel", "stiffness:kPa:50:1:1000:log", "--pin", "x<0.05"])
-            .args(["--shake", "y:0.01:2", "--seconds", "0.25", "--fps", "40", "--out"])
+            .args([
+                "-r",
+                "16",
+                "--channel",
+                "stiffness:kPa:50:1:1000:log",
+                "--pin",
+                "x<0.05",
+            ])
+            .args([
+                "--shake",
+                "y:0.01:2",
+                "--seconds",
+                "0.25",
+                "--fps",
+                "40",
+                "--out",
+            ])
             .arg(d.join(out));
         let err = stderr_of(&mut c, 0);
         assert!(err.contains("simulated 11 frames"), "{err}");
@@ -527,7 +542,11 @@ fn simulate_writes_npz_pc2_and_glb_that_read_back() {
         }
     }
     let ch = anim.channels().next().unwrap();
-    let times: Vec<f32> = ch.reader(|b| Some(&buffers[b.index()])).read_inputs().unwrap().collect();
+    let times: Vec<f32> = ch
+        .reader(|b| Some(&buffers[b.index()]))
+        .read_inputs()
+        .unwrap()
+        .collect();
     assert_eq!(times.len(), 11);
 }
 
@@ -538,7 +557,12 @@ fn simulate_refuses_bad_settings_and_leaves_nothing() {
     std::fs::write(&mesh, OBJ_BAR).unwrap();
     let try_it = |args: &[&str], out: &str, code: i32| -> String {
         let mut c = marrow();
-        c.args(["simulate"]).arg(&mesh).args(["-r", "8"]).args(args).arg("--out").arg(d.join(out));
+        c.args(["simulate"])
+            .arg(&mesh)
+            .args(["-r", "8"])
+            .args(args)
+            .arg("--out")
+            .arg(d.join(out));
         let e = stderr_of(&mut c, code);
         assert_eq!(e.trim().lines().count(), 1, "{e}");
         e
@@ -546,7 +570,19 @@ fn simulate_refuses_bad_settings_and_leaves_nothing() {
     assert!(try_it(&[], "a.npz", 2).contains("--pin"));
     assert!(try_it(&["--pin", "x<0.1"], "a.txt", 2).contains(".pc2"));
     assert!(try_it(&["--pin", "w<0.1"], "a.npz", 2).contains("AXIS<F"));
-    assert!(try_it(&["--pin", "x<0.1", "--channel", "muscle:%:0:0:1", "--youngs", "muscle"], "a.npz", 2).contains("Pa, kPa, MPa or GPa"));
+    assert!(try_it(
+        &[
+            "--pin",
+            "x<0.1",
+            "--channel",
+            "muscle:%:0:0:1",
+            "--youngs",
+            "muscle"
+        ],
+        "a.npz",
+        2
+    )
+    .contains("Pa, kPa, MPa or GPa"));
     assert!(try_it(&["--pin", "x<0.1", "--poisson", "0.5"], "a.npz", 2).contains("0.49"));
     assert!(try_it(&["--pin", "x<0.1", "--clip", "walk"], "a.npz", 2).contains("no animation"));
     assert!(try_it(&["--pin", "x<0.1", "--gravity", "0,1"], "a.npz", 2).contains("X,Y,Z"));

@@ -64,7 +64,12 @@ impl Pin {
 impl std::fmt::Display for Pin {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let a = ["x", "y", "z"][self.axis];
-        write!(f, "{a}{}{}", if self.below { '<' } else { '>' }, self.fraction)
+        write!(
+            f,
+            "{a}{}{}",
+            if self.below { '<' } else { '>' },
+            self.fraction
+        )
     }
 }
 
@@ -251,16 +256,18 @@ pub struct Body {
 }
 
 fn channel_index(lattice: &Lattice, name: &str, role: &'static str) -> Result<usize> {
-    lattice.channel_index(name).ok_or_else(|| SimError::NoChannel {
-        name: name.into(),
-        role,
-        available: lattice
-            .channels()
-            .iter()
-            .map(|c| c.channel.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
-    })
+    lattice
+        .channel_index(name)
+        .ok_or_else(|| SimError::NoChannel {
+            name: name.into(),
+            role,
+            available: lattice
+                .channels()
+                .iter()
+                .map(|c| c.channel.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
 }
 
 /// The mean of a channel over some ranks, averaged in its working space (ln for logarithmic
@@ -379,7 +386,13 @@ impl Body {
         // nodes: corners of elements, numbered in increasing corner order
         let nd = [dims[0] + 1, dims[1] + 1, dims[2] + 1];
         let corner_lin = |ijk: [usize; 3]| ijk[0] + nd[0] * (ijk[1] + nd[1] * ijk[2]);
-        let cell_ijk = |c: usize| [c % dims[0], (c / dims[0]) % dims[1], c / (dims[0] * dims[1])];
+        let cell_ijk = |c: usize| {
+            [
+                c % dims[0],
+                (c / dims[0]) % dims[1],
+                c / (dims[0] * dims[1]),
+            ]
+        };
         let mut corner_node = vec![NONE; nd[0] * nd[1] * nd[2]];
         for &c in &element_cell {
             let ijk = cell_ijk(c as usize);
@@ -454,7 +467,10 @@ impl Body {
                 })
             })
             .collect();
-        debug_assert!(neighbours.iter().enumerate().all(|(i, n)| n[SELF_SLOT] == i as u32));
+        debug_assert!(neighbours
+            .iter()
+            .enumerate()
+            .all(|(i, n)| n[SELF_SLOT] == i as u32));
 
         let mut body = Body {
             factor,
@@ -519,7 +535,7 @@ impl Body {
                 return Err(SimError::EmptyPin(pin.to_string()));
             }
         }
-        if !skinned && s.pins.is_empty() && attach.is_none() {
+        if !skinned && s.pins.is_empty() && attach.is_none() && s.gravity != [0.0; 3] {
             return Err(SimError::Unheld);
         }
         let mut bone_attach = vec![0.0; nn];
@@ -630,7 +646,8 @@ impl Body {
     pub fn refresh_nodes(&mut self, nodes: &[u32]) {
         for &n in nodes {
             let n = n as usize;
-            let inc = &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
+            let inc = &self.incident
+                [self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
             let mut m = 0.0;
             let mut a = 0.0;
             for &(e, _) in inc {
@@ -673,7 +690,8 @@ impl Body {
     /// The diagonal stiffness scale of a node (N/m): the mean diagonal entry of its block of
     /// the rest stiffness matrix.
     pub fn node_stiffness(&self, n: usize) -> f64 {
-        let inc = &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
+        let inc =
+            &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
         let mut k = DMat3::ZERO;
         for &(e, a) in inc {
             let (mu, la) = self.lame[e as usize];
@@ -718,8 +736,8 @@ fn embed(body: &Body, positions: &[[f64; 3]], cell_elem: &[u32]) -> Vec<([u32; 8
                             if (0..3).any(|a| q[a] < 0 || q[a] as usize >= dims[a]) {
                                 continue;
                             }
-                            let lin = q[0] as usize
-                                + dims[0] * (q[1] as usize + dims[1] * q[2] as usize);
+                            let lin =
+                                q[0] as usize + dims[0] * (q[1] as usize + dims[1] * q[2] as usize);
                             let e = cell_elem[lin];
                             if e == NONE {
                                 continue;
@@ -730,7 +748,9 @@ fn embed(body: &Body, positions: &[[f64; 3]], cell_elem: &[u32]) -> Vec<([u32; 8
                                 .iter()
                                 .sum::<f64>()
                                 .sqrt();
-                            if best.is_none_or(|(bd, be, _)| d < bd || (d == bd && (e as usize) < be)) {
+                            if best
+                                .is_none_or(|(bd, be, _)| d < bd || (d == bd && (e as usize) < be))
+                            {
                                 best = Some((d, e as usize, local));
                             }
                         }

@@ -131,9 +131,7 @@ impl Drive {
     pub fn clip_duration(&self) -> Option<f64> {
         match self {
             Drive::Rig {
-                rig,
-                clip: Some(c),
-                ..
+                rig, clip: Some(c), ..
             } => rig.clips.get(*c).map(|c| c.duration()),
             _ => None,
         }

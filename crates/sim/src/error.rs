@@ -34,7 +34,7 @@ pub enum SimError {
     /// A setting out of its range.
     #[error("{0}")]
     Setting(String),
-    /// Nothing holds the body: no skeleton and no pins.
+    /// Nothing holds the body against gravity: no skeleton and no pins.
     #[error("the mesh has no skeleton, so nothing holds it; pin part of it (for example --pin 'y<0.05', the lowest 5% along y) or give a skinned mesh")]
     Unheld,
     /// Pins that hold no node.

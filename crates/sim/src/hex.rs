@@ -46,7 +46,11 @@ fn gradient(a: usize, p: [f64; 3]) -> DVec3 {
     let c = CORNERS[a];
     let n = |k: usize| if c[k] == 1 { p[k] } else { 1.0 - p[k] };
     let dn = |k: usize| if c[k] == 1 { 1.0 } else { -1.0 };
-    DVec3::new(dn(0) * n(1) * n(2), n(0) * dn(1) * n(2), n(0) * n(1) * dn(2))
+    DVec3::new(
+        dn(0) * n(1) * n(2),
+        n(0) * dn(1) * n(2),
+        n(0) * n(1) * dn(2),
+    )
 }
 
 fn block(ga: DVec3, gb: DVec3, mu: f64, lambda: f64) -> DMat3 {
@@ -75,8 +79,7 @@ impl UnitMatrices {
                     let p = [x, y, z];
                     for a in 0..8 {
                         for b in 0..8 {
-                            k_mu[a][b] +=
-                                block(gradient(a, p), gradient(b, p), 1.0, 0.0) * 0.125;
+                            k_mu[a][b] += block(gradient(a, p), gradient(b, p), 1.0, 0.0) * 0.125;
                         }
                     }
                 }
@@ -110,8 +113,8 @@ pub fn extract_rotation(a: &DMat3, mut q: DQuat, iterations: usize) -> DQuat {
     for _ in 0..iterations {
         let r = DMat3::from_quat(q);
         let num = r.x_axis.cross(a.x_axis) + r.y_axis.cross(a.y_axis) + r.z_axis.cross(a.z_axis);
-        let den = (r.x_axis.dot(a.x_axis) + r.y_axis.dot(a.y_axis) + r.z_axis.dot(a.z_axis)).abs()
-            + 1e-9;
+        let den =
+            (r.x_axis.dot(a.x_axis) + r.y_axis.dot(a.y_axis) + r.z_axis.dot(a.z_axis)).abs() + 1e-9;
         let omega = num / den;
         let w = omega.length();
         if w < 1e-12 {

@@ -69,7 +69,12 @@ fn inverses(blocks: &[DMat3], active: &mut [bool]) -> Vec<DMat3> {
 }
 
 impl Level {
-    fn new(ijk: Vec<[u32; 3]>, nbr: Vec<[u32; 27]>, blocks: Vec<DMat3>, mut active: Vec<bool>) -> Level {
+    fn new(
+        ijk: Vec<[u32; 3]>,
+        nbr: Vec<[u32; 27]>,
+        blocks: Vec<DMat3>,
+        mut active: Vec<bool>,
+    ) -> Level {
         let inv_diag = inverses(&blocks, &mut active);
         let colors = colors_of(&ijk, &active);
         Level {
@@ -191,7 +196,15 @@ impl Level {
         }
         self.parents = parents
             .iter()
-            .map(|ps| ps.map(|(_, w, c)| if w > 0.0 { (cmap[clin(c)], w) } else { (NONE, 0.0) }))
+            .map(|ps| {
+                ps.map(|(_, w, c)| {
+                    if w > 0.0 {
+                        (cmap[clin(c)], w)
+                    } else {
+                        (NONE, 0.0)
+                    }
+                })
+            })
             .collect();
         let nc = cijk.len();
         let cnbr: Vec<[u32; 27]> = cijk
@@ -225,43 +238,46 @@ impl Level {
         }
         let this = &*self;
         let mut cblocks = vec![DMat3::ZERO; 27 * nc];
-        cblocks.par_chunks_mut(27).enumerate().for_each(|(ci, out)| {
-            let c = cijk[ci];
-            for o in 0..27 {
-                let d = [o % 3, (o / 3) % 3, o / 9];
-                let f = [0, 1, 2].map(|a| 2 * c[a] as i64 + d[a] as i64 - 1);
-                let Some(fl) = flin(f) else { continue };
-                let i = fmap[fl];
-                if i == NONE {
-                    continue;
-                }
-                let i = i as usize;
-                let wi = this.parents[i]
-                    .iter()
-                    .find(|p| p.0 == ci as u32)
-                    .map_or(0.0, |p| p.1);
-                if wi == 0.0 {
-                    continue;
-                }
-                let bl = &this.blocks[27 * i..27 * i + 27];
-                for (sl, &j) in this.nbr[i].iter().enumerate() {
-                    if j == NONE || !this.active[j as usize] {
+        cblocks
+            .par_chunks_mut(27)
+            .enumerate()
+            .for_each(|(ci, out)| {
+                let c = cijk[ci];
+                for o in 0..27 {
+                    let d = [o % 3, (o / 3) % 3, o / 9];
+                    let f = [0, 1, 2].map(|a| 2 * c[a] as i64 + d[a] as i64 - 1);
+                    let Some(fl) = flin(f) else { continue };
+                    let i = fmap[fl];
+                    if i == NONE {
                         continue;
                     }
-                    let a = bl[sl] * wi;
-                    for &(cj, wj) in &this.parents[j as usize] {
-                        if cj == NONE {
+                    let i = i as usize;
+                    let wi = this.parents[i]
+                        .iter()
+                        .find(|p| p.0 == ci as u32)
+                        .map_or(0.0, |p| p.1);
+                    if wi == 0.0 {
+                        continue;
+                    }
+                    let bl = &this.blocks[27 * i..27 * i + 27];
+                    for (sl, &j) in this.nbr[i].iter().enumerate() {
+                        if j == NONE || !this.active[j as usize] {
                             continue;
                         }
-                        let q = cijk[cj as usize];
-                        let s = (q[0] + 1 - c[0]) as usize
-                            + 3 * (q[1] + 1 - c[1]) as usize
-                            + 9 * (q[2] + 1 - c[2]) as usize;
-                        out[s] += a * wj;
+                        let a = bl[sl] * wi;
+                        for &(cj, wj) in &this.parents[j as usize] {
+                            if cj == NONE {
+                                continue;
+                            }
+                            let q = cijk[cj as usize];
+                            let s = (q[0] + 1 - c[0]) as usize
+                                + 3 * (q[1] + 1 - c[1]) as usize
+                                + 9 * (q[2] + 1 - c[2]) as usize;
+                            out[s] += a * wj;
+                        }
                     }
                 }
-            }
-        });
+            });
         Some(Level::new(cijk, cnbr, cblocks, vec![true; nc]))
     }
 }
@@ -300,7 +316,11 @@ impl Multigrid {
     pub(crate) fn apply(&self, x: &[DVec3], out: &mut [DVec3]) {
         let l = &self.levels[0];
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
-            *o = if l.active[i] { l.row(i, x) } else { DVec3::ZERO };
+            *o = if l.active[i] {
+                l.row(i, x)
+            } else {
+                DVec3::ZERO
+            };
         });
     }
 

@@ -155,7 +155,12 @@ impl Track {
             w
         };
         let value_at = |k: usize| -> [f64; 4] {
-            let off = k * stride + if self.interpolation == Interpolation::CubicSpline { w } else { 0 };
+            let off = k * stride
+                + if self.interpolation == Interpolation::CubicSpline {
+                    w
+                } else {
+                    0
+                };
             let mut v = [0.0; 4];
             v[..w].copy_from_slice(&self.values[off..off + w]);
             v
@@ -414,7 +419,10 @@ mod tests {
         let line = track(
             Property::Translation,
             Interpolation::CubicSpline,
-            vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 2.0, 0.0, 0.0],
+            vec![
+                2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 0.0, 0.0, 4.0, 0.0, 0.0, 2.0,
+                0.0, 0.0,
+            ],
         );
         assert!((line.sample(2.5)[0] - 3.0).abs() < 1e-12);
         let q0 = DQuat::IDENTITY;

@@ -150,8 +150,13 @@ impl Simulation {
     }
 
     fn update_rotations(&mut self) {
+        let x = self.x.clone();
+        self.rotations_at(&x);
+    }
+
+    /// Each element's rotation at positions `x`.
+    fn rotations_at(&mut self, x: &[DVec3]) {
         let g = self.body.unit.centre_gradients;
-        let x = &self.x;
         let en = &self.body.element_nodes;
         self.rot.par_iter_mut().enumerate().for_each(|(e, q)| {
             let nodes = en[e];
@@ -214,23 +219,20 @@ impl Simulation {
         let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
-        blocks
-            .par_chunks_mut(27)
-            .enumerate()
-            .for_each(|(n, out)| {
-                out.iter_mut().for_each(|b| *b = DMat3::ZERO);
-                let inc = &body.incident
-                    [body.incident_start[n] as usize..body.incident_start[n + 1] as usize];
-                for &(e, a) in inc {
-                    let (e, a) = (e as usize, a as usize);
-                    let r = rot[e];
-                    let rt = r.transpose();
-                    for b in 0..8 {
-                        out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
-                    }
+        blocks.par_chunks_mut(27).enumerate().for_each(|(n, out)| {
+            out.iter_mut().for_each(|b| *b = DMat3::ZERO);
+            let inc = &body.incident
+                [body.incident_start[n] as usize..body.incident_start[n + 1] as usize];
+            for &(e, a) in inc {
+                let (e, a) = (e as usize, a as usize);
+                let r = rot[e];
+                let rt = r.transpose();
+                for b in 0..8 {
+                    out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
                 }
-                out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + spring[n]));
-            });
+            }
+            out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + spring[n]));
+        });
         self.blocks = blocks;
     }
 
@@ -260,7 +262,13 @@ impl Simulation {
             })
             .collect();
         let ts = std::time::Instant::now();
-        self.update_rotations();
+        // rotations where the step will end, predicted from the last two steps: the lag of
+        // rotations taken at the start feeds energy into large, fast rotations
+        let predicted: Vec<DVec3> = match &self.prev {
+            Some((xp, _, _)) => (0..n).map(|i| 2.0 * self.x[i] - xp[i]).collect(),
+            None => (0..n).map(|i| self.x[i] + dt * self.v[i]).collect(),
+        };
+        self.rotations_at(&predicted);
         let f = self.elastic_forces(&xh);
         let c = beta * (beta + self.damping);
         let spring_lhs: Vec<f64> = spring.iter().map(|k| beta * beta * k).collect();
@@ -274,8 +282,7 @@ impl Simulation {
             .map(|i| {
                 let m = body.mass[i];
                 m * vh[i]
-                    + beta
-                        * (f[i] + m * g + self.external[i] + spring[i] * (target1[i] - xh[i]))
+                    + beta * (f[i] + m * g + self.external[i] + spring[i] * (target1[i] - xh[i]))
             })
             .collect();
         // prescribed velocities of pinned nodes; the free ones start from the last two
@@ -342,7 +349,13 @@ impl Simulation {
         let mut ap = vec![DVec3::ZERO; n];
         mg.apply(&vp, &mut ap);
         let rhs: Vec<DVec3> = (0..n)
-            .map(|i| if mg.active(i) { b[i] - ap[i] } else { DVec3::ZERO })
+            .map(|i| {
+                if mg.active(i) {
+                    b[i] - ap[i]
+                } else {
+                    DVec3::ZERO
+                }
+            })
             .collect();
         let rhs_norm = dot(&rhs, &rhs).sqrt();
         let t1 = std::time::Instant::now();

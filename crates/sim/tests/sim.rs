@@ -76,11 +76,22 @@ fn a_painted_change_reaches_the_elements_as_a_fresh_build_has_it() {
             }
         }
         let report = lat
-            .update(c, &Dirty::Rect { x0: 0, y0: 0, x1: 8, y1: 8 })
+            .update(
+                c,
+                &Dirty::Rect {
+                    x0: 0,
+                    y0: 0,
+                    x1: 8,
+                    y1: 8,
+                },
+            )
             .unwrap();
         assert!(!report.changed.is_empty());
         let touched = body.update_from_ranks(&lat, &report.changed);
-        assert!(touched.len() < body.element_count(), "an update touches only what changed");
+        assert!(
+            touched.len() < body.element_count(),
+            "an update touches only what changed"
+        );
         let fresh = Body::build(&lat, None, &settings).unwrap();
         assert_eq!(body.materials, fresh.materials);
         assert_eq!(body.lame, fresh.lame);
@@ -127,7 +138,11 @@ fn every_skin_vertex_is_embedded_with_weights_summing_to_one() {
     }
     // at rest, the skin is where the mesh is
     let sim = simulate(&lat, None, None, &pinned()).unwrap();
-    for (p, r) in sim.skin_positions().iter().zip(&lat.geometry.skin.mesh.positions) {
+    for (p, r) in sim
+        .skin_positions()
+        .iter()
+        .zip(&lat.geometry.skin.mesh.positions)
+    {
         assert_eq!(p.to_array(), *r);
     }
 }
@@ -183,7 +198,10 @@ fn settings_are_refused_naming_the_fix() {
         }],
         ..pinned()
     });
-    assert!(matches!(e, SimError::EmptyPin(_)) || matches!(e, SimError::Unheld), "{e}");
+    assert!(
+        matches!(e, SimError::EmptyPin(_)) || matches!(e, SimError::Unheld),
+        "{e}"
+    );
 }
 
 #[test]
@@ -208,7 +226,10 @@ fn sim_crate_depends_on_no_gpu_ui_or_file_format_crate() {
         "unicode-ident",
     ];
     for name in &deps {
-        assert!(allowed.contains(&name.as_str()), "marrow-sim depends on {name}");
+        assert!(
+            allowed.contains(&name.as_str()),
+            "marrow-sim depends on {name}"
+        );
     }
 }
 
@@ -219,7 +240,11 @@ fn rms_deviation(sim: &mut marrow_sim::Simulation, frames: usize) -> f64 {
     for _ in 0..frames {
         sim.advance(1.0 / 60.0, 1);
         let (p, k) = (sim.skin_positions(), sim.skin_kinematic());
-        sum += p.iter().zip(&k).map(|(a, b)| (*a - *b).length_squared()).sum::<f64>();
+        sum += p
+            .iter()
+            .zip(&k)
+            .map(|(a, b)| (*a - *b).length_squared())
+            .sum::<f64>();
         count += p.len();
     }
     (sum / count as f64).sqrt()
@@ -270,7 +295,10 @@ fn cesium_man_walks_soft_paint_jiggles_more_and_full_attach_is_the_skinning() {
         "CesiumMan at N = 40: {} elements; RMS deviation soft {soft_rms:.5}, stiff {stiff_rms:.5}",
         soft.body.element_count()
     );
-    assert!(soft_rms > 2.0 * stiff_rms, "soft {soft_rms} vs stiff {stiff_rms}");
+    assert!(
+        soft_rms > 2.0 * stiff_rms,
+        "soft {soft_rms} vs stiff {stiff_rms}"
+    );
     assert!(stiff_rms > 0.0);
 
     // attach = 1 everywhere: the skinning exactly
@@ -293,11 +321,18 @@ fn cesium_man_walks_soft_paint_jiggles_more_and_full_attach_is_the_skinning() {
     for _ in 0..30 {
         held.advance(1.0 / 60.0, 1);
         let (p, k) = (held.skin_positions(), held.skin_kinematic());
-        worst = p.iter().zip(&k).map(|(a, b)| (*a - *b).length()).fold(worst, f64::max);
+        worst = p
+            .iter()
+            .zip(&k)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(worst, f64::max);
     }
     assert!(worst <= 1e-5 * diag, "attach 1 deviates {worst}");
     // and the walk moves the skin
     let k0 = held.drive.skin_targets(0.0);
     let k1 = held.drive.skin_targets(0.5);
-    assert!(k0.iter().zip(&k1).any(|(a, b)| (*a - *b).length() > 0.01 * diag));
+    assert!(k0
+        .iter()
+        .zip(&k1)
+        .any(|(a, b)| (*a - *b).length() > 0.01 * diag));
 }
