@@ -145,7 +145,7 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
     let mut views = Vec::new();
     let mut accessors = Vec::new();
     let mut push = |bin: &mut Vec<u8>, bytes: Vec<u8>, accessor: serde_json::Value| -> usize {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}));
@@ -228,7 +228,7 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
         f32s((0..nf).flat_map(|k| (0..nf).map(move |j| if j == k { 1.0 } else { 0.0 }))),
         json!({"componentType": 5126, "count": nf * nf, "type": "SCALAR"}),
     );
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let doc = json!({
@@ -255,7 +255,7 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
         path: path.to_owned(),
         message: e.to_string(),
     })?;
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.len();

@@ -2,8 +2,9 @@
 //! matrices and the rotation of its deformation.
 //!
 //! Corner `a` of a voxel sits at `(a & 1, (a >> 1) & 1, (a >> 2) & 1)` in cell units.
-//! Linear elasticity in index form, `K_(a i)(b j) = integral of mu (delta_ij grad N_a . grad N_b
-//! + d_j N_a d_i N_b) + lambda d_i N_a d_j N_b`, split in its shear (`mu`) and volume
+//! Linear elasticity in index form,
+//! `K_(a i)(b j) = integral of mu (delta_ij grad N_a . grad N_b + d_j N_a d_i N_b) + lambda d_i N_a d_j N_b`,
+//! split in its shear (`mu`) and volume
 //! (`lambda`) parts. Selective reduced integration: the `mu` part with 2 x 2 x 2 Gauss
 //! points (no zero-energy modes), the `lambda` part at the centre alone, so that a nearly
 //! incompressible material (Poisson's ratio 0.49) does not lock (a fully integrated
