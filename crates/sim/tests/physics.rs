@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use marrow_lattice::{shapes, Channel, Lattice, MapImage, MapSource, Scale, Settings, Wrap};
-use marrow_sim::{simulate, Density, Pin, SimSettings, Simulation};
+use marrow_sim::{simulate, Pin, SimSettings, Simulation};
 
 const RHO: f64 = 1000.0;
 const G: f64 = 9.81;
