@@ -203,12 +203,7 @@ pub enum Format {
 impl Format {
     /// The format of a file name, or an error naming the extensions known.
     pub fn of(path: &Path) -> Result<Format> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
-        Ok(match ext.as_str() {
+        Ok(match crate::extension(path).as_str() {
             "json" => Format::Json,
             "mlat" => Format::Binary,
             "vti" => Format::Vti,

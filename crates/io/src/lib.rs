@@ -32,33 +32,29 @@ pub use vti::write_vti;
 
 use std::path::Path;
 
-/// Reads a mesh file with its rig where it has one (glTF; an OBJ has none).
+/// A file name's extension in lower case ("" without one): what picks a format.
+pub(crate) fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// Reads a mesh file with its rig where it has one (glTF; an OBJ has none), by its
+/// extension (.gltf, .glb, .obj).
 pub fn load_mesh_rig(
     path: &Path,
 ) -> Result<(marrow_lattice::Mesh, ImportReport, Option<marrow_sim::Rig>)> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
+    match extension(path).as_str() {
         "gltf" | "glb" => load_gltf_rig(path).map(|(m, r, g)| (m, r, Some(g))),
-        _ => load_mesh(path).map(|(m, r)| (m, r, None)),
+        "obj" => load_obj(path).map(|(m, r)| (m, r, None)),
+        _ => Err(IoError::UnknownFormat {
+            path: path.to_owned(),
+        }),
     }
 }
 
 /// Reads a mesh file, by its extension (.gltf, .glb, .obj).
 pub fn load_mesh(path: &Path) -> Result<(marrow_lattice::Mesh, ImportReport)> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
-        "gltf" | "glb" => load_gltf(path),
-        "obj" => load_obj(path),
-        _ => Err(IoError::UnknownFormat {
-            path: path.to_owned(),
-        }),
-    }
+    load_mesh_rig(path).map(|(m, r, _)| (m, r))
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use marrow_lattice::Mesh;
 
 use crate::error::{IoError, Result};
-use crate::npz::{write_zip, NpyArray};
+use crate::npz::{f32_bytes as f32s, write_arrays, NpyArray};
 
 /// Frames of skin positions, mesh units, in the imported mesh's vertex order.
 pub struct Motion<'a> {
@@ -20,12 +20,6 @@ pub struct Motion<'a> {
     /// The skinning-only (or pinned-only) positions the secondary motion is measured
     /// against, a frame each.
     pub kinematic: Vec<Vec<[f32; 3]>>,
-    /// Frames a second.
-    pub fps: f64,
-}
-
-fn f32s(v: impl Iterator<Item = f32>) -> Vec<u8> {
-    v.flat_map(|x| x.to_le_bytes()).collect()
 }
 
 /// The output formats of `marrow simulate`.
@@ -42,15 +36,10 @@ pub enum MotionFormat {
 impl MotionFormat {
     /// The format for a file name, by extension.
     pub fn of(path: &Path) -> Result<MotionFormat> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase())
-            .as_deref()
-        {
-            Some("npz") => Ok(MotionFormat::Npz),
-            Some("pc2") => Ok(MotionFormat::Pc2),
-            Some("glb") => Ok(MotionFormat::Glb),
+        match crate::extension(path).as_str() {
+            "npz" => Ok(MotionFormat::Npz),
+            "pc2" => Ok(MotionFormat::Pc2),
+            "glb" => Ok(MotionFormat::Glb),
             _ => Err(IoError::Export {
                 path: path.to_owned(),
                 message: "name a .npz (NumPy), .pc2 (point cache) or .glb (glTF) file".into(),
@@ -100,17 +89,11 @@ pub fn write_motion_npz(path: &Path, m: &Motion) -> Result<()> {
             ),
         ),
     ];
-    let members: Vec<(String, Vec<u8>)> = arrays
-        .iter()
-        .map(|(k, a)| (format!("{k}.npy"), a.npy()))
-        .collect();
-    if members.iter().any(|(_, d)| d.len() > u32::MAX as usize) {
-        return Err(IoError::Export {
-            path: path.to_owned(),
-            message: "the motion is over 4 GiB, more than a plain zip holds; simulate fewer seconds or write .pc2".into(),
-        });
-    }
-    write_zip(path, &members)
+    write_arrays(
+        path,
+        arrays.iter().map(|(k, a)| (*k, a)),
+        "simulate fewer seconds or write .pc2",
+    )
 }
 
 /// `.pc2`: header `POINTCACHE2\0`, version 1, points, start frame 0, sample rate 1 (one

@@ -80,7 +80,7 @@ impl NpyArray {
     }
 }
 
-fn f32_bytes(it: impl Iterator<Item = f32>) -> Vec<u8> {
+pub(crate) fn f32_bytes(it: impl Iterator<Item = f32>) -> Vec<u8> {
     it.flat_map(|x| x.to_le_bytes()).collect()
 }
 
@@ -177,16 +177,26 @@ pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
 
 /// Writes `.npz` (stored, uncompressed zip; atomic).
 pub fn write_npz(path: &Path, s: &SiteArrays) -> Result<()> {
-    let arrays = npz_arrays(s);
-    let members: Vec<(String, Vec<u8>)> = arrays
-        .iter()
-        .map(|(k, v)| (format!("{k}.npy"), v.npy()))
-        .collect();
+    write_arrays(
+        path,
+        npz_arrays(s).iter().map(|(k, v)| (k.as_str(), v)),
+        "export .mlat instead",
+    )
+}
+
+/// Writes named arrays as `.npz` (atomic); an array over 4 GiB, more than a plain zip
+/// holds, is refused with `instead` as the way out.
+pub(crate) fn write_arrays<'a>(
+    path: &Path,
+    arrays: impl Iterator<Item = (&'a str, &'a NpyArray)>,
+    instead: &str,
+) -> Result<()> {
+    let members: Vec<(String, Vec<u8>)> =
+        arrays.map(|(k, v)| (format!("{k}.npy"), v.npy())).collect();
     if members.iter().any(|(_, d)| d.len() > u32::MAX as usize) {
         return Err(IoError::Export {
             path: path.to_owned(),
-            message: "an array is over 4 GiB, more than a plain zip holds; export .mlat instead"
-                .into(),
+            message: format!("an array is over 4 GiB, more than a plain zip holds; {instead}"),
         });
     }
     write_zip(path, &members)

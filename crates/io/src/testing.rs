@@ -45,6 +45,36 @@ pub fn reference_mesh_files() -> Vec<PathBuf> {
     v
 }
 
+/// Crates any of Marrow's pure crates may pull in: rayon and thiserror with their own
+/// dependencies.
+pub const BASE_DEPENDENCIES: [&str; 12] = [
+    "rayon",
+    "rayon-core",
+    "crossbeam-deque",
+    "crossbeam-epoch",
+    "crossbeam-utils",
+    "either",
+    "thiserror",
+    "thiserror-impl",
+    "proc-macro2",
+    "quote",
+    "syn",
+    "unicode-ident",
+];
+
+/// Fails unless `package` depends (normally, transitively) only on itself, the crates in
+/// `allowed` and [`BASE_DEPENDENCIES`]: for the tests that keep the pure crates free of GPU, UI and file-format crates.
+pub fn assert_depends_only_on(package: &str, allowed: &[&str]) {
+    for name in normal_dependencies(package) {
+        assert!(
+            name == package
+                || allowed.contains(&name.as_str())
+                || BASE_DEPENDENCIES.contains(&name.as_str()),
+            "{package} depends on {name}"
+        );
+    }
+}
+
 /// The names of the crates `package` depends on (normal dependencies, transitively, itself
 /// included), from `cargo tree`: for the tests that keep a crate's dependencies one-way.
 pub fn normal_dependencies(package: &str) -> Vec<String> {

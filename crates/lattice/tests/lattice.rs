@@ -677,28 +677,6 @@ fn grid_of_a_placed_lattice_matches_spec() {
 
 #[test]
 fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    let deps = marrow_io::testing::normal_dependencies("marrow-lattice");
-    // only these may appear: the crate itself, rayon, robust, thiserror and their own deps
-    let allowed = [
-        "marrow-lattice",
-        "rayon",
-        "rayon-core",
-        "crossbeam-deque",
-        "crossbeam-epoch",
-        "crossbeam-utils",
-        "either",
-        "robust",
-        "thiserror",
-        "thiserror-impl",
-        "proc-macro2",
-        "quote",
-        "syn",
-        "unicode-ident",
-    ];
-    for name in &deps {
-        assert!(
-            allowed.contains(&name.as_str()),
-            "marrow-lattice depends on {name}"
-        );
-    }
+    // only the crate itself, rayon, robust, thiserror and their own dependencies
+    marrow_io::testing::assert_depends_only_on("marrow-lattice", &["robust"]);
 }

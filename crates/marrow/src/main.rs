@@ -216,7 +216,12 @@ fn bake(args: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
     let out = args.out;
     marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
-    let (lat, maps, mut steps, _) = bake_lattice(&args.lattice, t0)?;
+    let Baked {
+        lattice: lat,
+        maps,
+        mut steps,
+        ..
+    } = bake_lattice(&args.lattice, t0)?;
     let quiet = args.lattice.quiet;
     let say = |s: String| {
         if !quiet {
@@ -232,7 +237,15 @@ fn bake(args: BakeArgs) -> Result<()> {
         lat.geometry.summary(),
         out.display()
     ));
-    say(format!(
+    say(step_summary(&steps, t0));
+    Ok(())
+}
+
+type Steps = Vec<(String, f64)>;
+
+/// The timing line of a command: each step's seconds and the total since `t0`.
+fn step_summary(steps: &Steps, t0: Instant) -> String {
+    format!(
         "  {} (total {:.3} s)",
         steps
             .iter()
@@ -240,18 +253,23 @@ fn bake(args: BakeArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", "),
         t0.elapsed().as_secs_f64()
-    ));
-    Ok(())
+    )
 }
 
-type Steps = Vec<(String, f64)>;
+/// What [`bake_lattice`] made.
+struct Baked {
+    lattice: Lattice,
+    /// Each channel's map as the export records it.
+    maps: Vec<Option<String>>,
+    /// Seconds per step so far.
+    steps: Steps,
+    /// The mesh's rig (glTF files).
+    rig: Option<marrow_sim::Rig>,
+}
 
 /// Loads the mesh and maps and bakes the lattice with its channels (bake, render and
 /// simulate share it); the mesh's rig comes back beside it.
-fn bake_lattice(
-    a: &LatticeArgs,
-    t0: Instant,
-) -> Result<(Lattice, Vec<Option<String>>, Steps, Option<marrow_sim::Rig>)> {
+fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
     let quiet = a.quiet;
     let say = |s: String| {
         if !quiet {
@@ -388,7 +406,12 @@ fn bake_lattice(
     }
     steps.push(("channels".into(), t.elapsed().as_secs_f64()));
     bar.finish_and_clear();
-    Ok((lat, maps, steps, rig))
+    Ok(Baked {
+        lattice: lat,
+        maps,
+        steps,
+        rig,
+    })
 }
 
 fn info(a: InfoArgs) -> Result<()> {
@@ -518,7 +541,7 @@ fn render(a: RenderArgs) -> Result<()> {
             a.out.display()
         )));
     }
-    let (lat, _, _, _) = bake_lattice(&a.lattice, t0)?;
+    let lat = bake_lattice(&a.lattice, t0)?.lattice;
     let field = marrow_viewer::Field::parse(&a.field, &lat).ok_or_else(|| {
         usage(format!(
             "--field {:?}: use distance, normal, influence, boundary, value[:CHANNEL] or propagated[:CHANNEL] (channels: {})",

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Result;
 use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
 
-use crate::{bake_lattice, spinner, usage, LatticeArgs};
+use crate::{bake_lattice, spinner, step_summary, usage, Baked, LatticeArgs};
 
 #[derive(clap::Args)]
 pub(crate) struct SimulateArgs {
@@ -132,7 +132,12 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         Err(_) => Density::Channel(a.density.clone()),
     };
     let quiet = a.lattice.quiet;
-    let (lat, _, mut steps, rig) = bake_lattice(&a.lattice, t0)?;
+    let Baked {
+        lattice: lat,
+        mut steps,
+        rig,
+        ..
+    } = bake_lattice(&a.lattice, t0)?;
     let clip = match (&rig, &a.clip) {
         (Some(r), Some(c)) => {
             let found = c
@@ -201,7 +206,8 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
             iterations += sim.advance(1.0 / a.fps, a.substeps).iterations;
         }
         bar.set_message(format!("simulating frame {} of {frames}", k + 1));
-        let p = sim.skin_positions();
+        let kin = sim.skin_kinematic();
+        let p = sim.skin_positions_from(&kin);
         if p.iter().any(|v| !v.is_finite()) {
             anyhow::bail!(
                 "the simulation became unstable at {:.3} s; raise --substeps or --damping",
@@ -210,7 +216,7 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         }
         times.push(sim.time());
         positions.push(f32s(p));
-        kinematic.push(f32s(sim.skin_kinematic()));
+        kinematic.push(f32s(kin));
     }
     let sim_seconds = t.elapsed().as_secs_f64();
     steps.push(("simulate".into(), sim_seconds));
@@ -221,7 +227,6 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         times,
         positions,
         kinematic,
-        fps: a.fps,
     };
     marrow_io::write_motion(&a.out, &motion)?;
     steps.push(("write".into(), t.elapsed().as_secs_f64()));
@@ -242,15 +247,7 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
             (1.0 / a.fps) / per_frame,
             iterations as f64 / (frames - 1).max(1) as f64
         );
-        eprintln!(
-            "  {} (total {:.3} s)",
-            steps
-                .iter()
-                .map(|(n, s)| format!("{n} {s:.3} s"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            t0.elapsed().as_secs_f64()
-        );
+        eprintln!("{}", step_summary(&steps, t0));
     }
     Ok(())
 }

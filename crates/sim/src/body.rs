@@ -9,179 +9,10 @@ use rayon::prelude::*;
 use crate::error::{Result, SimError};
 use crate::hex::{lame, UnitMatrices, CORNERS, SELF_SLOT};
 use crate::rig::{segment_distance, Rig};
+use crate::settings::{density_factor, pressure_factor, Density, SimSettings};
 
 /// No node or element here.
 pub const NONE: u32 = u32::MAX;
-
-/// Density of the body.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Density {
-    /// One value in kg/m^3.
-    Value(f64),
-    /// A channel (unit kg/m3 or g/cm3).
-    Channel(String),
-}
-
-/// A pin: nodes whose rest position lies in a fraction of the bounding box along an axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pin {
-    /// 0, 1 or 2 for x, y, z.
-    pub axis: usize,
-    /// `AXIS<F` (true) or `AXIS>F` (false).
-    pub below: bool,
-    /// The fraction F in [0, 1].
-    pub fraction: f64,
-}
-
-impl Pin {
-    /// Parses `x<0.05` or `y>0.9`.
-    pub fn parse(s: &str) -> Option<Pin> {
-        let (below, (a, f)) = if let Some(p) = s.split_once('<') {
-            (true, p)
-        } else {
-            (false, s.split_once('>')?)
-        };
-        let axis = ["x", "y", "z"].iter().position(|&n| n == a.trim())?;
-        let fraction: f64 = f.trim().parse().ok()?;
-        (0.0..=1.0).contains(&fraction).then_some(Pin {
-            axis,
-            below,
-            fraction,
-        })
-    }
-
-    fn holds(&self, p: DVec3, lo: DVec3, hi: DVec3) -> bool {
-        let (l, h) = (lo[self.axis], hi[self.axis]);
-        let cut = l + self.fraction * (h - l);
-        if self.below {
-            p[self.axis] <= cut
-        } else {
-            p[self.axis] >= cut
-        }
-    }
-}
-
-impl std::fmt::Display for Pin {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = ["x", "y", "z"][self.axis];
-        write!(
-            f,
-            "{a}{}{}",
-            if self.below { '<' } else { '>' },
-            self.fraction
-        )
-    }
-}
-
-/// A sinusoidal shake of the pinned nodes: `AXIS:AMPLITUDE:HZ`, amplitude in mesh units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Shake {
-    /// 0, 1 or 2.
-    pub axis: usize,
-    /// Amplitude, mesh units.
-    pub amplitude: f64,
-    /// Frequency, Hz.
-    pub hz: f64,
-}
-
-impl Shake {
-    /// Parses `x:0.05:2`.
-    pub fn parse(s: &str) -> Option<Shake> {
-        let mut it = s.split(':');
-        let a = it.next()?.trim();
-        let axis = ["x", "y", "z"].iter().position(|&n| n == a)?;
-        let amplitude: f64 = it.next()?.trim().parse().ok()?;
-        let hz: f64 = it.next()?.trim().parse().ok()?;
-        (it.next().is_none() && amplitude.is_finite() && hz.is_finite() && hz >= 0.0).then_some(
-            Shake {
-                axis,
-                amplitude,
-                hz,
-            },
-        )
-    }
-
-    /// The offset at time t, mesh units.
-    pub fn offset(&self, t: f64) -> DVec3 {
-        let mut d = DVec3::ZERO;
-        d[self.axis] = self.amplitude * (2.0 * std::f64::consts::PI * self.hz * t).sin();
-        d
-    }
-}
-
-/// How the body is set up.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimSettings {
-    /// The channel that holds Young's modulus (a pressure).
-    pub youngs: String,
-    /// Density.
-    pub density: Density,
-    /// Poisson's ratio, in [0, 0.49].
-    pub poisson: f64,
-    /// Stiffness-proportional (Rayleigh) damping coefficient in seconds; 0: none. A mode of
-    /// frequency f is damped with ratio `pi f damping`.
-    pub damping: f64,
-    /// The channel of `attach` in [0, 1] (1: follows the skinning); without one, nodes
-    /// within `attach_radius` of a bone are attached.
-    pub attach: Option<String>,
-    /// Distance from the bones within which nodes follow the skinning (without an attach
-    /// channel), as a fraction of the bounding box's longest side.
-    pub attach_radius: f64,
-    /// Gravity, m/s^2.
-    pub gravity: [f64; 3],
-    /// Metres per mesh unit.
-    pub meters_per_unit: f64,
-    /// Elements along the longest axis of the simulation lattice (None: the painted
-    /// lattice's own resolution).
-    pub resolution: Option<u32>,
-    /// Pins (meshes without a skeleton).
-    pub pins: Vec<Pin>,
-    /// Shake of the pinned nodes.
-    pub shake: Option<Shake>,
-    /// Relative residual at which the linear solve of a step stops.
-    pub tolerance: f64,
-    /// Most conjugate-gradient iterations a step.
-    pub max_iterations: usize,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        SimSettings {
-            youngs: "stiffness".into(),
-            density: Density::Value(1000.0),
-            poisson: 0.45,
-            damping: 0.0,
-            attach: None,
-            attach_radius: 0.025,
-            gravity: [0.0, -9.81, 0.0],
-            meters_per_unit: 1.0,
-            resolution: None,
-            pins: Vec::new(),
-            shake: None,
-            tolerance: 1e-6,
-            max_iterations: 2000,
-        }
-    }
-}
-
-/// Pressure units accepted for Young's modulus, in pascals.
-pub fn pressure_factor(unit: &str) -> Option<f64> {
-    match unit.trim() {
-        "Pa" => Some(1.0),
-        "kPa" => Some(1e3),
-        "MPa" => Some(1e6),
-        "GPa" => Some(1e9),
-        _ => None,
-    }
-}
-
-fn density_factor(unit: &str) -> Option<f64> {
-    match unit.trim() {
-        "kg/m3" | "kg/m^3" | "kg/m³" | "kg m-3" => Some(1.0),
-        "g/cm3" | "g/cm^3" | "g/cm³" => Some(1000.0),
-        _ => None,
-    }
-}
 
 /// Per-element material, SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -236,6 +67,9 @@ pub struct Body {
     pub mass: Vec<f64>,
     /// Attach of each node in [0, 1]: 1 follows its kinematic target exactly.
     pub attach: Vec<f64>,
+    /// Stiffness of the spring drawing each partly attached node to its target (N/m):
+    /// `a / (1 - a)` times the node's diagonal stiffness; 0 for free and pinned nodes.
+    pub spring: Vec<f64>,
     /// Skinning influences of each node (joint, weight), from its closest skin point.
     pub node_influences: Vec<[(u32, f64); 4]>,
     /// Each skin vertex's element corners and trilinear weights.
@@ -370,19 +204,14 @@ impl Body {
             }
         }
         let ne = element_cell.len();
-        let mut fine_start = vec![0u32; ne + 1];
-        for (e, &c) in element_cell.iter().enumerate() {
-            fine_start[e + 1] = fine_start[e] + count[c as usize];
-        }
-        let mut fill = fine_start.clone();
-        let mut fine = vec![0u32; nsites];
-        let mut element_of_rank = vec![0u32; nsites];
-        for (r, &c) in rank_cell.iter().enumerate() {
-            let e = cell_elem[c as usize];
-            element_of_rank[r] = e;
-            fine[fill[e as usize] as usize] = r as u32;
-            fill[e as usize] += 1;
-        }
+        let element_of_rank: Vec<u32> = rank_cell.iter().map(|&c| cell_elem[c as usize]).collect();
+        let (fine_start, fine) = group(
+            ne,
+            element_of_rank
+                .iter()
+                .enumerate()
+                .map(|(r, &e)| (e as usize, r as u32)),
+        );
         // nodes: corners of elements, numbered in increasing corner order
         let nd = [dims[0] + 1, dims[1] + 1, dims[2] + 1];
         let corner_lin = |ijk: [usize; 3]| ijk[0] + nd[0] * (ijk[1] + nd[1] * ijk[2]);
@@ -435,23 +264,14 @@ impl Body {
             .collect();
         let rest: Vec<DVec3> = rest_units.iter().map(|p| *p * mpu).collect();
         // incident elements of each node, in element order
-        let mut incident_start = vec![0u32; nn + 1];
-        for en in &element_nodes {
-            for &n in en {
-                incident_start[n as usize + 1] += 1;
-            }
-        }
-        for i in 0..nn {
-            incident_start[i + 1] += incident_start[i];
-        }
-        let mut fill = incident_start.clone();
-        let mut incident = vec![(0u32, 0u8); incident_start[nn] as usize];
-        for (e, en) in element_nodes.iter().enumerate() {
-            for (a, &n) in en.iter().enumerate() {
-                incident[fill[n as usize] as usize] = (e as u32, a as u8);
-                fill[n as usize] += 1;
-            }
-        }
+        let (incident_start, incident) = group(
+            nn,
+            element_nodes.iter().enumerate().flat_map(|(e, en)| {
+                en.iter()
+                    .enumerate()
+                    .map(move |(a, &n)| (n as usize, (e as u32, a as u8)))
+            }),
+        );
         let neighbours: Vec<[u32; 27]> = node_corner
             .par_iter()
             .map(|&k| {
@@ -503,6 +323,7 @@ impl Body {
             neighbours,
             mass: vec![0.0; nn],
             attach: vec![0.0; nn],
+            spring: vec![0.0; nn],
             node_influences: vec![[(0, 0.0); 4]; nn],
             embedding: Vec::new(),
             unit: UnitMatrices::new(),
@@ -516,7 +337,6 @@ impl Body {
         };
         let all: Vec<u32> = (0..ne as u32).collect();
         body.refresh_elements(lattice, &all);
-        body.refresh_nodes(&(0..nn as u32).collect::<Vec<_>>());
 
         // what holds the body
         let skin = &geo.skin;
@@ -642,7 +462,7 @@ impl Body {
         }
     }
 
-    /// Recomputes mass and attach of `nodes` from their elements.
+    /// Recomputes mass, attach and spring of `nodes` from their elements.
     pub fn refresh_nodes(&mut self, nodes: &[u32]) {
         for &n in nodes {
             let n = n as usize;
@@ -663,6 +483,11 @@ impl Body {
                 att = 1.0;
             }
             self.attach[n] = att;
+            self.spring[n] = if self.is_pinned(n) || att <= 1e-9 {
+                0.0
+            } else {
+                att / (1.0 - att) * self.node_stiffness(n)
+            };
         }
     }
 
@@ -705,6 +530,28 @@ impl Body {
     pub fn total_mass(&self) -> f64 {
         self.mass.iter().sum()
     }
+}
+
+/// Groups `(key, value)` pairs by key, keeping their order within a key: the values of key
+/// k are `values[start[k]..start[k + 1]]`.
+fn group<T: Copy + Default>(
+    keys: usize,
+    items: impl Iterator<Item = (usize, T)> + Clone,
+) -> (Vec<u32>, Vec<T>) {
+    let mut start = vec![0u32; keys + 1];
+    for (k, _) in items.clone() {
+        start[k + 1] += 1;
+    }
+    for k in 0..keys {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut values = vec![T::default(); start[keys] as usize];
+    for (k, v) in items {
+        values[fill[k] as usize] = v;
+        fill[k] += 1;
+    }
+    (start, values)
 }
 
 /// Each skin vertex's element and trilinear weights: the element holding it, or the

@@ -4,8 +4,9 @@
 use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
-use crate::body::{Body, Shake};
+use crate::body::Body;
 use crate::rig::Rig;
+use crate::settings::Shake;
 
 /// The motion the body follows where it is attached.
 pub enum Drive {
@@ -17,8 +18,6 @@ pub enum Drive {
         clip: Option<usize>,
         /// Inverses of the joints' rest-pose skinning matrices.
         rest_inverse: Vec<DMat4>,
-        /// Metres per mesh unit.
-        meters_per_unit: f64,
     },
     /// Held by pins, shaken or still.
     Pins {
@@ -26,14 +25,12 @@ pub enum Drive {
         shake: Option<Shake>,
         /// The skin at rest, mesh units.
         rest_skin: Vec<DVec3>,
-        /// Metres per mesh unit.
-        meters_per_unit: f64,
     },
 }
 
 impl Drive {
     /// Driven by `clip` of `rig`.
-    pub fn rig(rig: Rig, clip: Option<usize>, meters_per_unit: f64) -> Drive {
+    pub fn rig(rig: Rig, clip: Option<usize>) -> Drive {
         let rest = rig.pose(None, 0.0);
         let rest_inverse = rest
             .joints
@@ -50,27 +47,22 @@ impl Drive {
             rig: Box::new(rig),
             clip,
             rest_inverse,
-            meters_per_unit,
         }
     }
 
     /// Held by pins; `rest_skin` in mesh units.
-    pub fn pins(shake: Option<Shake>, rest_skin: Vec<DVec3>, meters_per_unit: f64) -> Drive {
-        Drive::Pins {
-            shake,
-            rest_skin,
-            meters_per_unit,
-        }
+    pub fn pins(shake: Option<Shake>, rest_skin: Vec<DVec3>) -> Drive {
+        Drive::Pins { shake, rest_skin }
     }
 
     /// Every node's kinematic target at time `t`, metres.
     pub fn node_targets(&self, body: &Body, t: f64) -> Vec<DVec3> {
+        let mpu = body.meters_per_unit;
         match self {
             Drive::Rig {
                 rig,
                 clip,
                 rest_inverse,
-                meters_per_unit,
             } => {
                 let pose = rig.pose(clip.and_then(|c| rig.clips.get(c)), t);
                 let relative: Vec<DMat4> = pose
@@ -79,7 +71,6 @@ impl Drive {
                     .zip(rest_inverse)
                     .map(|(p, r)| *p * *r)
                     .collect();
-                let mpu = *meters_per_unit;
                 body.rest
                     .par_iter()
                     .zip(body.node_influences.par_iter())
@@ -101,12 +92,8 @@ impl Drive {
                     })
                     .collect()
             }
-            Drive::Pins {
-                shake,
-                meters_per_unit,
-                ..
-            } => {
-                let d = shake.map_or(DVec3::ZERO, |s| s.offset(t)) * *meters_per_unit;
+            Drive::Pins { shake, .. } => {
+                let d = shake.map_or(DVec3::ZERO, |s| s.offset(t)) * mpu;
                 body.rest.iter().map(|x| *x + d).collect()
             }
         }

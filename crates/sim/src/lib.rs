@@ -4,6 +4,7 @@
 //! et al. 2011): every occupied site of the simulation lattice is a hexahedral element, the
 //! voxel around its centre, with nodes at the voxel corners shared between neighbours.
 //!
+//! - [`SimSettings`] (`settings.rs`): material, units, gravity, accuracy, pins and shake.
 //! - [`Body`] (`body.rs`): elements, nodes, the material of each element read from the
 //!   lattice's channels (Young's modulus from a pressure channel, density, attach), the skin
 //!   embedded in the elements, and the live update after a brush dab
@@ -23,12 +24,14 @@ mod error;
 pub mod hex;
 mod mg;
 pub mod rig;
+mod settings;
 mod solver;
 
-pub use body::{pressure_factor, Body, Density, Material, Pin, Shake, SimSettings, NONE};
+pub use body::{Body, Material, NONE};
 pub use drive::Drive;
 pub use error::{Result, SimError};
 pub use rig::{Clip, Interpolation, Joint, Local, Pose, Property, Rig, RigNode, Track, VertexSkin};
+pub use settings::{pressure_factor, Density, Pin, Shake, SimSettings};
 pub use solver::{Simulation, StepStats};
 
 /// Builds a body and a simulation of it in one call: driven by `rig`'s clip where the mesh
@@ -40,9 +43,8 @@ pub fn simulate(
     settings: &SimSettings,
 ) -> Result<Simulation> {
     let body = Body::build(lattice, rig.as_ref(), settings)?;
-    let mpu = settings.meters_per_unit;
     let drive = match rig {
-        Some(r) if r.has_skeleton() || r.is_animated() => Drive::rig(r, clip, mpu),
+        Some(r) if r.has_skeleton() || r.is_animated() => Drive::rig(r, clip),
         _ => Drive::pins(
             settings.shake,
             lattice
@@ -53,7 +55,6 @@ pub fn simulate(
                 .iter()
                 .map(|p| glam::DVec3::from_array(*p))
                 .collect(),
-            mpu,
         ),
     };
     Ok(Simulation::new(body, drive, settings))

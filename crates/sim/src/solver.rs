@@ -16,10 +16,11 @@
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 
-use crate::body::{Body, SimSettings};
+use crate::body::Body;
 use crate::drive::Drive;
 use crate::hex::{extract_rotation, slot, SELF_SLOT};
 use crate::mg::Multigrid;
+use crate::settings::SimSettings;
 
 const CHUNK: usize = 2048;
 
@@ -55,9 +56,17 @@ pub struct Simulation {
     pub last: StepStats,
     /// Levels of the last step's multigrid hierarchy.
     pub levels: usize,
-    /// The multigrid hierarchy, its age in steps and the pins it was built for.
-    mg: Option<(Multigrid, usize, Vec<bool>)>,
-    mg_age: usize,
+    /// The multigrid hierarchy of the last step.
+    mg: Option<Cached>,
+}
+
+/// A multigrid hierarchy kept between steps.
+struct Cached {
+    mg: Multigrid,
+    /// Steps since its coarse levels were built.
+    age: usize,
+    /// The pins it was built for.
+    pinned: Vec<bool>,
 }
 
 /// Steps between rebuilds of the multigrid hierarchy's coarse levels.
@@ -94,7 +103,6 @@ impl Simulation {
             last: StepStats::default(),
             levels: 0,
             mg: None,
-            mg_age: 0,
         };
         sim.reset();
         sim
@@ -108,7 +116,9 @@ impl Simulation {
         self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
         self.prev = None;
         self.rot.iter_mut().for_each(|q| *q = DQuat::IDENTITY);
-        self.update_rotations();
+        let x = std::mem::take(&mut self.x);
+        self.rotations_at(&x);
+        self.x = x;
     }
 
     /// Simulated time, seconds.
@@ -149,12 +159,7 @@ impl Simulation {
         total
     }
 
-    fn update_rotations(&mut self) {
-        let x = self.x.clone();
-        self.rotations_at(&x);
-    }
-
-    /// Each element's rotation at positions `x`.
+    /// Each element's rotation at positions `x`, refined from the last ones.
     fn rotations_at(&mut self, x: &[DVec3]) {
         let g = self.body.unit.centre_gradients;
         let en = &self.body.element_nodes;
@@ -178,26 +183,33 @@ impl Simulation {
         (self.body.unit.k_mu[a][b] * mu + self.body.unit.k_lambda[a][b] * la) * self.body.h
     }
 
-    /// Elastic forces at positions `x` with the current rotations, per node.
-    fn elastic_forces(&self, x: &[DVec3]) -> Vec<DVec3> {
+    /// Element e's corner displacements from rest in its own rotated frame,
+    /// `R^T (x_b - x_0) - (X_b - X_0)`.
+    #[inline]
+    fn local_displacements(&self, e: usize, r: &DMat3, x: &[DVec3]) -> [DVec3; 8] {
+        let nodes = self.body.element_nodes[e];
+        let rest = &self.body.rest;
+        let rt = r.transpose();
+        let (x0, r0) = (x[nodes[0] as usize], rest[nodes[0] as usize]);
+        std::array::from_fn(|b| {
+            let n = nodes[b] as usize;
+            rt * (x[n] - x0) - (rest[n] - r0)
+        })
+    }
+
+    /// Elastic forces at positions `x` with the rotations `rot`, per node.
+    fn elastic_forces(&self, x: &[DVec3], rot: &[DMat3]) -> Vec<DVec3> {
         let body = &self.body;
         let per_element: Vec<[DVec3; 8]> = (0..body.element_count())
             .into_par_iter()
             .map(|e| {
-                let nodes = body.element_nodes[e];
-                let r = DMat3::from_quat(self.rot[e]);
-                let rt = r.transpose();
-                let (x0, r0) = (x[nodes[0] as usize], body.rest[nodes[0] as usize]);
-                let u: [DVec3; 8] = std::array::from_fn(|b| {
-                    let n = nodes[b] as usize;
-                    rt * (x[n] - x0) - (body.rest[n] - r0)
-                });
+                let u = self.local_displacements(e, &rot[e], x);
                 std::array::from_fn(|a| {
                     let mut f = DVec3::ZERO;
                     for (b, ub) in u.iter().enumerate() {
                         f -= self.k_block(e, a, b) * *ub;
                     }
-                    r * f
+                    rot[e] * f
                 })
             })
             .collect();
@@ -213,12 +225,11 @@ impl Simulation {
             .collect()
     }
 
-    /// Assembles `M + c K' + diag(spring)` into the 27-slot blocks.
-    fn assemble(&mut self, c: f64, spring: &[f64]) {
-        let body = &self.body;
-        let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
+    /// Assembles `M + c R K R^T + s diag(spring)` into the 27-slot blocks.
+    fn assemble(&mut self, c: f64, s: f64, rot: &[DMat3]) {
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
+        let body = &self.body;
         blocks.par_chunks_mut(27).enumerate().for_each(|(n, out)| {
             out.iter_mut().for_each(|b| *b = DMat3::ZERO);
             let inc = &body.incident
@@ -231,7 +242,7 @@ impl Simulation {
                     out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
                 }
             }
-            out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + spring[n]));
+            out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + s * body.spring[n]));
         });
         self.blocks = blocks;
     }
@@ -241,61 +252,51 @@ impl Simulation {
         let n = self.body.node_count();
         let t1 = self.time + dt;
         let target1 = self.drive.node_targets(&self.body, t1);
-        // BDF2 needs the previous step of the same size; the first step is backward Euler
-        let (beta, xh, vh): (f64, Vec<DVec3>, Vec<DVec3>) = match &self.prev {
-            Some((xp, vp, dtp)) if (dtp - dt).abs() <= 1e-12 * dt => (
+        // BDF2 needs the previous step, of the same size; the first step is backward Euler
+        let prev = self
+            .prev
+            .as_ref()
+            .filter(|(_, _, dtp)| (dtp - dt).abs() <= 1e-12 * dt);
+        let (beta, xh, vh): (f64, Vec<DVec3>, Vec<DVec3>) = match prev {
+            Some((xp, vp, _)) => (
                 2.0 * dt / 3.0,
                 (0..n).map(|i| (4.0 * self.x[i] - xp[i]) / 3.0).collect(),
                 (0..n).map(|i| (4.0 * self.v[i] - vp[i]) / 3.0).collect(),
             ),
-            _ => (dt, self.x.clone(), self.v.clone()),
+            None => (dt, self.x.clone(), self.v.clone()),
+        };
+        // rotations where the step will end, predicted from the last two steps (the lag of
+        // rotations taken at the start feeds energy into large, fast rotations); the free
+        // velocities start from the last two extrapolated, the pinned ones are prescribed
+        let (predicted, guess): (Vec<DVec3>, Vec<DVec3>) = match prev {
+            Some((xp, vp, _)) => (0..n)
+                .map(|i| (2.0 * self.x[i] - xp[i], 2.0 * self.v[i] - vp[i]))
+                .unzip(),
+            None => (0..n)
+                .map(|i| (self.x[i] + dt * self.v[i], self.v[i]))
+                .unzip(),
         };
         let pinned: Vec<bool> = (0..n).map(|i| self.body.is_pinned(i)).collect();
-        let spring: Vec<f64> = (0..n)
-            .map(|i| {
-                let a = self.body.attach[i];
-                if pinned[i] || a <= 1e-9 {
-                    0.0
-                } else {
-                    a / (1.0 - a) * self.body.node_stiffness(i)
-                }
-            })
-            .collect();
-        let ts = std::time::Instant::now();
-        // rotations where the step will end, predicted from the last two steps: the lag of
-        // rotations taken at the start feeds energy into large, fast rotations
-        let predicted: Vec<DVec3> = match &self.prev {
-            Some((xp, _, _)) => (0..n).map(|i| 2.0 * self.x[i] - xp[i]).collect(),
-            None => (0..n).map(|i| self.x[i] + dt * self.v[i]).collect(),
-        };
         self.rotations_at(&predicted);
-        let f = self.elastic_forces(&xh);
-        let c = beta * (beta + self.damping);
-        let spring_lhs: Vec<f64> = spring.iter().map(|k| beta * beta * k).collect();
-        self.assemble(c, &spring_lhs);
-        if std::env::var_os("MARROW_SIM_TRACE").is_some() {
-            eprintln!("forces + assembly {:?}", ts.elapsed());
-        }
+        let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
+        let f = self.elastic_forces(&xh, &rot);
+        self.assemble(beta * (beta + self.damping), beta * beta, &rot);
         let g = self.gravity;
         let body = &self.body;
         let b: Vec<DVec3> = (0..n)
             .map(|i| {
                 let m = body.mass[i];
                 m * vh[i]
-                    + beta * (f[i] + m * g + self.external[i] + spring[i] * (target1[i] - xh[i]))
+                    + beta
+                        * (f[i] + m * g + self.external[i] + body.spring[i] * (target1[i] - xh[i]))
             })
             .collect();
-        // prescribed velocities of pinned nodes; the free ones start from the last two
-        // velocities extrapolated
         let mut v: Vec<DVec3> = (0..n)
             .map(|i| {
                 if pinned[i] {
                     (target1[i] - xh[i]) / beta
                 } else {
-                    match &self.prev {
-                        Some((_, vp, _)) => 2.0 * self.v[i] - vp[i],
-                        None => self.v[i],
-                    }
+                    guess[i]
                 }
             })
             .collect();
@@ -322,26 +323,27 @@ impl Simulation {
     /// conjugate gradients preconditioned with a multigrid V-cycle.
     fn solve(&mut self, b: &[DVec3], v: &mut [DVec3], pinned: &[bool]) -> StepStats {
         let n = v.len();
-        let t0 = std::time::Instant::now();
         let blocks = std::mem::take(&mut self.blocks);
-        let mut mg = match self.mg.take() {
+        let mut cached = match self.mg.take() {
             // the coarse levels are rebuilt every few steps (Galerkin products cost a few
             // solver iterations); in between the fine level is always the current operator
-            Some((mut mg, age, ref p)) if age < REBUILD_EVERY && p == pinned => {
-                mg.refresh_fine(blocks);
-                self.mg_age = age + 1;
-                mg
+            Some(mut c) if c.age < REBUILD_EVERY && c.pinned == pinned => {
+                c.mg.refresh_fine(blocks);
+                c.age += 1;
+                c
             }
-            _ => {
-                self.mg_age = 1;
-                Multigrid::new(
+            _ => Cached {
+                mg: Multigrid::new(
                     self.body.node_ijk.clone(),
                     self.body.neighbours.clone(),
                     blocks,
                     pinned,
-                )
-            }
+                ),
+                age: 1,
+                pinned: pinned.to_vec(),
+            },
         };
+        let mg = &mut cached.mg;
         // the right-hand side of the free unknowns: b minus the pinned columns
         let vp: Vec<DVec3> = (0..n)
             .map(|i| if pinned[i] { v[i] } else { DVec3::ZERO })
@@ -358,7 +360,6 @@ impl Simulation {
             })
             .collect();
         let rhs_norm = dot(&rhs, &rhs).sqrt();
-        let t1 = std::time::Instant::now();
         let mut x: Vec<DVec3> = (0..n)
             .map(|i| if mg.active(i) { v[i] } else { DVec3::ZERO })
             .collect();
@@ -402,12 +403,9 @@ impl Simulation {
                 v[i] = if mg.active(i) { x[i] } else { DVec3::ZERO };
             }
         }
-        if std::env::var_os("MARROW_SIM_TRACE").is_some() {
-            eprintln!("mg build {:?}, solve {:?}", t1 - t0, t1.elapsed());
-        }
         self.levels = mg.depth();
         self.blocks = mg.take_blocks();
-        self.mg = Some((mg, self.mg_age, pinned.to_vec()));
+        self.mg = Some(cached);
         StepStats {
             iterations: it,
             residual: if rhs_norm > 0.0 { res / rhs_norm } else { 0.0 },
@@ -422,14 +420,7 @@ impl Simulation {
             .sum();
         let elastic: f64 = (0..body.element_count())
             .map(|e| {
-                let nodes = body.element_nodes[e];
-                let r = DMat3::from_quat(self.rot[e]);
-                let rt = r.transpose();
-                let (x0, r0) = (self.x[nodes[0] as usize], body.rest[nodes[0] as usize]);
-                let u: [DVec3; 8] = std::array::from_fn(|b| {
-                    let n = nodes[b] as usize;
-                    rt * (self.x[n] - x0) - (body.rest[n] - r0)
-                });
+                let u = self.local_displacements(e, &DMat3::from_quat(self.rot[e]), &self.x);
                 let mut s = 0.0;
                 for a in 0..8 {
                     for b in 0..8 {
@@ -448,7 +439,12 @@ impl Simulation {
     /// The skin's vertices now, mesh units: the skinning-only (or pinned-only) position plus
     /// the interpolated deviation of its element's nodes from their targets.
     pub fn skin_positions(&self) -> Vec<DVec3> {
-        let lbs = self.drive.skin_targets(self.time);
+        self.skin_positions_from(&self.skin_kinematic())
+    }
+
+    /// [`Simulation::skin_positions`] from the kinematic positions already computed (the
+    /// result of [`Simulation::skin_kinematic`]), so a frame that needs both skins once.
+    pub fn skin_positions_from(&self, lbs: &[DVec3]) -> Vec<DVec3> {
         let mpu = self.body.meters_per_unit;
         lbs.par_iter()
             .zip(self.body.embedding.par_iter())

@@ -197,31 +197,7 @@ fn settings_are_refused_naming_the_fix() {
 
 #[test]
 fn sim_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    let deps = marrow_io::testing::normal_dependencies("marrow-sim");
-    let allowed = [
-        "marrow-sim",
-        "marrow-lattice",
-        "glam",
-        "rayon",
-        "rayon-core",
-        "crossbeam-deque",
-        "crossbeam-epoch",
-        "crossbeam-utils",
-        "either",
-        "robust",
-        "thiserror",
-        "thiserror-impl",
-        "proc-macro2",
-        "quote",
-        "syn",
-        "unicode-ident",
-    ];
-    for name in &deps {
-        assert!(
-            allowed.contains(&name.as_str()),
-            "marrow-sim depends on {name}"
-        );
-    }
+    marrow_io::testing::assert_depends_only_on("marrow-sim", &["marrow-lattice", "glam", "robust"]);
 }
 
 /// RMS over vertices and frames of the distance between simulated and skinning-only skin.
@@ -230,7 +206,8 @@ fn rms_deviation(sim: &mut marrow_sim::Simulation, frames: usize) -> f64 {
     let mut count = 0usize;
     for _ in 0..frames {
         sim.advance(1.0 / 60.0, 1);
-        let (p, k) = (sim.skin_positions(), sim.skin_kinematic());
+        let k = sim.skin_kinematic();
+        let p = sim.skin_positions_from(&k);
         sum += p
             .iter()
             .zip(&k)
