@@ -10,7 +10,7 @@
 //! correction, backward after, which makes the V-cycle symmetric, as conjugate gradients
 //! need. Pinned nodes are left out of every level.
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DVec3, Mat3, Mat3A, Vec3A};
 use rayon::prelude::*;
 
 use crate::body::NONE;
@@ -19,13 +19,20 @@ use crate::hex::SELF_SLOT;
 /// Below this many nodes work runs on one thread (rayon's hand-off costs more).
 const SERIAL: usize = 256;
 
+/// `m x` with `m` widened to double precision.
+#[inline(always)]
+fn mul(m: &Mat3, x: DVec3) -> DVec3 {
+    m.x_axis.as_dvec3() * x.x + m.y_axis.as_dvec3() * x.y + m.z_axis.as_dvec3() * x.z
+}
+
 /// One level of the hierarchy.
 struct Level {
     /// Node grid coordinates at this level.
     ijk: Vec<[u32; 3]>,
     nbr: Vec<[u32; 27]>,
-    blocks: Vec<DMat3>,
-    inv_diag: Vec<DMat3>,
+    /// 27 blocks a node, single precision (see `Simulation::blocks`).
+    blocks: Vec<Mat3>,
+    inv_diag: Vec<Mat3A>,
     /// Nodes taking part (free, with a positive diagonal).
     active: Vec<bool>,
     colors: [Vec<u32>; 8],
@@ -52,17 +59,17 @@ fn colors_of(ijk: &[[u32; 3]], active: &[bool]) -> [Vec<u32>; 8] {
     c
 }
 
-fn inverses(blocks: &[DMat3], active: &mut [bool]) -> Vec<DMat3> {
+fn inverses(blocks: &[Mat3], active: &mut [bool]) -> Vec<Mat3A> {
     active
         .par_iter_mut()
         .enumerate()
         .map(|(i, a)| {
-            let d = blocks[27 * i + SELF_SLOT];
+            let d = blocks[27 * i + SELF_SLOT].as_dmat3();
             if *a && d.determinant() > 0.0 {
-                d.inverse()
+                Mat3A::from(d.inverse().as_mat3())
             } else {
                 *a = false;
-                DMat3::ZERO
+                Mat3A::ZERO
             }
         })
         .collect()
@@ -72,7 +79,7 @@ impl Level {
     fn new(
         ijk: Vec<[u32; 3]>,
         nbr: Vec<[u32; 27]>,
-        blocks: Vec<DMat3>,
+        blocks: Vec<Mat3>,
         mut active: Vec<bool>,
     ) -> Level {
         let inv_diag = inverses(&blocks, &mut active);
@@ -99,29 +106,45 @@ impl Level {
         let mut s = DVec3::ZERO;
         for (sl, &j) in self.nbr[i].iter().enumerate() {
             if j != NONE {
-                s += bl[sl] * x[j as usize];
+                s += mul(&bl[sl], x[j as usize]);
+            }
+        }
+        s
+    }
+
+    /// Row `i` of `A x` in single precision (the preconditioner's).
+    #[inline]
+    fn row32(&self, i: usize, x: &[Vec3A]) -> Vec3A {
+        let bl = &self.blocks[27 * i..27 * i + 27];
+        let mut s = Vec3A::ZERO;
+        for (m, &j) in bl.iter().zip(&self.nbr[i]) {
+            if j != NONE {
+                let xj = x[j as usize];
+                s += Vec3A::from(m.x_axis) * xj.x
+                    + Vec3A::from(m.y_axis) * xj.y
+                    + Vec3A::from(m.z_axis) * xj.z;
             }
         }
         s
     }
 
     /// One Gauss-Seidel sweep over the colours in `order`.
-    fn sweep(&self, r: &[DVec3], x: &mut [DVec3], order: &[usize]) {
+    fn sweep(&self, r: &[Vec3A], x: &mut [Vec3A], order: &[usize]) {
         for &c in order {
             let nodes = &self.colors[c];
             if nodes.len() < SERIAL {
                 // small: in place (nodes of one colour share no stencil entry)
                 for &i in nodes {
                     let i = i as usize;
-                    x[i] += self.inv_diag[i] * (r[i] - self.row(i, x));
+                    x[i] += self.inv_diag[i] * (r[i] - self.row32(i, x));
                 }
                 continue;
             }
-            let upd: Vec<DVec3> = nodes
+            let upd: Vec<Vec3A> = nodes
                 .par_iter()
                 .map(|&i| {
                     let i = i as usize;
-                    x[i] + self.inv_diag[i] * (r[i] - self.row(i, x))
+                    x[i] + self.inv_diag[i] * (r[i] - self.row32(i, x))
                 })
                 .collect();
             for (&i, u) in nodes.iter().zip(upd) {
@@ -237,11 +260,12 @@ impl Level {
             }
         }
         let this = &*self;
-        let mut cblocks = vec![DMat3::ZERO; 27 * nc];
+        let mut cblocks = vec![Mat3::ZERO; 27 * nc];
         cblocks
             .par_chunks_mut(27)
             .enumerate()
-            .for_each(|(ci, out)| {
+            .for_each(|(ci, dst)| {
+                let mut out = [DMat3::ZERO; 27];
                 let c = cijk[ci];
                 for o in 0..27 {
                     let d = [o % 3, (o / 3) % 3, o / 9];
@@ -264,7 +288,7 @@ impl Level {
                         if j == NONE || !this.active[j as usize] {
                             continue;
                         }
-                        let a = bl[sl] * wi;
+                        let a = bl[sl].as_dmat3() * wi;
                         for &(cj, wj) in &this.parents[j as usize] {
                             if cj == NONE {
                                 continue;
@@ -277,6 +301,9 @@ impl Level {
                         }
                     }
                 }
+                for (d, o) in dst.iter_mut().zip(&out) {
+                    *d = o.as_mat3();
+                }
             });
         Some(Level::new(cijk, cnbr, cblocks, vec![true; nc]))
     }
@@ -288,7 +315,7 @@ impl Multigrid {
     pub(crate) fn new(
         ijk: Vec<[u32; 3]>,
         nbr: Vec<[u32; 27]>,
-        blocks: Vec<DMat3>,
+        blocks: Vec<Mat3>,
         pinned: &[bool],
     ) -> Multigrid {
         let active: Vec<bool> = pinned.iter().map(|p| !p).collect();
@@ -329,34 +356,28 @@ impl Multigrid {
         self.levels[0].active[i]
     }
 
-    /// Takes a new fine-level operator (same nodes, same pins), keeping the coarse levels
-    /// of the old one: a still symmetric positive definite, slightly older, preconditioner.
-    pub(crate) fn refresh_fine(&mut self, blocks: Vec<DMat3>) {
-        let l = &mut self.levels[0];
-        l.blocks = blocks;
-        let mut active = l.active.clone();
-        l.inv_diag = inverses(&l.blocks, &mut active);
-        if active != l.active {
-            l.active = active;
-            l.colors = colors_of(&l.ijk, &l.active);
-        }
-    }
-
-    /// Takes the fine level's blocks out.
-    pub(crate) fn take_blocks(&mut self) -> Vec<DMat3> {
+    /// The fine level's blocks, given back.
+    pub(crate) fn into_blocks(mut self) -> Vec<Mat3> {
         std::mem::take(&mut self.levels[0].blocks)
     }
 
-    /// z = V-cycle(r): a symmetric positive definite approximation of `A^-1 r`.
+    /// z = V-cycle(r): a symmetric positive definite approximation of `A^-1 r`, computed
+    /// in single precision (SIMD-wide, and a preconditioner needs no more; the outer
+    /// iteration's products and sums stay in double).
     pub(crate) fn precondition(&self, r: &[DVec3], z: &mut [DVec3]) {
-        self.vcycle(0, r, z);
+        let r32: Vec<Vec3A> = r.par_iter().map(|v| v.as_vec3a()).collect();
+        let mut z32 = vec![Vec3A::ZERO; r.len()];
+        self.vcycle(0, &r32, &mut z32);
+        z.par_iter_mut()
+            .zip(z32.par_iter())
+            .for_each(|(z, v)| *z = v.as_dvec3());
     }
 
-    fn vcycle(&self, l: usize, r: &[DVec3], z: &mut [DVec3]) {
+    fn vcycle(&self, l: usize, r: &[Vec3A], z: &mut [Vec3A]) {
         const FORWARD: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
         const BACKWARD: [usize; 8] = [7, 6, 5, 4, 3, 2, 1, 0];
         let lv = &self.levels[l];
-        z.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        z.iter_mut().for_each(|v| *v = Vec3A::ZERO);
         if l + 1 == self.levels.len() {
             for _ in 0..self.coarse_sweeps {
                 lv.sweep(r, z, &FORWARD);
@@ -370,35 +391,35 @@ impl Multigrid {
         // residual, restricted
         let residual = |i: usize| {
             if lv.active[i] {
-                r[i] - lv.row(i, z)
+                r[i] - lv.row32(i, z)
             } else {
-                DVec3::ZERO
+                Vec3A::ZERO
             }
         };
-        let res: Vec<DVec3> = if lv.len() < SERIAL {
+        let res: Vec<Vec3A> = if lv.len() < SERIAL {
             (0..lv.len()).map(residual).collect()
         } else {
             (0..lv.len()).into_par_iter().map(residual).collect()
         };
         let coarse = &self.levels[l + 1];
-        let mut rc = vec![DVec3::ZERO; coarse.len()];
+        let mut rc = vec![Vec3A::ZERO; coarse.len()];
         for (i, ps) in lv.parents.iter().enumerate() {
             if !lv.active[i] {
                 continue;
             }
             for &(c, w) in ps {
                 if c != NONE {
-                    rc[c as usize] += w * res[i];
+                    rc[c as usize] += w as f32 * res[i];
                 }
             }
         }
-        let mut zc = vec![DVec3::ZERO; coarse.len()];
+        let mut zc = vec![Vec3A::ZERO; coarse.len()];
         self.vcycle(l + 1, &rc, &mut zc);
-        let prolong = |(i, zi): (usize, &mut DVec3)| {
+        let prolong = |(i, zi): (usize, &mut Vec3A)| {
             if lv.active[i] {
                 for &(c, w) in &lv.parents[i] {
                     if c != NONE {
-                        *zi += w * zc[c as usize];
+                        *zi += w as f32 * zc[c as usize];
                     }
                 }
             }

@@ -1,6 +1,6 @@
 //! Time integration of the body: corotated linear elasticity on the voxel elements, BDF2
 //! (second-order backward differences) with one linearisation a step, the linear system
-//! solved by conjugate gradients with a block-Jacobi preconditioner.
+//! solved by conjugate gradients preconditioned with a multigrid V-cycle (`mg.rs`).
 //!
 //! Why this integrator: BDF2 is implicit and L-stable, so a stiffness ratio of 1:100,000 in
 //! one body at 60 steps a second stays bounded (the stiff part's high frequencies are damped
@@ -13,7 +13,7 @@
 //! stiffness rather than the softness of an unconverged iteration. All sums run in a fixed
 //! order (fixed chunks, per-node gathers), so a run is bit-for-bit repeatable.
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3, Mat3};
 use rayon::prelude::*;
 
 use crate::body::Body;
@@ -51,26 +51,15 @@ pub struct Simulation {
     rot: Vec<DQuat>,
     target: Vec<DVec3>,
     external: Vec<DVec3>,
-    blocks: Vec<DMat3>,
+    /// The step's matrix, 27 blocks a node, stored in single precision (products sum in
+    /// double): half the bytes a solver iteration streams, at a relative perturbation of the
+    /// matrix of 6e-8.
+    blocks: Vec<Mat3>,
     /// Statistics of the last step.
     pub last: StepStats,
     /// Levels of the last step's multigrid hierarchy.
     pub levels: usize,
-    /// The multigrid hierarchy of the last step.
-    mg: Option<Cached>,
 }
-
-/// A multigrid hierarchy kept between steps.
-struct Cached {
-    mg: Multigrid,
-    /// Steps since its coarse levels were built.
-    age: usize,
-    /// The pins it was built for.
-    pinned: Vec<bool>,
-}
-
-/// Steps between rebuilds of the multigrid hierarchy's coarse levels.
-const REBUILD_EVERY: usize = 4;
 
 fn dot(a: &[DVec3], b: &[DVec3]) -> f64 {
     let parts: Vec<f64> = a
@@ -92,7 +81,7 @@ impl Simulation {
             rot: vec![DQuat::IDENTITY; body.element_count()],
             target: body.rest.clone(),
             external: vec![DVec3::ZERO; n],
-            blocks: vec![DMat3::ZERO; 27 * n],
+            blocks: vec![Mat3::ZERO; 27 * n],
             gravity: DVec3::from_array(s.gravity),
             damping: s.damping,
             tolerance: s.tolerance,
@@ -102,7 +91,6 @@ impl Simulation {
             drive,
             last: StepStats::default(),
             levels: 0,
-            mg: None,
         };
         sim.reset();
         sim
@@ -230,8 +218,8 @@ impl Simulation {
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
         let body = &self.body;
-        blocks.par_chunks_mut(27).enumerate().for_each(|(n, out)| {
-            out.iter_mut().for_each(|b| *b = DMat3::ZERO);
+        blocks.par_chunks_mut(27).enumerate().for_each(|(n, dst)| {
+            let mut out = [DMat3::ZERO; 27];
             let inc = &body.incident
                 [body.incident_start[n] as usize..body.incident_start[n + 1] as usize];
             for &(e, a) in inc {
@@ -243,6 +231,9 @@ impl Simulation {
                 }
             }
             out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + s * body.spring[n]));
+            for (d, o) in dst.iter_mut().zip(&out) {
+                *d = o.as_mat3();
+            }
         });
         self.blocks = blocks;
     }
@@ -323,27 +314,16 @@ impl Simulation {
     /// conjugate gradients preconditioned with a multigrid V-cycle.
     fn solve(&mut self, b: &[DVec3], v: &mut [DVec3], pinned: &[bool]) -> StepStats {
         let n = v.len();
+        // the hierarchy is rebuilt every step: its Galerkin products cost about two solver
+        // iterations, and coarse levels kept from earlier steps (rotated elements since)
+        // more than double the iterations within four steps of a walk
         let blocks = std::mem::take(&mut self.blocks);
-        let mut cached = match self.mg.take() {
-            // the coarse levels are rebuilt every few steps (Galerkin products cost a few
-            // solver iterations); in between the fine level is always the current operator
-            Some(mut c) if c.age < REBUILD_EVERY && c.pinned == pinned => {
-                c.mg.refresh_fine(blocks);
-                c.age += 1;
-                c
-            }
-            _ => Cached {
-                mg: Multigrid::new(
-                    self.body.node_ijk.clone(),
-                    self.body.neighbours.clone(),
-                    blocks,
-                    pinned,
-                ),
-                age: 1,
-                pinned: pinned.to_vec(),
-            },
-        };
-        let mg = &mut cached.mg;
+        let mg = Multigrid::new(
+            self.body.node_ijk.clone(),
+            self.body.neighbours.clone(),
+            blocks,
+            pinned,
+        );
         // the right-hand side of the free unknowns: b minus the pinned columns
         let vp: Vec<DVec3> = (0..n)
             .map(|i| if pinned[i] { v[i] } else { DVec3::ZERO })
@@ -388,9 +368,13 @@ impl Simulation {
             r.par_iter_mut()
                 .zip(ap.par_iter())
                 .for_each(|(r, a)| *r -= alpha * *a);
+            // Polak-Ribiere's beta (flexible conjugate gradients): the single-precision
+            // V-cycle is symmetric only to its rounding, which the plain beta would turn
+            // into stagnation near the tolerance
+            let r_zold = dot(&r, &z);
             mg.precondition(&r, &mut z);
             let rz1 = dot(&r, &z);
-            let beta = rz1 / rz;
+            let beta = ((rz1 - r_zold) / rz).max(0.0);
             rz = rz1;
             p.par_iter_mut()
                 .zip(z.par_iter())
@@ -404,8 +388,7 @@ impl Simulation {
             }
         }
         self.levels = mg.depth();
-        self.blocks = mg.take_blocks();
-        self.mg = Some(cached);
+        self.blocks = mg.into_blocks();
         StepStats {
             iterations: it,
             residual: if rhs_norm > 0.0 { res / rhs_norm } else { 0.0 },
