@@ -82,6 +82,22 @@ impl Lattice {
         Ok(Lattice::new(Geometry::build(mesh, settings)?))
     }
 
+    /// The one recipe for a document's lattice, used by the command line, opening a file and
+    /// the rebake: `geometry`, the paint depth `d_max` (None: the lattice's depth) and the
+    /// channels with their sources, in order.
+    pub fn assemble(
+        geometry: Geometry,
+        d_max: Option<u32>,
+        channels: impl IntoIterator<Item = (Channel, MapSource)>,
+    ) -> Result<Lattice> {
+        let mut lat = Lattice::new(geometry);
+        lat.set_d_max(d_max)?;
+        for (c, src) in channels {
+            lat.add_channel(c, src)?;
+        }
+        Ok(lat)
+    }
+
     /// Wraps a geometry.
     pub fn new(geometry: Geometry) -> Lattice {
         let m = geometry.site_count();

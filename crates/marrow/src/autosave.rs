@@ -6,6 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
+use crate::background::{Background, Poll};
+
 /// How often unsaved work is copied by default.
 pub const DEFAULT_INTERVAL: Duration = Duration::from_secs(120);
 
@@ -19,7 +21,7 @@ pub struct Autosave {
     /// When the copy was last written (or the app started).
     last: Instant,
     /// A write under way: its result arrives here.
-    writing: Option<std::sync::mpsc::Receiver<Result<(), String>>>,
+    writing: Option<Background<Result<(), String>>>,
     /// When the last copy was completed (wall clock), for the status bar.
     pub written_at: Option<SystemTime>,
 }
@@ -43,28 +45,22 @@ impl Autosave {
 
     /// Collects a finished copy; returns its error, if it failed.
     pub fn poll(&mut self) -> Option<String> {
-        let rx = self.writing.as_ref()?;
-        match rx.try_recv() {
-            Ok(result) => {
-                self.writing = None;
-                match result {
-                    Ok(()) => {
-                        self.written_at = Some(SystemTime::now());
-                        None
-                    }
-                    Err(e) => Some(format!("autosave failed: {e}")),
-                }
-            }
-            Err(std::sync::mpsc::TryRecvError::Empty) => None,
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                self.writing = None;
+        let job = self.writing.as_mut()?;
+        let result = match job.poll() {
+            Poll::Running => return None,
+            Poll::Done(r) => r,
+            Poll::Lost => Err("the autosave thread stopped".into()),
+        };
+        self.writing = None;
+        match result {
+            Ok(()) => {
+                self.written_at = Some(SystemTime::now());
                 None
             }
+            Err(e) => Some(format!("autosave failed: {e}")),
         }
     }
 
-    /// Whether a copy is due: the document has had unsaved changes for an interval since the
-    /// last copy (and no copy is being written). A clean document restarts the wait.
     pub fn due(&mut self, modified: bool) -> bool {
         if !modified {
             self.last = Instant::now();
@@ -79,24 +75,19 @@ impl Autosave {
             return;
         };
         self.last = Instant::now();
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let result = (|| {
-                if let Some(d) = path.parent() {
-                    std::fs::create_dir_all(d).map_err(|e| e.to_string())?;
-                }
-                marrow_io::save_project(&path, &project).map_err(|e| e.to_string())
-            })();
-            let _ = tx.send(result);
-        });
-        self.writing = Some(rx);
+        self.writing = Some(Background::spawn(move |_| {
+            if let Some(d) = path.parent() {
+                std::fs::create_dir_all(d).map_err(|e| e.to_string())?;
+            }
+            marrow_io::save_project(&path, &project).map_err(|e| e.to_string())
+        }));
     }
 
     /// Removes this process's copy (after a save, or when quitting normally).
     pub fn discard(&mut self) {
         // a write under way finishes first, so it cannot bring the copy back
-        if let Some(rx) = self.writing.take() {
-            let _ = rx.recv();
+        if let Some(job) = self.writing.take() {
+            let _ = job.wait();
         }
         if let Some(p) = &self.path {
             let _ = std::fs::remove_file(p);

@@ -4,7 +4,8 @@
 //! recent files.
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, TryRecvError};
+
+use crate::background::{Background, Poll};
 
 /// What a file is chosen for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,14 +136,13 @@ pub fn native_available() -> bool {
 pub struct NativeDialog {
     /// What the file is for.
     pub purpose: Purpose,
-    rx: Receiver<Option<PathBuf>>,
+    job: Background<Option<PathBuf>>,
 }
 
 impl NativeDialog {
     /// Shows the dialog, starting in `dir` with `name` proposed.
     pub fn open(purpose: Purpose, dir: Option<PathBuf>, name: String) -> NativeDialog {
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
+        let job = Background::spawn(move |_| {
             let mut d = rfd::FileDialog::new().set_title(purpose.title());
             for (n, ext) in purpose.filters() {
                 d = d.add_filter(*n, ext);
@@ -150,22 +150,21 @@ impl NativeDialog {
             if let Some(dir) = dir {
                 d = d.set_directory(dir);
             }
-            let picked = if purpose.writes() {
+            if purpose.writes() {
                 d.set_file_name(name).save_file()
             } else {
                 d.pick_file()
-            };
-            let _ = tx.send(picked);
+            }
         });
-        NativeDialog { purpose, rx }
+        NativeDialog { purpose, job }
     }
 
     /// `None` while the dialog is open; then the path chosen, or `Some(None)` if cancelled.
-    pub fn poll(&self) -> Option<Option<PathBuf>> {
-        match self.rx.try_recv() {
-            Ok(p) => Some(p),
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some(None),
+    pub fn poll(&mut self) -> Option<Option<PathBuf>> {
+        match self.job.poll() {
+            Poll::Running => None,
+            Poll::Done(p) => Some(p),
+            Poll::Lost => Some(None),
         }
     }
 }

@@ -176,6 +176,143 @@ impl Action {
     }
 }
 
+/// How many changes undo keeps.
+pub const UNDO_DEPTH: usize = 200;
+
+/// A change pushed before its effect is known (a rebake): committed when it succeeds (the
+/// entry stays), aborted when it fails or is cancelled (the entry goes, wherever it is now).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[must_use = "a transaction is committed or aborted"]
+pub struct Transaction(u64);
+
+/// The undo and redo stacks, each change with the id of the document state it leads to, and
+/// which state was last saved.
+#[derive(Debug)]
+pub struct History {
+    undo: Vec<(u64, Action)>,
+    redo: Vec<(u64, Action)>,
+    /// The id the next change gets.
+    next_id: u64,
+    /// The id of the state last saved or opened (0: the state with no change).
+    saved_id: u64,
+}
+
+impl Default for History {
+    fn default() -> History {
+        History::new()
+    }
+}
+
+impl History {
+    /// An empty history of a document as it was opened.
+    pub fn new() -> History {
+        History {
+            undo: Vec::new(),
+            redo: Vec::new(),
+            next_id: 1,
+            saved_id: 0,
+        }
+    }
+
+    /// Adds a change (the redo list is dropped, as in every editor).
+    pub fn push(&mut self, a: Action) {
+        let _ = self.push_id(a);
+    }
+
+    fn push_id(&mut self, a: Action) -> u64 {
+        let id = self.next_id;
+        self.undo.push((id, a));
+        self.next_id += 1;
+        if self.undo.len() > UNDO_DEPTH {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        id
+    }
+
+    /// Adds a change whose effect is still under way.
+    pub fn begin(&mut self, a: Action) -> Transaction {
+        Transaction(self.push_id(a))
+    }
+
+    /// The change under way succeeded: it stays in the history.
+    pub fn commit(&mut self, _t: Transaction) {}
+
+    /// The change under way failed or was cancelled: its entry leaves the history (whatever
+    /// was done after it stays), as if it had not been asked for.
+    pub fn abort(&mut self, t: Transaction) {
+        self.undo.retain(|(id, _)| *id != t.0);
+        self.redo.retain(|(id, _)| *id != t.0);
+    }
+
+    /// Whether the last change is one `same` recognises (for merging a slider drag into one
+    /// step).
+    pub fn last_is(&self, same: impl Fn(&Action) -> bool) -> bool {
+        self.undo.last().is_some_and(|(_, a)| same(a))
+    }
+
+    /// Takes the last change out for undoing.
+    pub fn take_undo(&mut self) -> Option<(u64, Action)> {
+        self.undo.pop()
+    }
+
+    /// Puts an undone change's inverse on the redo list.
+    pub fn undone(&mut self, id: u64, inverse: Action) {
+        self.redo.push((id, inverse));
+    }
+
+    /// Takes the last undone change out for redoing.
+    pub fn take_redo(&mut self) -> Option<(u64, Action)> {
+        self.redo.pop()
+    }
+
+    /// Puts a redone change's inverse back on the undo list.
+    pub fn redone(&mut self, id: u64, inverse: Action) {
+        self.undo.push((id, inverse));
+    }
+
+    /// The id of the document's state: the last change's (0: none).
+    fn state_id(&self) -> u64 {
+        self.undo.last().map_or(0, |e| e.0)
+    }
+
+    /// Notes that the document was saved (or opened) in its current state.
+    pub fn mark_saved(&mut self) {
+        self.saved_id = self.state_id();
+    }
+
+    /// Notes that the document has no saved state (recovered work).
+    pub fn mark_unsaved(&mut self) {
+        self.saved_id = u64::MAX;
+    }
+
+    /// Whether the document differs from what was last saved or opened (undoing back to the
+    /// saved state makes it clean again).
+    pub fn is_modified(&self) -> bool {
+        self.state_id() != self.saved_id
+    }
+
+    /// What undo would take back, if anything.
+    pub fn undo_name(&self) -> Option<&'static str> {
+        self.undo.last().map(|e| e.1.name())
+    }
+
+    /// What redo would bring back, if anything.
+    pub fn redo_name(&self) -> Option<&'static str> {
+        self.redo.last().map(|e| e.1.name())
+    }
+
+    /// How many changes undo can take back.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Whether redo has anything to bring back.
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,5 +350,32 @@ mod tests {
         // redo: exactly the painted map
         s.swap(&mut map);
         assert_eq!(map.texels, painted);
+    }
+
+    #[test]
+    fn an_aborted_change_leaves_the_history_even_after_later_changes() {
+        let mut h = History::new();
+        assert!(!h.is_modified());
+        let t = h.begin(Action::DMax(None));
+        // paint during the change under way
+        h.push(Action::Paint(Stroke::new(0)));
+        h.abort(t);
+        assert_eq!(h.undo_len(), 1);
+        assert_eq!(h.undo_name(), Some("paint stroke"));
+        // undo back to the saved state makes the document clean again; redo dirties it
+        let (id, a) = h.take_undo().unwrap();
+        assert!(!h.is_modified());
+        h.undone(id, a);
+        let (id, a) = h.take_redo().unwrap();
+        h.redone(id, a);
+        assert!(h.is_modified());
+        h.mark_saved();
+        assert!(!h.is_modified());
+        // a committed change stays
+        let t = h.begin(Action::DMax(Some(3)));
+        h.commit(t);
+        assert_eq!(h.undo_name(), Some("d_max"));
+        h.mark_unsaved();
+        assert!(h.is_modified());
     }
 }

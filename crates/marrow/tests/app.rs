@@ -87,7 +87,7 @@ fn wait_for_open(h: &mut Harness<'static, MarrowApp>) {
 /// Steps the app until its rebake has finished.
 fn wait_for_rebake(h: &mut Harness<'static, MarrowApp>) {
     step_while(h, MarrowApp::rebaking, "the rebake");
-    assert_eq!(h.state().error, None);
+    assert_eq!(h.state().panels.rebake_error, None);
 }
 
 /// The channel form filled in for a density channel.
@@ -103,15 +103,15 @@ fn density() -> marrow::app::ChannelEdit {
 }
 
 fn map_of(app: &MarrowApp) -> Vec<f32> {
-    match app.lattice.source(0).unwrap() {
+    match app.doc.lattice.source(0).unwrap() {
         MapSource::Image(m) => m.texels.clone(),
         _ => panic!("the default channel has an image map"),
     }
 }
 
 fn values_of(app: &MarrowApp) -> Vec<u64> {
-    (0..app.lattice.geometry.site_count())
-        .map(|r| app.lattice.value(0, r).to_bits())
+    (0..app.doc.lattice.geometry.site_count())
+        .map(|r| app.doc.lattice.value(0, r).to_bits())
         .collect()
 }
 
@@ -120,7 +120,7 @@ fn startup_window() {
     let mut h = harness();
     h.run_steps(3);
     // the default character is baked and shown at once
-    assert!(h.state().lattice.geometry.site_count() > 1000);
+    assert!(h.state().doc.lattice.geometry.site_count() > 1000);
     h.snapshot("startup");
 }
 
@@ -152,7 +152,7 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     }
     // the lattice changed, only near the stroke, and equals a full recompute
     let values1 = values_of(app);
-    let g = &app.lattice.geometry;
+    let g = &app.doc.lattice.geometry;
     let changed_sites: Vec<usize> = (0..values0.len())
         .filter(|&r| values0[r] != values1[r])
         .collect();
@@ -186,30 +186,33 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
     let p = pos2(620.0, 280.0);
     stroke(&mut h, &[p, pos2(640.0, 280.0)]);
     let map0 = map_of(h.state());
-    let old_dims = h.state().lattice.geometry.grid.dims;
-    let mut s = h.state().lattice.geometry.settings;
+    let old_dims = h.state().doc.lattice.geometry.grid.dims;
+    let mut s = h.state().doc.lattice.geometry.settings;
     s.resolution = 40;
     h.state_mut().request_rebake(s);
     assert!(h.state().rebaking());
     wait_for_rebake(&mut h);
     let app = h.state();
-    assert_eq!(app.error, None);
-    assert_eq!(app.lattice.geometry.settings.resolution, 40);
-    assert_ne!(app.lattice.geometry.grid.dims, old_dims);
-    assert_eq!(*app.lattice.geometry.grid.dims.iter().max().unwrap(), 42);
+    assert_eq!(app.panels.rebake_error, None);
+    assert_eq!(app.doc.lattice.geometry.settings.resolution, 40);
+    assert_ne!(app.doc.lattice.geometry.grid.dims, old_dims);
+    assert_eq!(
+        *app.doc.lattice.geometry.grid.dims.iter().max().unwrap(),
+        42
+    );
     // the map is kept, and the new lattice is propagated from it
     assert_eq!(map_of(app), map0);
     let mut check = marrow_lattice::Lattice::bake(marrow_lattice::shapes::humanoid(), s).unwrap();
     check
         .add_channel(
-            app.lattice.channels()[0].channel.clone(),
-            app.lattice.channels()[0].source().clone(),
+            app.doc.lattice.channels()[0].channel.clone(),
+            app.doc.lattice.channels()[0].source().clone(),
         )
         .unwrap();
-    let g = &app.lattice.geometry;
+    let g = &app.doc.lattice.geometry;
     for r in (0..g.site_count()).step_by(7) {
         assert_eq!(
-            app.lattice.value(0, r).to_bits(),
+            app.doc.lattice.value(0, r).to_bits(),
             check.value(0, r).to_bits()
         );
     }
@@ -220,28 +223,28 @@ fn channels_are_added_edited_and_refused_with_a_message() {
     use egui_kittest::kittest::Queryable;
     let mut h = harness();
     h.run_steps(2);
-    h.state_mut().channel_edit = density();
+    h.state_mut().panels.channel_edit = density();
     h.get_by_label("Add").click();
     h.run_steps(3);
     let app = h.state();
-    assert_eq!(app.lattice.channels().len(), 2);
-    assert_eq!(app.channel, 1);
-    assert_eq!(app.lattice.channels()[1].channel.unit, "kg/m3");
+    assert_eq!(app.doc.lattice.channels().len(), 2);
+    assert_eq!(app.view.channel, 1);
+    assert_eq!(app.doc.lattice.channels()[1].channel.unit, "kg/m3");
     // an unpainted map is t = 0: the boundary takes the minimum
-    assert!((app.lattice.value(1, 0) - 900.0).abs() < 1e-9);
+    assert!((app.doc.lattice.value(1, 0) - 900.0).abs() < 1e-9);
     // an empty range is refused, and the channel stays as it was
-    h.state_mut().channel_edit.max = 800.0;
+    h.state_mut().panels.channel_edit.max = 800.0;
     h.get_by_label("Apply").click();
     h.run_steps(3);
-    assert_eq!(h.state().lattice.channels()[1].channel.max, 1100.0);
+    assert_eq!(h.state().doc.lattice.channels()[1].channel.max, 1100.0);
     assert!(h
         .query_by_label_contains("range [900, 800] is empty")
         .is_some());
     // removing it returns to the first channel
     h.get_by_label("Remove").click();
     h.run_steps(3);
-    assert_eq!(h.state().lattice.channels().len(), 1);
-    assert_eq!(h.state().channel, 0);
+    assert_eq!(h.state().doc.lattice.channels().len(), 1);
+    assert_eq!(h.state().view.channel, 0);
 }
 
 #[test]
@@ -253,26 +256,26 @@ fn save_then_open_gives_an_identical_lattice_and_a_broken_file_changes_nothing()
     let dir = std::env::temp_dir().join(format!("marrow-app-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("painted.marrow");
-    let before = marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]);
+    let before = marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]);
     h.state_mut().save_to(&file).unwrap();
     assert!(!h.state().is_modified());
     // a broken file: an error, and the document stays as it was
     let broken = dir.join("broken.marrow");
     std::fs::write(&broken, b"PK\x03\x04 not really").unwrap();
-    let err = h.state_mut().open_path(&broken).unwrap_err();
+    let err = h.state_mut().open_path(&broken).unwrap_err().to_string();
     assert!(err.contains("not a Marrow project"), "{err}");
     assert_eq!(
-        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
+        marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]),
         before
     );
     // opening the saved project gives the same lattice export
     h.state_mut().open_path(&file).unwrap();
     h.run_steps(2);
     assert_eq!(
-        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]),
+        marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]),
         before
     );
-    assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
+    assert_eq!(h.state().doc.project_path.as_deref(), Some(file.as_path()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -283,12 +286,12 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     h.run_steps(2);
     let map0 = map_of(h.state());
     let values0 = values_of(h.state());
-    h.state_mut().brush.value = 0.9;
+    h.state_mut().tools.brush.value = 0.9;
     h.get_by_label("Flood fill").click();
     h.run_steps(3);
     assert!(map_of(h.state()).iter().all(|&t| t == 0.9));
     // every boundary site is painted now
-    let lat = &h.state().lattice;
+    let lat = &h.state().doc.lattice;
     let want = lat.channels()[0].channel.t_to_unit(0.9f32 as f64);
     assert!((lat.value(0, 0) - want).abs() < 1e-3 * want);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
@@ -303,12 +306,13 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     let back = marrow_io::read_binary(&out).unwrap();
     assert_eq!(
         back.index,
-        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]).index
+        marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]).index
     );
     assert!(h
         .state()
         .export_lattice(&dir.join("lattice.xyz"))
         .unwrap_err()
+        .to_string()
         .contains(".mlat"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -336,18 +340,18 @@ fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
     let app = h.state();
     let mut check = marrow_lattice::Lattice::bake(
         marrow_lattice::shapes::humanoid(),
-        app.lattice.geometry.settings,
+        app.doc.lattice.geometry.settings,
     )
     .unwrap();
     check
         .add_channel(
-            app.lattice.channels()[0].channel.clone(),
-            app.lattice.channels()[0].source().clone(),
+            app.doc.lattice.channels()[0].channel.clone(),
+            app.doc.lattice.channels()[0].source().clone(),
         )
         .unwrap();
-    for r in (0..app.lattice.geometry.site_count()).step_by(5) {
+    for r in (0..app.doc.lattice.geometry.site_count()).step_by(5) {
         assert_eq!(
-            app.lattice.value(0, r).to_bits(),
+            app.doc.lattice.value(0, r).to_bits(),
             check.value(0, r).to_bits()
         );
     }
@@ -369,7 +373,7 @@ fn maps_export_as_16_bit_png_and_import_back() {
     let file = dir.join("stiffness.png");
     h.state().export_map(&file).unwrap();
     // start again, import the exported map: the 16-bit values come back within 1/65535
-    h.state_mut().brush.value = 0.0;
+    h.state_mut().tools.brush.value = 0.0;
     h.state_mut().flood_fill();
     h.state_mut().import_map(&file).unwrap();
     let back = map_of(h.state());
@@ -378,7 +382,11 @@ fn maps_export_as_16_bit_png_and_import_back() {
     }
     // a file that is not an image: the message, and nothing changes
     std::fs::write(dir.join("junk.png"), b"junk").unwrap();
-    let err = h.state_mut().import_map(&dir.join("junk.png")).unwrap_err();
+    let err = h
+        .state_mut()
+        .import_map(&dir.join("junk.png"))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("cannot read the map image"), "{err}");
     assert_eq!(map_of(h.state()), back);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -393,8 +401,8 @@ fn pen_pressure_scales_the_dab() {
         let mut h = harness();
         h.run_steps(2);
         // add mode, weak enough that nothing reaches 1 and clamps
-        h.state_mut().brush.mode = marrow::brush::Mode::Add;
-        h.state_mut().brush.strength = 0.2;
+        h.state_mut().tools.brush.mode = marrow::brush::Mode::Add;
+        h.state_mut().tools.brush.strength = 0.2;
         let before = map_of(h.state());
         match force {
             Some(f) => pen_stroke(&mut h, &path, f),
@@ -436,20 +444,20 @@ fn settings_and_channel_changes_undo_and_redo() {
     h.run_steps(2);
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
     let values0 = values_of(h.state());
-    let s0 = h.state().lattice.geometry.settings;
+    let s0 = h.state().doc.lattice.geometry.settings;
     // a resolution change rebakes; undo rebakes back to the same lattice, bit for bit
     let mut s1 = s0;
     s1.resolution = 40;
     h.state_mut().change_settings(s1);
     wait_for_rebake(&mut h);
-    assert_eq!(h.state().lattice.geometry.settings, s1);
+    assert_eq!(h.state().doc.lattice.geometry.settings, s1);
     assert_eq!(h.state().undo_name(), Some("lattice settings"));
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
     // undo of a settings change rebakes (it may be done already)
     assert_eq!(h.state().document_settings(), s0);
     wait_for_rebake(&mut h);
-    assert_eq!(h.state().lattice.geometry.settings, s0);
+    assert_eq!(h.state().doc.lattice.geometry.settings, s0);
     assert_eq!(values_of(h.state()), values0);
     // the stroke before it is still undoable, after the settings
     assert_eq!(h.state().undo_name(), Some("paint stroke"));
@@ -457,26 +465,26 @@ fn settings_and_channel_changes_undo_and_redo() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Y);
     h.run();
     wait_for_rebake(&mut h);
-    assert_eq!(h.state().lattice.geometry.settings, s1);
+    assert_eq!(h.state().doc.lattice.geometry.settings, s1);
     h.state_mut().undo();
     wait_for_rebake(&mut h);
 
     // a second channel, painted, then removed: undo brings it back with its paint
-    h.state_mut().channel_edit = density();
+    h.state_mut().panels.channel_edit = density();
     h.get_by_label("Add").click();
     h.run_steps(2);
-    assert_eq!(h.state().channel, 1);
+    assert_eq!(h.state().view.channel, 1);
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
-    let density = h.state().lattice.channels()[1].source().clone();
-    let density_values: Vec<u64> = (0..h.state().lattice.geometry.site_count())
-        .map(|r| h.state().lattice.value(1, r).to_bits())
+    let density = h.state().doc.lattice.channels()[1].source().clone();
+    let density_values: Vec<u64> = (0..h.state().doc.lattice.geometry.site_count())
+        .map(|r| h.state().doc.lattice.value(1, r).to_bits())
         .collect();
     h.get_by_label("Remove").click();
     h.run_steps(2);
-    assert_eq!(h.state().lattice.channels().len(), 1);
+    assert_eq!(h.state().doc.lattice.channels().len(), 1);
     h.state_mut().undo();
     h.run();
-    let lat = &h.state().lattice;
+    let lat = &h.state().doc.lattice;
     assert_eq!(lat.channels().len(), 2);
     assert_eq!(lat.channels()[1].channel.name, "density");
     assert!(matches!(
@@ -491,17 +499,17 @@ fn settings_and_channel_changes_undo_and_redo() {
     h.state_mut().undo();
     h.state_mut().undo();
     h.run();
-    assert_eq!(h.state().lattice.channels().len(), 1);
+    assert_eq!(h.state().doc.lattice.channels().len(), 1);
     assert_eq!(values_of(h.state()), values0);
     // a channel's range change and a d_max change undo too
     h.state_mut().select_channel(0);
-    h.state_mut().channel_edit.max = 2000.0;
+    h.state_mut().panels.channel_edit.max = 2000.0;
     h.get_by_label("Apply").click();
     h.run_steps(2);
-    assert_eq!(h.state().lattice.channels()[0].channel.max, 2000.0);
+    assert_eq!(h.state().doc.lattice.channels()[0].channel.max, 2000.0);
     h.state_mut().undo();
     h.run();
-    assert_eq!(h.state().lattice.channels()[0].channel.max, 1000.0);
+    assert_eq!(h.state().doc.lattice.channels()[0].channel.max, 1000.0);
     assert_eq!(values_of(h.state()), values0);
 }
 
@@ -531,9 +539,9 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     std::fs::create_dir_all(dir.join("characters")).unwrap();
     let mut h = harness();
     h.run_steps(2);
-    h.state_mut().recent = marrow::files::Recent::load(dir.join("recent-files.txt"));
+    h.state_mut().panels.recent = marrow::files::Recent::load(dir.join("recent-files.txt"));
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
-    let painted = marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]);
+    let painted = marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]);
     // File > Save as... opens the browser; it goes to the folder, the name is typed
     h.get_by_label("File").click();
     h.run();
@@ -549,7 +557,7 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     h.get_by_label("Save").click();
     h.run();
     let file = dir.join("characters").join("hero.marrow");
-    assert_eq!(h.state().file_error, None);
+    assert_eq!(h.state().dialogs.error, None);
     assert!(h.state_mut().browser_mut().is_none(), "the browser closed");
     assert!(file.is_file(), "saved with the project extension added");
     assert!(h.state_mut().browser_mut().is_none());
@@ -566,7 +574,7 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     assert!(h.state_mut().browser_mut().is_none());
     // change the document; the saved project is first in the recent list
     h.state_mut().flood_fill();
-    assert_eq!(h.state().recent.paths[0], file);
+    assert_eq!(h.state().panels.recent.paths[0], file);
     // Open... shows the folder: the project is listed; a click names it, Open opens it
     h.state_mut().choose_file(marrow::files::Purpose::Open);
     h.state_mut().browser_mut().unwrap().go(dir.clone());
@@ -581,9 +589,9 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     h.get_by_label("Open without saving").click();
     h.step();
     wait_for_open(&mut h);
-    assert_eq!(h.state().project_path.as_deref(), Some(file.as_path()));
+    assert_eq!(h.state().doc.project_path.as_deref(), Some(file.as_path()));
     assert!(
-        marrow_io::SiteArrays::from_lattice(&h.state().lattice, &[]) == painted,
+        marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]) == painted,
         "the project opened is not what was saved"
     );
     // the recent list, kept on disk, newest first; a file gone since is dropped with a message
@@ -593,11 +601,12 @@ fn files_open_and_save_through_the_built_in_browser_and_the_recent_list() {
     h.state_mut().open_recent(&file);
     assert!(h
         .state()
-        .file_error
+        .dialogs
+        .error
         .as_ref()
         .unwrap()
         .contains("no longer exists"));
-    assert!(h.state().recent.paths.is_empty());
+    assert!(h.state().panels.recent.paths.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -669,7 +678,7 @@ fn opening_over_unsaved_changes_asks_first() {
         .is_some());
     h.get_by_label("Cancel").click();
     h.run();
-    assert_eq!(h.state().pending_open, None);
+    assert_eq!(h.state().dialogs.pending_open, None);
     assert_eq!(map_of(h.state()), painted);
     // "Save, then open" saves the paint into the project it came from and opens the file
     h.state_mut().request_open(&file);
@@ -681,7 +690,7 @@ fn opening_over_unsaved_changes_asks_first() {
     assert!(!h.state().is_modified());
     assert_eq!(map_of(h.state()), painted, "the saved paint came back");
     // "Open without saving" drops the changes
-    h.state_mut().brush.value = 0.0;
+    h.state_mut().tools.brush.value = 0.0;
     h.state_mut().flood_fill();
     h.state_mut().request_open(&file);
     h.run();
@@ -718,7 +727,7 @@ fn the_colormap_choice_reaches_every_view() {
     h.run();
     h.get_by_label("cool-warm").click();
     h.run_steps(2);
-    assert!(h.state().diverging);
+    assert!(h.state().view.diverging);
     assert!(light(&mut h) > 0.6);
     // and the 3D view and the slices were drawn again with it
     let again = h.state().render_counts();
@@ -751,7 +760,7 @@ fn the_texture_view_zooms_about_the_pointer_and_paints_where_it_shows() {
     });
     // egui spreads a wheel step over a few frames
     h.run_steps(12);
-    let v = h.state().tex_view;
+    let v = h.state().view.tex_view;
     assert!(v.width() < 0.5, "zoomed to {v:?}");
     // the point under the pointer stays put: texture coordinates (0.25, 0.08)
     let under = v.min + (at - r.min) / r.size() * v.size();
@@ -782,7 +791,7 @@ fn the_texture_view_zooms_about_the_pointer_and_paints_where_it_shows() {
     h.get_by_label("Fit").click();
     h.run();
     assert_eq!(
-        h.state().tex_view,
+        h.state().view.tex_view,
         egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0))
     );
 }
@@ -814,7 +823,7 @@ fn the_view_menu_shows_a_large_map_beside_the_3d_view() {
     h.run();
     h.get_by_label("3D view").click();
     h.run_steps(2);
-    assert_eq!(h.state().layout, marrow::app::Layout::Model);
+    assert_eq!(h.state().view.layout, marrow::app::Layout::Model);
 }
 
 #[test]
@@ -822,7 +831,7 @@ fn ctrl_inverts_the_brush_s_samples_and_the_status_bar_reads_values() {
     use egui_kittest::kittest::Queryable;
     let mut h = harness();
     h.run_steps(2);
-    h.state_mut().brush.mode = marrow::brush::Mode::Add;
+    h.state_mut().tools.brush.mode = marrow::brush::Mode::Add;
     let before = map_of(h.state());
     // Ctrl held: add becomes subtract
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
@@ -839,12 +848,12 @@ fn ctrl_inverts_the_brush_s_samples_and_the_status_bar_reads_values() {
         "Ctrl subtracts"
     );
     // S over the painted chest takes its map value into the brush
-    h.state_mut().brush.value = 1.0;
+    h.state_mut().tools.brush.value = 1.0;
     h.hover_at(pos2(630.0, 280.0));
     h.run();
     h.key_press(egui::Key::S);
     h.run();
-    let v = h.state().brush.value;
+    let v = h.state().tools.brush.value;
     assert!(v < 0.5, "sampled {v}");
     // the status bar reads the value under the pointer, in the channel's unit
     assert!(h.query_by_label_contains("skin: stiffness").is_some());
@@ -867,19 +876,23 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     let _ = std::fs::remove_dir_all(&dir);
     let mut h = harness();
     h.run_steps(2);
-    h.state_mut().autosave = Autosave::new(Some(dir.clone()));
-    h.state_mut().autosave.interval = std::time::Duration::ZERO;
+    h.state_mut().jobs.autosave = Autosave::new(Some(dir.clone()));
+    h.state_mut().jobs.autosave.interval = std::time::Duration::ZERO;
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(650.0, 290.0)]);
     let painted = map_of(h.state());
     // the copy is written on a thread, atomically
     let copy = dir.join(format!("{}.marrow", std::process::id()));
-    step_while(&mut h, |a| a.autosave.written_at.is_none(), "the autosave");
+    step_while(
+        &mut h,
+        |a| a.jobs.autosave.written_at.is_none(),
+        "the autosave",
+    );
     // (a copy of the interval-0 autosave may be under way: it replaces the file atomically)
     let saved = marrow_io::open_project(&copy).unwrap();
     assert!(matches!(&saved.channels[0].1, MapSource::Image(m) if m.texels == painted));
     // the process "dies": its copy is left under a pid that runs no Marrow
     let orphan = dir.join("4294967295.marrow");
-    h.state_mut().autosave.interval = std::time::Duration::from_secs(3600);
+    h.state_mut().jobs.autosave.interval = std::time::Duration::from_secs(3600);
     h.step();
     std::fs::rename(&copy, &orphan).unwrap();
     drop(h);
@@ -896,12 +909,16 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     wait_for_open(&mut h);
     assert_eq!(map_of(h.state()), painted);
     assert!(h.state().is_modified());
-    assert_eq!(h.state().project_path, None);
+    assert_eq!(h.state().doc.project_path, None);
     assert!(!orphan.exists(), "the recovered copy is removed");
     // its own copy goes once it is saved
-    h.state_mut().autosave = Autosave::new(Some(dir.clone()));
-    h.state_mut().autosave.interval = std::time::Duration::ZERO;
-    step_while(&mut h, |a| a.autosave.written_at.is_none(), "the autosave");
+    h.state_mut().jobs.autosave = Autosave::new(Some(dir.clone()));
+    h.state_mut().jobs.autosave.interval = std::time::Duration::ZERO;
+    step_while(
+        &mut h,
+        |a| a.jobs.autosave.written_at.is_none(),
+        "the autosave",
+    );
     h.state_mut().save_to(&dir.join("kept.marrow")).unwrap();
     assert!(!copy.exists());
     assert!(!h.state().is_modified());

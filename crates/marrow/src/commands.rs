@@ -1,0 +1,227 @@
+//! The application's commands: what the menus, the keyboard and the F1 help all read, so a
+//! shortcut is written once. The gestures of the views (dragging, the wheel) are listed here
+//! too, for the help.
+
+use egui::{Key, KeyboardShortcut, Modifiers};
+
+/// Something the user can ask for from a menu or the keyboard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Command {
+    /// File > Open.
+    Open,
+    /// File > Save (asks for a name the first time).
+    Save,
+    /// File > Save as.
+    SaveAs,
+    /// File > Import map.
+    ImportMap,
+    /// File > Export map.
+    ExportMap,
+    /// File > Export lattice.
+    ExportLattice,
+    /// Edit > Undo.
+    Undo,
+    /// Edit > Redo.
+    Redo,
+    /// Frame the whole character.
+    FrameAll,
+    /// A larger brush.
+    GrowBrush,
+    /// A smaller brush.
+    ShrinkBrush,
+    /// The map value under the pointer into the brush value.
+    SampleValue,
+    /// The shortcut list.
+    ToggleHelp,
+}
+
+const fn key(modifiers: Modifiers, k: Key) -> KeyboardShortcut {
+    KeyboardShortcut::new(modifiers, k)
+}
+
+const CMD_SHIFT: Modifiers = Modifiers {
+    alt: false,
+    ctrl: false,
+    shift: true,
+    mac_cmd: false,
+    command: true,
+};
+
+impl Command {
+    /// Every command, in the order the help lists them.
+    pub const ALL: [Command; 13] = [
+        Command::Open,
+        Command::Save,
+        Command::SaveAs,
+        Command::ImportMap,
+        Command::ExportMap,
+        Command::ExportLattice,
+        Command::Undo,
+        Command::Redo,
+        Command::FrameAll,
+        Command::GrowBrush,
+        Command::ShrinkBrush,
+        Command::SampleValue,
+        Command::ToggleHelp,
+    ];
+
+    /// The menu's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Command::Open => "Open...",
+            Command::Save => "Save",
+            Command::SaveAs => "Save as...",
+            Command::ImportMap => "Import map...",
+            Command::ExportMap => "Export map...",
+            Command::ExportLattice => "Export lattice...",
+            Command::Undo => "Undo",
+            Command::Redo => "Redo",
+            Command::FrameAll => "Frame all",
+            Command::GrowBrush => "Larger brush",
+            Command::ShrinkBrush => "Smaller brush",
+            Command::SampleValue => "Sample value",
+            Command::ToggleHelp => "Shortcuts",
+        }
+    }
+
+    /// What it does (the menu's tooltip and the help's line).
+    pub fn help(self) -> &'static str {
+        match self {
+            Command::Open => "Open a project (.marrow) or a mesh (.glb, .gltf, .obj).",
+            Command::Save => "Save the project (painted maps, channels, settings, mesh).",
+            Command::SaveAs => "Save the project under a new name.",
+            Command::ImportMap => {
+                "Replace this channel's map with an image (PNG or EXR; the first channel is \
+                 the value)."
+            }
+            Command::ExportMap => "Write this channel's map as a 16-bit grey PNG.",
+            Command::ExportLattice => {
+                "Write the lattice as .json, .mlat, .vti or .npz, as marrow bake does."
+            }
+            Command::Undo => "Take back the last stroke or settings change.",
+            Command::Redo => "Bring back what undo took back.",
+            Command::FrameAll => "Frame the whole character in the 3D view.",
+            Command::GrowBrush => "Make the brush 15% larger.",
+            Command::ShrinkBrush => "Make the brush 15% smaller.",
+            Command::SampleValue => "Sample the map under the pointer into the brush value.",
+            Command::ToggleHelp => "The list of mouse and keyboard shortcuts.",
+        }
+    }
+
+    /// Its keyboard shortcuts, the first the one menus show.
+    pub fn shortcuts(self) -> &'static [KeyboardShortcut] {
+        const OPEN: [KeyboardShortcut; 1] = [key(Modifiers::COMMAND, Key::O)];
+        const SAVE: [KeyboardShortcut; 1] = [key(Modifiers::COMMAND, Key::S)];
+        const SAVE_AS: [KeyboardShortcut; 1] = [key(CMD_SHIFT, Key::S)];
+        const UNDO: [KeyboardShortcut; 1] = [key(Modifiers::COMMAND, Key::Z)];
+        const REDO: [KeyboardShortcut; 2] =
+            [key(CMD_SHIFT, Key::Z), key(Modifiers::COMMAND, Key::Y)];
+        const FRAME: [KeyboardShortcut; 2] = [
+            key(Modifiers::NONE, Key::Home),
+            key(Modifiers::NONE, Key::Period),
+        ];
+        const GROW: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::CloseBracket)];
+        const SHRINK: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::OpenBracket)];
+        const SAMPLE: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::S)];
+        const HELP: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::F1)];
+        match self {
+            Command::Open => &OPEN,
+            Command::Save => &SAVE,
+            Command::SaveAs => &SAVE_AS,
+            Command::Undo => &UNDO,
+            Command::Redo => &REDO,
+            Command::FrameAll => &FRAME,
+            Command::GrowBrush => &GROW,
+            Command::ShrinkBrush => &SHRINK,
+            Command::SampleValue => &SAMPLE,
+            Command::ToggleHelp => &HELP,
+            Command::ImportMap | Command::ExportMap | Command::ExportLattice => &[],
+        }
+    }
+
+    /// Whether its shortcut works while a text field has the keyboard (file commands do;
+    /// the others' keys belong to the field, its own undo included).
+    pub fn in_text_fields(self) -> bool {
+        matches!(self, Command::Open | Command::Save | Command::SaveAs)
+    }
+
+    /// The shortcuts as the menus and the help write them ("Ctrl+Shift+Z or Ctrl+Y").
+    pub fn shortcut_text(self, ctx: &egui::Context) -> String {
+        self.shortcuts()
+            .iter()
+            .map(|s| ctx.format_shortcut(s))
+            .collect::<Vec<_>>()
+            .join(" or ")
+    }
+
+    /// Whether one of its shortcuts was pressed this frame (modifiers exactly as written:
+    /// Ctrl+Shift+Z is redo, never undo too).
+    pub fn pressed(self, input: &egui::InputState) -> bool {
+        self.shortcuts()
+            .iter()
+            .any(|s| input.modifiers.matches_exact(s.modifiers) && input.key_pressed(s.logical_key))
+    }
+
+    /// The commands whose shortcut was pressed this frame.
+    pub fn pressed_now(ctx: &egui::Context) -> Vec<Command> {
+        let text = ctx.egui_wants_keyboard_input();
+        ctx.input(|i| {
+            Command::ALL
+                .into_iter()
+                .filter(|c| (!text || c.in_text_fields()) && c.pressed(i))
+                .collect()
+        })
+    }
+}
+
+/// The views' mouse gestures and held keys, for the help (they are not commands: they act
+/// where the pointer is).
+pub const GESTURES: [(&str, &str); 9] = [
+    ("Left drag", "paint on the skin"),
+    ("Middle drag / Alt + left drag", "orbit"),
+    ("Shift + middle drag", "pan"),
+    ("Wheel", "zoom"),
+    ("Shift + left drag", "smooth"),
+    (
+        "Ctrl + left drag",
+        "invert: subtract for add, erase for set",
+    ),
+    ("Wheel / middle drag on the map", "zoom / pan the map view"),
+    ("F + mouse motion", "brush radius (as Blender's F)"),
+    ("Left click in a slice", "move the other two slices there"),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_two_commands_share_a_shortcut() {
+        let all: Vec<(Command, KeyboardShortcut)> = Command::ALL
+            .iter()
+            .flat_map(|c| c.shortcuts().iter().map(move |s| (*c, *s)))
+            .collect();
+        for (i, (a, s)) in all.iter().enumerate() {
+            for (b, t) in &all[i + 1..] {
+                assert!(s != t, "{a:?} and {b:?} share {s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn ctrl_shift_z_is_redo_only() {
+        let mut input = egui::InputState::default();
+        input.modifiers = Modifiers::COMMAND | Modifiers::SHIFT | Modifiers::CTRL;
+        input.keys_down.insert(Key::Z);
+        // key_pressed reads this frame's events
+        input.events.push(egui::Event::Key {
+            key: Key::Z,
+            physical_key: None,
+            pressed: true,
+            repeat: false,
+            modifiers: input.modifiers,
+        });
+        assert!(Command::Redo.pressed(&input));
+        assert!(!Command::Undo.pressed(&input));
+    }
+}

@@ -1,0 +1,249 @@
+//! The document: the lattice with its channels and maps, its name and the file it belongs
+//! to; opening, saving and the exports. Nothing here knows about the window.
+
+use std::path::{Path, PathBuf};
+
+use marrow_lattice::{Channel, Geometry, Lattice, MapImage, MapSource, Scale, Settings};
+
+/// Why a document operation failed; each message names the problem and, where there is one,
+/// the fix.
+#[derive(Debug, thiserror::Error)]
+pub enum DocumentError {
+    /// Reading or writing a file.
+    #[error(transparent)]
+    Io(#[from] marrow_io::IoError),
+    /// Building the lattice.
+    #[error(transparent)]
+    Lattice(#[from] marrow_lattice::LatticeError),
+    /// A project without channels.
+    #[error("{0}: the project has no channel")]
+    NoChannel(PathBuf),
+    /// An image map on a mesh without texture coordinates.
+    #[error("the mesh has no texture coordinates, so an image map cannot be laid on it")]
+    NoTexcoords,
+    /// A map operation on a channel without an image map.
+    #[error("this channel has no image map")]
+    NoImageMap,
+    /// Encoding an image.
+    #[error("the image could not be encoded: {0}")]
+    Image(#[from] image::ImageError),
+    /// A background job's thread died.
+    #[error("{0} stopped unexpectedly; the document is unchanged")]
+    Lost(&'static str),
+}
+
+/// The unpainted stiffness channel a mesh opens with.
+pub fn default_channel() -> Channel {
+    Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).expect("valid channel")
+}
+
+/// Whether `path` names a project file.
+pub fn is_project_path(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()) == Some("marrow")
+}
+
+/// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an
+/// unpainted stiffness channel, a 1024 x 1024 map where it has texture coordinates).
+pub fn load(path: &Path) -> Result<Lattice, DocumentError> {
+    if is_project_path(path) {
+        let p = marrow_io::open_project(path)?;
+        if p.channels.is_empty() {
+            return Err(DocumentError::NoChannel(path.to_owned()));
+        }
+        Ok(Lattice::assemble(
+            Geometry::build(p.mesh, p.settings)?,
+            p.d_max,
+            p.channels,
+        )?)
+    } else {
+        let (mesh, _) = marrow_io::load_mesh(path)?;
+        let source = if mesh.texcoords.is_some() {
+            MapSource::Image(MapImage::filled(1024, 1024, 0.5))
+        } else {
+            MapSource::None
+        };
+        let settings = Settings {
+            resolution: 64,
+            ..Default::default()
+        };
+        Ok(Lattice::assemble(
+            Geometry::build(mesh, settings)?,
+            None,
+            [(default_channel(), source)],
+        )?)
+    }
+}
+
+/// The built-in default character: the generated humanoid at N = 64 with an unpainted
+/// stiffness channel (map 512 x 512, t = 0.5).
+pub fn default_lattice() -> Lattice {
+    let settings = Settings {
+        resolution: 64,
+        ..Default::default()
+    };
+    Lattice::assemble(
+        Geometry::build(marrow_lattice::shapes::humanoid(), settings)
+            .expect("the default character bakes"),
+        None,
+        [(
+            default_channel(),
+            MapSource::Image(MapImage::filled(512, 512, 0.5)),
+        )],
+    )
+    .expect("the default channel")
+}
+
+/// What the GPU must upload after a change of the lattice: a rectangle of the channel's
+/// map, and the box of sites whose values changed.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Upload {
+    /// The channel whose map changed.
+    pub channel: usize,
+    /// Texel rectangle `[x0, y0, x1, y1)` of that map.
+    pub rect: Option<[u32; 4]>,
+    /// Box of lattice sites whose values changed.
+    pub field_box: Option<([usize; 3], [usize; 3])>,
+}
+
+/// The open document.
+pub struct Document {
+    /// The lattice and its channels.
+    pub lattice: Lattice,
+    /// The name shown in the title bar.
+    pub name: String,
+    /// Where it was last saved or opened as a project.
+    pub project_path: Option<PathBuf>,
+}
+
+impl Document {
+    /// A document of `lattice` with no file yet.
+    pub fn new(lattice: Lattice, name: String) -> Document {
+        Document {
+            lattice,
+            name,
+            project_path: None,
+        }
+    }
+
+    /// The document read from `path`: its name the file's, its project path set when it is
+    /// a project.
+    pub fn opened(path: &Path, lattice: Lattice) -> Document {
+        Document {
+            lattice,
+            name: file_name(path, "document"),
+            project_path: is_project_path(path).then(|| path.to_owned()),
+        }
+    }
+
+    /// The document as a project.
+    pub fn project(&self) -> marrow_io::Project {
+        marrow_io::Project {
+            mesh: self.lattice.geometry.skin.mesh.clone(),
+            settings: self.lattice.geometry.settings,
+            d_max: self.lattice.d_max_setting(),
+            channels: self.channels(),
+        }
+    }
+
+    /// The channels with their sources, in order.
+    pub fn channels(&self) -> Vec<(Channel, MapSource)> {
+        self.lattice
+            .channels()
+            .iter()
+            .map(|c| (c.channel.clone(), c.source().clone()))
+            .collect()
+    }
+
+    /// Saves the document as a project (atomically) and makes `path` its file.
+    pub fn save_to(&mut self, path: &Path) -> Result<(), DocumentError> {
+        marrow_io::save_project(path, &self.project())?;
+        self.project_path = Some(path.to_owned());
+        self.name = file_name(path, "project");
+        Ok(())
+    }
+
+    /// Channel `channel`'s image map, if it has one.
+    pub fn map(&self, channel: usize) -> Option<&MapImage> {
+        match self.lattice.source(channel) {
+            Ok(MapSource::Image(img)) => Some(img),
+            _ => None,
+        }
+    }
+
+    /// Carries the changed texels of channel `channel`'s map into the lattice (the
+    /// incremental update); returns what the GPU must upload.
+    pub fn paint(&mut self, channel: usize, texels: Vec<u32>) -> Result<Upload, DocumentError> {
+        let rect = self
+            .map(channel)
+            .and_then(|map| crate::brush::bounds(map, texels.iter().copied()));
+        let report = self
+            .lattice
+            .update(channel, &marrow_lattice::Dirty::Texels(texels))?;
+        Ok(Upload {
+            channel,
+            rect,
+            field_box: report.bounds(&self.lattice.geometry),
+        })
+    }
+
+    /// The same channels laid on a new geometry (a rebake's result).
+    pub fn relaid(&self, geometry: Geometry) -> Result<Lattice, DocumentError> {
+        Ok(Lattice::assemble(
+            geometry,
+            self.lattice.d_max_setting(),
+            self.channels(),
+        )?)
+    }
+
+    /// Writes the lattice export the file name's extension names (the writers of `marrow
+    /// bake`).
+    pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
+        let arrays = marrow_io::SiteArrays::from_lattice(&self.lattice, &[]);
+        Ok(marrow_io::export(path, &arrays)?)
+    }
+
+    /// Writes channel `channel`'s map as a 16-bit grey PNG (atomically).
+    pub fn export_map(&self, channel: usize, path: &Path) -> Result<(), DocumentError> {
+        let map = self.map(channel).ok_or(DocumentError::NoImageMap)?;
+        let img =
+            image::ImageBuffer::<image::Luma<u16>, _>::from_fn(map.width, map.height, |x, y| {
+                image::Luma([
+                    (map.texels[(x + map.width * y) as usize].clamp(0.0, 1.0) * 65535.0).round()
+                        as u16,
+                ])
+            });
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut bytes, image::ImageFormat::Png)?;
+        Ok(marrow_io::write_atomic(path, |w| {
+            w.write_all(bytes.get_ref())
+        })?)
+    }
+}
+
+/// The file name of `path` for display (`fallback` when it has none).
+pub fn file_name(path: &Path, fallback: &str) -> String {
+    path.file_name()
+        .map_or(fallback.into(), |n| n.to_string_lossy().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_project_load_names_the_file_and_a_mesh_opens_with_the_default_channel() {
+        let dir = std::env::temp_dir().join(format!("marrow-doc-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("broken.marrow");
+        std::fs::write(&bad, b"not a project").unwrap();
+        let e = load(&bad).err().expect("refused").to_string();
+        assert!(e.contains("broken.marrow"), "{e}");
+        let lat = default_lattice();
+        assert_eq!(lat.channels().len(), 1);
+        assert_eq!(lat.channels()[0].channel, default_channel());
+        let doc = Document::opened(&dir.join("x.marrow"), lat);
+        assert_eq!(doc.name, "x.marrow");
+        assert!(doc.project_path.is_some());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
