@@ -1,21 +1,24 @@
 //! Time from a brush dab to the updated slice data (issue 5's budget: median under 16 ms at
 //! N = 256): the dab on the map, the incremental lattice update and the in-place upload of
 //! the changed box of the field texture (waited for), on the generated humanoid with a
-//! 1024 x 1024 map, at N = 128 and 256. As in the app, the map is taken out of the lattice
-//! for the dab (no copy of the skin) and the dab is recorded in the stroke's undo tiles (a new
+//! 1024 x 1024 map, at N = 128 and 256, through the app's own dab path (`tools::dab_skin`,
+//! `Document::paint`, `gpu::upload`); the dab is recorded in the stroke's undo tiles (a new
 //! stroke every 20 dabs). Besides criterion's figures it prints the median and the 95th
 //! percentile of 300 dabs.
 
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use marrow::brush::{dab, Brush};
+use marrow::brush::Brush;
+use marrow::document::Document;
+use marrow::gpu::upload;
 use marrow::history::Stroke;
-use marrow_lattice::{Channel, Dirty, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow::tools::dab_skin;
+use marrow_lattice::{Channel, Lattice, MapImage, MapSource, Scale, Settings};
 use marrow_viewer::{Field, Gpu, Picker, SceneRenderer, OFFSCREEN_FORMAT};
 
 struct Setup {
-    lat: Lattice,
+    doc: Document,
     picker: Picker,
     scene: SceneRenderer,
     gpu: Gpu,
@@ -50,7 +53,7 @@ fn setup(n: u32) -> Setup {
         ..Default::default()
     };
     Setup {
-        lat,
+        doc: Document::new(lat, "humanoid".into()),
         picker,
         scene,
         gpu,
@@ -62,38 +65,28 @@ fn setup(n: u32) -> Setup {
 
 fn one(s: &mut Setup, k: usize) {
     s.brush.value = (k % 5) as f64 / 4.0;
-    let Ok(MapSource::Image(slot)) = s.lat.source_mut(0) else {
-        unreachable!()
-    };
-    let mut map = std::mem::replace(slot, MapImage::filled(1, 1, 0.0));
-    let before = dab(
-        &s.lat.geometry.skin,
-        s.picker.bvh(),
-        &mut map,
+    // the app's own dab path: the dab, its undo record, the lattice update, the upload
+    let dab = dab_skin(
+        &mut s.doc.lattice,
+        &s.picker,
+        0,
         &s.brush,
         s.centres[k % s.centres.len()],
         1.0,
-        0.33,
     );
     if k.is_multiple_of(20) {
         s.stroke = Stroke::new(0);
     }
-    s.stroke.record(&map, &before);
-    if let Ok(MapSource::Image(slot)) = s.lat.source_mut(0) {
-        *slot = map;
+    if let Some(map) = s.doc.map(0) {
+        s.stroke.record(map, &dab.before);
     }
-    let report = s
-        .lat
-        .update(0, &Dirty::Texels(before.keys().copied().collect()))
+    let up = s.doc.paint(0, dab.before.into_keys().collect()).unwrap();
+    upload(&s.gpu, &mut s.scene, &s.doc.lattice, &up, 0);
+    s.gpu.queue.submit([]);
+    s.gpu
+        .device
+        .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
-    if let Some((lo, hi)) = report.bounds(&s.lat.geometry) {
-        s.scene.update_field_box(&s.gpu, &s.lat, lo, hi);
-        s.gpu.queue.submit([]);
-        s.gpu
-            .device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .unwrap();
-    }
 }
 
 fn dabs(c: &mut Criterion) {
@@ -109,7 +102,7 @@ fn dabs(c: &mut Criterion) {
         times.sort_by(|a, b| a.total_cmp(b));
         eprintln!(
             "humanoid N={n} ({} sites): dab to slice data: median {:.2} ms, p95 {:.2} ms over 300 dabs",
-            s.lat.geometry.site_count(),
+            s.doc.lattice.geometry.site_count(),
             times[150],
             times[285]
         );

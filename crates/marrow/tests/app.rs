@@ -219,6 +219,36 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
 }
 
 #[test]
+fn a_cancelled_rebake_leaves_no_history_entry_even_after_paint_during_it() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    let mut s = h.state().doc.lattice.geometry.settings;
+    // large enough to be still baking when Cancel is clicked
+    s.resolution = 320;
+    h.state_mut().change_settings(s);
+    assert_eq!(h.state().undo_name(), Some("lattice settings"));
+    // paint while it bakes
+    stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
+    assert!(
+        h.state().rebaking(),
+        "the rebake ended before the test could cancel it"
+    );
+    h.get_by_label("Cancel").click();
+    h.run();
+    let app = h.state();
+    assert!(!app.rebaking());
+    // the stroke is the only change: the settings entry under it is gone
+    assert_eq!(app.history.undo_len(), 1);
+    assert_eq!(app.undo_name(), Some("paint stroke"));
+    assert_ne!(app.doc.lattice.geometry.settings.resolution, 320);
+    assert_eq!(
+        app.panels.pending_settings,
+        app.doc.lattice.geometry.settings
+    );
+}
+
+#[test]
 fn channels_are_added_edited_and_refused_with_a_message() {
     use egui_kittest::kittest::Queryable;
     let mut h = harness();
