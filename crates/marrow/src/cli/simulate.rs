@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Result;
 use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
 
-use crate::{bake_lattice, spinner, step_summary, usage, Baked, LatticeArgs};
+use super::{bake_lattice, spinner, step_summary, usage, Baked, LatticeArgs};
 
 #[derive(clap::Args)]
 pub(crate) struct SimulateArgs {

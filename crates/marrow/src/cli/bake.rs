@@ -1,0 +1,47 @@
+//! `marrow bake`: the lattice and its channels to a file.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use marrow_io::SiteArrays;
+
+use super::{bake_lattice, step_summary, usage, Baked, LatticeArgs};
+
+#[derive(clap::Args)]
+pub(crate) struct BakeArgs {
+    #[command(flatten)]
+    pub(crate) lattice: LatticeArgs,
+    /// Output file: .json, .mlat (binary), .vti (ParaView) or .npz (NumPy).
+    #[arg(long, short = 'o')]
+    pub(crate) out: PathBuf,
+}
+
+pub(crate) fn run(args: BakeArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let out = args.out;
+    marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
+    let Baked {
+        lattice: lat,
+        maps,
+        mut steps,
+        ..
+    } = bake_lattice(&args.lattice, t0)?;
+    let quiet = args.lattice.quiet;
+    let say = |s: String| {
+        if !quiet {
+            eprintln!("{s}");
+        }
+    };
+    let t = Instant::now();
+    let arrays = SiteArrays::from_lattice(&lat, &maps);
+    marrow_io::export(&out, &arrays)?;
+    steps.push(("export".into(), t.elapsed().as_secs_f64()));
+    say(format!(
+        "baked a {} into {}",
+        lat.geometry.summary(),
+        out.display()
+    ));
+    say(step_summary(&steps, t0));
+    Ok(())
+}

@@ -1,0 +1,93 @@
+//! `marrow info`: what a mesh holds and how it will bake.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+#[derive(clap::Args)]
+pub(crate) struct InfoArgs {
+    /// The mesh (.glb, .gltf, .obj).
+    pub(crate) mesh: PathBuf,
+}
+
+pub(crate) fn run(a: InfoArgs) -> Result<()> {
+    let (mesh, report) = marrow_io::load_mesh(&a.mesh)?;
+    let uv = mesh
+        .texcoords
+        .as_ref()
+        .map_or(0, |t| t.iter().filter(|u| u[0].is_finite()).count());
+    let nv = mesh.positions.len();
+    let tris = mesh.triangles.len();
+    let skin = mesh
+        .prepare()
+        .with_context(|| format!("{}", a.mesh.display()))?;
+    let (open, nonmanifold) = skin.open_edges();
+    let ext = [0, 1, 2].map(|i| skin.hi[i] - skin.lo[i]);
+    let longest = ext.iter().cloned().fold(0.0, f64::max);
+    let shortest = ext
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        .max(longest * 1e-3);
+    // enough cells that the thinnest axis gets about 24, within 48..256
+    let suggested = ((24.0 * longest / shortest).ceil() as u32).clamp(48, 256);
+    let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, suggested)?;
+    println!("mesh: {}", a.mesh.display());
+    println!(
+        "triangles: {tris} ({} degenerate), vertices: {nv}",
+        skin.degenerate
+    );
+    println!("parts (primitives): {}", report.primitives);
+    println!(
+        "texture coordinates: {}",
+        if uv == nv {
+            "yes".to_string()
+        } else if uv == 0 {
+            "no".to_string()
+        } else {
+            format!("on {uv} of {nv} vertices")
+        }
+    );
+    println!(
+        "skinned: {}",
+        if report.skinned_instances > 0 {
+            format!(
+                "yes ({} instances, placed in bind pose)",
+                report.skinned_instances
+            )
+        } else {
+            "no".into()
+        }
+    );
+    println!(
+        "closed: {}",
+        if open == 0 && nonmanifold == 0 {
+            "yes".to_string()
+        } else {
+            format!("no ({open} boundary edges, {nonmanifold} non-manifold)")
+        }
+    );
+    println!(
+        "bounding box: [{:.6}, {:.6}, {:.6}] to [{:.6}, {:.6}, {:.6}] (size {:.6} x {:.6} x {:.6})",
+        skin.lo[0],
+        skin.lo[1],
+        skin.lo[2],
+        skin.hi[0],
+        skin.hi[1],
+        skin.hi[2],
+        ext[0],
+        ext[1],
+        ext[2]
+    );
+    println!(
+        "suggested resolution: {suggested} ({} x {} x {} sites, about {} MiB to bake)",
+        grid.dims[0],
+        grid.dims[1],
+        grid.dims[2],
+        marrow_lattice::estimate_bytes(&grid) >> 20
+    );
+    for w in &report.warnings {
+        println!("warning: {w}");
+    }
+    Ok(())
+}

@@ -1,0 +1,318 @@
+//! The command line's shared parts: the lattice options of `bake`, `render` and `simulate`,
+//! usage errors (exit status 2), the progress spinner, and the bake of the lattice they all
+//! start from. Each subcommand has its own module.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use marrow_lattice::{
+    Channel, Geometry, Lattice, MapSource, Mesh, NormalMode, Scale, Settings, Wrap, MAX_RESOLUTION,
+};
+
+pub(crate) mod app;
+pub(crate) mod bake;
+pub(crate) mod info;
+pub(crate) mod render;
+pub(crate) mod simulate;
+
+#[derive(clap::Args)]
+pub(crate) struct LatticeArgs {
+    /// The skin mesh (.glb, .gltf, .obj); without one, the built-in sample character.
+    pub(crate) mesh: Option<PathBuf>,
+    /// Cells along the longest axis of the mesh's bounding box (2 to 4096).
+    #[arg(long, short = 'r', default_value_t = 64)]
+    pub(crate) resolution: u32,
+    /// A channel: NAME:UNIT:DEFAULT:MIN:MAX[:linear|log]. Default: stiffness:kPa:10:1:1000:log.
+    #[arg(long = "channel", value_name = "SPEC")]
+    pub(crate) channels: Vec<String>,
+    /// A map for a channel: NAME=IMAGE (PNG or EXR; the first channel is the value), or
+    /// NAME=@COLOR_0 for the mesh's per-vertex colour (first channel).
+    #[arg(long = "map", value_name = "NAME=FILE")]
+    pub(crate) maps: Vec<String>,
+    /// Wrap mode of image maps: repeat, clamp or mirror.
+    #[arg(long, default_value = "repeat")]
+    pub(crate) wrap: String,
+    /// Paint reaches this many sites deep (default: the lattice's largest depth).
+    #[arg(long)]
+    pub(crate) dmax: Option<u32>,
+    /// Influence threshold in [0, 1].
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) tau: f64,
+    /// Boundary normals: lattice (the poster's rule) or mesh (the skin's normals).
+    #[arg(long, default_value = "lattice")]
+    pub(crate) normals: String,
+    /// Refuse bakes estimated to need more memory than this (GiB).
+    #[arg(long, default_value_t = 8.0)]
+    pub(crate) memory_budget: f64,
+    /// Print nothing but errors.
+    #[arg(long, short = 'q')]
+    pub(crate) quiet: bool,
+}
+
+/// A mistake in the arguments: exit status 2.
+#[derive(Debug)]
+pub(crate) struct Usage(pub(crate) String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+pub(crate) fn usage(msg: String) -> anyhow::Error {
+    Usage(msg).into()
+}
+
+pub(crate) fn parse_channel(spec: &str) -> Result<Channel> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    if !(5..=6).contains(&parts.len()) {
+        return Err(usage(format!(
+            "--channel {spec:?}: expected NAME:UNIT:DEFAULT:MIN:MAX[:linear|log], for example stiffness:kPa:10:1:1000:log"
+        )));
+    }
+    let num = |i: usize, what: &str| -> Result<f64> {
+        parts[i].parse().map_err(|_| {
+            usage(format!(
+                "--channel {spec:?}: {what} {:?} is not a number",
+                parts[i]
+            ))
+        })
+    };
+    let scale = match parts.get(5).copied().unwrap_or("linear") {
+        "linear" => Scale::Linear,
+        "log" => Scale::Log,
+        other => {
+            return Err(usage(format!(
+                "--channel {spec:?}: scale {other:?} must be linear or log"
+            )))
+        }
+    };
+    Channel::new(
+        parts[0],
+        parts[1],
+        num(2, "DEFAULT")?,
+        num(3, "MIN")?,
+        num(4, "MAX")?,
+        scale,
+    )
+    .map_err(|e| usage(format!("--channel {spec:?}: {e}")))
+}
+
+/// What a channel is painted from, as given on the command line.
+pub(crate) enum MapArg {
+    None,
+    Image(PathBuf),
+    VertexColor,
+}
+
+pub(crate) fn load_mesh(
+    path: Option<&Path>,
+    say: &dyn Fn(String),
+) -> Result<(Mesh, Option<marrow_sim::Rig>)> {
+    match path {
+        Some(p) => {
+            let (m, report, rig) = marrow_io::load_mesh_rig(p)?;
+            for w in &report.warnings {
+                say(format!("warning: {w}"));
+            }
+            Ok((m, rig))
+        }
+        None => Ok((marrow_lattice::shapes::humanoid(), None)),
+    }
+}
+
+pub(crate) fn spinner(quiet: bool) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::hidden();
+    if !quiet {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+                .expect("valid template"),
+        );
+        // shown only for work that takes more than half a second
+        let shown = bar.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(500));
+            if !shown.is_finished() {
+                shown.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(Duration::from_millis(100));
+            }
+        });
+    }
+    bar
+}
+
+pub(crate) type Steps = Vec<(String, f64)>;
+
+/// The timing line of a command: each step's seconds and the total since `t0`.
+pub(crate) fn step_summary(steps: &Steps, t0: Instant) -> String {
+    format!(
+        "  {} (total {:.3} s)",
+        steps
+            .iter()
+            .map(|(n, s)| format!("{n} {s:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        t0.elapsed().as_secs_f64()
+    )
+}
+
+/// What [`bake_lattice`] made.
+pub(crate) struct Baked {
+    lattice: Lattice,
+    /// Each channel's map as the export records it.
+    maps: Vec<Option<String>>,
+    /// Seconds per step so far.
+    steps: Steps,
+    /// The mesh's rig (glTF files).
+    rig: Option<marrow_sim::Rig>,
+}
+
+/// Loads the mesh and maps and bakes the lattice with its channels (bake, render and
+/// simulate share it); the mesh's rig comes back beside it.
+pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
+    let quiet = a.quiet;
+    let say = |s: String| {
+        if !quiet {
+            eprintln!("{s}");
+        }
+    };
+    // the arguments first: a usage error costs no loading
+    if !(2..=MAX_RESOLUTION).contains(&a.resolution) {
+        return Err(usage(format!(
+            "--resolution {}: use a resolution from 2 to {MAX_RESOLUTION}",
+            a.resolution
+        )));
+    }
+    let normals = match a.normals.as_str() {
+        "lattice" => NormalMode::Lattice,
+        "mesh" => NormalMode::Mesh,
+        other => return Err(usage(format!("--normals {other:?}: use lattice or mesh"))),
+    };
+    let wrap = match a.wrap.as_str() {
+        "repeat" => Wrap::Repeat,
+        "clamp" => Wrap::Clamp,
+        "mirror" => Wrap::Mirror,
+        other => {
+            return Err(usage(format!(
+                "--wrap {other:?}: use repeat, clamp or mirror"
+            )))
+        }
+    };
+    if !(0.0..=1.0).contains(&a.tau) {
+        return Err(usage(format!(
+            "--tau {}: use a threshold from 0 to 1",
+            a.tau
+        )));
+    }
+    if a.dmax.is_some_and(|d| d < 2) {
+        return Err(usage("--dmax: use a depth of at least 2 sites".into()));
+    }
+    if !(a.memory_budget > 0.0) {
+        return Err(usage(
+            "--memory-budget: give a positive number of GiB".into(),
+        ));
+    }
+    let mut channels: Vec<(Channel, MapArg)> = Vec::new();
+    for spec in &a.channels {
+        let c = parse_channel(spec)?;
+        if channels.iter().any(|(o, _)| o.name == c.name) {
+            return Err(usage(format!("--channel {}: given twice", c.name)));
+        }
+        channels.push((c, MapArg::None));
+    }
+    for spec in &a.maps {
+        let Some((name, file)) = spec.split_once('=') else {
+            return Err(usage(format!(
+                "--map {spec:?}: expected NAME=FILE or NAME=@COLOR_0"
+            )));
+        };
+        let arg = match file {
+            "@COLOR_0" => MapArg::VertexColor,
+            f if f.starts_with('@') => {
+                return Err(usage(format!(
+                    "--map {spec:?}: the only vertex attribute read is @COLOR_0"
+                )))
+            }
+            f => MapArg::Image(PathBuf::from(f)),
+        };
+        match channels.iter_mut().find(|(c, _)| c.name == name) {
+            Some(entry) => entry.1 = arg,
+            None => channels.push((
+                Channel::new(name, "", 0.0, 0.0, 1.0, Scale::Linear)
+                    .map_err(|e| usage(format!("--map {spec:?}: {e}")))?,
+                arg,
+            )),
+        }
+    }
+    if channels.is_empty() {
+        channels.push((
+            Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
+            MapArg::None,
+        ));
+    }
+
+    let bar = spinner(quiet);
+    bar.set_message("loading");
+    let mut steps: Vec<(String, f64)> = Vec::new();
+    let (mesh, rig) = load_mesh(a.mesh.as_deref(), &|s| {
+        bar.suspend(|| say(s));
+    })?;
+    let mut sources = Vec::new();
+    let mut maps = Vec::new();
+    for (c, arg) in &channels {
+        let (src, recorded) = match arg {
+            MapArg::None => (MapSource::None, None),
+            MapArg::Image(f) => {
+                let mut img = marrow_io::read_map(f)?;
+                img.wrap = [wrap; 2];
+                let shown = std::fs::canonicalize(f).unwrap_or_else(|_| f.clone());
+                (MapSource::Image(img), Some(shown.display().to_string()))
+            }
+            MapArg::VertexColor => match &mesh.vertex_values {
+                Some(v) => (MapSource::Vertex(v.clone()), Some("@COLOR_0".to_string())),
+                None => anyhow::bail!(
+                    "--map {}=@COLOR_0: the mesh has no COLOR_0 vertex colours; paint an image map on its texture coordinates instead",
+                    c.name
+                ),
+            },
+        };
+        sources.push(src);
+        maps.push(recorded);
+    }
+    steps.push(("load".into(), t0.elapsed().as_secs_f64()));
+    let settings = Settings {
+        resolution: a.resolution,
+        tau: a.tau,
+        normals,
+        memory_budget: (a.memory_budget * (1u64 << 30) as f64) as u64,
+    };
+    let geo =
+        Geometry::build_with_progress(mesh, settings, &|step| bar.set_message(step.to_string()))?;
+    if geo.skin.degenerate > 0 {
+        bar.suspend(|| {
+            say(format!(
+                "warning: {} degenerate (zero-area) triangles were skipped",
+                geo.skin.degenerate
+            ))
+        });
+    }
+    steps.extend(geo.stats.seconds.iter().map(|(n, s)| (n.to_string(), *s)));
+    bar.set_message("channels");
+    let t = Instant::now();
+    let lat = Lattice::assemble(
+        geo,
+        a.dmax,
+        channels.into_iter().map(|(c, _)| c).zip(sources),
+    )?;
+    steps.push(("channels".into(), t.elapsed().as_secs_f64()));
+    bar.finish_and_clear();
+    Ok(Baked {
+        lattice: lat,
+        maps,
+        steps,
+        rig,
+    })
+}
