@@ -9,7 +9,6 @@ use std::path::Path;
 
 use crate::error::{IoError, Result};
 use crate::sites::{ChannelArrays, SiteArrays};
-use marrow_lattice::{Channel, Grid, Scale};
 
 /// The file's first eight bytes.
 pub const MAGIC: &[u8; 8] = b"MARROWLT";
@@ -103,7 +102,7 @@ pub fn write_binary(path: &Path, s: &SiteArrays) -> Result<()> {
         }
         header = again;
     }
-    crate::export::write_atomic(path, |w| {
+    crate::atomic::write_atomic(path, |w| {
         w.write_all(MAGIC)?;
         w.write_all(&VERSION.to_le_bytes())?;
         w.write_all(&(header.len() as u32).to_le_bytes())?;
@@ -182,7 +181,7 @@ pub fn read_binary(path: &Path) -> Result<SiteArrays> {
             .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
             .collect())
     };
-    let grid = parse_grid(&h).ok_or_else(|| bad(path, "bad grid"))?;
+    let grid = crate::header::parse_grid(&h).ok_or_else(|| bad(path, "bad grid"))?;
     let normal = f32s("normal")?;
     let mut channels = Vec::new();
     for (c, ch) in h["channels"]
@@ -193,7 +192,7 @@ pub fn read_binary(path: &Path) -> Result<SiteArrays> {
         .enumerate()
     {
         channels.push(ChannelArrays {
-            channel: parse_channel(ch).ok_or_else(|| bad(path, "bad channel"))?,
+            channel: crate::header::parse_channel(ch).ok_or_else(|| bad(path, "bad channel"))?,
             map: ch["map"].as_str().map(str::to_string),
             propagated: f32s(&format!("channels/{c}/propagated"))?
                 .into_iter()
@@ -218,38 +217,4 @@ pub fn read_binary(path: &Path) -> Result<SiteArrays> {
         influence: f32s("influence")?,
         channels,
     })
-}
-
-pub(crate) fn parse_grid(h: &serde_json::Value) -> Option<Grid> {
-    let g = &h["grid"];
-    let v3 = |x: &serde_json::Value| -> Option<[f64; 3]> {
-        let a = x.as_array()?;
-        Some([
-            a.first()?.as_f64()?,
-            a.get(1)?.as_f64()?,
-            a.get(2)?.as_f64()?,
-        ])
-    };
-    let d = v3(&g["dims"])?;
-    Some(Grid {
-        origin: v3(&g["origin"])?,
-        cell_size: g["cell_size"].as_f64()?,
-        dims: d.map(|x| x as usize),
-    })
-}
-
-pub(crate) fn parse_channel(c: &serde_json::Value) -> Option<Channel> {
-    let scale = match c["scale"].as_str()? {
-        "log" => Scale::Log,
-        _ => Scale::Linear,
-    };
-    Channel::new(
-        c["name"].as_str()?,
-        c["unit"].as_str()?,
-        c["default"].as_f64()?,
-        c["range"][0].as_f64()?,
-        c["range"][1].as_f64()?,
-        scale,
-    )
-    .ok()
 }

@@ -3,32 +3,38 @@
 //! File formats for Marrow, kept out of the lattice crate: glTF import into
 //! [`marrow_lattice::Mesh`], material maps from images, and lattice exports.
 
+mod atomic;
 mod binary;
 mod error;
 mod export;
 mod gltf_import;
+mod header;
+mod json;
 mod maps;
 mod motion;
 mod npz;
 mod obj;
 mod project;
 mod sites;
-pub mod testing;
 mod vti;
+mod zip;
 
+pub use atomic::write_atomic;
 pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
-pub use export::{export, read_json, write_atomic, write_json, Format};
+pub use export::{export, Format};
 pub use gltf_import::{load_gltf, load_gltf_rig, ImportReport};
+pub use json::{read_json, write_json};
 pub use maps::read_map;
 pub use motion::{
     write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat,
 };
-pub use npz::{npz_arrays, read_npz, read_zip, write_npz, write_zip, NpyArray};
+pub use npz::{npz_arrays, read_npz, write_npz, NpyArray};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project};
 pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;
+pub use zip::{read_zip, write_zip};
 
 use std::path::Path;
 

@@ -100,7 +100,7 @@ pub fn write_motion_npz(path: &Path, m: &Motion) -> Result<()> {
 /// sample a frame), samples; then the positions, little-endian float32.
 pub fn write_pc2(path: &Path, m: &Motion) -> Result<()> {
     let nv = m.mesh.positions.len() as i32;
-    crate::export::write_atomic(path, |w| {
+    crate::atomic::write_atomic(path, |w| {
         let mut h = Vec::with_capacity(32);
         h.extend_from_slice(b"POINTCACHE2\0");
         h.extend_from_slice(&1i32.to_le_bytes());
@@ -248,7 +248,7 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
             message: "the motion is over 4 GiB, more than a .glb holds; simulate fewer seconds or write .pc2".into(),
         });
     }
-    crate::export::write_atomic(path, |w| {
+    crate::atomic::write_atomic(path, |w| {
         w.write_all(b"glTF")?;
         w.write_all(&2u32.to_le_bytes())?;
         w.write_all(&(total as u32).to_le_bytes())?;

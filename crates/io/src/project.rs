@@ -183,12 +183,12 @@ pub fn save_project(path: &Path, p: &Project) -> Result<()> {
             serde_json::to_vec_pretty(&j).expect("json"),
         ),
     );
-    crate::npz::write_zip(path, &members)
+    crate::zip::write_zip(path, &members)
 }
 
 /// Opens a project.
 pub fn open_project(path: &Path) -> Result<Project> {
-    let members = crate::npz::read_zip(path).map_err(|e| match e {
+    let members = crate::zip::read_zip(path).map_err(|e| match e {
         IoError::Read { .. } => e,
         _ => bad(path, "not a Marrow project (.marrow) or a damaged one; open the mesh instead and paint again"),
     })?;

@@ -83,20 +83,4 @@ impl SiteArrays {
     pub fn count(&self) -> usize {
         self.index.len()
     }
-
-    /// The metadata shared by every format, as a JSON object (no per-site arrays).
-    pub fn header_json(&self) -> serde_json::Value {
-        let g = &self.grid;
-        serde_json::json!({
-            "format": "marrow-lattice",
-            "version": 1,
-            "grid": { "origin": g.origin, "cell_size": g.cell_size, "dims": g.dims },
-            "params": { "resolution": self.resolution, "d_max": self.d_max, "tau": self.tau, "normals": self.normals },
-            "sites": { "count": self.count() },
-            "channels": self.channels.iter().map(|c| serde_json::json!({
-                "name": c.channel.name, "unit": c.channel.unit, "default": c.channel.default,
-                "range": [c.channel.min, c.channel.max], "scale": c.channel.scale.name(), "map": c.map,
-            })).collect::<Vec<_>>(),
-        })
-    }
 }

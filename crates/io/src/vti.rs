@@ -95,7 +95,7 @@ pub fn write_vti(path: &Path, s: &SiteArrays) -> Result<()> {
     xml.push_str(
         "      </CellData>\n    </Piece>\n  </ImageData>\n  <AppendedData encoding=\"raw\">\n   _",
     );
-    crate::export::write_atomic(path, |w| {
+    crate::atomic::write_atomic(path, |w| {
         w.write_all(xml.as_bytes())?;
         for (_, _, _, data) in &arrays {
             w.write_all(&(data.len() as u64).to_le_bytes())?;

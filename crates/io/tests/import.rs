@@ -142,7 +142,7 @@ fn unknown_and_missing_files() {
 #[test]
 fn truncated_and_random_bytes_are_errors_not_panics() {
     let mut seeds = vec![tetra_glb()];
-    if let Some(dir) = marrow_io::testing::reference_meshes() {
+    if let Some(dir) = marrow_testing::reference_meshes() {
         seeds.push(std::fs::read(dir.join("RiggedSimple.glb")).unwrap());
     }
     let mut rng = 12345u64;
@@ -213,7 +213,7 @@ fn glb_written_here_loads() {
 
 #[test]
 fn reference_meshes_import() {
-    for path in marrow_io::testing::reference_mesh_files() {
+    for path in marrow_testing::reference_mesh_files() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let (m, report) = load_mesh(&path).unwrap();
         let skin = m.clone().prepare().unwrap();

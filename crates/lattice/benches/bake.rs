@@ -17,7 +17,7 @@ use marrow_lattice::{
 };
 
 fn mesh() -> (String, Mesh) {
-    match marrow_io::testing::reference_meshes() {
+    match marrow_testing::reference_meshes() {
         Some(dir) => {
             let p = dir.join("spot_dense.glb");
             let (m, _) = marrow_io::load_mesh(&p)

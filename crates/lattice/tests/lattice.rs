@@ -513,7 +513,7 @@ fn incremental_vertex_edits_equal_full() {
 /// rule, and randomized incremental edits.
 #[test]
 fn reference_meshes_at_64() {
-    let files = marrow_io::testing::reference_mesh_files();
+    let files = marrow_testing::reference_mesh_files();
     for path in &files {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let (mesh, _) = marrow_io::load_mesh(path).unwrap();
@@ -678,5 +678,5 @@ fn grid_of_a_placed_lattice_matches_spec() {
 #[test]
 fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
     // only the crate itself, rayon, robust, thiserror and their own dependencies
-    marrow_io::testing::assert_depends_only_on("marrow-lattice", &["robust"]);
+    marrow_testing::assert_depends_only_on("marrow-lattice", &["robust"]);
 }

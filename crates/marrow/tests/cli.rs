@@ -103,12 +103,12 @@ fn bakes_the_sample_character_to_every_format_with_identical_arrays() {
 
 #[test]
 fn every_reference_mesh_bakes_at_64_on_spec_grid() {
-    let Some(meshes) = marrow_io::testing::reference_meshes() else {
+    let Some(meshes) = marrow_testing::reference_meshes() else {
         return;
     };
     let d = dir("refs");
     let noise = meshes.join("../tools/maps/noise.png");
-    for path in marrow_io::testing::reference_mesh_files() {
+    for path in marrow_testing::reference_mesh_files() {
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         let out = d.join(format!("{name}.json"));
         let mut cmd = marrow();
@@ -189,7 +189,7 @@ fn not_a_mesh_file() {
 
 #[test]
 fn truncated_glb() {
-    let Some(meshes) = marrow_io::testing::reference_meshes() else {
+    let Some(meshes) = marrow_testing::reference_meshes() else {
         return;
     };
     let d = dir("truncated");

@@ -46,7 +46,7 @@ fn frame(c: &mut Criterion) {
     let mut g = c.benchmark_group("frame");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     let mut cases: Vec<(String, Simulation)> = Vec::new();
-    if let Some(dir) = marrow_io::testing::reference_meshes() {
+    if let Some(dir) = marrow_testing::reference_meshes() {
         let (mesh, _, rig) = marrow_io::load_gltf_rig(&dir.join("CesiumMan.glb")).unwrap();
         for n in [96, 128] {
             cases.push((

@@ -197,7 +197,7 @@ fn settings_are_refused_naming_the_fix() {
 
 #[test]
 fn sim_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    marrow_io::testing::assert_depends_only_on("marrow-sim", &["marrow-lattice", "glam", "robust"]);
+    marrow_testing::assert_depends_only_on("marrow-sim", &["marrow-lattice", "glam", "robust"]);
 }
 
 /// RMS over vertices and frames of the distance between simulated and skinning-only skin.
@@ -220,7 +220,7 @@ fn rms_deviation(sim: &mut marrow_sim::Simulation, frames: usize) -> f64 {
 
 #[test]
 fn cesium_man_walks_soft_paint_jiggles_more_and_full_attach_is_the_skinning() {
-    let Some(dir) = marrow_io::testing::reference_meshes() else {
+    let Some(dir) = marrow_testing::reference_meshes() else {
         return;
     };
     let path = dir.join("CesiumMan.glb");

@@ -13,7 +13,7 @@ use marrow_viewer::{
 };
 
 fn frames(c: &mut Criterion) {
-    let (name, mesh) = match marrow_io::testing::reference_meshes() {
+    let (name, mesh) = match marrow_testing::reference_meshes() {
         Some(d) => (
             "spot_dense",
             marrow_io::load_mesh(&d.join("spot_dense.glb")).unwrap().0,

@@ -28,7 +28,7 @@ fn every_shader_validates_with_naga() {
 
 #[test]
 fn viewer_depends_on_no_ui_or_window_crate() {
-    let deps = marrow_io::testing::normal_dependencies("marrow-viewer");
+    let deps = marrow_testing::normal_dependencies("marrow-viewer");
     for banned in ["egui", "eframe", "winit", "egui-wgpu", "egui_kittest"] {
         assert!(
             !deps.iter().any(|d| d == banned),

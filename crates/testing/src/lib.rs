@@ -1,4 +1,5 @@
-//! Support for tests and benchmarks over the reference meshes.
+//! marrow-testing: support for the workspace's tests and benchmarks (the reference meshes,
+//! the dependency checks). A development-only crate: no shipped crate depends on it.
 
 use std::path::PathBuf;
 

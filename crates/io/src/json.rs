@@ -1,0 +1,151 @@
+//! The JSON export: the layout of SPEC's checking tools (`format: marrow-lattice`).
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::atomic::write_atomic;
+use crate::error::{IoError, Result};
+use crate::sites::{ChannelArrays, SiteArrays};
+
+struct Floats<'a, I: Iterator<Item = f64>>(&'a mut dyn Write, I);
+
+impl<I: Iterator<Item = f64>> Floats<'_, I> {
+    fn write(self) -> std::io::Result<()> {
+        let Floats(w, it) = self;
+        w.write_all(b"[")?;
+        for (i, x) in it.enumerate() {
+            if i > 0 {
+                w.write_all(b",")?;
+            }
+            if x.is_finite() {
+                write!(w, "{x}")?;
+            } else {
+                w.write_all(b"null")?;
+            }
+        }
+        w.write_all(b"]")
+    }
+}
+
+fn floats(w: &mut dyn Write, it: impl Iterator<Item = f64>) -> std::io::Result<()> {
+    Floats(w, it).write()
+}
+
+fn ints(w: &mut dyn Write, it: impl Iterator<Item = u64>) -> std::io::Result<()> {
+    w.write_all(b"[")?;
+    for (i, x) in it.enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{x}")?;
+    }
+    w.write_all(b"]")
+}
+
+fn json_str(s: &str) -> String {
+    serde_json::to_string(s).expect("strings serialize")
+}
+
+/// Writes the JSON export (the layout in README.md and the checking tools' README).
+pub fn write_json(path: &Path, s: &SiteArrays) -> Result<()> {
+    write_atomic(path, |w| json_body(w, s))
+}
+
+fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
+    let g = &s.grid;
+    write!(
+        w,
+        "{{\"format\":\"marrow-lattice\",\"version\":1,\"grid\":{{\"origin\":[{},{},{}],\"cell_size\":{},\"dims\":[{},{},{}]}},",
+        g.origin[0], g.origin[1], g.origin[2], g.cell_size, g.dims[0], g.dims[1], g.dims[2]
+    )?;
+    write!(
+        w,
+        "\"params\":{{\"resolution\":{},\"d_max\":{},\"tau\":{},\"normals\":{}}},",
+        s.resolution,
+        s.d_max,
+        s.tau,
+        json_str(&s.normals)
+    )?;
+    write!(w, "\"sites\":{{\"count\":{},\"index\":", s.count())?;
+    ints(w, s.index.iter().map(|&x| x as u64))?;
+    w.write_all(b",\"distance\":")?;
+    ints(w, s.distance.iter().map(|&x| x as u64))?;
+    w.write_all(b",\"normal\":")?;
+    floats(w, s.normal.iter().flat_map(|n| n.map(|x| x as f64)))?;
+    w.write_all(b",\"depth_weight\":")?;
+    floats(w, s.depth_weight.iter().copied())?;
+    w.write_all(b",\"influence\":")?;
+    floats(w, s.influence.iter().map(|&x| x as f64))?;
+    w.write_all(b"},\"channels\":[")?;
+    for (c, ch) in s.channels.iter().enumerate() {
+        if c > 0 {
+            w.write_all(b",")?;
+        }
+        let d = &ch.channel;
+        let map = ch.map.as_ref().map_or("null".to_string(), |m| json_str(m));
+        write!(
+            w,
+            "{{\"name\":{},\"unit\":{},\"default\":{},\"range\":[{},{}],\"scale\":\"{}\",\"map\":{},\"propagated\":",
+            json_str(&d.name),
+            json_str(&d.unit),
+            d.default,
+            d.min,
+            d.max,
+            d.scale.name(),
+            map
+        )?;
+        floats(w, ch.propagated.iter().copied())?;
+        w.write_all(b",\"values\":")?;
+        floats(w, ch.values.iter().copied())?;
+        w.write_all(b"}")?;
+    }
+    w.write_all(b"]}")
+}
+
+/// Reads a JSON export back.
+pub fn read_json(path: &Path) -> Result<SiteArrays> {
+    let text = std::fs::read(path).map_err(|error| IoError::Read {
+        path: path.to_owned(),
+        error,
+    })?;
+    let bad = |m: &str| IoError::Export {
+        path: path.to_owned(),
+        message: m.to_string(),
+    };
+    let j: serde_json::Value = serde_json::from_slice(&text).map_err(|e| bad(&e.to_string()))?;
+    if j["format"] != "marrow-lattice" {
+        return Err(bad("not a marrow-lattice export"));
+    }
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+            .unwrap_or_default()
+    };
+    let st = &j["sites"];
+    let normal = nums(&st["normal"]);
+    let mut channels = Vec::new();
+    for c in j["channels"].as_array().cloned().unwrap_or_default() {
+        channels.push(ChannelArrays {
+            channel: crate::header::parse_channel(&c).ok_or_else(|| bad("bad channel"))?,
+            map: c["map"].as_str().map(str::to_string),
+            propagated: nums(&c["propagated"]),
+            values: nums(&c["values"]),
+        });
+    }
+    Ok(SiteArrays {
+        grid: crate::header::parse_grid(&j).ok_or_else(|| bad("bad grid"))?,
+        resolution: j["params"]["resolution"].as_u64().unwrap_or(0) as u32,
+        d_max: j["params"]["d_max"].as_u64().unwrap_or(0) as u32,
+        tau: j["params"]["tau"].as_f64().unwrap_or(0.0),
+        normals: j["params"]["normals"].as_str().unwrap_or("").to_string(),
+        index: nums(&st["index"]).iter().map(|&x| x as u32).collect(),
+        distance: nums(&st["distance"]).iter().map(|&x| x as u32).collect(),
+        normal: normal
+            .chunks_exact(3)
+            .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
+            .collect(),
+        depth_weight: nums(&st["depth_weight"]),
+        influence: nums(&st["influence"]).iter().map(|&x| x as f32).collect(),
+        channels,
+    })
+}
