@@ -80,7 +80,10 @@ fn one(s: &mut Setup, k: usize) {
     if let Some(map) = s.doc.map(0) {
         s.stroke.record(map, &dab.before);
     }
-    let up = s.doc.paint(0, dab.before.into_keys().collect()).unwrap();
+    let up = s
+        .doc
+        .paint(0, dab.before.into_keys().collect(), dab.rect)
+        .unwrap();
     upload(&s.gpu, &mut s.scene, &s.doc.lattice, &up, 0);
     s.gpu.queue.submit([]);
     s.gpu

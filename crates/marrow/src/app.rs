@@ -214,7 +214,15 @@ impl MarrowApp {
                     self.doc.project_path = None;
                     self.doc.name = "recovered work".into();
                     self.history.mark_unsaved();
-                    let _ = std::fs::remove_file(&o.path);
+                    // its copy goes (it is open now); if it cannot, it is offered again
+                    // next time, which the status bar says
+                    if let Err(e) = std::fs::remove_file(&o.path) {
+                        self.panels.autosave_error = Some(format!(
+                            "the recovered copy {} could not be deleted ({e}); Marrow will \
+                             offer it again",
+                            o.path.display()
+                        ));
+                    }
                 }
             }
             Err(e) => self.dialogs.error = Some(e.to_string()),
@@ -345,12 +353,12 @@ impl MarrowApp {
 
     /// Carries changed texels into the lattice and uploads what changed; a failed update is
     /// shown, never dropped.
-    fn apply_change(&mut self, channel: usize, texels: Vec<u32>) {
+    fn apply_change(&mut self, channel: usize, texels: Vec<u32>, rect: Option<[u32; 4]>) {
         if texels.is_empty() {
             return;
         }
         let t = Instant::now();
-        let up: Upload = match self.doc.paint(channel, texels) {
+        let up: Upload = match self.doc.paint(channel, texels, rect) {
             Ok(up) => up,
             Err(e) => {
                 self.dialogs.error = Some(format!("the lattice could not be updated: {e}"));
@@ -398,7 +406,7 @@ impl MarrowApp {
             s.record(map, &dab.before);
             self.history.push(Action::Paint(s));
         }
-        self.apply_change(dab.channel, dab.before.into_keys().collect());
+        self.apply_change(dab.channel, dab.before.into_keys().collect(), dab.rect);
     }
 
     /// One dab at a point on the skin (as part of the stroke under way, if any).
@@ -526,7 +534,7 @@ impl MarrowApp {
                 };
                 let changed = s.swap(map);
                 let channel = s.channel;
-                self.apply_change(channel, changed);
+                self.apply_change(channel, changed, None);
                 Action::Paint(s)
             }
             Action::Settings(settings) => {
@@ -817,7 +825,7 @@ impl MarrowApp {
     // ---- commands and requests ----
 
     /// Runs a command of the menus or the keyboard.
-    pub fn run(&mut self, c: Command, ctx: &egui::Context) {
+    pub fn run(&mut self, c: Command) {
         match c {
             Command::Open => self.choose_file(Purpose::Open),
             Command::Save => self.save_or_ask(),
@@ -841,13 +849,12 @@ impl MarrowApp {
             }
             Command::ToggleHelp => self.dialogs.show_help = !self.dialogs.show_help,
         }
-        let _ = ctx;
     }
 
     /// Applies what a panel or dialog asked for.
     fn apply(&mut self, r: Request, ctx: &egui::Context) {
         match r {
-            Request::Run(c) => self.run(c, ctx),
+            Request::Run(c) => self.run(c),
             Request::Choose(p) => self.choose_file(p),
             Request::OpenRecent(p) => self.open_recent(&p),
             Request::ClearRecent => self.panels.recent.clear(),
@@ -895,7 +902,12 @@ impl MarrowApp {
             Request::Recover => self.recover(),
             Request::DiscardRecovery => {
                 if let Some((path, _)) = self.dialogs.recovery.take() {
-                    let _ = std::fs::remove_file(&path);
+                    if let Err(e) = std::fs::remove_file(&path) {
+                        if e.kind() != std::io::ErrorKind::NotFound {
+                            self.dialogs.error =
+                                Some(format!("{} could not be deleted: {e}", path.display()));
+                        }
+                    }
                 }
             }
             Request::QuitWithoutSaving => {
@@ -956,7 +968,7 @@ impl MarrowApp {
             self.dialogs.confirm_close = true;
         }
         for c in Command::pressed_now(ctx) {
-            self.run(c, ctx);
+            self.run(c);
         }
         // F held: horizontal mouse motion changes the radius (as Blender's F)
         if !ctx.egui_wants_keyboard_input() {

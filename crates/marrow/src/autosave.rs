@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
 use crate::background::{Background, Poll};
+use crate::document::DocumentError;
 
 /// How often unsaved work is copied by default.
 pub const DEFAULT_INTERVAL: Duration = Duration::from_secs(120);
@@ -21,7 +22,7 @@ pub struct Autosave {
     /// When the copy was last written (or the app started).
     last: Instant,
     /// A write under way: its result arrives here.
-    writing: Option<Background<Result<(), String>>>,
+    writing: Option<Background<Result<(), DocumentError>>>,
     /// When the last copy was completed (wall clock), for the status bar.
     pub written_at: Option<SystemTime>,
 }
@@ -49,7 +50,7 @@ impl Autosave {
         let result = match job.poll() {
             Poll::Running => return None,
             Poll::Done(r) => r,
-            Poll::Lost => Err("the autosave thread stopped".into()),
+            Poll::Lost => Err(DocumentError::Lost("the autosave")),
         };
         self.writing = None;
         match result {
@@ -77,9 +78,12 @@ impl Autosave {
         self.last = Instant::now();
         self.writing = Some(Background::spawn(move |_| {
             if let Some(d) = path.parent() {
-                std::fs::create_dir_all(d).map_err(|e| e.to_string())?;
+                std::fs::create_dir_all(d).map_err(|error| marrow_io::IoError::Write {
+                    path: d.to_owned(),
+                    error,
+                })?;
             }
-            marrow_io::save_project(&path, &project).map_err(|e| e.to_string())
+            Ok(marrow_io::save_project(&path, &project)?)
         }));
     }
 

@@ -170,12 +170,19 @@ impl Document {
         }
     }
 
-    /// Carries the changed texels of channel `channel`'s map into the lattice (the
-    /// incremental update); returns what the GPU must upload.
-    pub fn paint(&mut self, channel: usize, texels: Vec<u32>) -> Result<Upload, DocumentError> {
-        let rect = self
-            .map(channel)
-            .and_then(|map| crate::brush::bounds(map, texels.iter().copied()));
+    /// Carries the changed texels of channel `channel`'s map (inside `rect`, computed when
+    /// not given) into the lattice (the incremental update); returns what the GPU must
+    /// upload.
+    pub fn paint(
+        &mut self,
+        channel: usize,
+        texels: Vec<u32>,
+        rect: Option<[u32; 4]>,
+    ) -> Result<Upload, DocumentError> {
+        let rect = rect.or_else(|| {
+            self.map(channel)
+                .and_then(|map| crate::brush::bounds(map, texels.iter().copied()))
+        });
         let report = self
             .lattice
             .update(channel, &marrow_lattice::Dirty::Texels(texels))?;

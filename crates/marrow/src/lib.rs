@@ -4,6 +4,7 @@
 pub mod app;
 pub mod autosave;
 pub mod background;
+pub mod browser;
 pub mod brush;
 pub mod commands;
 pub mod dialogs;

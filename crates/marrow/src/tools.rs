@@ -170,9 +170,23 @@ pub struct Dab {
     pub channel: usize,
     /// The changed texels with their values before.
     pub before: HashMap<u32, f32>,
+    /// Their bounding rectangle `[x0, y0, x1, y1)` on the map (None: nothing changed).
+    pub rect: Option<[u32; 4]>,
 }
 
 impl Dab {
+    fn new(lattice: &Lattice, channel: usize, before: HashMap<u32, f32>) -> Dab {
+        let rect = match lattice.source(channel) {
+            Ok(MapSource::Image(map)) => brush::bounds(map, before.keys().copied()),
+            _ => None,
+        };
+        Dab {
+            channel,
+            before,
+            rect,
+        }
+    }
+
     /// Whether it changed nothing.
     pub fn is_empty(&self) -> bool {
         self.before.is_empty()
@@ -212,7 +226,7 @@ pub fn dab_skin(
     if let Ok(MapSource::Image(slot)) = lattice.source_mut(channel) {
         *slot = map;
     }
-    Dab { channel, before }
+    Dab::new(lattice, channel, before)
 }
 
 /// One texture-space dab at texel coordinates `c` with a radius of `radius` texels.
@@ -228,7 +242,7 @@ pub fn dab_map(
         return Dab::default();
     };
     let before = brush::dab_texture(map, brush, c, radius, 1.0, default_t);
-    Dab { channel, before }
+    Dab::new(lattice, channel, before)
 }
 
 /// Sets every texel of channel `channel`'s map to `values(i)` (a fill, an import of the same
@@ -245,5 +259,5 @@ pub fn fill(lattice: &mut Lattice, channel: usize, values: impl Fn(usize) -> f32
             *t = v;
         }
     }
-    Dab { channel, before }
+    Dab::new(lattice, channel, before)
 }

@@ -1,5 +1,5 @@
 //! The status bar: the lattice, the last update's time, the history's depth, what lies
-//! under the pointer, and the autosave's error.
+//! under the pointer, and what could not be kept (the autosave, the recent files).
 
 use super::Rooms;
 
@@ -12,7 +12,10 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, readout: Option<String>) {
         r.history.undo_len(),
         readout.map_or(String::new(), |t| format!(" | {t}"))
     ));
-    if let Some(e) = &r.state.autosave_error {
+    for e in [&r.state.autosave_error, &r.state.recent.error]
+        .into_iter()
+        .flatten()
+    {
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
     }
 }
