@@ -147,9 +147,18 @@ impl Command {
 
     /// The shortcuts as the menus and the help write them ("Ctrl+Shift+Z or Ctrl+Y").
     pub fn shortcut_text(self, ctx: &egui::Context) -> String {
+        let mac = ctx.os().is_mac();
         self.shortcuts()
             .iter()
-            .map(|s| ctx.format_shortcut(s))
+            .map(|s| {
+                // the key as printed on it ("]", "."), after the modifiers' names
+                let names = egui::ModifierNames::NAMES;
+                let mut mods = names.format(&s.modifiers, mac);
+                if !mods.is_empty() {
+                    mods += names.concat;
+                }
+                mods + s.logical_key.symbol_or_name()
+            })
             .collect::<Vec<_>>()
             .join(" or ")
     }

@@ -219,6 +219,32 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
 }
 
 #[test]
+fn f1_lists_every_command_with_the_shortcut_the_menus_show() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    h.key_press(egui::Key::F1);
+    h.run();
+    // the help and the menus read one table: each command's help line and shortcut
+    for c in marrow::commands::Command::ALL {
+        if c.shortcuts().is_empty() {
+            continue;
+        }
+        assert!(
+            h.query_by_label(c.help()).is_some(),
+            "{c:?} missing from F1"
+        );
+    }
+    assert!(h.query_by_label("Ctrl+Shift+Z or Ctrl+Y").is_some());
+    h.snapshot("help");
+    h.key_press(egui::Key::F1);
+    h.run();
+    assert!(h
+        .query_by_label(marrow::commands::Command::Redo.help())
+        .is_none());
+}
+
+#[test]
 fn a_cancelled_rebake_leaves_no_history_entry_even_after_paint_during_it() {
     use egui_kittest::kittest::Queryable;
     let mut h = harness();
