@@ -15,14 +15,14 @@
 use std::path::Path;
 use std::time::Instant;
 
-use marrow_lattice::{Channel, MapImage, MapSource, Scale, Settings};
+use marrow_lattice::{Channel, Scale, Settings};
 use marrow_viewer::Field;
 
 use crate::autosave::Autosave;
 use crate::background::Poll;
 use crate::commands::Command;
 use crate::dialogs::{Dialogs, FileDialog};
-use crate::document::{Document, DocumentError, Upload};
+use crate::document::{Document, DocumentError, Effect, Upload};
 use crate::files::{Browser, NativeDialog, Purpose, Recent};
 use crate::gpu::GpuBridge;
 use crate::history::{Action, History};
@@ -526,70 +526,19 @@ impl MarrowApp {
 
     /// Applies a change from the history; returns the change that takes it back.
     fn apply_action(&mut self, a: Action) -> Option<Action> {
-        let lat = &mut self.doc.lattice;
-        let inverse = match a {
-            Action::Paint(mut s) => {
-                let Ok(MapSource::Image(map)) = lat.source_mut(s.channel) else {
-                    return None;
-                };
-                let changed = s.swap(map);
-                let channel = s.channel;
-                self.apply_change(channel, changed, None);
-                Action::Paint(s)
-            }
-            Action::Settings(settings) => {
-                let current = self.document_settings();
-                self.request_rebake(settings);
-                Action::Settings(current)
-            }
-            Action::DMax(d) => {
-                let current = lat.d_max_setting();
-                lat.set_d_max(d).ok()?;
-                self.set_field(self.view.field);
-                Action::DMax(current)
-            }
-            Action::Channel { index, channel } => {
-                let current = lat.channels().get(index)?.channel.clone();
-                lat.set_channel(index, channel).ok()?;
-                self.select_channel(index);
-                Action::Channel {
-                    index,
-                    channel: current,
-                }
-            }
-            Action::Insert {
-                index,
-                channel,
-                source,
-            } => {
-                lat.insert_channel(index, channel, source).ok()?;
-                self.select_channel(index);
-                Action::Remove { index }
-            }
-            Action::Remove { index } => {
-                if lat.channels().len() < 2 {
-                    return None;
-                }
-                let layer = lat.remove_channel(index).ok()?;
-                let n = lat.channels().len();
-                self.select_channel(index.saturating_sub(1).min(n - 1));
-                Action::Insert {
-                    index,
-                    channel: layer.channel.clone(),
-                    source: layer.source().clone(),
-                }
-            }
-            Action::Source { index, source } => {
-                let current = lat.source(index).ok()?.clone();
-                lat.set_source(index, source).ok()?;
-                self.select_channel(index);
-                Action::Source {
-                    index,
-                    source: current,
-                }
-            }
-        };
+        let (inverse, effect) = self.doc.apply(a, self.document_settings())?;
+        self.refresh(effect);
         Some(inverse)
+    }
+
+    /// Brings the window up to date after a change of the document.
+    fn refresh(&mut self, effect: Effect) {
+        match effect {
+            Effect::Texels { channel, texels } => self.apply_change(channel, texels, None),
+            Effect::Field => self.set_field(self.view.field),
+            Effect::Channel(i) => self.select_channel(i),
+            Effect::Rebake(settings) => self.request_rebake(settings),
+        }
     }
 
     // ---- channels and display ----
@@ -632,31 +581,13 @@ impl MarrowApp {
         self.end_stroke();
         let e = &self.panels.channel_edit;
         let scale = if e.log { Scale::Log } else { Scale::Linear };
-        let ch = self.view.channel;
-        let old = self.doc.lattice.channels()[ch].channel.clone();
-        let source = match self.doc.map(ch) {
-            Some(m) => MapSource::Image(MapImage::filled(m.width, m.height, 0.0)),
-            None => MapSource::None,
-        };
-        let lat = &mut self.doc.lattice;
         let result = Channel::new(e.name.trim(), e.unit.trim(), e.default, e.min, e.max, scale)
-            .and_then(|c| {
-                if add {
-                    lat.add_channel(c, source).map(Some)
-                } else {
-                    lat.set_channel(ch, c).map(|_| None)
-                }
-            });
+            .map_err(DocumentError::from)
+            .and_then(|c| self.doc.edit_channel(self.view.channel, c, add));
         match result {
-            Ok(added) => {
-                self.history.push(match added {
-                    Some(index) => Action::Remove { index },
-                    None => Action::Channel {
-                        index: ch,
-                        channel: old,
-                    },
-                });
-                self.select_channel(added.unwrap_or(ch));
+            Ok((inverse, shown)) => {
+                self.history.push(inverse);
+                self.select_channel(shown);
             }
             Err(err) => self.panels.channel_error = Some(err.to_string()),
         }
@@ -687,7 +618,7 @@ impl MarrowApp {
 
     /// Replaces the current channel's map with an image (undoable where the size matches).
     pub fn import_map(&mut self, path: &Path) -> Result<(), DocumentError> {
-        let mut img = marrow_io::read_map(path)?;
+        let img = marrow_io::read_map(path)?;
         let channel = self.view.channel;
         self.end_stroke();
         match self.doc.map(channel) {
@@ -696,21 +627,9 @@ impl MarrowApp {
                 let dab = crate::tools::fill(&mut self.doc.lattice, channel, |i| texels[i]);
                 self.record_dab(dab);
             }
-            current => {
-                if self.doc.lattice.geometry.skin.mesh.texcoords.is_none() {
-                    return Err(DocumentError::NoTexcoords);
-                }
-                if let Some(m) = current {
-                    img.wrap = m.wrap;
-                }
-                let old = self.doc.lattice.source(channel)?.clone();
-                self.doc
-                    .lattice
-                    .set_source(channel, MapSource::Image(img))?;
-                self.history.push(Action::Source {
-                    index: channel,
-                    source: old,
-                });
+            _ => {
+                let inverse = self.doc.replace_map(channel, img)?;
+                self.history.push(inverse);
                 self.select_channel(channel);
             }
         }

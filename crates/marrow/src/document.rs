@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use marrow_lattice::{Channel, Geometry, Lattice, MapImage, MapSource, Scale, Settings};
 
+use crate::history::Action;
+
 /// Why a document operation failed; each message names the problem and, where there is one,
 /// the fix.
 #[derive(Debug, thiserror::Error)]
@@ -105,6 +107,24 @@ pub struct Upload {
     pub field_box: Option<([usize; 3], [usize; 3])>,
 }
 
+/// What the window must refresh after a change of the document.
+#[derive(Debug, PartialEq)]
+pub enum Effect {
+    /// Texels of a channel's map changed: they go through the incremental update.
+    Texels {
+        /// The channel.
+        channel: usize,
+        /// The texels.
+        texels: Vec<u32>,
+    },
+    /// Every value may have changed (d_max): the field is shown again.
+    Field,
+    /// Show this channel: its definition, map or place changed.
+    Channel(usize),
+    /// The geometry is to be rebaked with these settings.
+    Rebake(Settings),
+}
+
 /// The open document.
 pub struct Document {
     /// The lattice and its channels.
@@ -193,6 +213,118 @@ impl Document {
         })
     }
 
+    /// Applies a change taken from the history (an undo or a redo); `settings` are the
+    /// lattice settings the document has now (a rebake's under way). Returns the change that
+    /// takes it back and what the window must refresh; None where it no longer applies.
+    pub fn apply(&mut self, a: Action, settings: Settings) -> Option<(Action, Effect)> {
+        let lat = &mut self.lattice;
+        Some(match a {
+            Action::Paint(mut s) => {
+                let Ok(MapSource::Image(map)) = lat.source_mut(s.channel) else {
+                    return None;
+                };
+                let texels = s.swap(map);
+                let channel = s.channel;
+                (Action::Paint(s), Effect::Texels { channel, texels })
+            }
+            Action::Settings(target) => (Action::Settings(settings), Effect::Rebake(target)),
+            Action::DMax(d) => {
+                let current = lat.d_max_setting();
+                lat.set_d_max(d).ok()?;
+                (Action::DMax(current), Effect::Field)
+            }
+            Action::Channel { index, channel } => {
+                let current = lat.channels().get(index)?.channel.clone();
+                lat.set_channel(index, channel).ok()?;
+                let inverse = Action::Channel {
+                    index,
+                    channel: current,
+                };
+                (inverse, Effect::Channel(index))
+            }
+            Action::Insert {
+                index,
+                channel,
+                source,
+            } => {
+                lat.insert_channel(index, channel, source).ok()?;
+                (Action::Remove { index }, Effect::Channel(index))
+            }
+            Action::Remove { index } => {
+                if lat.channels().len() < 2 {
+                    return None;
+                }
+                let layer = lat.remove_channel(index).ok()?;
+                let n = lat.channels().len();
+                let inverse = Action::Insert {
+                    index,
+                    channel: layer.channel.clone(),
+                    source: layer.source().clone(),
+                };
+                (inverse, Effect::Channel(index.saturating_sub(1).min(n - 1)))
+            }
+            Action::Source { index, source } => {
+                let current = lat.source(index).ok()?.clone();
+                lat.set_source(index, source).ok()?;
+                let inverse = Action::Source {
+                    index,
+                    source: current,
+                };
+                (inverse, Effect::Channel(index))
+            }
+        })
+    }
+
+    /// Changes channel `index` to `channel` or, with `add`, adds `channel` with an unpainted
+    /// map the size of channel `index`'s. Returns the change that takes it back and the
+    /// channel to show.
+    pub fn edit_channel(
+        &mut self,
+        index: usize,
+        channel: Channel,
+        add: bool,
+    ) -> Result<(Action, usize), DocumentError> {
+        if add {
+            let source = match self.map(index) {
+                Some(m) => MapSource::Image(MapImage::filled(m.width, m.height, 0.0)),
+                None => MapSource::None,
+            };
+            let added = self.lattice.add_channel(channel, source)?;
+            Ok((Action::Remove { index: added }, added))
+        } else {
+            let old = self.lattice.channels()[index].channel.clone();
+            self.lattice.set_channel(index, channel)?;
+            Ok((
+                Action::Channel {
+                    index,
+                    channel: old,
+                },
+                index,
+            ))
+        }
+    }
+
+    /// Makes `img` channel `channel`'s map in place of one of another size (or none): its
+    /// wrap mode kept. Returns the change that takes it back.
+    pub fn replace_map(
+        &mut self,
+        channel: usize,
+        mut img: MapImage,
+    ) -> Result<Action, DocumentError> {
+        if self.lattice.geometry.skin.mesh.texcoords.is_none() {
+            return Err(DocumentError::NoTexcoords);
+        }
+        if let Some(m) = self.map(channel) {
+            img.wrap = m.wrap;
+        }
+        let old = self.lattice.source(channel)?.clone();
+        self.lattice.set_source(channel, MapSource::Image(img))?;
+        Ok(Action::Source {
+            index: channel,
+            source: old,
+        })
+    }
+
     /// The same channels laid on a new geometry (a rebake's result).
     pub fn relaid(&self, geometry: Geometry) -> Result<Lattice, DocumentError> {
         Ok(Lattice::assemble(
@@ -252,5 +384,34 @@ mod tests {
         assert_eq!(doc.name, "x.marrow");
         assert!(doc.project_path.is_some());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_change_applied_gives_back_its_inverse_and_what_to_refresh() {
+        let mut doc = Document::new(default_lattice(), "d".into());
+        let settings = doc.lattice.geometry.settings;
+        let density =
+            Channel::new("density", "kg/m3", 1000.0, 900.0, 1100.0, Scale::Linear).unwrap();
+        let (undo, shown) = doc.edit_channel(0, density, true).unwrap();
+        assert_eq!(shown, 1);
+        assert_eq!(doc.lattice.channels().len(), 2);
+        // undoing the addition removes it and shows the channel before it
+        let (redo, effect) = doc.apply(undo, settings).unwrap();
+        assert_eq!(effect, Effect::Channel(0));
+        assert_eq!(doc.lattice.channels().len(), 1);
+        // redoing puts it back, map and all
+        let (_, effect) = doc.apply(redo, settings).unwrap();
+        assert_eq!(effect, Effect::Channel(1));
+        assert_eq!(doc.lattice.channels()[1].channel.name, "density");
+        assert!(doc.map(1).is_some());
+        // the last channel cannot be removed
+        doc.apply(Action::Remove { index: 1 }, settings).unwrap();
+        assert!(doc.apply(Action::Remove { index: 0 }, settings).is_none());
+        // a settings change asks for a rebake and gives back the settings it replaces
+        let mut other = settings;
+        other.resolution = 32;
+        let (back, effect) = doc.apply(Action::Settings(other), settings).unwrap();
+        assert_eq!(effect, Effect::Rebake(other));
+        assert!(matches!(back, Action::Settings(s) if s == settings));
     }
 }
