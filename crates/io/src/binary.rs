@@ -129,10 +129,7 @@ fn bad(path: &Path, what: &str) -> IoError {
 
 /// Reads a binary export back (f32 arrays widen to f64).
 pub fn read_binary(path: &Path) -> Result<SiteArrays> {
-    let b = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
+    let b = crate::error::read_file(path)?;
     if b.len() < 16 || &b[..8] != MAGIC {
         return Err(bad(path, "not a Marrow binary lattice (no MARROWLT magic)"));
     }

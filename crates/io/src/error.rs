@@ -78,3 +78,19 @@ pub enum IoError {
 
 /// Result alias of the I/O crate.
 pub type Result<T, E = IoError> = std::result::Result<T, E>;
+
+/// Reads the whole of `path`, the error naming it.
+pub(crate) fn read_file(path: &std::path::Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|error| IoError::Read {
+        path: path.to_owned(),
+        error,
+    })
+}
+
+/// A malformed export or archive at `path`: what is wrong with it.
+pub(crate) fn malformed(path: &std::path::Path, message: &str) -> IoError {
+    IoError::Export {
+        path: path.to_owned(),
+        message: message.to_string(),
+    }
+}

@@ -169,10 +169,7 @@ pub fn load_gltf_rig(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
 }
 
 fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
-    let bytes = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
+    let bytes = crate::error::read_file(path)?;
     let gerr = |message: String| IoError::Gltf {
         path: path.to_owned(),
         message,

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::atomic::write_atomic;
-use crate::error::{IoError, Result};
+use crate::error::Result;
 use crate::sites::{ChannelArrays, SiteArrays};
 
 struct Floats<'a, I: Iterator<Item = f64>>(&'a mut dyn Write, I);
@@ -104,14 +104,8 @@ fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
 
 /// Reads a JSON export back.
 pub fn read_json(path: &Path) -> Result<SiteArrays> {
-    let text = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
-    let bad = |m: &str| IoError::Export {
-        path: path.to_owned(),
-        message: m.to_string(),
-    };
+    let text = crate::error::read_file(path)?;
+    let bad = |m: &str| crate::error::malformed(path, m);
     let j: serde_json::Value = serde_json::from_slice(&text).map_err(|e| bad(&e.to_string()))?;
     if j["format"] != "marrow-lattice" {
         return Err(bad("not a marrow-lattice export"));

@@ -10,10 +10,7 @@ use crate::error::{IoError, Result};
 /// Reads a map image: `t` = the first channel / (2^bits - 1) for 8- and 16-bit images, the
 /// first channel clamped to [0, 1] for float images. Row 0 is the top of the image.
 pub fn read_map(path: &Path) -> Result<MapImage> {
-    let bytes = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
+    let bytes = crate::error::read_file(path)?;
     let img = image::load_from_memory(&bytes).map_err(|e| IoError::Map {
         path: path.to_owned(),
         message: e.to_string(),

@@ -204,10 +204,7 @@ pub(crate) fn write_arrays<'a>(
 
 /// Reads an `.npz` written by [`write_npz`] (stored members only).
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>> {
-    let bad = |m: &str| IoError::Export {
-        path: path.to_owned(),
-        message: m.to_string(),
-    };
+    let bad = |m: &str| crate::error::malformed(path, m);
     let mut out = BTreeMap::new();
     for (name, data) in crate::zip::read_zip(path)? {
         if data.len() < 10 || &data[..6] != b"\x93NUMPY" {

@@ -14,10 +14,7 @@ use crate::gltf_import::ImportReport;
 
 /// Reads an .obj file.
 pub fn load_obj(path: &Path) -> Result<(Mesh, ImportReport)> {
-    let bytes = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
+    let bytes = crate::error::read_file(path)?;
     let text = String::from_utf8_lossy(&bytes);
     let err = |line: usize, message: String| IoError::Obj {
         path: path.to_owned(),

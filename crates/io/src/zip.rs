@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::error::{IoError, Result};
+use crate::error::Result;
 
 /// Writes a zip of stored (uncompressed) members, atomically.
 pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)]) -> Result<()> {
@@ -52,14 +52,8 @@ pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)]) -> Result<()> {
 
 /// Reads the members of a zip of stored members (as [`write_zip`] writes).
 pub fn read_zip(path: &Path) -> Result<Vec<(String, Vec<u8>)>> {
-    let b = std::fs::read(path).map_err(|error| IoError::Read {
-        path: path.to_owned(),
-        error,
-    })?;
-    let bad = |m: &str| IoError::Export {
-        path: path.to_owned(),
-        message: m.to_string(),
-    };
+    let b = crate::error::read_file(path)?;
+    let bad = |m: &str| crate::error::malformed(path, m);
     let u16_at = |i: usize| {
         b.get(i..i + 2)
             .map(|x| u16::from_le_bytes(x.try_into().unwrap()) as usize)

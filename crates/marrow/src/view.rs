@@ -112,23 +112,15 @@ impl ViewState {
     /// A new document: everything as for a fresh window but the layout, the colormap and
     /// the cross-section's settings.
     pub fn reset(&mut self, lattice: &Lattice) {
-        let keep = (
-            self.layout,
-            self.diverging,
-            self.wireframe,
-            self.cut_on,
-            self.cut_axis,
-            self.cut_fraction,
-        );
-        *self = ViewState::new(lattice);
-        (
-            self.layout,
-            self.diverging,
-            self.wireframe,
-            self.cut_on,
-            self.cut_axis,
-            self.cut_fraction,
-        ) = keep;
+        *self = ViewState {
+            layout: self.layout,
+            diverging: self.diverging,
+            wireframe: self.wireframe,
+            cut_on: self.cut_on,
+            cut_axis: self.cut_axis,
+            cut_fraction: self.cut_fraction,
+            ..ViewState::new(lattice)
+        };
     }
 
     /// The cross-section, when it is on.
