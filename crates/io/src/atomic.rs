@@ -20,7 +20,16 @@ pub fn write_atomic(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // the temporary name stays within the 255 bytes file systems allow, however long the
+    // output's own name (legal up to 255 itself)
+    let mut short = String::new();
+    for c in name.chars() {
+        if short.len() + c.len_utf8() > 200 {
+            break;
+        }
+        short.push(c);
+    }
+    let tmp: PathBuf = dir.join(format!(".{short}.{}.tmp", std::process::id()));
     let werr = |error| IoError::Write {
         path: path.to_owned(),
         error,

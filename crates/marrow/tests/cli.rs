@@ -588,3 +588,72 @@ fn simulate_refuses_bad_settings_and_leaves_nothing() {
     assert!(try_it(&["--pin", "x<0.1", "--gravity", "0,1"], "a.npz", 2).contains("X,Y,Z"));
     assert_no_output(&d, &["bar.obj"]);
 }
+
+#[test]
+fn no_command_writes_over_its_inputs_and_maps_are_given_once() {
+    let d = dir("inputs");
+    let map = d.join("m.png");
+    write_grey_png(&map);
+    let before = std::fs::read(&map).unwrap();
+    // render --map m.png --out m.png: refused before any work, the map intact
+    let err = stderr_of(
+        marrow()
+            .args(["render", "-q", "--map"])
+            .arg(format!("stiffness={}", map.display()))
+            .arg("--out")
+            .arg(&map),
+        2,
+    );
+    assert!(err.contains("is an input"), "{err}");
+    assert_eq!(std::fs::read(&map).unwrap(), before);
+    // the mesh as the output of a bake
+    let obj = d.join("t.obj");
+    std::fs::write(&obj, OBJ_TETRA).unwrap();
+    let json = d.join("t.json");
+    std::fs::copy(&obj, &json).unwrap();
+    let err = stderr_of(
+        marrow()
+            .args(["bake", "-q"])
+            .arg(&json)
+            .arg("--out")
+            .arg(&json),
+        2,
+    );
+    assert!(err.contains("is an input"), "{err}");
+    assert_eq!(std::fs::read_to_string(&json).unwrap(), OBJ_TETRA);
+    // an empty map name and two maps for one channel are usage errors
+    let out = d.join("o.json");
+    let err = stderr_of(
+        marrow()
+            .args(["bake", "-q", "--map", "stiffness=", "--out"])
+            .arg(&out),
+        2,
+    );
+    assert!(err.contains("name the image after the ="), "{err}");
+    let err = stderr_of(
+        marrow()
+            .args(["bake", "-q", "--map"])
+            .arg(format!("stiffness={}", map.display()))
+            .arg("--map")
+            .arg(format!("stiffness={}", map.display()))
+            .arg("--out")
+            .arg(&out),
+        2,
+    );
+    assert!(err.contains("given twice"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn an_output_name_of_250_characters_is_written() {
+    let d = dir("long-name");
+    let name = format!("{}.json", "n".repeat(245));
+    assert_eq!(name.len(), 250);
+    marrow()
+        .args(["bake", "-q", "-r", "16", "--out"])
+        .arg(d.join(&name))
+        .assert()
+        .success();
+    assert!(read_json(&d.join(&name)).is_ok());
+    assert_no_output(&d, &[&name]);
+}

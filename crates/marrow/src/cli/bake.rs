@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::Result;
 use marrow_io::SiteArrays;
 
-use super::{bake_lattice, step_summary, usage, Baked, LatticeArgs};
+use super::{bake_lattice, refuse_overwriting_inputs, step_summary, usage, Baked, LatticeArgs};
 
 #[derive(clap::Args)]
 pub(crate) struct BakeArgs {
@@ -21,6 +21,7 @@ pub(crate) fn run(args: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
     let out = args.out;
     marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
+    refuse_overwriting_inputs(&out, &args.lattice)?;
     let Baked {
         lattice: lat,
         maps,

@@ -101,6 +101,27 @@ pub(crate) fn parse_channel(spec: &str) -> Result<Channel> {
     .map_err(|e| usage(format!("--channel {spec:?}: {e}")))
 }
 
+/// Refuses an output that is one of the command's inputs (the mesh or a map), before any
+/// work: no command writes over what it reads.
+pub(crate) fn refuse_overwriting_inputs(out: &Path, a: &LatticeArgs) -> Result<()> {
+    let Ok(target) = std::fs::canonicalize(out) else {
+        return Ok(()); // a file that does not exist yet is no input
+    };
+    let maps = a
+        .maps
+        .iter()
+        .filter_map(|m| m.split_once('=').map(|(_, f)| PathBuf::from(f)));
+    for input in a.mesh.iter().cloned().chain(maps) {
+        if std::fs::canonicalize(&input).is_ok_and(|p| p == target) {
+            return Err(usage(format!(
+                "--out {}: that is an input of this command; write to another file",
+                out.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// What a channel is painted from, as given on the command line.
 pub(crate) enum MapArg {
     None,
@@ -230,6 +251,11 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
             )));
         };
         let arg = match file {
+            "" => {
+                return Err(usage(format!(
+                    "--map {spec:?}: name the image after the =, for example {name}=map.png"
+                )))
+            }
             "@COLOR_0" => MapArg::VertexColor,
             f if f.starts_with('@') => {
                 return Err(usage(format!(
@@ -239,7 +265,12 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
             f => MapArg::Image(PathBuf::from(f)),
         };
         match channels.iter_mut().find(|(c, _)| c.name == name) {
-            Some(entry) => entry.1 = arg,
+            Some((_, old @ MapArg::None)) => *old = arg,
+            Some(_) => {
+                return Err(usage(format!(
+                    "--map {name}=...: given twice; give each channel one map"
+                )))
+            }
             None => channels.push((
                 Channel::new(name, "", 0.0, 0.0, 1.0, Scale::Linear)
                     .map_err(|e| usage(format!("--map {spec:?}: {e}")))?,

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use image::ImageEncoder;
 use marrow_lattice::MapSource;
 
-use super::{bake_lattice, usage, LatticeArgs};
+use super::{bake_lattice, refuse_overwriting_inputs, usage, LatticeArgs};
 
 #[derive(clap::Args)]
 pub(crate) struct RenderArgs {
@@ -83,6 +83,7 @@ pub(crate) fn run(a: RenderArgs) -> Result<()> {
             a.out.display()
         )));
     }
+    refuse_overwriting_inputs(&a.out, &a.lattice)?;
     let lat = bake_lattice(&a.lattice, t0)?.lattice;
     let field = marrow_viewer::Field::parse(&a.field, &lat).ok_or_else(|| {
         usage(format!(

@@ -7,7 +7,9 @@ use std::time::Instant;
 use anyhow::Result;
 use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
 
-use super::{bake_lattice, spinner, step_summary, usage, Baked, LatticeArgs};
+use super::{
+    bake_lattice, refuse_overwriting_inputs, spinner, step_summary, usage, Baked, LatticeArgs,
+};
 
 #[derive(clap::Args)]
 pub(crate) struct SimulateArgs {
@@ -131,6 +133,7 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         Ok(v) => Density::Value(v),
         Err(_) => Density::Channel(a.density.clone()),
     };
+    refuse_overwriting_inputs(&a.out, &a.lattice)?;
     let quiet = a.lattice.quiet;
     let Baked {
         lattice: lat,
