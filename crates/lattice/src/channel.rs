@@ -38,6 +38,20 @@ pub struct Channel {
     pub scale: Scale,
 }
 
+/// Names the exports give built-in fields, which no channel may take.
+pub const RESERVED_NAMES: [&str; 10] = [
+    "index",
+    "occupied",
+    "distance",
+    "normal",
+    "depth_weight",
+    "influence",
+    "grid_origin",
+    "grid_cell_size",
+    "grid_dims",
+    "meta_json",
+];
+
 impl Channel {
     /// A checked channel: `min < max`, finite numbers, and for a log channel `min > 0` and
     /// `default > 0`.
@@ -53,6 +67,22 @@ impl Channel {
         if name.is_empty() {
             return Err(LatticeError::Parameter("a channel needs a name".into()));
         }
+        if name
+            .chars()
+            .any(|c| c.is_control() || c == '/' || c == '\\')
+        {
+            return Err(LatticeError::Parameter(format!(
+                "channel {name:?}: a name may not hold control characters or slashes; use \
+                 letters, digits, spaces, - or _"
+            )));
+        }
+        if RESERVED_NAMES.contains(&name.as_str()) || name.ends_with("_propagated") {
+            return Err(LatticeError::Parameter(format!(
+                "channel {name:?}: the exports use that name for a built-in field ({}, and \
+                 NAME_propagated); choose another",
+                RESERVED_NAMES.join(", ")
+            )));
+        }
         if !(default.is_finite() && min.is_finite() && max.is_finite()) {
             return Err(LatticeError::Parameter(format!(
                 "channel {name}: default, min and max must be finite numbers"
@@ -61,6 +91,12 @@ impl Channel {
         if !(max > min) {
             return Err(LatticeError::Parameter(format!(
                 "channel {name}: range [{min}, {max}] is empty; give MIN < MAX"
+            )));
+        }
+        if !(max - min).is_finite() {
+            return Err(LatticeError::Parameter(format!(
+                "channel {name}: range [{min}, {max}] is wider than a double can hold; give a \
+                 narrower range"
             )));
         }
         if scale == Scale::Log && !(min > 0.0 && default > 0.0) {
@@ -139,5 +175,30 @@ mod tests {
         assert!(Channel::new("E", "kPa", 10.0, 0.0, 1000.0, Scale::Log).is_err());
         assert!(Channel::new("E", "kPa", 10.0, 5.0, 5.0, Scale::Linear).is_err());
         assert!(Channel::new("", "", 0.0, 0.0, 1.0, Scale::Linear).is_err());
+    }
+
+    #[test]
+    fn names_of_built_in_fields_control_characters_and_overflowing_ranges_are_refused() {
+        let new = |name: &str, min: f64, max: f64| {
+            Channel::new(name, "", 0.0, min, max, Scale::Linear).map_err(|e| e.to_string())
+        };
+        for name in [
+            "distance",
+            "normal",
+            "influence",
+            "index",
+            "stiffness_propagated",
+        ] {
+            let e = new(name, 0.0, 1.0).unwrap_err();
+            assert!(e.contains("built-in field"), "{name}: {e}");
+        }
+        for name in ["a\nb", "tab\there", "a/b"] {
+            let e = new(name, 0.0, 1.0).unwrap_err();
+            assert!(e.contains("control characters"), "{name:?}: {e}");
+        }
+        // max - min overflows to infinity: every value would be NaN
+        let e = new("wide", -1e308, 1e308).unwrap_err();
+        assert!(e.contains("wider than a double"), "{e}");
+        assert!(new("fine name-1", -1e307, 1e307).is_ok());
     }
 }

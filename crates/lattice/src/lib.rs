@@ -28,7 +28,7 @@ mod propagate;
 pub mod shapes;
 
 pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
-pub use channel::{Channel, Scale};
+pub use channel::{Channel, Scale, RESERVED_NAMES};
 pub use distance::surface_distance;
 pub use error::{LatticeError, Result};
 pub use grid::{Grid, AXES, CEIL_EPS};

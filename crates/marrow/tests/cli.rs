@@ -657,3 +657,23 @@ fn an_output_name_of_250_characters_is_written() {
     assert!(read_json(&d.join(&name)).is_ok());
     assert_no_output(&d, &[&name]);
 }
+
+#[test]
+fn channels_are_validated_where_they_are_made() {
+    let d = dir("channel-names");
+    let out = d.join("o.vti");
+    for (spec, why) in [
+        ("wide::0:-1e308:1e308", "wider than a double"),
+        ("distance:mm:0:0:1", "built-in field"),
+        ("a\u{1}b::0:0:1", "control characters"),
+    ] {
+        let err = stderr_of(
+            marrow()
+                .args(["bake", "-q", "-r", "16", "--channel", spec, "--out"])
+                .arg(&out),
+            2,
+        );
+        assert!(err.contains(why), "{spec:?}: {err}");
+    }
+    assert_no_output(&d, &[]);
+}
