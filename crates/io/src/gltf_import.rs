@@ -168,6 +168,53 @@ pub fn load_gltf_rig(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     })
 }
 
+/// Every buffer view inside its buffer and every accessor inside its view: a file whose
+/// data lies about its own size is malformed, not a mesh with fewer triangles.
+fn check_bounds(
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<(), String> {
+    for v in doc.views() {
+        let have = buffers.get(v.buffer().index()).map_or(0, |b| b.0.len());
+        let end = v.offset().checked_add(v.length());
+        if end.is_none_or(|e| e > have) {
+            return Err(format!(
+                "buffer view {} (bytes {} to {}) runs past the end of buffer {} ({have} bytes): \
+                 the file is malformed; export it again",
+                v.index(),
+                v.offset(),
+                v.offset().saturating_add(v.length()),
+                v.buffer().index()
+            ));
+        }
+    }
+    for a in doc.accessors() {
+        let (Some(v), n) = (a.view(), a.count()) else {
+            continue;
+        };
+        if n == 0 {
+            continue;
+        }
+        let size = a.size();
+        let stride = v.stride().unwrap_or(size).max(size);
+        let end = (n - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(size))
+            .and_then(|x| x.checked_add(a.offset()));
+        if end.is_none_or(|e| e > v.length()) {
+            return Err(format!(
+                "accessor {} ({n} elements of {size} bytes from byte {}) does not fit in buffer \
+                 view {} ({} bytes): the file is malformed; export it again",
+                a.index(),
+                a.offset(),
+                v.index(),
+                v.length()
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     let bytes = crate::error::read_file(path)?;
     let gerr = |message: String| IoError::Gltf {
@@ -193,6 +240,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| gerr(format!("buffers: {e}")))?;
     let doc = &gltf.document;
+    check_bounds(doc, &buffers).map_err(gerr)?;
     for ext in doc.extensions_required() {
         if ext.contains("draco") || ext.contains("meshopt") {
             return Err(gerr(format!(

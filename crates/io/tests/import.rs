@@ -364,3 +364,40 @@ fn gltf_with_wrong_numbers_is_an_error_not_a_panic() {
         }
     }
 }
+
+/// Data that lies about its size is a malformed file, named, not a mesh without indices.
+#[test]
+fn accessors_and_views_outside_their_buffers_are_refused_by_name() {
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        b64(&tetra_buffer())
+    );
+    let json = tetra_gltf(&uri, r#"[{"mesh":0,"children":[]}]"#, "[0]");
+    let path = tmp("lying.gltf");
+    std::fs::write(&path, &json).unwrap();
+    assert!(load_mesh(&path).is_ok());
+    // the index accessor counts more indices than its view holds
+    let more = json.replace(
+        r#""componentType":5123,"count":12"#,
+        r#""componentType":5123,"count":30"#,
+    );
+    assert_ne!(more, json);
+    std::fs::write(&path, &more).unwrap();
+    let Err(e) = load_mesh(&path) else {
+        panic!("a lying file was accepted")
+    };
+    let e = e.to_string();
+    assert!(e.contains("accessor 2") && e.contains("malformed"), "{e}");
+    // a buffer view starting past the end of the buffer
+    let past = json.replace(r#""byteOffset":80"#, r#""byteOffset":200"#);
+    assert_ne!(past, json);
+    std::fs::write(&path, &past).unwrap();
+    let Err(e) = load_mesh(&path) else {
+        panic!("a lying file was accepted")
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("buffer view 2") && e.contains("malformed"),
+        "{e}"
+    );
+}
