@@ -31,41 +31,9 @@ use crate::panels::{PanelState, Request, Rooms};
 use crate::tools::{Dab, Tools};
 use crate::view::ViewState;
 
-pub use crate::document::{default_lattice, load as load_document};
-pub use crate::history::UNDO_DEPTH;
-pub use crate::tools::STROKE_SPACING;
+pub use crate::document::default_lattice;
+pub use crate::panels::side::ChannelEdit;
 pub use crate::view::Layout;
-
-/// The channel form of the side panel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ChannelEdit {
-    /// Name.
-    pub name: String,
-    /// Unit.
-    pub unit: String,
-    /// Minimum (map value 0).
-    pub min: f64,
-    /// Maximum (map value 1).
-    pub max: f64,
-    /// Default.
-    pub default: f64,
-    /// Logarithmic scale.
-    pub log: bool,
-}
-
-impl ChannelEdit {
-    /// The form showing `c`.
-    pub fn of(c: &Channel) -> ChannelEdit {
-        ChannelEdit {
-            name: c.name.clone(),
-            unit: c.unit.clone(),
-            min: c.min,
-            max: c.max,
-            default: c.default,
-            log: c.scale == Scale::Log,
-        }
-    }
-}
 
 /// The application.
 pub struct MarrowApp {
@@ -774,7 +742,6 @@ impl MarrowApp {
     fn apply(&mut self, r: Request, ctx: &egui::Context) {
         match r {
             Request::Run(c) => self.run(c),
-            Request::Choose(p) => self.choose_file(p),
             Request::OpenRecent(p) => self.open_recent(&p),
             Request::ClearRecent => self.panels.recent.clear(),
             Request::SelectChannel(i) => self.select_channel(i),

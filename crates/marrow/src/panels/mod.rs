@@ -29,8 +29,6 @@ pub mod viewport;
 pub enum Request {
     /// A command (menus and shortcuts).
     Run(Command),
-    /// A file dialog for this purpose.
-    Choose(Purpose),
     /// Open a file of the recent list.
     OpenRecent(PathBuf),
     /// Forget the recent files.
@@ -108,7 +106,7 @@ pub struct PanelState {
     /// Lattice settings being edited (applied by a rebake).
     pub pending_settings: Settings,
     /// The channel form.
-    pub channel_edit: crate::app::ChannelEdit,
+    pub channel_edit: side::ChannelEdit,
     /// The channel form's last error.
     pub channel_error: Option<String>,
     /// The last rebake's error, shown until the next one.

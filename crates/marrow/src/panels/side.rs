@@ -1,10 +1,41 @@
 //! The side panel: the brush, the display, the lattice settings and the channels.
 
-use marrow_lattice::Lattice;
+use marrow_lattice::{Channel, Lattice, Scale};
 use marrow_viewer::Field;
 
 use super::{Request, Rooms};
 use crate::brush::{Falloff, Mode};
+
+/// The channel form of the side panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelEdit {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Minimum (map value 0).
+    pub min: f64,
+    /// Maximum (map value 1).
+    pub max: f64,
+    /// Default.
+    pub default: f64,
+    /// Logarithmic scale.
+    pub log: bool,
+}
+
+impl ChannelEdit {
+    /// The form showing `c`.
+    pub fn of(c: &Channel) -> ChannelEdit {
+        ChannelEdit {
+            name: c.name.clone(),
+            unit: c.unit.clone(),
+            min: c.min,
+            max: c.max,
+            default: c.default,
+            log: c.scale == Scale::Log,
+        }
+    }
+}
 
 const ERROR: egui::Color32 = egui::Color32::from_rgb(230, 110, 90);
 
