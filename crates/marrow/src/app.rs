@@ -28,10 +28,13 @@ use crate::gpu::GpuBridge;
 use crate::history::{Action, History};
 use crate::jobs::{Jobs, Opening, Rebake};
 use crate::panels::{PanelState, Request, Rooms};
+use crate::playback::Playback;
 use crate::tools::{Dab, Tools};
 use crate::view::ViewState;
 
-pub use crate::document::default_lattice;
+mod play;
+
+pub use crate::document::{default_document, default_lattice};
 pub use crate::panels::side::ChannelEdit;
 pub use crate::view::Layout;
 
@@ -57,6 +60,14 @@ pub struct MarrowApp {
     last_dir: Option<std::path::PathBuf>,
     /// The window title last set.
     title: String,
+    /// The timeline and its simulation.
+    pub playback: Playback,
+    /// When the timeline's clock last ticked.
+    last_tick: Option<Instant>,
+    /// The playback generation whose skin the GPU has.
+    drawn_pose: u64,
+    /// The skin positions last drawn (None: at rest).
+    last_skin: Option<Vec<[f32; 3]>>,
 }
 
 impl MarrowApp {
@@ -66,7 +77,18 @@ impl MarrowApp {
         lattice: marrow_lattice::Lattice,
         name: String,
     ) -> MarrowApp {
-        let view = ViewState::new(&lattice);
+        MarrowApp::with_document(cc, Document::new(lattice, name))
+    }
+
+    /// A new app on the built-in character (its rig, its jog and its default paint).
+    pub fn default_character(cc: &eframe::CreationContext<'_>) -> MarrowApp {
+        MarrowApp::with_document(cc, default_document())
+    }
+
+    /// A new app on `doc`.
+    pub fn with_document(cc: &eframe::CreationContext<'_>, doc: Document) -> MarrowApp {
+        let lattice = &doc.lattice;
+        let view = ViewState::new(lattice);
         let tools = Tools {
             brush: crate::brush::Brush {
                 radius: 0.04 * lattice.geometry.skin.diagonal,
@@ -77,7 +99,7 @@ impl MarrowApp {
         let gpu = cc
             .wgpu_render_state
             .as_ref()
-            .map(|rs| GpuBridge::new(rs, &lattice, view.channel, view.field));
+            .map(|rs| GpuBridge::new(rs, lattice, view.channel, view.field));
         MarrowApp {
             panels: PanelState {
                 pending_settings: lattice.geometry.settings,
@@ -90,7 +112,11 @@ impl MarrowApp {
                 recent: Recent::user(),
                 native_dialogs: crate::files::native_available(),
             },
-            doc: Document::new(lattice, name),
+            playback: Playback::new(&doc),
+            last_tick: None,
+            drawn_pose: 0,
+            last_skin: None,
+            doc,
             history: History::new(),
             tools,
             view,
@@ -126,8 +152,8 @@ impl MarrowApp {
     /// Opens a project (.marrow) or a mesh at once; on failure the open document is left
     /// untouched.
     pub fn open_path(&mut self, path: &Path) -> Result<(), DocumentError> {
-        let lattice = crate::document::load(path)?;
-        self.install_document(path, lattice);
+        let loaded = crate::document::load(path)?;
+        self.install_document(path, loaded);
         Ok(())
     }
 
@@ -175,8 +201,8 @@ impl MarrowApp {
         };
         let o = self.jobs.opening.take().expect("polled above");
         match result {
-            Ok(lattice) => {
-                self.install_document(&o.path, lattice);
+            Ok(loaded) => {
+                self.install_document(&o.path, loaded);
                 if o.recovering {
                     // recovered work is unsaved work: it has no file of its own yet
                     self.doc.project_path = None;
@@ -198,9 +224,10 @@ impl MarrowApp {
     }
 
     /// Makes `lattice`, read from `path`, the document.
-    fn install_document(&mut self, path: &Path, lattice: marrow_lattice::Lattice) {
+    fn install_document(&mut self, path: &Path, loaded: crate::document::Loaded) {
         self.panels.recent.add(path);
-        self.doc = Document::opened(path, lattice);
+        self.doc = Document::opened(path, loaded);
+        self.playback.adopt(&self.doc);
         self.history = History::new();
         self.tools.state = Default::default();
         self.view.reset(&self.doc.lattice);
@@ -217,6 +244,9 @@ impl MarrowApp {
         if let Some(g) = &mut self.gpu {
             g.new_scene(&self.doc.lattice, self.view.channel, self.view.field);
         }
+        // a new lattice: the simulation is built again from it, at the same time
+        self.playback.invalidate();
+        self.drawn_pose = u64::MAX;
     }
 
     // ---- rebakes ----
@@ -333,6 +363,7 @@ impl MarrowApp {
                 return;
             }
         };
+        self.playback.painted(&self.doc, &up.changed);
         self.panels.last_update_ms = t.elapsed().as_secs_f64() * 1e3;
         if let Some(g) = &mut self.gpu {
             g.upload(&self.doc.lattice, &up, self.view.channel);
@@ -504,7 +535,10 @@ impl MarrowApp {
         match effect {
             Effect::Texels { channel, texels } => self.apply_change(channel, texels, None),
             Effect::Field => self.set_field(self.view.field),
-            Effect::Channel(i) => self.select_channel(i),
+            Effect::Channel(i) => {
+                self.playback.invalidate();
+                self.select_channel(i);
+            }
             Effect::Rebake(settings) => self.request_rebake(settings),
         }
     }
@@ -555,6 +589,7 @@ impl MarrowApp {
         match result {
             Ok((inverse, shown)) => {
                 self.history.push(inverse);
+                self.playback.invalidate();
                 self.select_channel(shown);
             }
             Err(err) => self.panels.channel_error = Some(err.to_string()),
@@ -722,6 +757,10 @@ impl MarrowApp {
             Command::ExportLattice => self.choose_file(Purpose::ExportLattice),
             Command::Undo => self.undo(),
             Command::Redo => self.redo(),
+            Command::PlayPause => self.play_pause(),
+            Command::StepForward => self.playback.step_forward(&self.doc),
+            Command::StepBack => self.playback.step_back(),
+            Command::Restart => self.playback.home(),
             Command::FrameAll => {
                 let s = &self.doc.lattice.geometry.skin;
                 self.view.camera.frame(s.lo, s.hi);
@@ -785,6 +824,9 @@ impl MarrowApp {
                     Err(e) => self.dialogs.error = Some(e.to_string()),
                 }
             }
+            Request::Seek(t) => self.playback.seek(t),
+            Request::SimSettings(s) => self.set_sim_settings(s),
+            Request::SetClip(c) => self.set_clip(c),
             Request::Recover => self.recover(),
             Request::DiscardRecovery => {
                 if let Some((path, _)) = self.dialogs.recovery.take() {
@@ -808,6 +850,7 @@ impl MarrowApp {
     fn logic(&mut self, ctx: &egui::Context) {
         self.poll_rebake();
         self.poll_opening(ctx);
+        self.tick_playback(ctx);
         if let Some(e) = self.jobs.autosave.poll() {
             self.panels.autosave_error = Some(e);
         }
@@ -894,12 +937,14 @@ impl eframe::App for MarrowApp {
             view: &mut self.view,
             tools: &mut self.tools,
             gpu: self.gpu.as_mut(),
+            playback: &mut self.playback,
             state: &mut self.panels,
             requests: &mut requests,
         };
         let r = &mut rooms;
         egui::Panel::top("menu").show(ui, |ui| crate::panels::menu::show(ui, r));
         egui::Panel::bottom("status").show(ui, |ui| crate::panels::status::show(ui, r, readout));
+        egui::Panel::bottom("timeline").show(ui, |ui| crate::panels::timeline::show(ui, r));
         egui::Panel::left("settings")
             .resizable(true)
             .default_size(250.0)
@@ -949,6 +994,7 @@ impl eframe::App for MarrowApp {
         for req in requests {
             self.apply(req, &ctx);
         }
+        self.sync_pose();
         if let Some(g) = &mut self.gpu {
             g.render_frame();
         }

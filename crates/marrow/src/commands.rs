@@ -33,6 +33,14 @@ pub enum Command {
     SampleValue,
     /// The shortcut list.
     ToggleHelp,
+    /// Play or pause the timeline.
+    PlayPause,
+    /// One frame forward.
+    StepForward,
+    /// One frame back.
+    StepBack,
+    /// Back to the start of the timeline, at rest.
+    Restart,
 }
 
 const fn key(modifiers: Modifiers, k: Key) -> KeyboardShortcut {
@@ -49,7 +57,7 @@ const CMD_SHIFT: Modifiers = Modifiers {
 
 impl Command {
     /// Every command, in the order the help lists them.
-    pub const ALL: [Command; 13] = [
+    pub const ALL: [Command; 17] = [
         Command::Open,
         Command::Save,
         Command::SaveAs,
@@ -62,6 +70,10 @@ impl Command {
         Command::GrowBrush,
         Command::ShrinkBrush,
         Command::SampleValue,
+        Command::PlayPause,
+        Command::StepForward,
+        Command::StepBack,
+        Command::Restart,
         Command::ToggleHelp,
     ];
 
@@ -81,6 +93,10 @@ impl Command {
             Command::ShrinkBrush => "Smaller brush",
             Command::SampleValue => "Sample value",
             Command::ToggleHelp => "Shortcuts",
+            Command::PlayPause => "Play / pause",
+            Command::StepForward => "Next frame",
+            Command::StepBack => "Previous frame",
+            Command::Restart => "Back to start",
         }
     }
 
@@ -105,6 +121,15 @@ impl Command {
             Command::ShrinkBrush => "Make the brush 15% smaller.",
             Command::SampleValue => "Sample the map under the pointer into the brush value.",
             Command::ToggleHelp => "The list of mouse and keyboard shortcuts.",
+            Command::PlayPause => {
+                "Play the clip with the simulation (the secondary motion of the painted \
+                 stiffness), or pause it. Painting while it plays reaches the simulation at once."
+            }
+            Command::StepForward => "Simulate one frame (1/60 s) and pause.",
+            Command::StepBack => {
+                "One frame back: the motion restarts there from the skinning pose, at rest."
+            }
+            Command::Restart => "Back to the start of the clip, the body at rest.",
         }
     }
 
@@ -116,10 +141,11 @@ impl Command {
         const UNDO: [KeyboardShortcut; 1] = [key(Modifiers::COMMAND, Key::Z)];
         const REDO: [KeyboardShortcut; 2] =
             [key(CMD_SHIFT, Key::Z), key(Modifiers::COMMAND, Key::Y)];
-        const FRAME: [KeyboardShortcut; 2] = [
-            key(Modifiers::NONE, Key::Home),
-            key(Modifiers::NONE, Key::Period),
-        ];
+        const FRAME: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::Period)];
+        const PLAY: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::Space)];
+        const NEXT: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::ArrowRight)];
+        const PREVIOUS: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::ArrowLeft)];
+        const START: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::Home)];
         const GROW: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::CloseBracket)];
         const SHRINK: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::OpenBracket)];
         const SAMPLE: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::S)];
@@ -135,6 +161,10 @@ impl Command {
             Command::ShrinkBrush => &SHRINK,
             Command::SampleValue => &SAMPLE,
             Command::ToggleHelp => &HELP,
+            Command::PlayPause => &PLAY,
+            Command::StepForward => &NEXT,
+            Command::StepBack => &PREVIOUS,
+            Command::Restart => &START,
             Command::ImportMap | Command::ExportMap | Command::ExportLattice => &[],
         }
     }

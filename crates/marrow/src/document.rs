@@ -46,19 +46,18 @@ pub fn is_project_path(path: &Path) -> bool {
 
 /// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an
 /// unpainted stiffness channel, a 1024 x 1024 map where it has texture coordinates).
-pub fn load(path: &Path) -> Result<Lattice, DocumentError> {
+pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
     if is_project_path(path) {
         let p = marrow_io::open_project(path)?;
         if p.channels.is_empty() {
             return Err(DocumentError::NoChannel(path.to_owned()));
         }
-        Ok(Lattice::assemble(
-            Geometry::build(p.mesh, p.settings)?,
-            p.d_max,
-            p.channels,
-        )?)
+        Ok(Loaded {
+            lattice: Lattice::assemble(Geometry::build(p.mesh, p.settings)?, p.d_max, p.channels)?,
+            rig: None,
+        })
     } else {
-        let (mesh, _) = marrow_io::load_mesh(path)?;
+        let (mesh, _, rig) = marrow_io::load_mesh_rig(path)?;
         let source = if mesh.texcoords.is_some() {
             MapSource::Image(MapImage::filled(1024, 1024, 0.5))
         } else {
@@ -68,36 +67,58 @@ pub fn load(path: &Path) -> Result<Lattice, DocumentError> {
             resolution: 64,
             ..Default::default()
         };
-        Ok(Lattice::assemble(
-            Geometry::build(mesh, settings)?,
-            None,
-            [(default_channel(), source)],
-        )?)
+        Ok(Loaded {
+            lattice: Lattice::assemble(
+                Geometry::build(mesh, settings)?,
+                None,
+                [(default_channel(), source)],
+            )?,
+            rig: rig.filter(|r| r.has_skeleton() || r.is_animated()),
+        })
     }
 }
 
-/// The built-in default character: the generated humanoid at N = 64 with an unpainted
-/// stiffness channel (map 512 x 512, t = 0.5).
+/// What opening a file gives: the lattice and, for a mesh with a skeleton or clips, its
+/// rig (projects do not keep one yet).
+pub struct Loaded {
+    /// The lattice.
+    pub lattice: Lattice,
+    /// The rig the simulation plays.
+    pub rig: Option<marrow_sim::Rig>,
+}
+
+/// Sites along the built-in character's longest axis: its belly is 15 sites deep front to
+/// back, its thighs 9 across.
+pub const DEFAULT_RESOLUTION: u32 = 80;
+
+/// The built-in default character ([`crate::character`]) at N = 80 with its default
+/// stiffness paint (map 512 x 512: a soft belly and seat, firmer limbs).
 pub fn default_lattice() -> Lattice {
     let settings = Settings {
-        resolution: 64,
+        resolution: DEFAULT_RESOLUTION,
         ..Default::default()
     };
     Lattice::assemble(
-        Geometry::build(marrow_lattice::shapes::humanoid(), settings)
-            .expect("the default character bakes"),
+        Geometry::build(crate::character::mesh(), settings).expect("the default character bakes"),
         None,
         [(
             default_channel(),
-            MapSource::Image(MapImage::filled(512, 512, 0.5)),
+            MapSource::Image(crate::character::default_paint(512)),
         )],
     )
     .expect("the default channel")
 }
 
+/// The built-in character as a document: [`default_lattice`] and its rig.
+pub fn default_document() -> Document {
+    let mut d = Document::new(default_lattice(), "default character".into());
+    d.rig = Some(crate::character::rig());
+    d
+}
+
 /// What the GPU must upload after a change of the lattice: a rectangle of the channel's
 /// map, and the box of sites whose values changed.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Upload {
     /// The channel whose map changed.
     pub channel: usize,
@@ -105,6 +126,8 @@ pub struct Upload {
     pub rect: Option<[u32; 4]>,
     /// Box of lattice sites whose values changed.
     pub field_box: Option<([usize; 3], [usize; 3])>,
+    /// Ranks of the sites whose values changed (the simulation takes them).
+    pub changed: Vec<u32>,
 }
 
 /// What the window must refresh after a change of the document.
@@ -133,6 +156,8 @@ pub struct Document {
     pub name: String,
     /// Where it was last saved or opened as a project.
     pub project_path: Option<PathBuf>,
+    /// The skeleton and clips the simulation plays (None: pins and a shake).
+    pub rig: Option<marrow_sim::Rig>,
 }
 
 impl Document {
@@ -142,16 +167,18 @@ impl Document {
             lattice,
             name,
             project_path: None,
+            rig: None,
         }
     }
 
     /// The document read from `path`: its name the file's, its project path set when it is
     /// a project.
-    pub fn opened(path: &Path, lattice: Lattice) -> Document {
+    pub fn opened(path: &Path, loaded: Loaded) -> Document {
         Document {
-            lattice,
+            lattice: loaded.lattice,
             name: file_name(path, "document"),
             project_path: is_project_path(path).then(|| path.to_owned()),
+            rig: loaded.rig,
         }
     }
 
@@ -210,6 +237,7 @@ impl Document {
             channel,
             rect,
             field_box: report.bounds(&self.lattice.geometry),
+            changed: report.changed,
         })
     }
 
@@ -380,7 +408,13 @@ mod tests {
         let lat = default_lattice();
         assert_eq!(lat.channels().len(), 1);
         assert_eq!(lat.channels()[0].channel, default_channel());
-        let doc = Document::opened(&dir.join("x.marrow"), lat);
+        let doc = Document::opened(
+            &dir.join("x.marrow"),
+            Loaded {
+                lattice: lat,
+                rig: None,
+            },
+        );
         assert_eq!(doc.name, "x.marrow");
         assert!(doc.project_path.is_some());
         std::fs::remove_dir_all(&dir).unwrap();

@@ -174,6 +174,12 @@ impl GpuBridge {
         self.generation += 1;
     }
 
+    /// Draws the skin at `skin` (None: at rest), with `ghost` as the skinning-only pose.
+    pub fn set_pose(&mut self, skin: Option<&[[f32; 3]]>, ghost: Option<&[[f32; 3]]>) {
+        self.scene.set_pose(&self.gpu, skin, ghost);
+        self.generation += 1;
+    }
+
     /// Uploads what a dab changed (see [`upload`]).
     pub fn upload(&mut self, lattice: &Lattice, up: &Upload, shown: usize) {
         upload(&self.gpu, &mut self.scene, lattice, up, shown);

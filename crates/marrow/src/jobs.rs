@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use marrow_lattice::{Geometry, Lattice, Settings};
+use marrow_lattice::{Geometry, Settings};
 
 use crate::autosave::Autosave;
 use crate::background::Background;
@@ -16,7 +16,7 @@ pub struct Opening {
     /// Recovered work (it arrives unsaved, and its copy is deleted once open).
     pub recovering: bool,
     /// The job.
-    pub job: Background<Result<Lattice, DocumentError>>,
+    pub job: Background<Result<crate::document::Loaded, DocumentError>>,
 }
 
 /// A rebake of the lattice's geometry on a thread.

@@ -55,6 +55,8 @@ pub struct ViewState {
     pub diverging: bool,
     /// Triangle edges over the skin.
     pub wireframe: bool,
+    /// The skinning-only pose as a ghost wireframe while the simulation plays.
+    pub ghost: bool,
     /// The site index of each slice.
     pub slice: [usize; 3],
     /// What the middle of the window shows.
@@ -90,6 +92,7 @@ impl ViewState {
             field: Field::Value(0),
             diverging: false,
             wireframe: false,
+            ghost: false,
             slice: [dims[0] / 2, dims[1] / 2, dims[2] / 2],
             layout: Layout::Model,
             tex_view: FULL_UV,
@@ -144,6 +147,7 @@ impl ViewState {
         v.show_map = show_map;
         v.diverging = self.diverging;
         v.wireframe = self.wireframe;
+        v.ghost = self.ghost;
         v.cursor = self.hover.map(|p| Cursor {
             centre: p.world.map(|x| x as f32),
             normal: p.normal.map(|x| x as f32),

@@ -21,7 +21,7 @@ fn harness() -> Harness<'static, MarrowApp> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
-        .build_eframe(|cc| MarrowApp::new(cc, default_lattice(), "default character".into()))
+        .build_eframe(MarrowApp::default_character)
 }
 
 /// A left-button stroke through `path` (screen points), one frame per point.
@@ -202,7 +202,7 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
     );
     // the map is kept, and the new lattice is propagated from it
     assert_eq!(map_of(app), map0);
-    let mut check = marrow_lattice::Lattice::bake(marrow_lattice::shapes::humanoid(), s).unwrap();
+    let mut check = marrow_lattice::Lattice::bake(marrow::character::mesh(), s).unwrap();
     check
         .add_channel(
             app.doc.lattice.channels()[0].channel.clone(),
@@ -394,11 +394,9 @@ fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
     );
     // the lattice follows: it equals a fresh propagation of the painted map
     let app = h.state();
-    let mut check = marrow_lattice::Lattice::bake(
-        marrow_lattice::shapes::humanoid(),
-        app.doc.lattice.geometry.settings,
-    )
-    .unwrap();
+    let mut check =
+        marrow_lattice::Lattice::bake(marrow::character::mesh(), app.doc.lattice.geometry.settings)
+            .unwrap();
     check
         .add_channel(
             app.doc.lattice.channels()[0].channel.clone(),

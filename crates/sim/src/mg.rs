@@ -45,8 +45,102 @@ pub(crate) struct Multigrid {
     levels: Vec<Level>,
     /// Pre- and post-smoothing sweeps.
     sweeps: usize,
-    /// Symmetric sweeps on the coarsest level.
+    /// Symmetric sweeps on the coarsest level, where it is not solved directly.
     coarse_sweeps: usize,
+    /// The coarsest level's matrix factored, where it is small and positive definite.
+    direct: Option<Direct>,
+}
+
+/// Most coarsest-level nodes solved directly: a dense Cholesky factor of 3 x 128 unknowns
+/// costs about 19 M flops once a step, where the 32 Gauss-Seidel sweeps it replaces cost
+/// 110,000 block products every V-cycle (a third of a V-cycle on a 700-node body).
+const DIRECT_MAX: usize = 128;
+
+/// The coarsest level's matrix over its active nodes, factored by dense Cholesky (double
+/// precision, lower triangle, row-major). An exact solve of a symmetric matrix keeps the
+/// V-cycle symmetric.
+struct Direct {
+    nodes: Vec<u32>,
+    l: Vec<f64>,
+    n: usize,
+}
+
+impl Direct {
+    fn new(lv: &Level) -> Option<Direct> {
+        let nodes: Vec<u32> = (0..lv.len())
+            .filter(|&i| lv.active[i])
+            .map(|i| i as u32)
+            .collect();
+        if nodes.is_empty() || nodes.len() > DIRECT_MAX {
+            return None;
+        }
+        let mut index = vec![NONE; lv.len()];
+        for (k, &i) in nodes.iter().enumerate() {
+            index[i as usize] = k as u32;
+        }
+        let n = 3 * nodes.len();
+        let mut a = vec![0.0f64; n * n];
+        for (k, &i) in nodes.iter().enumerate() {
+            let i = i as usize;
+            for (s, &j) in lv.nbr[i].iter().enumerate() {
+                if j == NONE || index[j as usize] == NONE {
+                    continue;
+                }
+                let c = index[j as usize] as usize;
+                let m = lv.blocks[27 * i + s];
+                for q in 0..3 {
+                    let col = m.col(q);
+                    for r in 0..3 {
+                        a[(3 * k + r) * n + 3 * c + q] = col[r] as f64;
+                    }
+                }
+            }
+        }
+        // Cholesky-Crout, row by row of the lower triangle (the upper one is never read)
+        for j in 0..n {
+            let row_j: Vec<f64> = a[j * n..j * n + j].to_vec();
+            let d = a[j * n + j] - row_j.iter().map(|v| v * v).sum::<f64>();
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let d = d.sqrt();
+            a[j * n + j] = d;
+            for i in j + 1..n {
+                let dotp: f64 = a[i * n..i * n + j]
+                    .iter()
+                    .zip(&row_j)
+                    .map(|(p, q)| p * q)
+                    .sum();
+                a[i * n + j] = (a[i * n + j] - dotp) / d;
+            }
+        }
+        Some(Direct { nodes, l: a, n })
+    }
+
+    /// `z = A^-1 r` on the active nodes (the others left at zero).
+    fn solve(&self, r: &[Vec3A], z: &mut [Vec3A]) {
+        let (n, l) = (self.n, &self.l);
+        let mut y: Vec<f64> = self
+            .nodes
+            .iter()
+            .flat_map(|&i| r[i as usize].to_array().map(f64::from))
+            .collect();
+        for i in 0..n {
+            let s: f64 = l[i * n..i * n + i]
+                .iter()
+                .zip(&y[..i])
+                .map(|(p, q)| p * q)
+                .sum();
+            y[i] = (y[i] - s) / l[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|k| l[k * n + i] * y[k]).sum();
+            y[i] = (y[i] - s) / l[i * n + i];
+        }
+        for (k, &i) in self.nodes.iter().enumerate() {
+            z[i as usize] = Vec3A::new(y[3 * k] as f32, y[3 * k + 1] as f32, y[3 * k + 2] as f32);
+        }
+    }
 }
 
 fn colors_of(ijk: &[[u32; 3]], active: &[bool]) -> [Vec<u32>; 8] {
@@ -327,10 +421,12 @@ impl Multigrid {
                 None => break,
             }
         }
+        let direct = Direct::new(levels.last().unwrap());
         Multigrid {
             levels,
             sweeps: 1,
             coarse_sweeps: 16,
+            direct,
         }
     }
 
@@ -379,6 +475,10 @@ impl Multigrid {
         let lv = &self.levels[l];
         z.iter_mut().for_each(|v| *v = Vec3A::ZERO);
         if l + 1 == self.levels.len() {
+            if let Some(d) = &self.direct {
+                d.solve(r, z);
+                return;
+            }
             for _ in 0..self.coarse_sweeps {
                 lv.sweep(r, z, &FORWARD);
                 lv.sweep(r, z, &BACKWARD);
@@ -431,6 +531,81 @@ impl Multigrid {
         }
         for _ in 0..self.sweeps {
             lv.sweep(r, z, &BACKWARD);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3 x 3 x 3 node grid of a discrete Laplacian-like SPD system (diagonal 30, -1 to the
+    /// 26 neighbours), one node pinned: the direct solve of the coarsest level is exact.
+    #[test]
+    fn the_direct_coarse_solve_inverts_the_level() {
+        let mut ijk = Vec::new();
+        for z in 0..3u32 {
+            for y in 0..3u32 {
+                for x in 0..3u32 {
+                    ijk.push([x, y, z]);
+                }
+            }
+        }
+        let at = |p: [i64; 3]| -> u32 {
+            if p.iter().all(|&v| (0..3).contains(&v)) {
+                (p[0] + 3 * p[1] + 9 * p[2]) as u32
+            } else {
+                NONE
+            }
+        };
+        let mut nbr = Vec::new();
+        let mut blocks = Vec::new();
+        for p in &ijk {
+            let mut row = [NONE; 27];
+            for s in 0..27 {
+                let d = [
+                    (s % 3) as i64 - 1,
+                    ((s / 3) % 3) as i64 - 1,
+                    (s / 9) as i64 - 1,
+                ];
+                row[s] = at([p[0] as i64 + d[0], p[1] as i64 + d[1], p[2] as i64 + d[2]]);
+                let m = if s == SELF_SLOT {
+                    Mat3::from_diagonal(glam::Vec3::new(30.0, 31.0, 32.0))
+                } else {
+                    Mat3::from_diagonal(glam::Vec3::splat(-1.0))
+                        + Mat3::from_cols_array(&[0.0, 0.25, 0.0, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0])
+                };
+                blocks.push(m);
+            }
+            nbr.push(row);
+        }
+        let mut pinned = vec![false; 27];
+        pinned[13] = true;
+        let level = Level::new(ijk, nbr, blocks, pinned.iter().map(|p| !p).collect());
+        let direct = Direct::new(&level).expect("positive definite");
+        let r: Vec<Vec3A> = (0..27)
+            .map(|i| Vec3A::new(i as f32, 1.0 - i as f32 * 0.5, 2.0))
+            .collect();
+        let mut z = vec![Vec3A::ZERO; 27];
+        direct.solve(&r, &mut z);
+        assert_eq!(z[13], Vec3A::ZERO);
+        for i in 0..27 {
+            if i == 13 {
+                continue;
+            }
+            // row i of A z over the active nodes equals r_i
+            let bl = &level.blocks[27 * i..27 * i + 27];
+            let mut s = Vec3A::ZERO;
+            for (m, &j) in bl.iter().zip(&level.nbr[i]) {
+                if j != NONE && j != 13 {
+                    s += Vec3A::from(*m * glam::Vec3::from(z[j as usize]));
+                }
+            }
+            assert!(
+                (s - r[i]).abs().max_element() < 1e-4,
+                "row {i}: {s} against {}",
+                r[i]
+            );
         }
     }
 }

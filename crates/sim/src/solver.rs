@@ -98,8 +98,14 @@ impl Simulation {
 
     /// Back to time 0: every node at its kinematic target, at rest.
     pub fn reset(&mut self) {
-        self.time = 0.0;
-        self.target = self.drive.node_targets(&self.body, 0.0);
+        self.reset_at(0.0);
+    }
+
+    /// Restarts at time `t` (seconds, of the clip where one plays): every node at its
+    /// kinematic target then, at rest (a scrubbed timeline starts the motion there).
+    pub fn reset_at(&mut self, t: f64) {
+        self.time = if t.is_finite() { t.max(0.0) } else { 0.0 };
+        self.target = self.drive.node_targets(&self.body, self.time);
         self.x = self.target.clone();
         self.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
         self.prev = None;

@@ -15,6 +15,7 @@ mod field;
 mod gpu;
 mod gpu_data;
 mod pick;
+mod pose;
 mod scene;
 mod slice;
 
@@ -23,6 +24,7 @@ pub use field::{legend, texel, texels_in_box, Field, Legend};
 pub use gpu::{read_texture, Gpu, Offscreen, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 pub use gpu_data::{FrameUniform, SliceUniform, Vertex};
 pub use pick::{Pick, Picker};
+pub use pose::moved_vertices;
 pub use scene::{shader_source, Cursor, Cut, SceneRenderer, View};
 pub use slice::SliceRenderer;
 

@@ -70,6 +70,9 @@ pub struct View {
     pub show_map: bool,
     /// Mesh edges over the skin.
     pub wireframe: bool,
+    /// The skinning-only pose as a ghost wireframe (where one was set, see
+    /// [`SceneRenderer::set_pose`]).
+    pub ghost: bool,
     /// Diverging colormap instead of viridis.
     pub diverging: bool,
     /// The brush cursor.
@@ -89,6 +92,7 @@ impl View {
             cut: None,
             show_map: true,
             wireframe: false,
+            ghost: false,
             diverging: false,
             cursor: None,
             background: [0.17, 0.17, 0.18, 1.0],
@@ -116,6 +120,12 @@ pub struct SceneRenderer {
     field_bg: wgpu::BindGroup,
     lines_bg: wgpu::BindGroup,
     vertex_buf: wgpu::Buffer,
+    /// The skin at rest (what [`SceneRenderer::set_pose`] moves).
+    rest_vertices: Vec<Vertex>,
+    /// Triangle indices (kept triangles), for the moved normals.
+    indices: Vec<u32>,
+    /// The skinning-only pose drawn as a ghost wireframe, when set.
+    ghost_buf: Option<wgpu::Buffer>,
     index_buf: wgpu::Buffer,
     index_count: u32,
     edge_buf: wgpu::Buffer,
@@ -291,7 +301,7 @@ impl SceneRenderer {
         let vertex_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin vertices"),
             contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
         });
         let index_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin triangles"),
@@ -449,8 +459,11 @@ impl SceneRenderer {
             field_bg,
             lines_bg,
             vertex_buf,
-            index_buf,
+            rest_vertices: vertices,
             index_count: indices.len() as u32,
+            indices,
+            ghost_buf: None,
+            index_buf,
             edge_buf,
             edge_count: (edges.len() * 2) as u32,
             map_tex,
@@ -616,6 +629,40 @@ impl SceneRenderer {
         self.uploaded_bytes += bytes.len() as u64;
     }
 
+    /// Moves the skin to `positions` (mesh vertex order, world), normals recomputed, or
+    /// back to rest (None); `ghost`, where given, is drawn as a wireframe when the view asks
+    /// for it (the skinning-only pose beside the simulated one).
+    pub fn set_pose(
+        &mut self,
+        gpu: &Gpu,
+        positions: Option<&[[f32; 3]]>,
+        ghost: Option<&[[f32; 3]]>,
+    ) {
+        let moved =
+            |p: &[[f32; 3]]| crate::pose::moved_vertices(&self.rest_vertices, &self.indices, p);
+        let skin = positions.map_or_else(|| self.rest_vertices.clone(), moved);
+        gpu.queue
+            .write_buffer(&self.vertex_buf, 0, bytemuck::cast_slice(&skin));
+        self.uploaded_bytes += (skin.len() * std::mem::size_of::<Vertex>()) as u64;
+        match ghost {
+            None => self.ghost_buf = None,
+            Some(g) => {
+                let v = moved(g);
+                let bytes: &[u8] = bytemuck::cast_slice(&v);
+                let buf = self.ghost_buf.get_or_insert_with(|| {
+                    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("ghost skin"),
+                        size: bytes.len() as u64,
+                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    })
+                });
+                gpu.queue.write_buffer(buf, 0, bytes);
+                self.uploaded_bytes += bytes.len() as u64;
+            }
+        }
+    }
+
     /// The uniforms of a view.
     pub fn frame_uniform(&self, view: &View) -> FrameUniform {
         let cam = &view.camera;
@@ -692,10 +739,14 @@ impl SceneRenderer {
             pass.set_bind_group(0, &self.field_bg, &[]);
             pass.draw(0..6, 0..1);
         }
-        if view.wireframe {
+        let ghost = self.ghost_buf.as_ref().filter(|_| view.ghost);
+        for buf in [view.wireframe.then_some(&self.vertex_buf), ghost]
+            .into_iter()
+            .flatten()
+        {
             pass.set_pipeline(&self.wire_pipeline);
             pass.set_bind_group(0, &self.lines_bg, &[]);
-            pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
+            pass.set_vertex_buffer(0, buf.slice(..));
             pass.set_index_buffer(self.edge_buf.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..self.edge_count, 0, 0..1);
         }

@@ -17,7 +17,7 @@ pub(crate) fn run_app(file: Option<PathBuf>) -> Result<()> {
         "Marrow",
         options,
         Box::new(move |cc| {
-            let mut app = marrow::app::MarrowApp::new(cc, marrow::app::default_lattice(), "default character".into());
+            let mut app = marrow::app::MarrowApp::default_character(cc);
             app.check_recovery(marrow::autosave::folder());
             if let Some(f) = &file {
                 // opened in the background: the window shows at once; a file that cannot be

@@ -20,8 +20,10 @@ use crate::view::ViewState;
 pub mod map_view;
 pub mod menu;
 pub mod side;
+pub mod simulation;
 pub mod slices;
 pub mod status;
+pub mod timeline;
 pub mod viewport;
 
 /// What a panel asks the app to do.
@@ -79,6 +81,12 @@ pub enum Request {
     DiscardRecovery,
     /// Quit, dropping the unsaved changes.
     QuitWithoutSaving,
+    /// Restart the motion at this time on the timeline (seconds).
+    Seek(f64),
+    /// New simulation settings.
+    SimSettings(marrow_sim::SimSettings),
+    /// Play another clip.
+    SetClip(Option<usize>),
 }
 
 /// What the panels of one frame read and edit.
@@ -95,6 +103,8 @@ pub struct Rooms<'a> {
     pub tools: &'a mut Tools,
     /// The GPU side, where there is one.
     pub gpu: Option<&'a mut GpuBridge>,
+    /// The timeline (play, speed and what is shown are edited directly).
+    pub playback: &'a mut crate::playback::Playback,
     /// The panels' own state.
     pub state: &'a mut PanelState,
     /// What the panels ask for.

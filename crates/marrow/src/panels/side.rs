@@ -65,6 +65,8 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
     lattice(ui, r);
     ui.separator();
     channels(ui, r);
+    ui.separator();
+    super::simulation::show(ui, r);
 }
 
 fn brush(ui: &mut egui::Ui, r: &mut Rooms) {
