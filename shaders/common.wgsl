@@ -8,7 +8,8 @@ struct Frame {
     // x: axis (0, 1, 2; negative: no cut), y: plane position (world), z: side cut away (+1: above)
     cut: vec4<f32>,
     // x: colormap (0 viridis, 1 diverging), y: field shows rgb directly (1) or a scalar (0),
-    // z: the skin shows the map (1) or its base colour (0), w: wireframe on (1)
+    // z: the skin shows the map (1), its base colour (0) or a value per vertex held in the
+    // texture coordinates' u (2), w: wireframe on (1)
     display: vec4<f32>,
     // xyz: corner of site (0, 0, 0), w: cell size
     grid_origin: vec4<f32>,

@@ -46,7 +46,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         discard;
     }
     var albedo = frame.base_color.rgb;
-    if (frame.display.z > 0.5 && in.uv.x == in.uv.x) {
+    if (frame.display.z > 1.5) {
+        // a value per vertex in uv.x, already in [0, 1] (the secondary motion)
+        albedo = colormap(clamp(in.uv.x, 0.0, 1.0));
+    } else if (frame.display.z > 0.5 && in.uv.x == in.uv.x) {
         albedo = colormap(sample_map(in.uv));
     }
     var n = normalize(in.normal);

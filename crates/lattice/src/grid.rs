@@ -17,6 +17,24 @@ pub struct Grid {
     pub dims: [usize; 3],
 }
 
+/// The resolution to suggest for a skin of bounding box `[lo, hi]`: enough cells that its
+/// thinnest axis gets about 24 (limbs a few sites deep), within 48 to 256.
+pub fn suggested_resolution(lo: [f64; 3], hi: [f64; 3]) -> u32 {
+    let ext = [0, 1, 2].map(|i| hi[i] - lo[i]);
+    let longest = ext.iter().cloned().fold(0.0, f64::max);
+    let shortest = ext
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        .max(longest * 1e-3);
+    let n = 24.0 * longest / shortest;
+    if n.is_finite() {
+        (n.ceil() as u32).clamp(48, 256)
+    } else {
+        48
+    }
+}
+
 impl Grid {
     /// SPEC 1 placement for the bounding box `[lo, hi]` at resolution `n`
     /// (cells along the longest axis), with one empty cell of padding on every side.
@@ -119,6 +137,14 @@ pub const AXES: [[f64; 3]; 6] = [
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_suggested_resolution_gives_the_thinnest_axis_24_cells() {
+        assert_eq!(suggested_resolution([0.0; 3], [1.0, 1.0, 1.0]), 48);
+        assert_eq!(suggested_resolution([0.0; 3], [10.0, 1.0, 5.0]), 240);
+        assert_eq!(suggested_resolution([0.0; 3], [100.0, 1.0, 5.0]), 256);
+        assert_eq!(suggested_resolution([0.0; 3], [0.0; 3]), 48);
+    }
+
     use super::*;
 
     #[test]

@@ -31,7 +31,7 @@ pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
 pub use channel::{Channel, Scale, RESERVED_NAMES};
 pub use distance::surface_distance;
 pub use error::{LatticeError, Result};
-pub use grid::{Grid, AXES, CEIL_EPS};
+pub use grid::{suggested_resolution, Grid, AXES, CEIL_EPS};
 pub use lattice::{
     depth_weight, estimate_bytes, BakeStats, Geometry, NormalMode, Registration, Settings,
     BUILD_STEPS, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET, EMPTY,

@@ -66,8 +66,6 @@ pub struct MarrowApp {
     last_tick: Option<Instant>,
     /// The playback generation whose skin the GPU has.
     drawn_pose: u64,
-    /// The skin positions last drawn (None: at rest).
-    last_skin: Option<Vec<[f32; 3]>>,
 }
 
 impl MarrowApp {
@@ -115,7 +113,6 @@ impl MarrowApp {
             playback: Playback::new(&doc),
             last_tick: None,
             drawn_pose: 0,
-            last_skin: None,
             doc,
             history: History::new(),
             tools,
@@ -231,6 +228,13 @@ impl MarrowApp {
         self.history = History::new();
         self.tools.state = Default::default();
         self.view.reset(&self.doc.lattice);
+        // an opened mesh is seen from the front-right and a little above, framed whole
+        let skin = &self.doc.lattice.geometry.skin;
+        self.view.camera = marrow_viewer::Camera::framing(
+            skin.lo,
+            skin.hi,
+            marrow_viewer::ViewPreset::ThreeQuarter,
+        );
         self.panels.channel_edit = ChannelEdit::of(&self.doc.lattice.channels()[0].channel);
         self.panels.pending_settings = self.doc.lattice.geometry.settings;
         self.jobs.rebake = None;
@@ -761,6 +765,7 @@ impl MarrowApp {
             Command::StepForward => self.playback.step_forward(&self.doc),
             Command::StepBack => self.playback.step_back(),
             Command::Restart => self.playback.home(),
+            Command::GrabTool => self.tools.grab = !self.tools.grab,
             Command::FrameAll => {
                 let s = &self.doc.lattice.geometry.skin;
                 self.view.camera.frame(s.lo, s.hi);
@@ -827,6 +832,14 @@ impl MarrowApp {
             Request::Seek(t) => self.playback.seek(t),
             Request::SimSettings(s) => self.set_sim_settings(s),
             Request::SetClip(c) => self.set_clip(c),
+            Request::GrabStart { vertex, at, normal } => {
+                let (at, normal) = (glam::DVec3::from(at), glam::DVec3::from(normal));
+                if self.playback.grab_start(&self.doc, vertex, at, normal) {
+                    self.last_tick = Some(Instant::now());
+                }
+            }
+            Request::GrabMove(o, d) => self.playback.grab_ray(o.into(), d.into()),
+            Request::GrabEnd => self.playback.grab_end(),
             Request::Recover => self.recover(),
             Request::DiscardRecovery => {
                 if let Some((path, _)) = self.dialogs.recovery.take() {
@@ -944,7 +957,6 @@ impl eframe::App for MarrowApp {
         let r = &mut rooms;
         egui::Panel::top("menu").show(ui, |ui| crate::panels::menu::show(ui, r));
         egui::Panel::bottom("status").show(ui, |ui| crate::panels::status::show(ui, r, readout));
-        egui::Panel::bottom("timeline").show(ui, |ui| crate::panels::timeline::show(ui, r));
         egui::Panel::left("settings")
             .resizable(true)
             .default_size(250.0)
@@ -965,29 +977,10 @@ impl eframe::App for MarrowApp {
                     }
                 });
             });
-        egui::CentralPanel::no_frame().show(ui, |ui| match layout {
-            Layout::Model => crate::panels::viewport::show(ui, r),
-            Layout::Split | Layout::Map => {
-                let full = ui.available_rect_before_wrap();
-                let map_rect = if layout == Layout::Split {
-                    let (left, right) = full.split_left_right_at_fraction(0.5);
-                    ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
-                        crate::panels::viewport::show(ui, r)
-                    });
-                    right
-                } else {
-                    full
-                };
-                ui.painter()
-                    .rect_filled(map_rect, 0.0, ui.visuals().panel_fill);
-                ui.scope_builder(
-                    egui::UiBuilder::new().max_rect(map_rect.shrink(8.0)),
-                    |ui| {
-                        let side = ui.available_width().min(ui.available_height() - 32.0);
-                        crate::panels::map_view::show(ui, r, side);
-                    },
-                );
-            }
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            // the timeline under the 3D view (and the map), as in Blender
+            egui::Panel::bottom("timeline").show(ui, |ui| crate::panels::timeline::show(ui, r));
+            central(ui, r, layout)
         });
         let can_save = self.doc.project_path.is_some();
         crate::dialogs::show(&ctx, &mut self.dialogs, can_save, &mut requests);
@@ -997,6 +990,34 @@ impl eframe::App for MarrowApp {
         self.sync_pose();
         if let Some(g) = &mut self.gpu {
             g.render_frame();
+        }
+    }
+}
+
+/// The middle of the window: the 3D view, the map, or both side by side.
+fn central(ui: &mut egui::Ui, r: &mut Rooms, layout: Layout) {
+    match layout {
+        Layout::Model => crate::panels::viewport::show(ui, r),
+        Layout::Split | Layout::Map => {
+            let full = ui.available_rect_before_wrap();
+            let map_rect = if layout == Layout::Split {
+                let (left, right) = full.split_left_right_at_fraction(0.5);
+                ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
+                    crate::panels::viewport::show(ui, r)
+                });
+                right
+            } else {
+                full
+            };
+            ui.painter()
+                .rect_filled(map_rect, 0.0, ui.visuals().panel_fill);
+            ui.scope_builder(
+                egui::UiBuilder::new().max_rect(map_rect.shrink(8.0)),
+                |ui| {
+                    let side = ui.available_width().min(ui.available_height() - 32.0);
+                    crate::panels::map_view::show(ui, r, side);
+                },
+            );
         }
     }
 }

@@ -41,6 +41,8 @@ pub enum Command {
     StepBack,
     /// Back to the start of the timeline, at rest.
     Restart,
+    /// The grab tool on or off.
+    GrabTool,
 }
 
 const fn key(modifiers: Modifiers, k: Key) -> KeyboardShortcut {
@@ -57,7 +59,7 @@ const CMD_SHIFT: Modifiers = Modifiers {
 
 impl Command {
     /// Every command, in the order the help lists them.
-    pub const ALL: [Command; 17] = [
+    pub const ALL: [Command; 18] = [
         Command::Open,
         Command::Save,
         Command::SaveAs,
@@ -74,6 +76,7 @@ impl Command {
         Command::StepForward,
         Command::StepBack,
         Command::Restart,
+        Command::GrabTool,
         Command::ToggleHelp,
     ];
 
@@ -97,6 +100,7 @@ impl Command {
             Command::StepForward => "Next frame",
             Command::StepBack => "Previous frame",
             Command::Restart => "Back to start",
+            Command::GrabTool => "Grab tool",
         }
     }
 
@@ -130,6 +134,10 @@ impl Command {
                 "One frame back: the motion restarts there from the skinning pose, at rest."
             }
             Command::Restart => "Back to the start of the clip, the body at rest.",
+            Command::GrabTool => {
+                "Grab instead of paint: left drag pulls the skin, the body follows softly, \
+                 playing or paused, and wobbles back when let go. G again to paint."
+            }
         }
     }
 
@@ -146,6 +154,7 @@ impl Command {
         const NEXT: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::ArrowRight)];
         const PREVIOUS: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::ArrowLeft)];
         const START: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::Home)];
+        const GRAB: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::G)];
         const GROW: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::CloseBracket)];
         const SHRINK: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::OpenBracket)];
         const SAMPLE: [KeyboardShortcut; 1] = [key(Modifiers::NONE, Key::S)];
@@ -165,6 +174,7 @@ impl Command {
             Command::StepForward => &NEXT,
             Command::StepBack => &PREVIOUS,
             Command::Restart => &START,
+            Command::GrabTool => &GRAB,
             Command::ImportMap | Command::ExportMap | Command::ExportLattice => &[],
         }
     }
@@ -187,7 +197,13 @@ impl Command {
                 if !mods.is_empty() {
                     mods += names.concat;
                 }
-                mods + s.logical_key.symbol_or_name()
+                // the arrows by name: their symbols are not in egui's fonts
+                let k = s.logical_key;
+                let key = match k {
+                    Key::ArrowLeft | Key::ArrowRight | Key::ArrowUp | Key::ArrowDown => k.name(),
+                    _ => k.symbol_or_name(),
+                };
+                mods + key
             })
             .collect::<Vec<_>>()
             .join(" or ")
@@ -215,7 +231,7 @@ impl Command {
 
 /// The views' mouse gestures and held keys, for the help (they are not commands: they act
 /// where the pointer is).
-pub const GESTURES: [(&str, &str); 9] = [
+pub const GESTURES: [(&str, &str); 10] = [
     ("Left drag", "paint on the skin"),
     ("Middle drag / Alt + left drag", "orbit"),
     ("Shift + middle drag", "pan"),
@@ -228,6 +244,10 @@ pub const GESTURES: [(&str, &str); 9] = [
     ("Wheel / middle drag on the map", "zoom / pan the map view"),
     ("F + mouse motion", "brush radius (as Blender's F)"),
     ("Left click in a slice", "move the other two slices there"),
+    (
+        "Drag the timeline",
+        "scrub: the motion restarts where you let go (the cut face and the slices show the rest lattice)",
+    ),
 ];
 
 #[cfg(test)]

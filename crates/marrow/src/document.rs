@@ -63,8 +63,19 @@ pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
         } else {
             MapSource::None
         };
+        // the resolution `marrow info` suggests: limbs a few sites deep
+        let (lo, hi) = mesh.positions.iter().fold(
+            ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(lo, hi), p| {
+                (
+                    [0, 1, 2].map(|k| lo[k].min(p[k])),
+                    [0, 1, 2].map(|k| hi[k].max(p[k])),
+                )
+            },
+        );
+        let resolution = marrow_lattice::suggested_resolution(lo, hi);
         let settings = Settings {
-            resolution: 64,
+            resolution,
             ..Default::default()
         };
         Ok(Loaded {

@@ -174,9 +174,15 @@ impl GpuBridge {
         self.generation += 1;
     }
 
-    /// Draws the skin at `skin` (None: at rest), with `ghost` as the skinning-only pose.
-    pub fn set_pose(&mut self, skin: Option<&[[f32; 3]]>, ghost: Option<&[[f32; 3]]>) {
-        self.scene.set_pose(&self.gpu, skin, ghost);
+    /// Draws the skin at `skin` (None: at rest), with `ghost` as the skinning-only pose and
+    /// `values` on it (see [`SceneRenderer::set_pose`]).
+    pub fn set_pose(
+        &mut self,
+        skin: Option<&[[f32; 3]]>,
+        ghost: Option<&[[f32; 3]]>,
+        values: Option<&[f32]>,
+    ) {
+        self.scene.set_pose(&self.gpu, skin, ghost, values);
         self.generation += 1;
     }
 

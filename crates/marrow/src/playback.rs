@@ -35,7 +35,16 @@ pub enum Show {
     Skinned,
     /// The simulated skin with the skinning-only pose as a ghost wireframe.
     Both,
+    /// The simulated skin coloured by its secondary motion: the distance from the
+    /// skinning-only pose, through the colormap from 0 to [`MOTION_SCALE`] of the diagonal.
+    Motion,
 }
+
+/// The secondary motion at the top of the colormap, as a fraction of the skin's diagonal.
+pub const MOTION_SCALE: f64 = 0.02;
+
+/// What the 3D view draws of the moving skin: positions, the ghost's, values in [0, 1].
+pub type Skins = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<f32>>);
 
 /// The timeline and its simulation.
 pub struct Playback {
@@ -60,6 +69,35 @@ pub struct Playback {
     pub generation: u64,
     /// Simulated seconds per real second over the last frames (1: keeping up).
     pub rate: f64,
+    /// The point the grab tool holds, if any.
+    pub grab: Option<Grab>,
+    /// Steps the body keeps moving while paused (after a grab lets go, it wobbles back).
+    settle: usize,
+    /// Whether the body has moved since it was last put at rest.
+    stepped: bool,
+}
+
+/// Seconds a body let go of while paused keeps moving.
+pub const SETTLE: f64 = 3.0;
+
+/// The grab's spring: the body's mass times (2 pi GRAB_HZ)^2, so a grabbed character
+/// follows the pointer softly, about as a one-hertz spring would carry it.
+pub const GRAB_HZ: f64 = 1.0;
+
+/// A point of the skin held by the grab tool: the element corners it is embedded in, with
+/// their weights, and where the pointer holds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grab {
+    /// The skin vertex grabbed.
+    pub vertex: usize,
+    nodes: [u32; 8],
+    weights: [f64; 8],
+    /// Where the pointer holds it, mesh units.
+    pub target: DVec3,
+    /// The plane the pointer drags it in: its normal (the camera's viewing direction).
+    pub normal: DVec3,
+    /// And a point of it (where the grab began), mesh units.
+    pub plane: DVec3,
 }
 
 impl Playback {
@@ -78,6 +116,9 @@ impl Playback {
             error: None,
             generation: 0,
             rate: 1.0,
+            grab: None,
+            settle: 0,
+            stepped: false,
         };
         p.adopt(doc);
         p
@@ -125,6 +166,8 @@ impl Playback {
     pub fn invalidate(&mut self) {
         self.time = self.time();
         self.sim = None;
+        self.grab = None;
+        self.stepped = false;
         self.error = None;
         self.generation += 1;
     }
@@ -146,9 +189,10 @@ impl Playback {
         self.debt = 0.0;
     }
 
-    /// Advances by `real` seconds of wall time while playing; whether the skin moved.
+    /// Advances by `real` seconds of wall time while playing (or, paused, while the grab
+    /// holds the body or it settles after one); whether the skin moved.
     pub fn tick(&mut self, doc: &Document, real: f64) -> bool {
-        if !self.playing {
+        if !self.running() {
             return false;
         }
         self.debt += real.clamp(0.0, 0.25) * self.speed;
@@ -164,20 +208,102 @@ impl Playback {
             return false;
         }
         self.rate = 0.8 * self.rate + 0.2 * (steps as f64 / wanted.max(1) as f64);
-        self.advance(doc, steps)
+        self.advance(doc, steps, self.playing)
+    }
+
+    /// Whether time runs for the body: playing, or held by the grab, or settling after it.
+    pub fn running(&self) -> bool {
+        self.playing || self.grab.is_some() || self.settle > 0
     }
 
     /// `steps` steps of [`FRAME`] seconds. The clip loops (the rig samples it modulo its
-    /// length), and the body keeps its motion across the seam.
-    fn advance(&mut self, doc: &Document, steps: usize) -> bool {
+    /// length), and the body keeps its motion across the seam. Paused, the clip stands
+    /// still and only the body moves (the grab and the settling after it).
+    fn advance(&mut self, doc: &Document, steps: usize, playing: bool) -> bool {
+        let grab = self.grab;
         let Some(sim) = self.simulation(doc) else {
             return false;
         };
         for _ in 0..steps {
-            sim.advance(FRAME, 1);
+            if let Some(g) = &grab {
+                let pulls = grab_pulls(sim, g);
+                sim.set_pulls(pulls);
+            }
+            if playing {
+                sim.advance(FRAME, 1);
+            } else {
+                sim.step_held(FRAME);
+            }
         }
+        if !playing && grab.is_none() {
+            self.settle = self.settle.saturating_sub(steps);
+        }
+        self.stepped = true;
         self.generation += 1;
         true
+    }
+
+    /// Grabs the skin at `vertex` (the tool picked it at `at`) to be dragged in the plane of
+    /// normal `normal` through the simulated point; false where no simulation can be built.
+    pub fn grab_start(&mut self, doc: &Document, vertex: usize, at: DVec3, normal: DVec3) -> bool {
+        let Some(sim) = self.simulation(doc) else {
+            return false;
+        };
+        let Some(&(nodes, weights)) = sim.body.embedding.get(vertex) else {
+            return false;
+        };
+        let mut g = Grab {
+            vertex,
+            nodes,
+            weights,
+            target: at,
+            normal,
+            plane: at,
+        };
+        // held where the simulated point is now (at rest the view draws the bind pose, the
+        // simulation holds the clip's pose)
+        g.target = embedded(sim, &g);
+        g.plane = g.target;
+        self.grab = Some(g);
+        self.debt = 0.0;
+        true
+    }
+
+    /// The pointer moved: the grabbed point is drawn towards `target` (mesh units).
+    pub fn grab_move(&mut self, target: DVec3) {
+        if let Some(g) = &mut self.grab {
+            g.target = target;
+        }
+    }
+
+    /// The pointer's ray moved (origin and direction, mesh units): the target is where it
+    /// meets the grab's plane (unchanged where it runs along the plane).
+    pub fn grab_ray(&mut self, origin: DVec3, dir: DVec3) {
+        if let Some(g) = &mut self.grab {
+            let den = dir.dot(g.normal);
+            if den.abs() > 1e-9 {
+                let t = (g.plane - origin).dot(g.normal) / den;
+                if t > 0.0 {
+                    g.target = origin + t * dir;
+                }
+            }
+        }
+    }
+
+    /// Lets go: the body wobbles back (paused, it keeps moving for [`SETTLE`] seconds).
+    pub fn grab_end(&mut self) {
+        if self.grab.take().is_some() {
+            if let Some(sim) = &mut self.sim {
+                sim.set_pulls(Vec::new());
+            }
+            self.settle = (SETTLE / FRAME) as usize;
+        }
+    }
+
+    /// Where the grabbed point is now, mesh units.
+    pub fn grabbed_point(&self) -> Option<DVec3> {
+        let (g, sim) = (self.grab.as_ref()?, self.sim.as_ref()?);
+        Some(embedded(sim, g))
     }
 
     /// The time within the clip (the timeline's position).
@@ -192,7 +318,7 @@ impl Playback {
     /// Right: one frame forward (paused).
     pub fn step_forward(&mut self, doc: &Document) {
         self.playing = false;
-        self.advance(doc, 1);
+        self.advance(doc, 1, true);
     }
 
     /// Left: one frame back (the motion restarts there).
@@ -212,6 +338,8 @@ impl Playback {
         if let Some(s) = &mut self.sim {
             s.reset_at(self.time);
         }
+        self.stepped = false;
+        self.settle = 0;
         self.debt = 0.0;
         self.generation += 1;
     }
@@ -226,24 +354,34 @@ impl Playback {
         }
     }
 
-    /// Whether the drawn skin is the rest mesh (time 0, nothing simulated).
+    /// Whether the drawn skin is the rest mesh (nothing simulated since the last reset).
     pub fn at_rest(&self) -> bool {
-        self.sim.as_ref().is_none_or(|s| s.time() == 0.0)
+        self.sim.is_none() || !self.stepped
     }
 
-    /// The skin to draw (world, mesh vertex order) and the skinning-only pose for the
-    /// ghost, or None at rest.
-    pub fn skins(&self) -> Option<(Vec<[f32; 3]>, Option<Vec<[f32; 3]>>)> {
-        let sim = self.sim.as_ref().filter(|s| s.time() > 0.0)?;
-        let f = |v: Vec<DVec3>| v.into_iter().map(|p| p.as_vec3().to_array()).collect();
+    /// The skin to draw (world, mesh vertex order), the skinning-only pose for the ghost and
+    /// the secondary motion's values, as [`Playback::show`] asks; None at rest. `diagonal` is
+    /// the skin's (the motion's scale).
+    pub fn skins(&self, diagonal: f64) -> Option<Skins> {
+        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
+        let f = |v: &[DVec3]| v.iter().map(|p| p.as_vec3().to_array()).collect::<Vec<_>>();
         let kinematic = sim.skin_kinematic();
+        if self.show == Show::Skinned {
+            return Some((f(&kinematic), None, None));
+        }
+        let moved = sim.skin_positions_from(&kinematic);
         Some(match self.show {
-            Show::Skinned => (f(kinematic), None),
-            Show::Simulated => (f(sim.skin_positions_from(&kinematic)), None),
-            Show::Both => {
-                let moved = sim.skin_positions_from(&kinematic);
-                (f(moved), Some(f(kinematic)))
+            Show::Both => (f(&moved), Some(f(&kinematic)), None),
+            Show::Motion => {
+                let scale = 1.0 / (MOTION_SCALE * diagonal).max(1e-300);
+                let values = moved
+                    .iter()
+                    .zip(&kinematic)
+                    .map(|(a, b)| ((*a - *b).length() * scale).min(1.0) as f32)
+                    .collect();
+                (f(&moved), None, Some(values))
             }
+            _ => (f(&moved), None, None),
         })
     }
 
@@ -251,6 +389,36 @@ impl Playback {
     pub fn current(&self) -> Option<&Simulation> {
         self.sim.as_ref()
     }
+}
+
+/// The grabbed skin point now, mesh units, as the 3D view draws it: its skinning-only
+/// position plus its element's nodes' deviation from their targets, by its weights.
+fn embedded(sim: &Simulation, g: &Grab) -> DVec3 {
+    let (x, t) = (sim.positions(), sim.targets());
+    let deviation: DVec3 = g
+        .nodes
+        .iter()
+        .zip(&g.weights)
+        .map(|(&n, &w)| w * (x[n as usize] - t[n as usize]))
+        .sum();
+    sim.skin_kinematic()[g.vertex] + deviation / sim.body.meters_per_unit
+}
+
+/// The grab's springs (implicit in the step): each of the grabbed point's element nodes is
+/// drawn, with its weight's share of the stiffness, to where it would be were the point at
+/// the target.
+fn grab_pulls(sim: &Simulation, g: &Grab) -> Vec<(u32, f64, DVec3)> {
+    let body = &sim.body;
+    let mass: f64 = body.mass.iter().sum();
+    let k = mass * (2.0 * std::f64::consts::PI * GRAB_HZ).powi(2);
+    let offset = (g.target - embedded(sim, g)) * body.meters_per_unit;
+    let x = sim.positions();
+    g.nodes
+        .iter()
+        .zip(&g.weights)
+        .filter(|(_, &w)| w > 0.0)
+        .map(|(&n, &w)| (n, w * k, x[n as usize] + offset))
+        .collect()
 }
 
 /// The settings the window plays with: the stiffness channel of the lattice (the first
@@ -336,15 +504,16 @@ mod tests {
         let doc = default_document();
         let mut pb = Playback::new(&doc);
         assert!(!pb.playing, "the window opens paused");
-        assert!(pb.skins().is_none());
+        let diagonal = doc.lattice.geometry.skin.diagonal;
+        assert!(pb.skins(diagonal).is_none());
         pb.toggle();
         for _ in 0..12 {
             assert!(pb.tick(&doc, FRAME));
         }
         assert!((pb.time() - 12.0 * FRAME).abs() < 1e-9);
         let rest = &doc.lattice.geometry.skin.mesh.positions;
-        let (skin, ghost) = pb.skins().expect("moving");
-        assert!(ghost.is_none());
+        let (skin, ghost, values) = pb.skins(diagonal).expect("moving");
+        assert!(ghost.is_none() && values.is_none());
         // the jog lifts the hips: the skin is centimetres from rest
         assert!(
             max_offset(&skin, rest) > 0.01,
@@ -352,12 +521,26 @@ mod tests {
             max_offset(&skin, rest)
         );
         pb.show = Show::Both;
-        let (sim, ghost) = pb.skins().unwrap();
+        let (sim, ghost, _) = pb.skins(diagonal).unwrap();
         let ghost = ghost.expect("the skinning-only pose");
         assert_ne!(sim, ghost, "the simulation adds motion to the skinning");
+        // the motion field is the distance between the two, scaled
+        pb.show = Show::Motion;
+        let (_, _, values) = pb.skins(diagonal).unwrap();
+        let values = values.expect("values");
+        let scale = MOTION_SCALE * diagonal;
+        for ((a, b), t) in sim.iter().zip(&ghost).zip(&values) {
+            let d = (0..3)
+                .map(|k| ((a[k] - b[k]) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!((d / scale).min(1.0) - *t as f64 <= 1e-5 + 1e-6 / scale);
+            assert!((0.0..=1.0).contains(t));
+        }
+        assert!(values.iter().any(|t| *t > 0.01), "something moves");
         pb.home();
         assert_eq!(pb.time(), 0.0);
-        assert!(pb.skins().is_none(), "at rest after Home");
+        assert!(pb.skins(diagonal).is_none(), "at rest after Home");
         // a slow frame is not caught up beyond MAX_STEPS steps
         assert!(pb.tick(&doc, 1.0));
         assert!((pb.time() - MAX_STEPS as f64 * FRAME).abs() < 1e-9);
@@ -414,6 +597,67 @@ mod tests {
         // and the simulation goes on from where it was
         assert!(pb.tick(&doc, FRAME));
         assert!((pb.time() - 4.0 * FRAME).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_grab_pulls_the_skin_softly_and_it_wobbles_back() {
+        let doc = default_document();
+        let mut pb = Playback::new(&doc);
+        // the front of the belly, paused: pulled 10 cm forward
+        let rest = &doc.lattice.geometry.skin.mesh.positions;
+        let v = (0..rest.len())
+            .min_by(|&a, &b| {
+                let d =
+                    |p: [f64; 3]| (p[0]).powi(2) + (p[1] - 1.08).powi(2) + (p[2] - 0.22).powi(2);
+                d(rest[a]).total_cmp(&d(rest[b]))
+            })
+            .unwrap();
+        let at = DVec3::from_array(rest[v]);
+        assert!(pb.grab_start(&doc, v, at, DVec3::NEG_Z));
+        assert!(pb.running(), "paused, the grab runs the body");
+        let start = pb.grabbed_point().unwrap();
+        assert_eq!(pb.grab.unwrap().target, start, "held where it is");
+        // the clip's first pose is a few centimetres from the bind pose
+        assert!((start - at).length() < 0.05);
+        // a ray from the front through a point 10 cm right of the belly
+        pb.grab_ray(DVec3::new(start.x + 0.1, start.y, 5.0), DVec3::NEG_Z);
+        assert!((pb.grab.unwrap().target - (start + 0.1 * DVec3::X)).length() < 1e-9);
+        for _ in 0..60 {
+            pb.tick(&doc, FRAME);
+        }
+        assert_eq!(pb.time(), 0.0, "paused: the clip stands still");
+        let pulled = pb.grabbed_point().unwrap() - start;
+        assert!(pulled.x > 0.01, "the belly follows the pointer: {pulled}");
+        assert!(pulled.x < 0.1, "softly, not rigidly: {pulled}");
+        pb.grab_end();
+        assert!(pb.running(), "it settles after the grab lets go");
+        // against the same body left alone for as long (it sags under gravity, so rest is
+        // not the skinning pose)
+        let mut alone = Playback::new(&doc);
+        let reference = |alone: &mut Playback, steps: usize| {
+            let sim = alone.simulation(&doc).unwrap();
+            for _ in 0..steps {
+                sim.step_held(FRAME);
+            }
+            let k = sim.skin_kinematic();
+            DVec3::from_array(sim.skin_positions_from(&k)[v].to_array())
+        };
+        let drawn = |pb: &Playback| {
+            let (skin, _, _) = pb.skins(1.0).unwrap();
+            DVec3::from_array(skin[v].map(f64::from))
+        };
+        let released = (drawn(&pb) - reference(&mut alone, 60)).length();
+        assert!(released > 0.01);
+        let settle = (SETTLE / FRAME) as usize;
+        for _ in 0..settle {
+            pb.tick(&doc, FRAME);
+        }
+        assert!(!pb.running(), "settled and stopped");
+        let after = (drawn(&pb) - reference(&mut alone, settle)).length();
+        assert!(
+            after < 0.5 * released,
+            "back towards rest: {after} after {released}"
+        );
     }
 
     #[test]

@@ -101,6 +101,8 @@ pub struct Tools {
     pub state: ToolState,
     /// The modifier keys held this frame.
     pub modifiers: egui::Modifiers,
+    /// The grab tool instead of the brush: left drag pulls the skin (the simulation follows).
+    pub grab: bool,
 }
 
 impl Tools {

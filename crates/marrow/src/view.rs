@@ -57,6 +57,11 @@ pub struct ViewState {
     pub wireframe: bool,
     /// The skinning-only pose as a ghost wireframe while the simulation plays.
     pub ghost: bool,
+    /// The skin shows the secondary motion instead of the map.
+    pub skin_values: bool,
+    /// The skin as drawn while the simulation moves it (None: at rest): picking and the
+    /// brush cursor follow it, dabs paint the rest skin under it.
+    pub moved: Option<Vec<[f32; 3]>>,
     /// The site index of each slice.
     pub slice: [usize; 3],
     /// What the middle of the window shows.
@@ -93,6 +98,8 @@ impl ViewState {
             diverging: false,
             wireframe: false,
             ghost: false,
+            skin_values: false,
+            moved: None,
             slice: [dims[0] / 2, dims[1] / 2, dims[2] / 2],
             layout: Layout::Model,
             tex_view: FULL_UV,
@@ -148,8 +155,9 @@ impl ViewState {
         v.diverging = self.diverging;
         v.wireframe = self.wireframe;
         v.ghost = self.ghost;
+        v.skin_values = self.skin_values;
         v.cursor = self.hover.map(|p| Cursor {
-            centre: p.world.map(|x| x as f32),
+            centre: self.shown(lattice, &p).map(|x| x as f32),
             normal: p.normal.map(|x| x as f32),
             radius: radius as f32,
         });
@@ -160,9 +168,13 @@ impl ViewState {
     /// painting through the cross-section).
     pub fn pick_surface(&self, lattice: &Lattice, pixel: [f32; 2], px: [u32; 2]) -> Option<Pick> {
         let cut = self.cut(lattice);
-        let hit = self
-            .picker
-            .pick(&lattice.geometry.skin, &self.camera, pixel, px, cut)?;
+        let skin = &lattice.geometry.skin;
+        let hit = match &self.moved {
+            Some(m) => self
+                .picker
+                .pick_moved(skin, m, &self.camera, pixel, px, cut)?,
+            None => self.picker.pick(skin, &self.camera, pixel, px, cut)?,
+        };
         if let Some(cut) = cut {
             let (o, d) = self.camera.ray(pixel, px);
             let a = cut.axis;
@@ -176,11 +188,26 @@ impl ViewState {
                     .zip(g.grid.dims)
                     .all(|(&c, n)| c >= 0.0 && (c as usize) < n);
                 let inside = in_grid && g.rank_at(g.grid.linear(ijk.map(|c| c as usize))).is_some();
-                if t > 0.0 && t < crate::tools::distance(hit.world, o) && inside {
+                if t > 0.0 && t < crate::tools::distance(self.shown(lattice, &hit), o) && inside {
                     return None;
                 }
             }
         }
         Some(hit)
+    }
+
+    /// Where a pick lies on the skin as drawn (moved by the simulation, or at rest).
+    pub fn shown(&self, lattice: &Lattice, hit: &Pick) -> [f64; 3] {
+        let Some(m) = &self.moved else {
+            return hit.world;
+        };
+        let tri = lattice.geometry.skin.mesh.triangles[hit.triangle as usize];
+        let mut p = [0.0; 3];
+        for c in 0..3 {
+            for a in 0..3 {
+                p[a] += hit.bary[c] * m[tri[c] as usize][a] as f64;
+            }
+        }
+        p
     }
 }

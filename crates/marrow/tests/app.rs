@@ -3,10 +3,37 @@
 
 use egui::pos2;
 use egui_kittest::Harness;
-use marrow::app::{default_lattice, MarrowApp};
+use marrow::app::MarrowApp;
 use marrow_lattice::MapSource;
 
+/// The lattice the painting tests are written on: the generated humanoid at N = 64 with one
+/// unpainted stiffness channel (its 512 x 512 map at 0.5), so every texel starts equal.
+fn painting_lattice() -> marrow_lattice::Lattice {
+    marrow_lattice::Lattice::assemble(
+        marrow_lattice::Geometry::build(
+            marrow_lattice::shapes::humanoid(),
+            marrow_lattice::Settings {
+                resolution: 64,
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+        None,
+        [(
+            marrow::document::default_channel(),
+            MapSource::Image(marrow_lattice::MapImage::filled(512, 512, 0.5)),
+        )],
+    )
+    .unwrap()
+}
+
 fn harness() -> Harness<'static, MarrowApp> {
+    harness_on(|cc| MarrowApp::new(cc, painting_lattice(), "humanoid".into()))
+}
+
+fn harness_on(
+    app: impl FnOnce(&mut eframe::CreationContext<'_>) -> MarrowApp + 'static,
+) -> Harness<'static, MarrowApp> {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         let d = std::env::temp_dir().join("marrow-xdg");
         let _ = std::fs::create_dir_all(&d);
@@ -21,7 +48,7 @@ fn harness() -> Harness<'static, MarrowApp> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
-        .build_eframe(MarrowApp::default_character)
+        .build_eframe(app)
 }
 
 /// A left-button stroke through `path` (screen points), one frame per point.
@@ -117,7 +144,7 @@ fn values_of(app: &MarrowApp) -> Vec<u64> {
 
 #[test]
 fn startup_window() {
-    let mut h = harness();
+    let mut h = harness_on(|cc| MarrowApp::default_character(cc));
     h.run_steps(3);
     // the default character is baked and shown at once
     assert!(h.state().doc.lattice.geometry.site_count() > 1000);
@@ -202,7 +229,7 @@ fn rebake_runs_in_the_background_and_keeps_the_paint() {
     );
     // the map is kept, and the new lattice is propagated from it
     assert_eq!(map_of(app), map0);
-    let mut check = marrow_lattice::Lattice::bake(marrow::character::mesh(), s).unwrap();
+    let mut check = marrow_lattice::Lattice::bake(marrow_lattice::shapes::humanoid(), s).unwrap();
     check
         .add_channel(
             app.doc.lattice.channels()[0].channel.clone(),
@@ -394,9 +421,11 @@ fn painting_in_texture_space_changes_the_texels_under_the_cursor() {
     );
     // the lattice follows: it equals a fresh propagation of the painted map
     let app = h.state();
-    let mut check =
-        marrow_lattice::Lattice::bake(marrow::character::mesh(), app.doc.lattice.geometry.settings)
-            .unwrap();
+    let mut check = marrow_lattice::Lattice::bake(
+        marrow_lattice::shapes::humanoid(),
+        app.doc.lattice.geometry.settings,
+    )
+    .unwrap();
     check
         .add_channel(
             app.doc.lattice.channels()[0].channel.clone(),

@@ -579,7 +579,7 @@ mod tests {
             }
             nbr.push(row);
         }
-        let mut pinned = vec![false; 27];
+        let mut pinned = [false; 27];
         pinned[13] = true;
         let level = Level::new(ijk, nbr, blocks, pinned.iter().map(|p| !p).collect());
         let direct = Direct::new(&level).expect("positive definite");

@@ -51,6 +51,8 @@ pub struct Simulation {
     rot: Vec<DQuat>,
     target: Vec<DVec3>,
     external: Vec<DVec3>,
+    /// Springs (node, stiffness N/m, anchor in metres) implicit in the step: a grab.
+    pulls: Vec<(u32, f64, DVec3)>,
     /// The step's matrix, 27 blocks a node, stored in single precision (products sum in
     /// double): half the bytes a solver iteration streams, at a relative perturbation of the
     /// matrix of 6e-8.
@@ -81,6 +83,7 @@ impl Simulation {
             rot: vec![DQuat::IDENTITY; body.element_count()],
             target: body.rest.clone(),
             external: vec![DVec3::ZERO; n],
+            pulls: Vec::new(),
             blocks: vec![Mat3::ZERO; 27 * n],
             gravity: DVec3::from_array(s.gravity),
             damping: s.damping,
@@ -139,6 +142,16 @@ impl Simulation {
     pub fn set_external_forces(&mut self, f: Vec<DVec3>) {
         assert_eq!(f.len(), self.body.node_count());
         self.external = f;
+    }
+
+    /// Springs drawing nodes to anchors, held until changed: (node, stiffness in N/m,
+    /// anchor in metres). They are implicit in the step (on the matrix's diagonal), so a
+    /// stiff pull on light nodes stays stable; pinned nodes ignore them.
+    pub fn set_pulls(&mut self, pulls: Vec<(u32, f64, DVec3)>) {
+        self.pulls = pulls
+            .into_iter()
+            .filter(|&(n, k, p)| (n as usize) < self.body.node_count() && k > 0.0 && p.is_finite())
+            .collect();
     }
 
     /// Advances by `frame` seconds in `substeps` equal steps.
@@ -246,8 +259,18 @@ impl Simulation {
 
     /// One step of `dt` seconds.
     pub fn step(&mut self, dt: f64) -> StepStats {
+        self.step_with(dt, false)
+    }
+
+    /// One step of `dt` seconds with the drive held where it is (its time does not advance):
+    /// the body moves on under its forces while the clip stands still (a grab while paused).
+    pub fn step_held(&mut self, dt: f64) -> StepStats {
+        self.step_with(dt, true)
+    }
+
+    fn step_with(&mut self, dt: f64, hold: bool) -> StepStats {
         let n = self.body.node_count();
-        let t1 = self.time + dt;
+        let t1 = if hold { self.time } else { self.time + dt };
         let target1 = self.drive.node_targets(&self.body, t1);
         // BDF2 needs the previous step, of the same size; the first step is backward Euler
         let prev = self
@@ -278,9 +301,13 @@ impl Simulation {
         let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
         let f = self.elastic_forces(&xh, &rot);
         self.assemble(beta * (beta + self.damping), beta * beta, &rot);
+        for &(node, k, _) in &self.pulls {
+            let d = &mut self.blocks[27 * node as usize + SELF_SLOT];
+            *d += glam::Mat3::from_diagonal(glam::Vec3::splat((beta * beta * k) as f32));
+        }
         let g = self.gravity;
         let body = &self.body;
-        let b: Vec<DVec3> = (0..n)
+        let mut b: Vec<DVec3> = (0..n)
             .map(|i| {
                 let m = body.mass[i];
                 m * vh[i]
@@ -288,6 +315,10 @@ impl Simulation {
                         * (f[i] + m * g + self.external[i] + body.spring[i] * (target1[i] - xh[i]))
             })
             .collect();
+        for &(node, k, anchor) in &self.pulls {
+            let i = node as usize;
+            b[i] += beta * k * (anchor - xh[i]);
+        }
         let mut v: Vec<DVec3> = (0..n)
             .map(|i| {
                 if pinned[i] {

@@ -83,4 +83,83 @@ impl Picker {
             normal,
         })
     }
+
+    /// [`Picker::pick`] against the skin moved to `moved` (mesh vertex order, world, as the
+    /// 3D view draws it while the simulation plays): the nearest hit among the kept
+    /// triangles (every one tried: a moving skin has no hierarchy), given back on the rest
+    /// skin (its point, normal and texture coordinates there), which is where dabs paint.
+    pub fn pick_moved(
+        &self,
+        skin: &Skin,
+        moved: &[[f32; 3]],
+        camera: &Camera,
+        pixel: [f32; 2],
+        size: [u32; 2],
+        cut: Option<Cut>,
+    ) -> Option<Pick> {
+        let (o, d) = camera.ray(pixel, size);
+        let (o, d) = (glam::DVec3::from_array(o), glam::DVec3::from_array(d));
+        let at = |v: u32| moved[v as usize].map(f64::from);
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
+        for &t in &skin.kept {
+            let [a, b, c] = skin.mesh.triangles[t as usize];
+            let [pa, pb, pc] = [a, b, c].map(|v| glam::DVec3::from_array(at(v)));
+            // Moller-Trumbore, both faces
+            let (e1, e2) = (pb - pa, pc - pa);
+            let q = d.cross(e2);
+            let det = e1.dot(q);
+            if det.abs() < 1e-300 {
+                continue;
+            }
+            let s = (o - pa) / det;
+            let u = s.dot(q);
+            let r = s.cross(e1);
+            let v = d.dot(r);
+            let dist = e2.dot(r);
+            if u < 0.0 || v < 0.0 || u + v > 1.0 || dist <= 0.0 {
+                continue;
+            }
+            if best.is_some_and(|(bd, _, _)| bd <= dist) {
+                continue;
+            }
+            let p = o + dist * d;
+            if cut.is_some_and(|c| c.removes(p.to_array())) {
+                continue;
+            }
+            best = Some((dist, t, [1.0 - u - v, u, v]));
+        }
+        let (_, triangle, bary) = best?;
+        let tri = skin.mesh.triangles[triangle as usize];
+        let mut world = [0.0; 3];
+        let mut n = [0.0; 3];
+        let mut uv = [0.0; 2];
+        for c in 0..3 {
+            let v = tri[c] as usize;
+            for a in 0..3 {
+                world[a] += bary[c] * skin.mesh.positions[v][a];
+                n[a] += bary[c] * skin.vertex_normals[v][a];
+            }
+            match &skin.mesh.texcoords {
+                Some(t) => {
+                    for a in 0..2 {
+                        uv[a] += bary[c] * t[v][a];
+                    }
+                }
+                None => uv = [f64::NAN; 2],
+            }
+        }
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let normal = if len > 0.0 {
+            n.map(|x| x / len)
+        } else {
+            skin.face_normals[triangle as usize]
+        };
+        Some(Pick {
+            world,
+            triangle,
+            bary,
+            uv,
+            normal,
+        })
+    }
 }

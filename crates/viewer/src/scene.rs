@@ -73,6 +73,9 @@ pub struct View {
     /// The skinning-only pose as a ghost wireframe (where one was set, see
     /// [`SceneRenderer::set_pose`]).
     pub ghost: bool,
+    /// The skin shows the values given to [`SceneRenderer::set_pose`] (in [0, 1], through
+    /// the colormap) instead of the map.
+    pub skin_values: bool,
     /// Diverging colormap instead of viridis.
     pub diverging: bool,
     /// The brush cursor.
@@ -93,6 +96,7 @@ impl View {
             show_map: true,
             wireframe: false,
             ghost: false,
+            skin_values: false,
             diverging: false,
             cursor: None,
             background: [0.17, 0.17, 0.18, 1.0],
@@ -631,16 +635,24 @@ impl SceneRenderer {
 
     /// Moves the skin to `positions` (mesh vertex order, world), normals recomputed, or
     /// back to rest (None); `ghost`, where given, is drawn as a wireframe when the view asks
-    /// for it (the skinning-only pose beside the simulated one).
+    /// for it (the skinning-only pose beside the simulated one); `values`, where given, are
+    /// shown on the skin through the colormap when the view asks for them.
     pub fn set_pose(
         &mut self,
         gpu: &Gpu,
         positions: Option<&[[f32; 3]]>,
         ghost: Option<&[[f32; 3]]>,
+        values: Option<&[f32]>,
     ) {
         let moved =
             |p: &[[f32; 3]]| crate::pose::moved_vertices(&self.rest_vertices, &self.indices, p);
-        let skin = positions.map_or_else(|| self.rest_vertices.clone(), moved);
+        let mut skin = positions.map_or_else(|| self.rest_vertices.clone(), moved);
+        if let Some(v) = values {
+            // a value per vertex rides in u (see `View::skin_values`)
+            for (x, t) in skin.iter_mut().zip(v) {
+                x.uv = [*t, 0.0];
+            }
+        }
         gpu.queue
             .write_buffer(&self.vertex_buf, 0, bytemuck::cast_slice(&skin));
         self.uploaded_bytes += (skin.len() * std::mem::size_of::<Vertex>()) as u64;
@@ -692,7 +704,11 @@ impl SceneRenderer {
             display: [
                 view.diverging as u8 as f32,
                 self.field.is_rgb() as u8 as f32,
-                view.show_map as u8 as f32,
+                if view.skin_values {
+                    2.0
+                } else {
+                    view.show_map as u8 as f32
+                },
                 view.wireframe as u8 as f32,
             ],
             grid_origin: [

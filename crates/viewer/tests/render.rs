@@ -332,3 +332,81 @@ fn sphere_cut_face_in_the_3d_view_shows_the_deepest_site_at_the_centre() {
     assert!(greens.windows(2).all(|w| w[1] <= w[0]), "{greens:?}");
     assert!(greens[0] > greens[24]);
 }
+
+#[test]
+fn a_moved_skin_is_drawn_and_picked_where_it_moved_and_back_at_rest() {
+    let gpu = gpu();
+    let lat = lattice(cuboid([0.0; 3], [1.0, 1.0, 1.0]), 8);
+    let mut scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, None, Field::Distance);
+    // a wide view, so the box can move sideways inside it
+    let skin = &lat.geometry.skin;
+    let camera = Camera::framing([-2.0, -0.5, 0.0], [3.0, 1.5, 1.0], ViewPreset::Front);
+    let mut view = View::new(camera, [200, 100]);
+    view.show_map = false;
+    let lit = |px: &[u8]| -> Vec<usize> {
+        // columns where the skin covers the middle row (the background is dark grey)
+        (0..200usize)
+            .filter(|&x| {
+                let p = &px[(50 * 200 + x) * 4..][..3];
+                p.iter().map(|&c| c as u32).sum::<u32>() > 3 * 110
+            })
+            .collect()
+    };
+    let at_rest = lit(&render_to_pixels(&gpu, &scene, &view));
+    assert!(!at_rest.is_empty());
+    // moved one unit along +x
+    let moved: Vec<[f32; 3]> = skin
+        .mesh
+        .positions
+        .iter()
+        .map(|p| [p[0] as f32 + 1.0, p[1] as f32, p[2] as f32])
+        .collect();
+    scene.set_pose(&gpu, Some(&moved), None, None);
+    let shifted = lit(&render_to_pixels(&gpu, &scene, &view));
+    // the front face's centre moves where the camera projects it, within two pixels (the
+    // sides seen in perspective shift the lit span's middle a little)
+    let project = |x: f32| {
+        let c = camera.clip_from_world(2.0) * glam::Vec4::new(x, 0.5, 1.0, 1.0);
+        (c.x / c.w + 1.0) as f64 * 100.0
+    };
+    let mid = |c: &[usize]| (c[0] + c[c.len() - 1]) as f64 / 2.0;
+    let expected = project(1.5) - project(0.5);
+    assert!(expected > 10.0);
+    assert!(
+        (mid(&shifted) - mid(&at_rest) - expected).abs() <= 2.0,
+        "{} -> {}, expected a shift of {expected}",
+        mid(&at_rest),
+        mid(&shifted)
+    );
+    assert!(shifted.len().abs_diff(at_rest.len()) <= 2);
+    // picking follows the moved skin and answers on the rest skin
+    let picker = Picker::new(skin);
+    let px = [mid(&shifted) as f32, 50.0];
+    assert!(picker.pick(skin, &camera, px, [200, 100], None).is_none());
+    let p = picker
+        .pick_moved(skin, &moved, &camera, px, [200, 100], None)
+        .unwrap();
+    assert!(
+        (p.world[2] - 1.0).abs() < 1e-6,
+        "the +z face at rest: {:?}",
+        p.world
+    );
+    assert!((p.world[0] - 0.5).abs() < 0.05, "{:?}", p.world);
+    // values on the skin through the colormap: 1 everywhere is viridis' yellow
+    let ones = vec![1.0f32; moved.len()];
+    scene.set_pose(&gpu, Some(&moved), None, Some(&ones));
+    view.skin_values = true;
+    let px = render_to_pixels(&gpu, &scene, &view);
+    let c = mid(&shifted) as usize;
+    let p = &px[(50 * 200 + c) * 4..][..3];
+    let y = viridis(1.0);
+    // lit from the headlight: the shade scales the colour, so compare its hue
+    assert!(
+        p[0] > p[2] && p[1] > p[2] && y[0] > y[2],
+        "{p:?} against viridis {y:?}"
+    );
+    // back at rest
+    view.skin_values = false;
+    scene.set_pose(&gpu, None, None, None);
+    assert_eq!(lit(&render_to_pixels(&gpu, &scene, &view)), at_rest);
+}

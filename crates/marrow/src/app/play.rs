@@ -15,7 +15,7 @@ impl MarrowApp {
             .last_tick
             .map_or(0.0, |t| now.duration_since(t).as_secs_f64());
         self.last_tick = Some(now);
-        if self.playback.playing {
+        if self.playback.running() {
             self.playback.tick(&self.doc, real);
             ctx.request_repaint();
         }
@@ -29,19 +29,22 @@ impl MarrowApp {
         }
         self.drawn_pose = self.playback.generation;
         self.view.ghost = self.playback.show == Show::Both;
-        let skins = self.playback.skins();
-        self.last_skin = skins.as_ref().map(|(s, _)| s.clone());
+        let skins = self.playback.skins(self.doc.lattice.geometry.skin.diagonal);
+        self.view.skin_values = skins.as_ref().is_some_and(|s| s.2.is_some());
+        self.view.moved = skins.as_ref().map(|s| s.0.clone());
         if let Some(g) = &mut self.gpu {
             match &skins {
-                Some((skin, ghost)) => g.set_pose(Some(skin), ghost.as_deref()),
-                None => g.set_pose(None, None),
+                Some((skin, ghost, values)) => {
+                    g.set_pose(Some(skin), ghost.as_deref(), values.as_deref())
+                }
+                None => g.set_pose(None, None, None),
             }
         }
     }
 
     /// The skin positions last drawn (None: the rest mesh).
     pub fn drawn_skin(&self) -> Option<&[[f32; 3]]> {
-        self.last_skin.as_deref()
+        self.view.moved.as_deref()
     }
 
     /// Space: play or pause (the simulation is built on the first play).

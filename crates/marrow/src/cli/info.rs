@@ -23,14 +23,7 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
         .with_context(|| format!("{}", a.mesh.display()))?;
     let (open, nonmanifold) = skin.open_edges();
     let ext = [0, 1, 2].map(|i| skin.hi[i] - skin.lo[i]);
-    let longest = ext.iter().cloned().fold(0.0, f64::max);
-    let shortest = ext
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min)
-        .max(longest * 1e-3);
-    // enough cells that the thinnest axis gets about 24, within 48..256
-    let suggested = ((24.0 * longest / shortest).ceil() as u32).clamp(48, 256);
+    let suggested = marrow_lattice::suggested_resolution(skin.lo, skin.hi);
     let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, suggested)?;
     println!("mesh: {}", a.mesh.display());
     println!(

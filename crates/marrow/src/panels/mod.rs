@@ -87,6 +87,20 @@ pub enum Request {
     SimSettings(marrow_sim::SimSettings),
     /// Play another clip.
     SetClip(Option<usize>),
+    /// The grab tool took the skin at this vertex and point (mesh units), to drag it in the
+    /// plane of this normal.
+    GrabStart {
+        /// The skin vertex nearest the pick.
+        vertex: usize,
+        /// The point as drawn.
+        at: [f64; 3],
+        /// The plane's normal (the camera's viewing direction).
+        normal: [f64; 3],
+    },
+    /// The grab's pointer ray (origin, direction).
+    GrabMove([f64; 3], [f64; 3]),
+    /// The grab lets go.
+    GrabEnd,
 }
 
 /// What the panels of one frame read and edit.

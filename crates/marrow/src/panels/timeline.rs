@@ -31,22 +31,24 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
         let mut t = pb.clip_time(doc);
         let end = duration.unwrap_or(10.0).max(FRAME);
         let frames = (t / FRAME).round() as u64;
-        ui.label(format!("{t:5.2} s  frame {frames:4}"));
-        let width = (ui.available_width() - 420.0).max(120.0);
-        ui.spacing_mut().slider_width = width;
+        let time = ui.label(match duration {
+            Some(d) => format!("{t:5.2} / {d:.2} s  frame {frames:3}"),
+            None => format!("{t:5.2} s  frame {frames:3}  (no clip)"),
+        });
+        ui.spacing_mut().slider_width = (ui.available_width() - 16.0).max(60.0);
         let scrub = ui
             .add(egui::Slider::new(&mut t, 0.0..=end).show_value(false))
+            .labelled_by(time.id)
             .on_hover_text(
                 "Scrub: the motion restarts at the time you let go, from the skinning pose at rest",
             );
         if scrub.drag_stopped() || (scrub.changed() && !scrub.dragged()) {
             r.requests.push(Request::Seek(t));
         }
-        ui.label(match duration {
-            Some(d) => format!("{d:.2} s"),
-            None => "no clip".into(),
-        });
-        egui::ComboBox::from_id_salt("speed")
+    });
+    ui.horizontal(|ui| {
+        let pb = &mut *r.playback;
+        egui::ComboBox::from_label("speed")
             .selected_text(format!("{}x", pb.speed))
             .width(56.0)
             .show_ui(ui, |ui| {
@@ -67,7 +69,7 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
             };
             let current = pb.clip.map_or("rest pose".to_string(), name);
             let mut chosen = pb.clip;
-            egui::ComboBox::from_id_salt("clip")
+            egui::ComboBox::from_label("clip")
                 .selected_text(current)
                 .show_ui(ui, |ui| {
                     ui.selectable_value(&mut chosen, None, "rest pose");
@@ -82,25 +84,35 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
             }
         }
         let before = pb.show;
-        egui::ComboBox::from_id_salt("show motion")
+        egui::ComboBox::from_label("show")
             .selected_text(match pb.show {
                 Show::Simulated => "simulated",
                 Show::Skinned => "skinning only",
                 Show::Both => "simulated + ghost",
+                Show::Motion => "secondary motion",
             })
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut pb.show, Show::Simulated, "simulated");
                 ui.selectable_value(&mut pb.show, Show::Skinned, "skinning only");
                 ui.selectable_value(&mut pb.show, Show::Both, "simulated + ghost");
+                ui.selectable_value(&mut pb.show, Show::Motion, "secondary motion");
             })
             .response
             .on_hover_text(
-                "What the 3D view draws: the simulated skin, the skinning-only pose, or the \
-                 simulated skin with the skinning-only pose as a ghost wireframe",
+                "What the 3D view draws: the simulated skin, the skinning-only pose, the \
+                 simulated skin with the skinning-only pose as a ghost wireframe, or the \
+                 simulated skin coloured by its secondary motion (the distance from the \
+                 skinning-only pose, 0 to 2% of the character's size through the colormap)",
             );
         if pb.show != before {
             pb.generation += 1;
         }
+        ui.checkbox(&mut r.tools.grab, "grab")
+            .on_hover_text(format!(
+                "{} ({})",
+                Command::GrabTool.help(),
+                Command::GrabTool.shortcut_text(ui.ctx())
+            ));
         if let Some(e) = &pb.error {
             ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
         }

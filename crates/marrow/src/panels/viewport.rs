@@ -47,6 +47,12 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
     };
     let hover = response.hover_pos().and_then(pick);
     let spacing = STROKE_SPACING * r.tools.brush.radius;
+    if r.tools.grab {
+        grab(r, &response, rect, ppp, px, alt, hover);
+        r.view.hover = None;
+        show_scene(ui, r, rect, px);
+        return;
+    }
     if response.dragged_by(PointerButton::Primary) && !alt {
         // a pen's pressure where the device reports one (egui's touch force), else full
         let pressure = ui.input(|i| {
@@ -97,10 +103,56 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
         r.requests.push(Request::EndStroke);
     }
     r.view.hover = hover;
+    show_scene(ui, r, rect, px);
+}
+
+/// The 3D view's image, rendered at the end of the frame.
+fn show_scene(ui: &mut egui::Ui, r: &mut Rooms, rect: egui::Rect, px: [u32; 2]) {
+    let lattice = &r.doc.lattice;
     if let Some(gpu) = r.gpu.as_deref_mut() {
         let map = r.doc.map(r.view.channel).is_some();
         let v = r.view.view(lattice, px, map, r.tools.brush.radius);
         let id = gpu.show(0, px, Draw::Scene(v));
         ui.painter().image(id, rect, FULL_UV, egui::Color32::WHITE);
+    }
+}
+
+/// The grab tool: a left drag takes the skin under the pointer and pulls it in the plane
+/// facing the camera; letting go lets it wobble back.
+fn grab(
+    r: &mut Rooms,
+    response: &egui::Response,
+    rect: egui::Rect,
+    ppp: f32,
+    px: [u32; 2],
+    alt: bool,
+    hover: Option<marrow_viewer::Pick>,
+) {
+    let pixel = |p: egui::Pos2| [(p.x - rect.min.x) * ppp, (p.y - rect.min.y) * ppp];
+    if response.drag_started_by(PointerButton::Primary) && !alt {
+        let start = response
+            .interact_pointer_pos()
+            .and_then(|p| r.view.pick_surface(&r.doc.lattice, pixel(p), px))
+            .or(hover);
+        if let Some(hit) = start {
+            let tri = r.doc.lattice.geometry.skin.mesh.triangles[hit.triangle as usize];
+            let corner = (0..3)
+                .max_by(|&a, &b| hit.bary[a].total_cmp(&hit.bary[b]))
+                .unwrap_or(0);
+            let forward = -r.view.camera.back().as_dvec3();
+            r.requests.push(Request::GrabStart {
+                vertex: tri[corner] as usize,
+                at: r.view.shown(&r.doc.lattice, &hit),
+                normal: forward.to_array(),
+            });
+        }
+    } else if response.dragged_by(PointerButton::Primary) && !alt {
+        if let Some(p) = response.interact_pointer_pos() {
+            let (o, d) = r.view.camera.ray(pixel(p), px);
+            r.requests.push(Request::GrabMove(o, d));
+        }
+    }
+    if response.drag_stopped() {
+        r.requests.push(Request::GrabEnd);
     }
 }

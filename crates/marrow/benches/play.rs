@@ -1,0 +1,126 @@
+//! One frame of the window while the character plays (issue 11's budget: 30 frames a second
+//! at 1280 x 720): a simulation step of 1/60 s at the window's default settings, the skin
+//! moved with its normals and uploaded, and the 3D view drawn offscreen (waited for). Cases:
+//! the built-in character (its default lattice, N = 80) and, with MARROW_REFERENCE_MESHES,
+//! CesiumMan painted at N = 128. Besides criterion's figures it prints the median and the
+//! 95th percentile of 300 frames.
+
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use marrow::document::{default_document, Document};
+use marrow::playback::{Playback, FRAME};
+use marrow_lattice::{Channel, Lattice, MapImage, MapSource, Scale, Settings};
+use marrow_viewer::{
+    Camera, Field, Gpu, Offscreen, SceneRenderer, View, ViewPreset, OFFSCREEN_FORMAT,
+};
+
+struct Setup {
+    doc: Document,
+    playback: Playback,
+    scene: SceneRenderer,
+    gpu: Gpu,
+    target: Offscreen,
+    view: View,
+}
+
+fn setup(doc: Document) -> Setup {
+    let gpu = Gpu::headless().unwrap();
+    let scene = SceneRenderer::new(
+        &gpu,
+        OFFSCREEN_FORMAT,
+        &doc.lattice,
+        Some(0),
+        Field::Value(0),
+    );
+    let skin = &doc.lattice.geometry.skin;
+    let view = View::new(
+        Camera::framing(skin.lo, skin.hi, ViewPreset::ThreeQuarter),
+        [1280, 720],
+    );
+    let target = Offscreen::new(&gpu, [1280, 720]);
+    let mut playback = Playback::new(&doc);
+    playback.toggle();
+    // the body moving before timing starts
+    for _ in 0..10 {
+        playback.tick(&doc, FRAME);
+    }
+    Setup {
+        doc,
+        playback,
+        scene,
+        gpu,
+        target,
+        view,
+    }
+}
+
+fn one(s: &mut Setup) {
+    s.playback.tick(&s.doc, FRAME);
+    let diagonal = s.doc.lattice.geometry.skin.diagonal;
+    let (skin, ghost, values) = s.playback.skins(diagonal).expect("moving");
+    s.scene
+        .set_pose(&s.gpu, Some(&skin), ghost.as_deref(), values.as_deref());
+    s.scene
+        .render(&s.gpu, &s.target.color_view, &s.target.depth_view, &s.view);
+    s.gpu
+        .device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+}
+
+fn cesium_man(n: u32) -> Option<Document> {
+    let dir = marrow_testing::reference_meshes()?;
+    let (mesh, _, rig) = marrow_io::load_gltf_rig(&dir.join("CesiumMan.glb")).unwrap();
+    let mut lat = Lattice::bake(
+        mesh,
+        Settings {
+            resolution: n,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    lat.add_channel(
+        Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
+        MapSource::Image(MapImage::filled(1024, 1024, 0.3)),
+    )
+    .unwrap();
+    let mut doc = Document::new(lat, "CesiumMan".into());
+    doc.rig = Some(rig);
+    Some(doc)
+}
+
+fn frames(c: &mut Criterion) {
+    let mut cases = vec![("character_N80".to_string(), default_document())];
+    if let Some(d) = cesium_man(128) {
+        cases.push(("cesium_man_N128".into(), d));
+    }
+    for (name, doc) in cases {
+        let mut s = setup(doc);
+        let mut times: Vec<f64> = (0..300)
+            .map(|_| {
+                let t = Instant::now();
+                one(&mut s);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(|a, b| a.total_cmp(b));
+        let sim = s.playback.current().unwrap();
+        eprintln!(
+            "{name}: {} elements, {} nodes, {} skin vertices: frame (step, skin, upload, draw \
+             1280x720): median {:.2} ms, p95 {:.2} ms over 300 frames",
+            sim.body.element_count(),
+            sim.body.node_count(),
+            s.doc.lattice.geometry.skin.mesh.positions.len(),
+            times[150],
+            times[285]
+        );
+        let mut g = c.benchmark_group(name);
+        g.sample_size(30).measurement_time(Duration::from_secs(8));
+        g.bench_function("play_frame", |b| b.iter(|| one(&mut s)));
+        g.finish();
+    }
+}
+
+criterion_group!(play, frames);
+criterion_main!(play);

@@ -1,0 +1,197 @@
+//! The timeline in the window (egui_kittest on lavapipe): the built-in character plays with
+//! Space, its drawn skin moves and comes back with Home; a dab and its undo while it plays
+//! reach the simulation's material exactly as a fresh build would.
+
+use egui::Key;
+use egui_kittest::Harness;
+use marrow::app::MarrowApp;
+use marrow::playback::FRAME;
+
+fn harness() -> Harness<'static, MarrowApp> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join("marrow-xdg");
+        let _ = std::fs::create_dir_all(&d);
+        std::env::set_var("XDG_RUNTIME_DIR", d);
+    }
+    std::env::set_var("MARROW_FILE_DIALOG", "builtin");
+    std::env::set_var(
+        "MARROW_CONFIG_DIR",
+        std::env::temp_dir().join(format!("marrow-config-play-{}", std::process::id())),
+    );
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| MarrowApp::default_character(cc))
+}
+
+fn offset(app: &MarrowApp) -> f64 {
+    let rest = &app.doc.lattice.geometry.skin.mesh.positions;
+    app.drawn_skin().map_or(0.0, |s| {
+        s.iter()
+            .zip(rest)
+            .map(|(p, q)| {
+                (0..3)
+                    .map(|k| (p[k] as f64 - q[k]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    })
+}
+
+fn fresh_materials(app: &MarrowApp) -> Vec<marrow_sim::Material> {
+    marrow_sim::Body::build(
+        &app.doc.lattice,
+        app.doc.rig.as_ref(),
+        &app.playback.settings,
+    )
+    .unwrap()
+    .materials
+}
+
+#[test]
+fn space_plays_the_character_and_home_brings_it_to_rest() {
+    let mut h = harness();
+    h.step();
+    assert!(!h.state().playback.playing, "the window opens paused");
+    assert!(h.state().drawn_skin().is_none());
+    h.key_press(Key::Space);
+    h.step();
+    assert!(h.state().playback.playing);
+    let mut frames = 0;
+    while h.state().playback.time() < 0.1 && frames < 400 {
+        h.step();
+        frames += 1;
+    }
+    assert!(
+        h.state().playback.time() >= 0.1,
+        "{frames} frames did not play 0.1 s"
+    );
+    h.run_steps(2);
+    let moved = offset(h.state());
+    assert!(moved > 0.01, "the drawn skin is {moved} m from rest");
+    h.key_press(Key::Space);
+    h.step();
+    assert!(!h.state().playback.playing);
+    h.key_press(Key::Home);
+    h.step();
+    assert_eq!(h.state().playback.time(), 0.0);
+    assert!(h.state().drawn_skin().is_none(), "back at rest");
+    // Right steps exactly one frame, paused
+    for _ in 0..3 {
+        h.key_press(Key::ArrowRight);
+        h.step();
+    }
+    assert!((h.state().playback.time() - 3.0 * FRAME).abs() < 1e-9);
+    assert!(!h.state().playback.playing);
+    assert!(offset(h.state()) > 0.0);
+    h.key_press(Key::ArrowLeft);
+    h.step();
+    assert!((h.state().playback.time() - 2.0 * FRAME).abs() < 1e-9);
+}
+
+#[test]
+fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
+    let mut h = harness();
+    h.step();
+    h.key_press(Key::Space);
+    h.run_steps(4);
+    assert!(h.state().playback.is_built());
+    let original = fresh_materials(h.state());
+    assert_eq!(
+        h.state().playback.current().unwrap().body.materials,
+        original
+    );
+    // a stiff dab on the front of the belly, through the app's dab path
+    {
+        let app = h.state_mut();
+        app.tools.brush.value = 1.0;
+        app.tools.brush.radius = 0.08;
+        app.dab_at([0.0, 1.08, 0.22], 1.0);
+    }
+    h.step();
+    let painted = fresh_materials(h.state());
+    assert_ne!(painted, original, "the dab changed the material");
+    assert_eq!(
+        h.state().playback.current().unwrap().body.materials,
+        painted,
+        "the running simulation has the dab's material"
+    );
+    assert!(h.state().playback.playing, "no restart");
+    h.state_mut().undo();
+    h.step();
+    assert_eq!(fresh_materials(h.state()), original);
+    assert_eq!(
+        h.state().playback.current().unwrap().body.materials,
+        original,
+        "undo reaches the simulation"
+    );
+}
+
+#[test]
+fn the_window_playing() {
+    // deterministic: paused, stepped 24 frames into the jog, the ghost shown
+    let mut h = harness();
+    h.step();
+    h.state_mut().playback.show = marrow::playback::Show::Both;
+    h.state_mut().playback.generation += 1;
+    for _ in 0..24 {
+        h.key_press(Key::ArrowRight);
+        h.step();
+    }
+    h.run_steps(2);
+    h.snapshot("playing");
+}
+
+#[test]
+fn the_grab_tool_pulls_the_skin_under_the_pointer_and_lets_it_go() {
+    let mut h = harness();
+    h.step();
+    h.key_press(Key::G);
+    h.step();
+    assert!(h.state().tools.grab, "G takes the grab tool");
+    // the belly, in the middle of the 3D view, dragged to the right (+x in the front view)
+    let from = egui::pos2(632.0, 330.0);
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for i in 1..=12 {
+        h.hover_at(egui::pos2(632.0 + 5.0 * i as f32, 330.0));
+        h.step();
+    }
+    let g = h.state().playback.grab.expect("the drag took the skin");
+    let rest = h.state().doc.lattice.geometry.skin.mesh.positions[g.vertex];
+    assert!(
+        (rest[1] - 1.08).abs() < 0.15,
+        "the belly was grabbed: {rest:?}"
+    );
+    assert!(
+        g.target.x > rest[0] + 0.05,
+        "the pointer holds it to the right"
+    );
+    // held for a while, the skin under the pointer follows
+    for _ in 0..30 {
+        h.step();
+    }
+    let x =
+        |h: &Harness<'static, MarrowApp>, v: usize| h.state().drawn_skin().unwrap()[v][0] as f64;
+    assert!(
+        x(&h, g.vertex) > rest[0] + 0.01,
+        "{} against {}",
+        x(&h, g.vertex),
+        rest[0]
+    );
+    assert_eq!(
+        h.state().playback.time(),
+        0.0,
+        "paused: the clip stands still"
+    );
+    h.drop_at(egui::pos2(692.0, 330.0));
+    h.step();
+    assert!(h.state().playback.grab.is_none());
+    assert!(h.state().playback.running(), "let go, it wobbles back");
+    // painting still works with the tool off
+    h.key_press(Key::G);
+    h.step();
+    assert!(!h.state().tools.grab);
+}
