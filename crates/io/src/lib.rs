@@ -15,6 +15,7 @@ mod motion;
 mod npz;
 mod obj;
 mod project;
+mod rig_json;
 mod sites;
 mod vti;
 mod zip;
@@ -31,7 +32,8 @@ pub use motion::{
 };
 pub use npz::{npz_arrays, read_npz, write_npz, NpyArray};
 pub use obj::load_obj;
-pub use project::{open_project, save_project, Project};
+pub use project::{open_project, save_project, Project, PROJECT_VERSION};
+pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
 pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;
 pub use zip::{read_zip, write_zip};

@@ -1,7 +1,9 @@
 //! Marrow projects (`.marrow`): one file, a zip of stored members (see docs/project-format.md):
-//! `project.json` (settings and channels), `mesh.bin` (the skin, embedded exactly) and
-//! `maps/C.exr` (image maps as 32-bit float EXR, lossless) or `maps/C.f32` (per-vertex
-//! values). Saves are atomic.
+//! `project.json` (settings, channels and, from version 2, the simulation's settings and
+//! clip), `mesh.bin` (the skin, embedded exactly), `maps/C.exr` (image maps as 32-bit float
+//! EXR, lossless) or `maps/C.f32` (per-vertex values), and from version 2 `rig.json` (the
+//! skeleton, skin weights and clips, where the mesh has them). Saves are atomic; version 1
+//! files still open.
 
 use std::path::Path;
 
@@ -20,7 +22,14 @@ pub struct Project {
     pub d_max: Option<u32>,
     /// Channels and their maps.
     pub channels: Vec<(Channel, MapSource)>,
+    /// The skeleton, skin weights and clips the simulation plays, where the mesh has them.
+    pub rig: Option<marrow_sim::Rig>,
+    /// The simulation's settings and the clip chosen (None: a version 1 file, the defaults).
+    pub simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
 }
+
+/// The version [`save_project`] writes (2: the rig and the simulation's settings).
+pub const PROJECT_VERSION: u64 = 2;
 
 fn bad(path: &Path, m: impl Into<String>) -> IoError {
     IoError::Export {
@@ -170,11 +179,20 @@ pub fn save_project(path: &Path, p: &Project) -> Result<()> {
             "scale": ch.scale.name(), "map": map, "wrap": wrap,
         }));
     }
+    let rig = p.rig.as_ref().map(|r| {
+        members.push((
+            "rig.json".into(),
+            serde_json::to_vec(&crate::rig_json::rig_to_json(r)).expect("json"),
+        ));
+        "rig.json"
+    });
     let j = serde_json::json!({
-        "format": "marrow-project", "version": 1, "mesh": "mesh.bin",
+        "format": "marrow-project", "version": PROJECT_VERSION, "mesh": "mesh.bin",
         "settings": { "resolution": p.settings.resolution, "tau": p.settings.tau,
                       "normals": p.settings.normals.name(), "d_max": p.d_max },
         "channels": channels,
+        "rig": rig,
+        "simulation": p.simulation.as_ref().map(|(s, c)| crate::rig_json::simulation_to_json(s, *c)),
     });
     members.insert(
         0,
@@ -199,15 +217,33 @@ pub fn open_project(path: &Path) -> Result<Project> {
     if j["format"] != "marrow-project" {
         return Err(bad(path, "not a Marrow project"));
     }
-    if j["version"] != 1 {
+    let version = j["version"].as_u64().unwrap_or(0);
+    if !(1..=PROJECT_VERSION).contains(&version) {
         return Err(bad(
             path,
             format!(
-                "project version {}; this Marrow reads version 1",
+                "project version {}; this Marrow reads versions 1 to {PROJECT_VERSION} (a newer \
+                 Marrow wrote it: update Marrow)",
                 j["version"]
             ),
         ));
     }
+    let rig = match j["rig"].as_str() {
+        None => None,
+        Some(name) => {
+            let data = get(name).ok_or_else(|| bad(path, format!("the project lacks {name}")))?;
+            let v: serde_json::Value = serde_json::from_slice(data)
+                .map_err(|e| bad(path, format!("{name} is damaged: {e}")))?;
+            Some(crate::rig_json::rig_from_json(&v).ok_or_else(|| {
+                bad(
+                    path,
+                    format!("{name} is not a rig Marrow wrote; the project is damaged"),
+                )
+            })?)
+        }
+    };
+    let simulation = (!j["simulation"].is_null())
+        .then(|| crate::rig_json::simulation_from_json(&j["simulation"]));
     let mesh = mesh_from(
         path,
         get("mesh.bin").ok_or_else(|| bad(path, "the project has no mesh.bin"))?,
@@ -271,10 +307,21 @@ pub fn open_project(path: &Path) -> Result<Project> {
         };
         channels.push((ch, src));
     }
+    if rig
+        .as_ref()
+        .is_some_and(|r| r.vertices.len() != mesh.positions.len())
+    {
+        return Err(bad(
+            path,
+            "rig.json does not bind the mesh's vertices; the project is damaged",
+        ));
+    }
     Ok(Project {
         mesh,
         settings,
         d_max: s["d_max"].as_u64().map(|d| d as u32),
         channels,
+        rig,
+        simulation,
     })
 }

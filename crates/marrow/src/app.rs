@@ -38,6 +38,17 @@ pub use crate::document::{default_document, default_lattice};
 pub use crate::panels::side::ChannelEdit;
 pub use crate::view::Layout;
 
+/// A screenshot after some frames, with the frame times (`marrow --screenshot`).
+struct Probe {
+    frames: u64,
+    path: std::path::PathBuf,
+    seen: u64,
+    intervals: Vec<f64>,
+    last: Option<Instant>,
+    requested: bool,
+    shot: std::sync::Arc<egui::mutex::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
+}
+
 /// The application.
 pub struct MarrowApp {
     /// The document.
@@ -66,6 +77,8 @@ pub struct MarrowApp {
     last_tick: Option<Instant>,
     /// The playback generation whose skin the GPU has.
     drawn_pose: u64,
+    /// A screenshot to take (`marrow --screenshot`).
+    probe: Option<Probe>,
 }
 
 impl MarrowApp {
@@ -109,10 +122,12 @@ impl MarrowApp {
                 autosave_error: None,
                 recent: Recent::user(),
                 native_dialogs: crate::files::native_available(),
+                motion_note: None,
             },
             playback: Playback::new(&doc),
             last_tick: None,
             drawn_pose: 0,
+            probe: None,
             doc,
             history: History::new(),
             tools,
@@ -121,6 +136,7 @@ impl MarrowApp {
                 opening: None,
                 rebake: None,
                 autosave: Autosave::new(crate::autosave::folder()),
+                motion: None,
             },
             gpu,
             dialogs: Dialogs::default(),
@@ -133,12 +149,15 @@ impl MarrowApp {
 
     /// The document as a project.
     pub fn project(&self) -> marrow_io::Project {
-        self.doc.project()
+        let mut p = self.doc.project();
+        p.simulation = Some((self.playback.settings.clone(), self.playback.clip));
+        p
     }
 
     /// Saves the document as a project (atomically).
     pub fn save_to(&mut self, path: &Path) -> Result<(), DocumentError> {
         self.end_stroke();
+        self.doc.simulation = Some((self.playback.settings.clone(), self.playback.clip));
         self.doc.save_to(path)?;
         self.history.mark_saved();
         self.jobs.autosave.discard();
@@ -672,6 +691,7 @@ impl MarrowApp {
             Purpose::Open | Purpose::ImportMap => String::new(),
             Purpose::SaveAs => format!("{stem}.marrow"),
             Purpose::ExportLattice => format!("{stem}.mlat"),
+            Purpose::ExportMotion => format!("{stem}-motion.npz"),
             Purpose::ExportMap => {
                 let ch = &self.doc.lattice.channels()[self.view.channel].channel;
                 format!("{}.png", ch.name)
@@ -707,6 +727,7 @@ impl MarrowApp {
             }
             Purpose::SaveAs => self.save_to(&path),
             Purpose::ExportLattice => self.export_lattice(&path),
+            Purpose::ExportMotion => self.export_motion(&path),
             Purpose::ImportMap => self.import_map(&path),
             Purpose::ExportMap => self.export_map(&path),
         }
@@ -759,6 +780,7 @@ impl MarrowApp {
             Command::ImportMap => self.choose_file(Purpose::ImportMap),
             Command::ExportMap => self.choose_file(Purpose::ExportMap),
             Command::ExportLattice => self.choose_file(Purpose::ExportLattice),
+            Command::ExportMotion => self.choose_file(Purpose::ExportMotion),
             Command::Undo => self.undo(),
             Command::Redo => self.redo(),
             Command::PlayPause => self.play_pause(),
@@ -864,6 +886,8 @@ impl MarrowApp {
         self.poll_rebake();
         self.poll_opening(ctx);
         self.tick_playback(ctx);
+        self.poll_motion(ctx);
+        self.run_probe(ctx);
         if let Some(e) = self.jobs.autosave.poll() {
             self.panels.autosave_error = Some(e);
         }

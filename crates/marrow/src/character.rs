@@ -1,5 +1,5 @@
 //! The built-in character: a generated body with the volume that jiggles (a belly, a seat,
-//! thighs), a skeleton of twelve bones, a jog clip with bounce in it, and default paint that
+//! thighs), a skeleton of twelve bones and five ends, a jog clip with bounce in it, and default paint that
 //! shows the point in the first minute (a soft belly and seat, firmer limbs).
 //!
 //! The body is a union of closed ellipsoids, one per part, each bound rigidly to one bone
@@ -12,8 +12,10 @@ use glam::{DMat4, DQuat, DVec3};
 use marrow_lattice::{shapes, MapImage, Mesh};
 use marrow_sim::{Clip, Interpolation, Joint, Local, Property, Rig, RigNode, Track, VertexSkin};
 
-/// The bones: name, parent, rest translation from the parent.
-const BONES: [(&str, Option<usize>, [f64; 3]); 12] = [
+/// The bones: name, parent, rest translation from the parent. The last five are ends
+/// (a hand, a foot, the top of the head) that bind no vertex: they give the leaf bones a
+/// length, so the nodes along a shin or a forearm follow it, not only those at its joint.
+const BONES: [(&str, Option<usize>, [f64; 3]); 17] = [
     ("hips", None, [0.0, 0.95, 0.0]),
     ("spine", Some(0), [0.0, 0.12, 0.0]),
     ("chest", Some(1), [0.0, 0.20, 0.0]),
@@ -22,10 +24,15 @@ const BONES: [(&str, Option<usize>, [f64; 3]); 12] = [
     ("forearm.L", Some(4), [0.26, 0.0, 0.0]),
     ("upper_arm.R", Some(2), [-0.20, 0.10, 0.0]),
     ("forearm.R", Some(6), [-0.26, 0.0, 0.0]),
-    ("thigh.L", Some(0), [0.11, -0.03, 0.0]),
+    ("thigh.L", Some(0), [0.13, -0.03, 0.0]),
     ("shin.L", Some(8), [0.0, -0.45, 0.0]),
-    ("thigh.R", Some(0), [-0.11, -0.03, 0.0]),
+    ("thigh.R", Some(0), [-0.13, -0.03, 0.0]),
     ("shin.R", Some(10), [0.0, -0.45, 0.0]),
+    ("head_end", Some(3), [0.0, 0.30, 0.0]),
+    ("hand.L", Some(5), [0.24, 0.0, 0.0]),
+    ("hand.R", Some(7), [-0.24, 0.0, 0.0]),
+    ("foot.L", Some(9), [0.0, -0.40, 0.05]),
+    ("foot.R", Some(11), [0.0, -0.40, 0.05]),
 ];
 
 /// What a part is painted with by default (the stiffness map's parameter t: 0 soft, 1 stiff).
@@ -59,12 +66,12 @@ const PARTS: [([f64; 3], [f64; 3], usize, Tissue); 17] = [
     ([0.59, 1.42, 0.0], [0.14, 0.05, 0.05], 5, Tissue::Firm), // forearm L
     ([-0.33, 1.42, 0.0], [0.15, 0.065, 0.065], 6, Tissue::Firm), // upper arm R
     ([-0.59, 1.42, 0.0], [0.14, 0.05, 0.05], 7, Tissue::Firm), // forearm R
-    ([0.11, 0.69, 0.0], [0.105, 0.27, 0.105], 8, Tissue::Medium), // thigh L
-    ([0.11, 0.27, 0.0], [0.065, 0.25, 0.07], 9, Tissue::Firm), // shin L
-    ([-0.11, 0.69, 0.0], [0.105, 0.27, 0.105], 10, Tissue::Medium), // thigh R
-    ([-0.11, 0.27, 0.0], [0.065, 0.25, 0.07], 11, Tissue::Firm), // shin R
-    ([0.11, 0.04, 0.04], [0.055, 0.04, 0.11], 9, Tissue::Firm), // foot L
-    ([-0.11, 0.04, 0.04], [0.055, 0.04, 0.11], 11, Tissue::Firm), // foot R
+    ([0.13, 0.69, 0.0], [0.105, 0.27, 0.105], 8, Tissue::Medium), // thigh L
+    ([0.13, 0.27, 0.0], [0.065, 0.25, 0.07], 9, Tissue::Firm), // shin L
+    ([-0.13, 0.69, 0.0], [0.105, 0.27, 0.105], 10, Tissue::Medium), // thigh R
+    ([-0.13, 0.27, 0.0], [0.065, 0.25, 0.07], 11, Tissue::Firm), // shin R
+    ([0.13, 0.04, 0.04], [0.055, 0.04, 0.11], 9, Tissue::Firm), // foot L
+    ([-0.13, 0.04, 0.04], [0.055, 0.04, 0.11], 11, Tissue::Firm), // foot R
 ];
 
 /// Atlas tiles: 5 x 4 over the map, one a part.
@@ -289,6 +296,6 @@ mod tests {
         assert_eq!(at([0.0, 1.08, 0.22]), Tissue::Soft.t()); // front of the belly
         assert_eq!(at([0.085, 0.90, -0.18]), Tissue::Soft.t()); // the seat
         assert_eq!(at([0.73, 1.42, 0.0]), Tissue::Firm.t()); // a hand
-        assert_eq!(at([0.11, 0.10, 0.07]), Tissue::Firm.t()); // a shin
+        assert_eq!(at([0.13, 0.10, 0.07]), Tissue::Firm.t()); // a shin
     }
 }

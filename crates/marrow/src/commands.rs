@@ -19,6 +19,8 @@ pub enum Command {
     ExportMap,
     /// File > Export lattice.
     ExportLattice,
+    /// File > Export motion.
+    ExportMotion,
     /// Edit > Undo.
     Undo,
     /// Edit > Redo.
@@ -59,13 +61,14 @@ const CMD_SHIFT: Modifiers = Modifiers {
 
 impl Command {
     /// Every command, in the order the help lists them.
-    pub const ALL: [Command; 18] = [
+    pub const ALL: [Command; 19] = [
         Command::Open,
         Command::Save,
         Command::SaveAs,
         Command::ImportMap,
         Command::ExportMap,
         Command::ExportLattice,
+        Command::ExportMotion,
         Command::Undo,
         Command::Redo,
         Command::FrameAll,
@@ -89,6 +92,7 @@ impl Command {
             Command::ImportMap => "Import map...",
             Command::ExportMap => "Export map...",
             Command::ExportLattice => "Export lattice...",
+            Command::ExportMotion => "Export motion...",
             Command::Undo => "Undo",
             Command::Redo => "Redo",
             Command::FrameAll => "Frame all",
@@ -117,6 +121,11 @@ impl Command {
             Command::ExportMap => "Write this channel's map as a 16-bit grey PNG.",
             Command::ExportLattice => {
                 "Write the lattice as .json, .mlat, .vti or .npz, as marrow bake does."
+            }
+            Command::ExportMotion => {
+                "Simulate the clip once through (2 s without one) at 60 frames a second with \
+                 the simulation panel's settings, solved to 1e-6 as marrow simulate does, and \
+                 write the skin's motion (.npz, .pc2 or .glb), on a thread."
             }
             Command::Undo => "Take back the last stroke or settings change.",
             Command::Redo => "Bring back what undo took back.",
@@ -175,7 +184,10 @@ impl Command {
             Command::StepBack => &PREVIOUS,
             Command::Restart => &START,
             Command::GrabTool => &GRAB,
-            Command::ImportMap | Command::ExportMap | Command::ExportLattice => &[],
+            Command::ImportMap
+            | Command::ExportMap
+            | Command::ExportLattice
+            | Command::ExportMotion => &[],
         }
     }
 

@@ -54,7 +54,8 @@ pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
         }
         Ok(Loaded {
             lattice: Lattice::assemble(Geometry::build(p.mesh, p.settings)?, p.d_max, p.channels)?,
-            rig: None,
+            rig: p.rig,
+            simulation: p.simulation,
         })
     } else {
         let (mesh, _, rig) = marrow_io::load_mesh_rig(path)?;
@@ -85,17 +86,20 @@ pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
                 [(default_channel(), source)],
             )?,
             rig: rig.filter(|r| r.has_skeleton() || r.is_animated()),
+            simulation: None,
         })
     }
 }
 
-/// What opening a file gives: the lattice and, for a mesh with a skeleton or clips, its
-/// rig (projects do not keep one yet).
+/// What opening a file gives: the lattice, the rig of a mesh with a skeleton or clips, and
+/// a project's simulation settings.
 pub struct Loaded {
     /// The lattice.
     pub lattice: Lattice,
     /// The rig the simulation plays.
     pub rig: Option<marrow_sim::Rig>,
+    /// The simulation's settings and clip, from a project.
+    pub simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
 }
 
 /// Sites along the built-in character's longest axis: its belly is 15 sites deep front to
@@ -169,6 +173,9 @@ pub struct Document {
     pub project_path: Option<PathBuf>,
     /// The skeleton and clips the simulation plays (None: pins and a shake).
     pub rig: Option<marrow_sim::Rig>,
+    /// The simulation's settings and clip as last saved or opened (the timeline keeps the
+    /// live ones and hands them over before a save).
+    pub simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
 }
 
 impl Document {
@@ -179,6 +186,7 @@ impl Document {
             name,
             project_path: None,
             rig: None,
+            simulation: None,
         }
     }
 
@@ -190,6 +198,7 @@ impl Document {
             name: file_name(path, "document"),
             project_path: is_project_path(path).then(|| path.to_owned()),
             rig: loaded.rig,
+            simulation: loaded.simulation,
         }
     }
 
@@ -200,6 +209,8 @@ impl Document {
             settings: self.lattice.geometry.settings,
             d_max: self.lattice.d_max_setting(),
             channels: self.channels(),
+            rig: self.rig.clone(),
+            simulation: self.simulation.clone(),
         }
     }
 
@@ -424,6 +435,7 @@ mod tests {
             Loaded {
                 lattice: lat,
                 rig: None,
+                simulation: None,
             },
         );
         assert_eq!(doc.name, "x.marrow");

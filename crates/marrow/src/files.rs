@@ -21,6 +21,8 @@ pub enum Purpose {
     ImportMap,
     /// Write the channel's map as an image.
     ExportMap,
+    /// Simulate the clip and write the skin's motion (npz, pc2, glb).
+    ExportMotion,
 }
 
 impl Purpose {
@@ -32,6 +34,7 @@ impl Purpose {
             Purpose::ExportLattice => "Export lattice",
             Purpose::ImportMap => "Import map",
             Purpose::ExportMap => "Export map",
+            Purpose::ExportMotion => "Export motion",
         }
     }
 
@@ -40,7 +43,7 @@ impl Purpose {
         match self {
             Purpose::Open => "Open",
             Purpose::SaveAs => "Save",
-            Purpose::ExportLattice | Purpose::ExportMap => "Export",
+            Purpose::ExportLattice | Purpose::ExportMap | Purpose::ExportMotion => "Export",
             Purpose::ImportMap => "Import",
         }
     }
@@ -49,7 +52,7 @@ impl Purpose {
     pub fn writes(self) -> bool {
         matches!(
             self,
-            Purpose::SaveAs | Purpose::ExportLattice | Purpose::ExportMap
+            Purpose::SaveAs | Purpose::ExportLattice | Purpose::ExportMap | Purpose::ExportMotion
         )
     }
 
@@ -62,6 +65,11 @@ impl Purpose {
                 ("Meshes", &["glb", "gltf", "obj"]),
             ],
             Purpose::SaveAs => &[("Marrow projects", &["marrow"])],
+            Purpose::ExportMotion => &[
+                ("NumPy arrays", &["npz"]),
+                ("Point cache", &["pc2"]),
+                ("glTF with morph targets", &["glb"]),
+            ],
             Purpose::ExportLattice => &[
                 ("Marrow binary lattice", &["mlat"]),
                 ("JSON", &["json"]),

@@ -13,7 +13,7 @@ use crate::document::Upload;
 /// (a slice), and the scene's data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum DrawKey {
-    View(View, u64),
+    View(View, u64, u64),
     Slice(usize, [u32; 2], bool, u64),
 }
 
@@ -43,6 +43,8 @@ pub struct GpuBridge {
     renderer: std::sync::Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
     /// Bumped whenever the scene's data change (a dab, a field, a new lattice).
     generation: u64,
+    /// Bumped whenever the skin moves (the 3D view only: the slices show the rest lattice).
+    pose: u64,
     /// What each target shows now: a target is rendered again only when this changes.
     drawn: [Option<DrawKey>; 4],
     /// Targets shown this frame, rendered at its end.
@@ -75,6 +77,7 @@ impl GpuBridge {
             targets: [None, None, None, None],
             renderer: rs.renderer.clone(),
             generation: 0,
+            pose: 0,
             drawn: [None; 4],
             wanted: [None; 4],
             renders: [0; 4],
@@ -120,7 +123,7 @@ impl GpuBridge {
                 continue;
             };
             let key = match draw {
-                Draw::Scene(v) => DrawKey::View(v, self.generation),
+                Draw::Scene(v) => DrawKey::View(v, self.generation, self.pose),
                 Draw::Slice { index, view, .. } => {
                     DrawKey::Slice(index, size, view.diverging, self.generation)
                 }
@@ -183,7 +186,7 @@ impl GpuBridge {
         values: Option<&[f32]>,
     ) {
         self.scene.set_pose(&self.gpu, skin, ghost, values);
-        self.generation += 1;
+        self.pose += 1;
     }
 
     /// Uploads what a dab changed (see [`upload`]).

@@ -75,4 +75,6 @@ pub struct Jobs {
     pub rebake: Option<Rebake>,
     /// Copies of unsaved work, for recovery after a crash.
     pub autosave: Autosave,
+    /// A motion export under way: the file it writes, and the job (the frames it wrote).
+    pub motion: Option<(PathBuf, Background<Result<usize, String>>)>,
 }

@@ -21,6 +21,16 @@ struct Cli {
     command: Option<Command>,
     /// A mesh to open in the painting application (without one: the built-in character).
     file: Option<PathBuf>,
+    /// Open playing (the timeline runs from the first frame, as after Space).
+    #[arg(long)]
+    play: bool,
+    /// After --frames frames, save a PNG of the window here, print the frame times and quit
+    /// (for looking at the window on a machine without a screen, under Xvfb).
+    #[arg(long, value_name = "PNG", hide = true)]
+    screenshot: Option<PathBuf>,
+    /// Frames before the screenshot.
+    #[arg(long, default_value_t = 240, hide = true)]
+    frames: u64,
 }
 
 #[derive(Subcommand)]
@@ -43,7 +53,12 @@ fn main() -> ExitCode {
         Some(Command::Info(a)) => cli::info::run(a),
         Some(Command::Render(a)) => cli::render::run(a),
         Some(Command::Simulate(a)) => cli::simulate::run(a),
-        None => cli::app::run_app(cli.file),
+        None => cli::app::run_app(cli::app::AppArgs {
+            file: cli.file,
+            play: cli.play,
+            screenshot: cli.screenshot,
+            frames: cli.frames,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

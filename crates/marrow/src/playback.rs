@@ -77,6 +77,51 @@ pub struct Playback {
     stepped: bool,
 }
 
+/// Simulates `sim` from rest through `seconds` at 60 frames a second and writes the skin's
+/// motion to `out` (the writers of `marrow simulate`); the frames written, or why not.
+pub fn export_motion(
+    mut sim: Simulation,
+    mesh: marrow_lattice::Mesh,
+    seconds: f64,
+    out: &std::path::Path,
+    progress: &crate::background::Progress<Result<usize, String>>,
+) -> Result<usize, String> {
+    let frames = (seconds / FRAME).round() as usize + 1;
+    let f32s = |v: Vec<DVec3>| -> Vec<[f32; 3]> {
+        v.into_iter().map(|p| p.as_vec3().to_array()).collect()
+    };
+    let (mut times, mut positions, mut kinematic) = (Vec::new(), Vec::new(), Vec::new());
+    sim.reset();
+    for k in 0..frames {
+        if k > 0 {
+            sim.advance(FRAME, 1);
+        }
+        if k % 10 == 0 {
+            progress.step(&format!("frame {} of {frames}", k + 1));
+        }
+        let kin = sim.skin_kinematic();
+        let p = sim.skin_positions_from(&kin);
+        if p.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "the simulation became unstable at {:.3} s; raise the damping",
+                sim.time()
+            ));
+        }
+        times.push(sim.time());
+        positions.push(f32s(p));
+        kinematic.push(f32s(kin));
+    }
+    progress.step("writing");
+    let motion = marrow_io::Motion {
+        mesh: &mesh,
+        times,
+        positions,
+        kinematic,
+    };
+    marrow_io::write_motion(out, &motion).map_err(|e| e.to_string())?;
+    Ok(frames)
+}
+
 /// Seconds a body let go of while paused keeps moving.
 pub const SETTLE: f64 = 3.0;
 
@@ -124,14 +169,20 @@ impl Playback {
         p
     }
 
-    /// Takes a new document's defaults: its first clip, the interactive resolution and
-    /// tolerance, metres per unit guessed from its size.
+    /// Takes a new document's settings: a project's own, or the defaults (its first clip,
+    /// the interactive resolution and tolerance, metres per unit guessed from its size).
     pub fn adopt(&mut self, doc: &Document) {
         self.clip = doc
             .rig
             .as_ref()
             .and_then(|r| (!r.clips.is_empty()).then_some(0));
         self.settings = interactive_settings(doc);
+        // a project brings its own
+        if let Some((s, clip)) = &doc.simulation {
+            self.settings = s.clone();
+            let clips = doc.rig.as_ref().map_or(0, |r| r.clips.len());
+            self.clip = clip.filter(|&c| c < clips);
+        }
         self.playing = false;
         self.time = 0.0;
         self.sim = None;
@@ -450,7 +501,7 @@ pub fn interactive_settings(doc: &Document) -> SimSettings {
 
 /// A simulation of the document: driven by its rig where it has one, by pins at the feet
 /// (the lowest 5 % of the body) otherwise.
-fn build(
+pub fn build(
     doc: &Document,
     clip: Option<usize>,
     settings: &SimSettings,

@@ -195,3 +195,86 @@ fn the_grab_tool_pulls_the_skin_under_the_pointer_and_lets_it_go() {
     h.step();
     assert!(!h.state().tools.grab);
 }
+
+#[test]
+fn save_and_open_keep_the_simulation_settings_the_clip_and_the_rig() {
+    let mut h = harness();
+    h.step();
+    let dir = std::env::temp_dir().join(format!("marrow-play-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("jiggle.marrow");
+    let chosen = marrow_sim::SimSettings {
+        damping: 0.01,
+        resolution: Some(20),
+        poisson: 0.4,
+        ..h.state().playback.settings.clone()
+    };
+    h.state_mut().set_sim_settings(chosen.clone());
+    h.state_mut().set_clip(None);
+    h.state_mut().save_to(&path).unwrap();
+    // changed after the save, then the project opened again
+    h.state_mut()
+        .set_sim_settings(marrow_sim::SimSettings::default());
+    h.state_mut().set_clip(Some(0));
+    h.state_mut().open_path(&path).unwrap();
+    h.step();
+    let app = h.state();
+    assert_eq!(app.playback.settings, chosen);
+    assert_eq!(app.playback.clip, None);
+    let rig = app.doc.rig.as_ref().expect("the rig is kept");
+    assert_eq!(rig.clips[0].name, "jog");
+    assert_eq!(rig.vertices, marrow::character::rig().vertices);
+    // and it still plays the jog once chosen
+    h.state_mut().set_clip(Some(0));
+    h.key_press(Key::Space);
+    for _ in 0..4 {
+        h.step();
+    }
+    assert!(h.state().playback.is_built());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn export_motion_writes_the_clip_on_a_thread() {
+    let mut h = harness();
+    h.step();
+    let dir = std::env::temp_dir().join(format!("marrow-play-motion-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // a file type the writers do not know is refused at once
+    let e = h
+        .state_mut()
+        .export_motion(&dir.join("m.txt"))
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("npz") && e.contains("pc2") && e.contains("glb"),
+        "{e}"
+    );
+    let out = dir.join("jog.npz");
+    h.state_mut().export_motion(&out).unwrap();
+    assert!(h.state().exporting_motion());
+    let t = std::time::Instant::now();
+    while h.state().exporting_motion() && t.elapsed().as_secs() < 120 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(!h.state().exporting_motion(), "the export finished");
+    assert_eq!(h.state().dialogs.error, None);
+    let a = marrow_io::read_npz(&out).unwrap();
+    let frames = (marrow::character::JOG_PERIOD / FRAME).round() as usize + 1;
+    let nv = h.state().doc.lattice.geometry.skin.mesh.positions.len();
+    assert_eq!(a["positions"].shape, vec![frames, nv, 3]);
+    assert_eq!(a["lbs"].shape, vec![frames, nv, 3]);
+    // the secondary motion is there: the simulated skin leaves the skinning-only one
+    assert_ne!(a["positions"].data, a["lbs"].data);
+    assert!(h
+        .state()
+        .panels
+        .motion_note
+        .as_deref()
+        .unwrap()
+        .contains("jog.npz"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

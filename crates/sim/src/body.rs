@@ -362,7 +362,10 @@ impl Body {
         if attach.is_none() {
             if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
                 let segments = rig.bone_segments();
-                let radius = s.attach_radius * (hi - lo).max_element();
+                // never closer than an element's edge: on a coarse simulation lattice a thin
+                // limb's bone may pass no node within the fraction, and the limb would hang free
+                let radius =
+                    (s.attach_radius * (hi - lo).max_element()).max(body.h / s.meters_per_unit);
                 bone_attach = rest_units
                     .par_iter()
                     .map(|&p| {

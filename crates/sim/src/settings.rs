@@ -115,7 +115,8 @@ pub struct SimSettings {
     /// within `attach_radius` of a bone are attached.
     pub attach: Option<String>,
     /// Distance from the bones within which nodes follow the skinning (without an attach
-    /// channel), as a fraction of the bounding box's longest side.
+    /// channel), as a fraction of the bounding box's longest side (at least one element's
+    /// edge, so every bone holds some nodes on a coarse simulation lattice).
     pub attach_radius: f64,
     /// Gravity, m/s^2.
     pub gravity: [f64; 3],

@@ -22,6 +22,66 @@ impl MarrowApp {
         self.sync_pose();
     }
 
+    /// Saves a PNG of the window after `frames` frames, prints the frame times (median and
+    /// 95th percentile of the intervals between frames) and the offscreen renders, and quits.
+    pub fn screenshot_after(&mut self, frames: u64, path: std::path::PathBuf) {
+        self.probe = Some(super::Probe {
+            frames,
+            path,
+            seen: 0,
+            intervals: Vec::new(),
+            last: None,
+            requested: false,
+            shot: Default::default(),
+        });
+    }
+
+    /// The screenshot probe's frame: counts, times, asks for the picture, saves it.
+    pub(super) fn run_probe(&mut self, ctx: &egui::Context) {
+        let Some(p) = &mut self.probe else {
+            return;
+        };
+        let now = Instant::now();
+        if let Some(t) = p.last {
+            p.intervals.push(now.duration_since(t).as_secs_f64() * 1e3);
+        }
+        p.last = Some(now);
+        p.seen += 1;
+        ctx.request_repaint();
+        let shot = p.shot.lock().take();
+        let renders = self.gpu.as_ref().map(|g| g.renders);
+        if let Some(image) = shot {
+            let mut t = p.intervals.clone();
+            t.sort_by(f64::total_cmp);
+            if !t.is_empty() {
+                eprintln!(
+                    "frames: {} timed, interval median {:.2} ms ({:.1} fps), p95 {:.2} ms",
+                    t.len(),
+                    t[t.len() / 2],
+                    1e3 / t[t.len() / 2],
+                    t[(t.len() * 95 / 100).min(t.len() - 1)]
+                );
+            }
+            eprintln!("target renders (3D view, slices x, y, z): {renders:?}");
+            let [w, h] = image.size;
+            let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+            match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(|i| i.save(&p.path)) {
+                Some(Ok(())) => eprintln!("saved {}", p.path.display()),
+                _ => eprintln!("could not save {}", p.path.display()),
+            }
+            self.dialogs.allow_close = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        } else if p.seen >= p.frames && !p.requested {
+            p.requested = true;
+            let slot = p.shot.clone();
+            let c = ctx.clone();
+            ctx.request_screenshot(move |image| {
+                *slot.lock() = Some(image);
+                c.request_repaint();
+            });
+        }
+    }
+
     /// Uploads the skin as the timeline shows it, when it changed.
     pub(super) fn sync_pose(&mut self) {
         if self.playback.generation == self.drawn_pose {
@@ -55,6 +115,63 @@ impl MarrowApp {
             let _ = self.playback.simulation(&self.doc);
             self.last_tick = Some(Instant::now());
         }
+    }
+
+    /// File > Export motion: the clip simulated once through on a thread with the panel's
+    /// settings (solved to 1e-6), written to `path`; the window goes on meanwhile.
+    pub fn export_motion(
+        &mut self,
+        path: &std::path::Path,
+    ) -> Result<(), crate::document::DocumentError> {
+        marrow_io::MotionFormat::of(path)?;
+        let mut settings = self.playback.settings.clone();
+        settings.tolerance = 1e-6;
+        let sim = match crate::playback::build(&self.doc, self.playback.clip, &settings) {
+            Ok(s) => s,
+            Err(e) => {
+                self.dialogs.error = Some(format!("the motion cannot be simulated: {e}"));
+                return Ok(());
+            }
+        };
+        let seconds = self.playback.duration(&self.doc).unwrap_or(2.0);
+        let mesh = self.doc.lattice.geometry.skin.mesh.clone();
+        let out = path.to_owned();
+        let job = crate::background::Background::spawn(move |p| {
+            crate::playback::export_motion(sim, mesh, seconds, &out, p)
+        });
+        self.jobs.motion = Some((path.to_owned(), job));
+        Ok(())
+    }
+
+    /// Takes the motion export's result when it arrives (shown in the timeline meanwhile).
+    pub(super) fn poll_motion(&mut self, ctx: &egui::Context) {
+        let Some((path, job)) = &mut self.jobs.motion else {
+            return;
+        };
+        let result = match job.poll() {
+            crate::background::Poll::Running => {
+                ctx.request_repaint_after(std::time::Duration::from_millis(100));
+                return;
+            }
+            crate::background::Poll::Done(r) => r,
+            crate::background::Poll::Lost => Err("the export stopped unexpectedly".into()),
+        };
+        let path = path.clone();
+        self.jobs.motion = None;
+        match result {
+            Ok(frames) => {
+                self.panels.motion_note = Some(format!(
+                    "{frames} frames of motion written to {}",
+                    path.display()
+                ))
+            }
+            Err(e) => self.dialogs.error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// Whether a motion export runs.
+    pub fn exporting_motion(&self) -> bool {
+        self.jobs.motion.is_some()
     }
 
     /// New simulation settings: rebuilt at the current time.

@@ -4,8 +4,26 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-/// Opens the painting application on `file` (a mesh) or the built-in character.
-pub(crate) fn run_app(file: Option<PathBuf>) -> Result<()> {
+/// What the window opens with.
+pub(crate) struct AppArgs {
+    /// A mesh or project (None: the built-in character).
+    pub file: Option<PathBuf>,
+    /// Open playing.
+    pub play: bool,
+    /// Save the window here after `frames` frames and quit.
+    pub screenshot: Option<PathBuf>,
+    /// Frames before the screenshot.
+    pub frames: u64,
+}
+
+/// Opens the painting application on a file or the built-in character.
+pub(crate) fn run_app(args: AppArgs) -> Result<()> {
+    let AppArgs {
+        file,
+        play,
+        screenshot,
+        frames,
+    } = args;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 800.0])
@@ -19,6 +37,12 @@ pub(crate) fn run_app(file: Option<PathBuf>) -> Result<()> {
         Box::new(move |cc| {
             let mut app = marrow::app::MarrowApp::default_character(cc);
             app.check_recovery(marrow::autosave::folder());
+            if play {
+                app.play_pause();
+            }
+            if let Some(path) = screenshot {
+                app.screenshot_after(frames, path);
+            }
             if let Some(f) = &file {
                 // opened in the background: the window shows at once; a file that cannot be
                 // opened leaves the default character, with the reason

@@ -28,7 +28,8 @@ pub(crate) struct SimulateArgs {
     #[arg(long, default_value_t = 0.0)]
     damping: f64,
     /// A channel of attach in [0, 1] (1: follows the skinning exactly); without one, nodes
-    /// within 2.5% of the bounding box's longest side from a bone follow it.
+    /// within 2.5% of the bounding box's longest side (and at least an element's edge) from
+    /// a bone follow it.
     #[arg(long, value_name = "CHANNEL")]
     attach: Option<String>,
     /// The clip to play, by name or index (default: the first).

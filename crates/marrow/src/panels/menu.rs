@@ -53,6 +53,7 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
             item(ui, r, Command::ImportMap, None, true);
             item(ui, r, Command::ExportMap, None, true);
             item(ui, r, Command::ExportLattice, None, true);
+            item(ui, r, Command::ExportMotion, None, true);
             ui.separator();
             ui.checkbox(&mut r.state.native_dialogs, "System file dialogs")
                 .on_hover_text("Use the desktop's own file dialog (the XDG portal or zenity on Linux); off: Marrow's built-in browser.");

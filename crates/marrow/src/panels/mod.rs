@@ -145,6 +145,8 @@ pub struct PanelState {
     pub recent: Recent,
     /// Use the platform's file dialog (else the built-in browser).
     pub native_dialogs: bool,
+    /// What the last motion export wrote.
+    pub motion_note: Option<String>,
 }
 
 /// A rectangle's size in pixels.

@@ -106,6 +106,9 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
              sites it covers; finer is slower",
         );
     s.resolution = Some(res);
+    if r.doc.rig.is_none() {
+        held(ui, &mut s, r.doc.lattice.geometry.skin.diagonal);
+    }
     if let Some(sim) = r.playback.current() {
         ui.label(format!(
             "{} elements, {} nodes, {} solver iterations a step, {:.0}% of real time",
@@ -124,5 +127,64 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
     }
     if s != r.playback.settings {
         r.requests.push(Request::SimSettings(s));
+    }
+}
+
+/// What holds a mesh without a skeleton: pins (fractions of the bounding box) and a shake.
+fn held(ui: &mut egui::Ui, s: &mut SimSettings, diagonal: f64) {
+    ui.label("No skeleton: pinned nodes hold the body (default: the lowest 5% along y).");
+    let mut text = s
+        .pins
+        .iter()
+        .map(|p| p.to_string())
+        .collect::<Vec<_>>()
+        .join(" ");
+    ui.horizontal(|ui| {
+        let l = ui.label("pins");
+        let edit = ui
+            .add(egui::TextEdit::singleline(&mut text).desired_width(120.0))
+            .labelled_by(l.id)
+            .on_hover_text("Space-separated, each AXIS<F or AXIS>F: the nodes in that fraction of the bounding box, for example y<0.05");
+        if edit.lost_focus() || edit.changed() {
+            let pins: Option<Vec<marrow_sim::Pin>> =
+                text.split_whitespace().map(marrow_sim::Pin::parse).collect();
+            if let Some(p) = pins {
+                s.pins = p;
+            }
+        }
+    });
+    let mut on = s.shake.is_some();
+    ui.checkbox(&mut on, "shake the pins")
+        .on_hover_text("A sinusoidal motion of the pinned nodes, to see the body respond");
+    if on {
+        let mut k = s.shake.unwrap_or(marrow_sim::Shake {
+            axis: 0,
+            amplitude: 0.02 * diagonal,
+            hz: 2.0,
+        });
+        ui.horizontal(|ui| {
+            for (a, n) in ["x", "y", "z"].iter().enumerate() {
+                ui.radio_value(&mut k.axis, a, *n);
+            }
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("amplitude");
+            ui.add(
+                egui::DragValue::new(&mut k.amplitude)
+                    .range(0.0..=diagonal)
+                    .speed(0.001 * diagonal),
+            )
+            .labelled_by(l.id);
+            let l = ui.label("Hz");
+            ui.add(
+                egui::DragValue::new(&mut k.hz)
+                    .range(0.0..=20.0)
+                    .speed(0.05),
+            )
+            .labelled_by(l.id);
+        });
+        s.shake = Some(k);
+    } else {
+        s.shake = None;
     }
 }

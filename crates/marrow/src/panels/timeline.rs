@@ -113,6 +113,16 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
                 Command::GrabTool.help(),
                 Command::GrabTool.shortcut_text(ui.ctx())
             ));
+        if let Some((_, job)) = &r.jobs.motion {
+            ui.spinner();
+            ui.label(format!(
+                "exporting motion: {} ({:.0} s)",
+                job.step(),
+                job.seconds()
+            ));
+        } else if let Some(note) = &r.state.motion_note {
+            ui.label(note);
+        }
         if let Some(e) = &pb.error {
             ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
         }

@@ -1,0 +1,203 @@
+//! Projects keep the rig and the simulation's settings (version 2), and version 1 files
+//! still open.
+
+use glam::{DMat4, DQuat, DVec3};
+use marrow_io::{open_project, read_zip, save_project, write_zip, Project, PROJECT_VERSION};
+use marrow_lattice::{shapes::cuboid, Channel, MapSource, Scale, Settings};
+use marrow_sim::{
+    Clip, Density, Interpolation, Joint, Local, Property, Rig, RigNode, SimSettings, Track,
+    VertexSkin,
+};
+
+fn rig(nv: usize) -> Rig {
+    let node = |name: &str, parent, t: [f64; 3]| RigNode {
+        name: name.into(),
+        parent,
+        rest: Local::Trs {
+            t: DVec3::from_array(t),
+            r: DQuat::IDENTITY,
+            s: DVec3::ONE,
+        },
+    };
+    Rig {
+        nodes: vec![
+            node("root", None, [0.0, 0.0, 0.0]),
+            node("tip", Some(0), [0.0, 0.5, 0.0]),
+            RigNode {
+                name: "fixed".into(),
+                parent: None,
+                rest: Local::Matrix(DMat4::from_scale(DVec3::splat(2.0))),
+            },
+        ],
+        joints: vec![
+            Joint {
+                node: 0,
+                inverse_bind: DMat4::IDENTITY,
+                bone: true,
+            },
+            Joint {
+                node: 1,
+                inverse_bind: DMat4::from_translation(DVec3::new(0.0, -0.5, 0.0)),
+                bone: true,
+            },
+        ],
+        vertices: (0..nv)
+            .map(|i| VertexSkin {
+                local: DVec3::new(i as f64 * 0.1, 1.0 / 3.0, 0.0),
+                influences: [(0, 0.75), (1, 0.25), (0, 0.0), (0, 0.0)],
+            })
+            .collect(),
+        clips: vec![Clip {
+            name: "bend".into(),
+            tracks: vec![
+                Track {
+                    node: 1,
+                    property: Property::Rotation,
+                    interpolation: Interpolation::Linear,
+                    times: vec![0.0, 1.0],
+                    values: vec![
+                        0.0,
+                        0.0,
+                        0.0,
+                        1.0,
+                        0.0,
+                        0.0,
+                        std::f64::consts::FRAC_1_SQRT_2,
+                        std::f64::consts::FRAC_1_SQRT_2,
+                    ],
+                },
+                Track {
+                    node: 0,
+                    property: Property::Translation,
+                    interpolation: Interpolation::CubicSpline,
+                    times: vec![0.0, 0.5],
+                    values: (0..18).map(|k| k as f64 * 0.1).collect(),
+                },
+            ],
+        }],
+    }
+}
+
+fn project() -> Project {
+    let mesh = cuboid([0.0; 3], [1.0, 2.0, 0.5]);
+    let nv = mesh.positions.len();
+    Project {
+        mesh,
+        settings: Settings {
+            resolution: 12,
+            ..Default::default()
+        },
+        d_max: None,
+        channels: vec![(
+            Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
+            MapSource::None,
+        )],
+        rig: Some(rig(nv)),
+        simulation: Some((
+            SimSettings {
+                density: Density::Value(950.0),
+                damping: 0.02,
+                resolution: Some(20),
+                ..SimSettings::default()
+            },
+            Some(0),
+        )),
+    }
+}
+
+fn dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("marrow-project-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_rig_and_the_simulation_settings_round_trip_exactly() {
+    let d = dir("rt");
+    let path = d.join("a.marrow");
+    let p = project();
+    save_project(&path, &p).unwrap();
+    let q = open_project(&path).unwrap();
+    assert_eq!(q.simulation, p.simulation);
+    let (a, b) = (p.rig.unwrap(), q.rig.unwrap());
+    assert_eq!(format!("{:?}", a.nodes), format!("{:?}", b.nodes));
+    assert_eq!(format!("{:?}", a.joints), format!("{:?}", b.joints));
+    assert_eq!(a.vertices, b.vertices);
+    assert_eq!(format!("{:?}", a.clips), format!("{:?}", b.clips));
+    let json = read_zip(&path).unwrap();
+    let j: serde_json::Value =
+        serde_json::from_slice(&json.iter().find(|m| m.0 == "project.json").unwrap().1).unwrap();
+    assert_eq!(j["version"], PROJECT_VERSION);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_version_1_project_opens_without_rig_or_settings() {
+    let d = dir("v1");
+    let path = d.join("old.marrow");
+    let mut p = project();
+    p.rig = None;
+    p.simulation = None;
+    save_project(&path, &p).unwrap();
+    // as version 1 wrote it: no rig or simulation entries
+    let mut members = read_zip(&path).unwrap();
+    let pj = members.iter_mut().find(|m| m.0 == "project.json").unwrap();
+    let mut j: serde_json::Value = serde_json::from_slice(&pj.1).unwrap();
+    j["version"] = 1.into();
+    j.as_object_mut().unwrap().remove("rig");
+    j.as_object_mut().unwrap().remove("simulation");
+    pj.1 = serde_json::to_vec(&j).unwrap();
+    write_zip(&path, &members).unwrap();
+    let q = open_project(&path).unwrap();
+    assert!(q.rig.is_none() && q.simulation.is_none());
+    assert_eq!(q.mesh.positions, p.mesh.positions);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_damaged_rig_or_a_newer_version_is_refused_by_name() {
+    let d = dir("bad");
+    let path = d.join("b.marrow");
+    save_project(&path, &project()).unwrap();
+    let original = read_zip(&path).unwrap();
+    type Members = Vec<(String, Vec<u8>)>;
+    let with = |f: &dyn Fn(&mut Members)| {
+        let mut m = original.clone();
+        f(&mut m);
+        write_zip(&path, &m).unwrap();
+        open_project(&path).expect_err("refused").to_string()
+    };
+    // a joint naming a node that does not exist
+    let e = with(&|m| {
+        let r = m.iter_mut().find(|x| x.0 == "rig.json").unwrap();
+        let mut j: serde_json::Value = serde_json::from_slice(&r.1).unwrap();
+        j["joints"][0]["node"] = 99.into();
+        r.1 = serde_json::to_vec(&j).unwrap();
+    });
+    assert!(e.contains("rig.json") && e.contains("damaged"), "{e}");
+    // a rig for another mesh
+    let e = with(&|m| {
+        let r = m.iter_mut().find(|x| x.0 == "rig.json").unwrap();
+        let mut j: serde_json::Value = serde_json::from_slice(&r.1).unwrap();
+        let v = j["vertices"].as_array_mut().unwrap();
+        v.truncate(v.len() - 11);
+        r.1 = serde_json::to_vec(&j).unwrap();
+    });
+    assert!(e.contains("does not bind the mesh"), "{e}");
+    // the rig member missing
+    let e = with(&|m| m.retain(|x| x.0 != "rig.json"));
+    assert!(e.contains("lacks rig.json"), "{e}");
+    // a newer version
+    let e = with(&|m| {
+        let pj = m.iter_mut().find(|x| x.0 == "project.json").unwrap();
+        let mut j: serde_json::Value = serde_json::from_slice(&pj.1).unwrap();
+        j["version"] = 99.into();
+        pj.1 = serde_json::to_vec(&j).unwrap();
+    });
+    assert!(
+        e.contains("version 99") && e.contains("update Marrow"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
