@@ -177,6 +177,12 @@ impl GpuBridge {
         self.generation += 1;
     }
 
+    /// The adapter the window renders with (name and backend).
+    pub fn adapter(&self) -> String {
+        let i = &self.gpu.adapter_info;
+        format!("{} ({:?})", i.name, i.backend)
+    }
+
     /// Draws the skin at `skin` (None: at rest), with `ghost` as the skinning-only pose and
     /// `values` on it (see [`SceneRenderer::set_pose`]).
     pub fn set_pose(

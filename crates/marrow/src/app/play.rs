@@ -49,7 +49,7 @@ impl MarrowApp {
         p.seen += 1;
         ctx.request_repaint();
         let shot = p.shot.lock().take();
-        let renders = self.gpu.as_ref().map(|g| g.renders);
+        let renders = self.gpu.as_ref().map(|g| (g.renders, g.adapter()));
         if let Some(image) = shot {
             let mut t = p.intervals.clone();
             t.sort_by(f64::total_cmp);
@@ -62,7 +62,11 @@ impl MarrowApp {
                     t[(t.len() * 95 / 100).min(t.len() - 1)]
                 );
             }
-            eprintln!("target renders (3D view, slices x, y, z): {renders:?}");
+            if let Some((renders, adapter)) = &renders {
+                eprintln!(
+                    "adapter {adapter}; target renders (3D view, slices x, y, z): {renders:?}"
+                );
+            }
             let [w, h] = image.size;
             let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
             match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(|i| i.save(&p.path)) {

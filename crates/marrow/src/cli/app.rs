@@ -28,7 +28,7 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 800.0])
             .with_title("Marrow"),
-        depth_buffer: 32,
+        depth_buffer: 0,
         ..Default::default()
     };
     eframe::run_native(
