@@ -53,6 +53,16 @@ pub enum IoError {
         /// What the decoder said.
         message: String,
     },
+    /// A map image too large to decode at once.
+    #[error("{path}: the map is {width} x {height} pixels, more than Marrow decodes at once (512 MiB of decoded pixels); downsize it, to 8192 x 8192 or less")]
+    MapTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
     /// An export could not be written or read back.
     #[error("{path}: {message}")]
     Export {

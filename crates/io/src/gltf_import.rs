@@ -168,6 +168,38 @@ pub fn load_gltf_rig(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     })
 }
 
+/// The major version a glTF file declares: the binary container's version, or the JSON's
+/// `asset.version` (a file with `meshes` as an object and no version is glTF 1.0).
+fn gltf_major_version(bytes: &[u8]) -> Option<u32> {
+    if bytes.len() >= 8 && &bytes[..4] == b"glTF" {
+        return Some(u32::from_le_bytes(bytes[4..8].try_into().ok()?));
+    }
+    let j: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    match j["asset"]["version"].as_str() {
+        Some(v) => v.split('.').next()?.trim().parse().ok(),
+        None => j["meshes"].is_object().then_some(1),
+    }
+}
+
+/// A URI's percent-decoding (None where a % does not start two hex digits or the bytes are
+/// not UTF-8).
+fn percent_decode(uri: &str) -> Option<String> {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
 /// Every buffer view inside its buffer and every accessor inside its view: a file whose
 /// data lies about its own size is malformed, not a mesh with fewer triangles.
 fn check_bounds(
@@ -221,6 +253,14 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         path: path.to_owned(),
         message,
     };
+    if let Some(major) = gltf_major_version(&bytes) {
+        if major < 2 {
+            return Err(gerr(format!(
+                "glTF {major}.x is not supported: Marrow reads glTF 2.0; convert the file (for \
+                 example with gltf-pipeline, or import it into Blender and export glTF 2.0)"
+            )));
+        }
+    }
     let gltf = match gltf::Gltf::from_slice(&bytes) {
         Ok(g) => g,
         // accessor bounds are required by the specification but often missing in files
@@ -236,6 +276,17 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         }
         Err(e) => return Err(gerr(e.to_string())),
     };
+    for b in gltf.document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = b.source() {
+            if !uri.starts_with("data:") && percent_decode(uri).is_none() {
+                return Err(gerr(format!(
+                    "buffer {}'s URI {uri:?} is not a valid percent-encoded file name (each % \
+                     must start two hex digits of UTF-8); fix the name in the file",
+                    b.index()
+                )));
+            }
+        }
+    }
     let base = path.parent().unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| gerr(format!("buffers: {e}")))?;

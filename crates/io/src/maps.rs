@@ -11,9 +11,24 @@ use crate::error::{IoError, Result};
 /// first channel clamped to [0, 1] for float images. Row 0 is the top of the image.
 pub fn read_map(path: &Path) -> Result<MapImage> {
     let bytes = crate::error::read_file(path)?;
-    let img = image::load_from_memory(&bytes).map_err(|e| IoError::Map {
-        path: path.to_owned(),
-        message: e.to_string(),
+    let img = image::load_from_memory(&bytes).map_err(|e| match e {
+        // a valid image beyond the decoder's memory limit: say so, not "save it as a PNG"
+        image::ImageError::Limits(_) => {
+            let (width, height) = image::ImageReader::new(std::io::Cursor::new(&bytes))
+                .with_guessed_format()
+                .ok()
+                .and_then(|r| r.into_dimensions().ok())
+                .unwrap_or((0, 0));
+            IoError::MapTooLarge {
+                path: path.to_owned(),
+                width,
+                height,
+            }
+        }
+        e => IoError::Map {
+            path: path.to_owned(),
+            message: e.to_string(),
+        },
     })?;
     let (w, h) = (img.width(), img.height());
     let texels: Vec<f32> = match img {

@@ -401,3 +401,94 @@ fn accessors_and_views_outside_their_buffers_are_refused_by_name() {
         "{e}"
     );
 }
+
+/// Messages that name the real problem (issue 12, class 8): a glTF 1.0 file, a buffer URI
+/// whose percent-escapes do not decode.
+#[test]
+fn gltf_1_and_broken_uri_escapes_are_named() {
+    // glTF 1.0: meshes as an object, asset.version "1.0"
+    let path = tmp("v1.gltf");
+    std::fs::write(
+        &path,
+        r#"{"asset":{"version":"1.0"},"meshes":{"m":{"primitives":[]}},"scene":"s","scenes":{"s":{"nodes":[]}}}"#,
+    )
+    .unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("glTF 1.x is not supported") && e.contains("2.0"),
+        "{e}"
+    );
+    // without a version but with 1.0's dictionaries
+    std::fs::write(&path, r#"{"meshes":{"m":{}}}"#).unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(e.contains("glTF 1.x"), "{e}");
+    // a binary glTF container of version 1
+    let glb = tmp("v1.glb");
+    let mut b = b"glTF".to_vec();
+    b.extend(1u32.to_le_bytes());
+    b.extend(20u32.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    b.extend(0u32.to_le_bytes());
+    std::fs::write(&glb, &b).unwrap();
+    let e = load_mesh(&glb).unwrap_err().to_string();
+    assert!(e.contains("glTF 1.x"), "{e}");
+    // %FF is not UTF-8: named, not an internal unwrap
+    let json = tetra_gltf("buffer%FF.bin", r#"[{"mesh":0,"children":[]}]"#, "[0]");
+    std::fs::write(&path, &json).unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("buffer 0's URI") && e.contains("percent-encoded"),
+        "{e}"
+    );
+    assert!(!e.contains("unwrap"), "{e}");
+    // a well-formed escape of a missing file is a plain missing file
+    let json = tetra_gltf("no%20such.bin", r#"[{"mesh":0,"children":[]}]"#, "[0]");
+    std::fs::write(&path, &json).unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(!e.contains("percent-encoded"), "{e}");
+}
+
+/// A valid PNG too large to decode at once is told so (it used to be told to be saved "as
+/// an 8- or 16-bit PNG", which it is); only its header is needed to know.
+#[test]
+fn a_map_beyond_the_decoding_limit_names_its_size() {
+    fn crc(bytes: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut out = (data.len() as u32).to_be_bytes().to_vec();
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend(crc(&body).to_be_bytes());
+        out
+    };
+    let mut ihdr = 16_000u32.to_be_bytes().to_vec();
+    ihdr.extend(16_000u32.to_be_bytes());
+    ihdr.extend([8, 6, 0, 0, 0]); // 8 bits, RGBA
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &ihdr));
+    // a first data chunk (an empty zlib stream): the decoder reads this far before it
+    // weighs the image against its limits
+    png.extend(chunk(
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    ));
+    png.extend(chunk(b"IEND", &[]));
+    let path = tmp("huge.png");
+    std::fs::write(&path, &png).unwrap();
+    let e = marrow_io::read_map(&path).unwrap_err().to_string();
+    assert!(e.contains("16000 x 16000") && e.contains("downsize"), "{e}");
+    assert!(!e.contains("save it as"), "{e}");
+}

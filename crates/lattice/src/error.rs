@@ -19,6 +19,14 @@ pub enum LatticeError {
         /// Its position.
         position: [f64; 3],
     },
+    /// A vertex position too large for the lattice's arithmetic (its squares overflow).
+    #[error("vertex {vertex} lies at {position:?}, beyond 1e150 where the lattice's arithmetic overflows; scale the mesh down (to metres or centimetres) or fix the vertex")]
+    PositionTooLarge {
+        /// Index of the vertex.
+        vertex: usize,
+        /// Its position.
+        position: [f64; 3],
+    },
     /// A triangle references a vertex that does not exist.
     #[error(
         "triangle {triangle} references vertex {vertex}, but the mesh has only {vertices} vertices"

@@ -129,6 +129,12 @@ impl Mesh {
                         position: p,
                     });
                 }
+                if p.iter().any(|x| x.abs() > 1e150) {
+                    return Err(LatticeError::PositionTooLarge {
+                        vertex: v as usize,
+                        position: p,
+                    });
+                }
             }
             let [a, b, c] = tri.map(|v| self.positions[v as usize]);
             let cr = cross(sub(b, a), sub(c, a));
@@ -271,6 +277,26 @@ mod tests {
             nan.prepare(),
             Err(LatticeError::NonFinitePosition { vertex: 1, .. })
         ));
+        // a real triangle far out: its area overflows, and the message says so (it used to
+        // read "every triangle has zero area")
+        let far = Mesh {
+            positions: vec![[0.0; 3], [1e200, 0.0, 0.0], [0.0, 1e200, 0.0]],
+            triangles: vec![[0, 1, 2]],
+            ..Default::default()
+        };
+        let e = far.prepare().unwrap_err();
+        assert!(matches!(
+            e,
+            LatticeError::PositionTooLarge { vertex: 1, .. }
+        ));
+        assert!(e.to_string().contains("scale the mesh down"), "{e}");
+        // large but representable: kept
+        let big = Mesh {
+            positions: vec![[0.0; 3], [1e140, 0.0, 0.0], [0.0, 1e140, 0.0]],
+            triangles: vec![[0, 1, 2]],
+            ..Default::default()
+        };
+        assert_eq!(big.prepare().unwrap().kept, vec![0]);
         let idx = Mesh {
             positions: vec![[0.0; 3]],
             triangles: vec![[0, 1, 2]],
