@@ -20,7 +20,7 @@ mod sites;
 mod vti;
 mod zip;
 
-pub use atomic::write_atomic;
+pub use atomic::{in_flight_temp, write_atomic};
 pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
 pub use export::{export, Format};

@@ -46,7 +46,40 @@ enum Command {
     Simulate(cli::simulate::SimulateArgs),
 }
 
+/// On SIGINT or SIGTERM: delete the temporary file of the export under way (an interrupted
+/// export leaves nothing behind and any older output untouched), then die of the signal as
+/// the default action would.
+#[cfg(unix)]
+#[allow(unsafe_code)]
+extern "C" fn interrupted(sig: libc::c_int) {
+    let tmp = marrow_io::in_flight_temp();
+    // SAFETY: unlink, signal and raise are async-signal-safe; the path is a NUL-terminated
+    // string that stays allocated while it is marked in flight
+    unsafe {
+        if !tmp.is_null() {
+            libc::unlink(tmp);
+        }
+        libc::signal(sig, libc::SIG_DFL);
+        libc::raise(sig);
+    }
+}
+
+/// Installs [`interrupted`] for SIGINT and SIGTERM (the only unsafe code in Marrow: libc's
+/// signal API has no safe form in std).
+#[cfg(unix)]
+#[allow(unsafe_code)]
+fn clean_up_on_interrupt() {
+    // SAFETY: the handler only calls async-signal-safe functions
+    unsafe {
+        let h = interrupted as extern "C" fn(libc::c_int) as libc::sighandler_t;
+        libc::signal(libc::SIGINT, h);
+        libc::signal(libc::SIGTERM, h);
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    clean_up_on_interrupt();
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Bake(a)) => cli::bake::run(a),

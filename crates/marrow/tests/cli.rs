@@ -677,3 +677,57 @@ fn channels_are_validated_where_they_are_made() {
     }
     assert_no_output(&d, &[]);
 }
+
+/// Ctrl-C or SIGTERM during a long export leaves no temporary file and an older output as
+/// it was (issue 12, class 4).
+#[cfg(unix)]
+#[test]
+fn an_interrupted_export_leaves_nothing_behind() {
+    let dir = std::env::temp_dir().join(format!("marrow-interrupt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("big.json");
+    std::fs::write(&out, b"older output").unwrap();
+    let temps = || -> Vec<std::path::PathBuf> {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "tmp"))
+            .collect()
+    };
+    for signal in ["INT", "TERM"] {
+        let bin = assert_cmd::cargo::cargo_bin("marrow");
+        let mut child = std::process::Command::new(bin)
+            .args(["bake", "-r", "160", "--quiet", "--out"])
+            .arg(&out)
+            .spawn()
+            .unwrap();
+        // wait for the export's temporary file, then interrupt it
+        let t = std::time::Instant::now();
+        while temps().is_empty() && t.elapsed().as_secs() < 120 {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert!(
+            !temps().is_empty(),
+            "the export's temporary file never appeared"
+        );
+        let pid = child.id().to_string();
+        assert!(std::process::Command::new("kill")
+            .args([&format!("-{signal}"), &pid])
+            .status()
+            .unwrap()
+            .success());
+        let status = child.wait().unwrap();
+        assert!(!status.success(), "the export was interrupted");
+        assert_eq!(
+            temps(),
+            Vec::<std::path::PathBuf>::new(),
+            "SIG{signal} left a temporary file"
+        );
+        assert_eq!(std::fs::read(&out).unwrap(), b"older output");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
