@@ -135,6 +135,32 @@ fn check_budget(grid: &Grid, sites: Option<usize>, budget: u64) -> Result<()> {
     Ok(())
 }
 
+/// Refuses, before the occupancy allocates anything of the grid's size, a bake whose sites
+/// would not fit: where even a full grid might exceed the budget, the fraction of the
+/// bounding box inside the skin is measured on a 48-cell grid (milliseconds) and the sites
+/// expected at full resolution weighed; only a clear excess (the estimate 20% over the
+/// budget) is refused, so a bake that fits is never turned away on a guess.
+fn check_expected_sites(skin: &crate::mesh::Skin, grid: &Grid, budget: u64) -> Result<()> {
+    let cells = grid.len() as u64;
+    if cells * (BYTES_PER_CELL + BYTES_PER_SITE) <= budget {
+        return Ok(());
+    }
+    let coarse = Grid::place(skin.lo, skin.hi, 48)?;
+    let (occ, _) = occupancy(skin, &coarse);
+    let inside = occ.iter().filter(|&&o| o != 0).count() as f64 / occ.len().max(1) as f64;
+    let sites = (inside * cells as f64) as u64;
+    let estimate = cells * BYTES_PER_CELL + sites * BYTES_PER_SITE;
+    if estimate as f64 > 1.2 * budget as f64 {
+        return Err(LatticeError::OverBudget {
+            dims: grid.dims,
+            sites: sites as usize,
+            estimate,
+            budget,
+        });
+    }
+    Ok(())
+}
+
 /// Estimated peak bytes of a bake of `mesh`'s bounding box at `resolution`, before knowing
 /// how many sites are inside (assumes half the grid is).
 pub fn estimate_bytes(grid: &Grid) -> u64 {
@@ -171,6 +197,7 @@ impl Geometry {
         let skin = mesh.prepare()?;
         let grid = Grid::place(skin.lo, skin.hi, settings.resolution)?;
         check_budget(&grid, None, settings.memory_budget)?;
+        check_expected_sites(&skin, &grid, settings.memory_budget)?;
         let mut stats = BakeStats {
             degenerate_triangles: skin.degenerate,
             ..Default::default()

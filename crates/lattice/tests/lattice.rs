@@ -667,6 +667,46 @@ fn over_budget_requests_are_refused_with_the_estimate() {
     assert!(Lattice::bake(Mesh::default(), settings(8)).is_err());
 }
 
+/// A bake whose sites would not fit is refused before the occupancy, which allocates and
+/// works over the whole grid, even starts (issue 12, class 5): a sphere fills about half its
+/// box, so at N = 250 it needs about 1.4 GiB, over a 1 GiB budget its cells alone fit in.
+#[test]
+fn a_bake_that_cannot_fit_is_refused_before_any_work() {
+    let steps = std::sync::Mutex::new(Vec::new());
+    let err = marrow_lattice::Geometry::build_with_progress(
+        uv_sphere([0.0; 3], 1.0, 16, 8),
+        Settings {
+            resolution: 250,
+            memory_budget: 1 << 30,
+            ..Default::default()
+        },
+        &|s| steps.lock().unwrap().push(s.to_string()),
+    )
+    .err()
+    .expect("refused");
+    let LatticeError::OverBudget {
+        sites, estimate, ..
+    } = err
+    else {
+        panic!("unexpected {err:?}")
+    };
+    assert!(
+        steps.lock().unwrap().is_empty(),
+        "refused before the occupancy"
+    );
+    // the expected sites: the share of the box the skin fills, as a real bake at N = 100
+    // finds it (the 16 x 8 polyhedron fills less than a sphere's pi/6)
+    let fraction = sites as f64 / 252f64.powi(3);
+    let small = Lattice::bake(uv_sphere([0.0; 3], 1.0, 16, 8), settings(100)).unwrap();
+    let g = &small.geometry;
+    let truth = g.site_count() as f64 / g.grid.len() as f64;
+    assert!(
+        (fraction - truth).abs() < 0.03,
+        "{fraction} against {truth}"
+    );
+    assert!(estimate > 1 << 30);
+}
+
 #[test]
 fn grid_of_a_placed_lattice_matches_spec() {
     let g = Grid::place([-1.0, 0.0, 2.0], [1.0, 0.5, 2.25], 16).unwrap();
