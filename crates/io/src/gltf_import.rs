@@ -181,6 +181,63 @@ fn gltf_major_version(bytes: &[u8]) -> Option<u32> {
     }
 }
 
+/// The buffers' bytes: a file named by a URI is read only up to the buffer's declared
+/// byteLength (a URI naming an endless device, or a file far larger than declared, costs
+/// no more than the declaration), and one shorter than declared is refused by name; data
+/// URIs and the binary chunk go through the glTF crate.
+fn import_buffers(
+    doc: &gltf::Document,
+    base: &Path,
+    mut blob: Option<Vec<u8>>,
+) -> std::result::Result<Vec<gltf::buffer::Data>, String> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let want = b.length();
+        let data = match b.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                let name = percent_decode(uri).unwrap_or_else(|| uri.to_string());
+                let file = base.join(&name);
+                let f = std::fs::File::open(&file).map_err(|e| {
+                    format!("buffer {}: cannot open {} ({e})", b.index(), file.display())
+                })?;
+                let mut bytes = Vec::with_capacity(want.min(1 << 30));
+                f.take(want as u64).read_to_end(&mut bytes).map_err(|e| {
+                    format!("buffer {}: cannot read {} ({e})", b.index(), file.display())
+                })?;
+                if bytes.len() < want {
+                    return Err(format!(
+                        "buffer {} declares {want} bytes but {} holds {}: the file is truncated \
+                         or malformed; export it again",
+                        b.index(),
+                        file.display(),
+                        bytes.len()
+                    ));
+                }
+                while bytes.len() % 4 != 0 {
+                    bytes.push(0);
+                }
+                gltf::buffer::Data(bytes)
+            }
+            source => {
+                let d = gltf::buffer::Data::from_source_and_blob(source, Some(base), &mut blob)
+                    .map_err(|e| format!("buffer {}: {e}", b.index()))?;
+                if d.0.len() < want {
+                    return Err(format!(
+                        "buffer {} declares {want} bytes but holds {}: the file is malformed; \
+                         export it again",
+                        b.index(),
+                        d.0.len()
+                    ));
+                }
+                d
+            }
+        };
+        out.push(data);
+    }
+    Ok(out)
+}
+
 /// A URI's percent-decoding (None where a % does not start two hex digits or the bytes are
 /// not UTF-8).
 fn percent_decode(uri: &str) -> Option<String> {
@@ -288,8 +345,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         }
     }
     let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| gerr(format!("buffers: {e}")))?;
+    let buffers = import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(gerr)?;
     let doc = &gltf.document;
     check_bounds(doc, &buffers).map_err(gerr)?;
     for ext in doc.extensions_required() {

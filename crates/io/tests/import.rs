@@ -492,3 +492,65 @@ fn a_map_beyond_the_decoding_limit_names_its_size() {
     assert!(e.contains("16000 x 16000") && e.contains("downsize"), "{e}");
     assert!(!e.contains("save it as"), "{e}");
 }
+
+/// A buffer file is read only up to its declared byteLength (issue 12, class 5): a file
+/// with more behind the buffer loads as the buffer alone, an endless device terminates, and
+/// a file shorter than declared is refused by name.
+#[test]
+fn buffer_files_are_read_up_to_their_declared_length() {
+    let dir = tmp("buffers-dir");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = tetra_buffer();
+    let reference = {
+        let path = dir.join("plain.gltf");
+        std::fs::write(dir.join("plain.bin"), &data).unwrap();
+        std::fs::write(
+            &path,
+            tetra_gltf("plain.bin", r#"[{"mesh":0,"children":[]}]"#, "[0]"),
+        )
+        .unwrap();
+        load_mesh(&path).unwrap().0
+    };
+    // 8 MiB of something else after the buffer
+    let mut longer = data.clone();
+    longer.extend(vec![0xAB; 8 << 20]);
+    std::fs::write(dir.join("longer.bin"), &longer).unwrap();
+    let path = dir.join("longer.gltf");
+    std::fs::write(
+        &path,
+        tetra_gltf("longer.bin", r#"[{"mesh":0,"children":[]}]"#, "[0]"),
+    )
+    .unwrap();
+    let m = load_mesh(&path).unwrap().0;
+    assert_eq!(m.positions, reference.positions);
+    assert_eq!(m.triangles, reference.triangles);
+    // shorter than declared
+    std::fs::write(dir.join("short.bin"), &data[..data.len() / 2]).unwrap();
+    let path = dir.join("short.gltf");
+    std::fs::write(
+        &path,
+        tetra_gltf("short.bin", r#"[{"mesh":0,"children":[]}]"#, "[0]"),
+    )
+    .unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("buffer 0 declares") && e.contains("truncated"),
+        "{e}"
+    );
+    // an endless device: read up to the declared length (104 zero bytes: four vertices at
+    // the origin, every index 0), never read forever
+    #[cfg(unix)]
+    {
+        let path = dir.join("zero.gltf");
+        std::fs::write(
+            &path,
+            tetra_gltf("/dev/zero", r#"[{"mesh":0,"children":[]}]"#, "[0]"),
+        )
+        .unwrap();
+        let m = load_mesh(&path).unwrap().0;
+        assert_eq!(m.positions, vec![[0.0; 3]; 4]);
+        assert!(m.prepare().is_err(), "nothing to fill");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
