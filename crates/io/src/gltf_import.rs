@@ -168,6 +168,10 @@ pub fn load_gltf_rig(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     })
 }
 
+/// Most vertices an import makes, instances counted (about 100 bytes each while importing
+/// and baking: 50 million is 5 GB, beyond what a bake of the result could take anyway).
+pub const MAX_VERTICES: u64 = 50_000_000;
+
 /// The major version a glTF file declares: the binary container's version, or the JSON's
 /// `asset.version` (a file with `meshes` as an object and no version is glTF 1.0).
 fn gltf_major_version(bytes: &[u8]) -> Option<u32> {
@@ -457,6 +461,27 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     };
     read_clips(doc, &buffers, &mut rg);
 
+    // what instancing makes of the file, known before a vertex is copied: many instances of
+    // a small mesh can ask for more than any bake takes
+    let (mut instanced_vertices, mut instances) = (0u64, 0u64);
+    for &ni in &order {
+        if let Some(mesh) = nodes[ni].mesh() {
+            instances += 1;
+            for prim in mesh.primitives() {
+                if let Some(a) = prim.get(&gltf::Semantic::Positions) {
+                    instanced_vertices += a.count() as u64;
+                }
+            }
+        }
+    }
+    if instanced_vertices > MAX_VERTICES {
+        return Err(gerr(format!(
+            "the scene places {instances} mesh instances, {instanced_vertices} vertices in all \
+             (about {} MiB imported), over the {MAX_VERTICES} Marrow imports; bake fewer \
+             instances or a simplified mesh",
+            instanced_vertices * 100 >> 20
+        )));
+    }
     let mut out = Mesh::default();
     let mut uvs: Vec<[f64; 2]> = Vec::new();
     let mut normals: Vec<[f64; 3]> = Vec::new();

@@ -554,3 +554,35 @@ fn buffer_files_are_read_up_to_their_declared_length() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Instances are counted before any vertex is copied (issue 12, class 5): a scene placing
+/// one large mesh 60 times (60 million vertices) is refused at once with the figure.
+#[test]
+fn too_many_instanced_vertices_are_refused_before_importing() {
+    let dir = tmp("instances-dir");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let n = 999_999usize;
+    std::fs::write(dir.join("big.bin"), vec![0u8; n * 12]).unwrap();
+    let nodes: Vec<String> = (0..60).map(|_| r#"{"mesh":0}"#.to_string()).collect();
+    let scene: Vec<String> = (0..60).map(|i| i.to_string()).collect();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{}]}}],"nodes":[{}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+        "buffers":[{{"byteLength":{},"uri":"big.bin"}}],
+        "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{}}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":{n},"type":"VEC3","min":[0,0,0],"max":[0,0,0]}}]}}"#,
+        scene.join(","),
+        nodes.join(","),
+        n * 12,
+        n * 12
+    );
+    let path = dir.join("many.gltf");
+    std::fs::write(&path, json).unwrap();
+    let e = load_mesh(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("60 mesh instances") && e.contains("59999940 vertices") && e.contains("fewer"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
