@@ -479,7 +479,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
             "the scene places {instances} mesh instances, {instanced_vertices} vertices in all \
              (about {} MiB imported), over the {MAX_VERTICES} Marrow imports; bake fewer \
              instances or a simplified mesh",
-            instanced_vertices * 100 >> 20
+            (instanced_vertices * 100) >> 20
         )));
     }
     let mut out = Mesh::default();
