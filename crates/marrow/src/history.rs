@@ -161,7 +161,24 @@ pub enum Action {
     },
 }
 
+fn source_bytes(s: &MapSource) -> usize {
+    match s {
+        MapSource::Image(m) => m.texels.len() * 4,
+        MapSource::Vertex(v) => v.len() * 4,
+        MapSource::None => 0,
+    }
+}
+
 impl Action {
+    /// About how many bytes it keeps (the undo list's memory bound weighs these).
+    pub fn bytes(&self) -> usize {
+        64 + match self {
+            Action::Paint(s) => s.tiles.values().map(|t| t.len() * 4 + 32).sum(),
+            Action::Insert { source, .. } | Action::Source { source, .. } => source_bytes(source),
+            _ => 0,
+        }
+    }
+
     /// What the Edit menu calls it.
     pub fn name(&self) -> &'static str {
         match self {
@@ -179,6 +196,10 @@ impl Action {
 /// How many changes undo keeps.
 pub const UNDO_DEPTH: usize = 200;
 
+/// The most memory the undo list keeps (1 GiB): past it the oldest changes go, and the
+/// status bar says so.
+pub const UNDO_BUDGET: usize = 1 << 30;
+
 /// A change pushed before its effect is known (a rebake): committed when it succeeds (the
 /// entry stays), aborted when it fails or is cancelled (the entry goes, wherever it is now).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,6 +216,13 @@ pub struct History {
     next_id: u64,
     /// The id of the state last saved or opened (0: the state with no change).
     saved_id: u64,
+    /// The memory the undo list may keep, bytes.
+    pub budget: usize,
+    /// Changes dropped from the oldest end to stay within [`UNDO_DEPTH`] and the budget.
+    pub dropped: usize,
+    /// The state at the bottom of the undo list: the one the last dropped change led to (0:
+    /// nothing dropped, the document as opened).
+    floor: u64,
 }
 
 impl Default for History {
@@ -211,6 +239,9 @@ impl History {
             redo: Vec::new(),
             next_id: 1,
             saved_id: 0,
+            budget: UNDO_BUDGET,
+            dropped: 0,
+            floor: 0,
         }
     }
 
@@ -223,10 +254,15 @@ impl History {
         let id = self.next_id;
         self.undo.push((id, a));
         self.next_id += 1;
-        if self.undo.len() > UNDO_DEPTH {
-            self.undo.remove(0);
-        }
         self.redo.clear();
+        // the newest change always stays, however large
+        let mut bytes: usize = self.undo.iter().map(|(_, a)| a.bytes()).sum();
+        while self.undo.len() > 1 && (self.undo.len() > UNDO_DEPTH || bytes > self.budget) {
+            bytes -= self.undo[0].1.bytes();
+            let (gone, _) = self.undo.remove(0);
+            self.floor = gone;
+            self.dropped += 1;
+        }
         id
     }
 
@@ -273,7 +309,7 @@ impl History {
 
     /// The id of the document's state: the last change's (0: none).
     fn state_id(&self) -> u64 {
-        self.undo.last().map_or(0, |e| e.0)
+        self.undo.last().map_or(self.floor, |e| e.0)
     }
 
     /// Notes that the document was saved (or opened) in its current state.
@@ -302,6 +338,11 @@ impl History {
         self.redo.last().map(|e| e.1.name())
     }
 
+    /// The memory the undo list keeps now, bytes.
+    pub fn undo_bytes(&self) -> usize {
+        self.undo.iter().map(|(_, a)| a.bytes()).sum()
+    }
+
     /// How many changes undo can take back.
     pub fn undo_len(&self) -> usize {
         self.undo.len()
@@ -315,6 +356,37 @@ impl History {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_undo_list_stays_within_its_memory_and_says_what_it_dropped() {
+        let map = MapImage::filled(256, 256, 0.5);
+        // a stroke over one 32 x 32 tile keeps 4 KiB of texels
+        let stroke = |tile_x: u32| {
+            let mut s = Stroke::new(0);
+            let texel = tile_x * TILE;
+            s.record(&map, &std::iter::once((texel, 0.5f32)).collect());
+            s
+        };
+        let one = Action::Paint(stroke(0)).bytes();
+        assert!(one > 4096 && one < 4096 + 256, "{one}");
+        let mut h = History::new();
+        h.budget = 5 * one;
+        for k in 0..8 {
+            h.push(Action::Paint(stroke(k % 8)));
+        }
+        assert_eq!(h.undo_len(), 5, "the oldest went");
+        assert_eq!(h.dropped, 3);
+        assert!(h.undo_bytes() <= h.budget);
+        // undoing all that is left does not reach the document as opened
+        while h.take_undo().is_some() {}
+        assert!(h.is_modified(), "three changes are still applied");
+        // a single change over the budget is kept (the newest always is)
+        let mut h = History::new();
+        h.budget = 10;
+        h.push(Action::Paint(stroke(1)));
+        assert_eq!(h.undo_len(), 1);
+        assert_eq!(h.dropped, 0);
+    }
+
     use super::*;
 
     fn dab(map: &mut MapImage, texels: &[u32], value: f32) -> HashMap<u32, f32> {

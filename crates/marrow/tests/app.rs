@@ -1007,3 +1007,21 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     assert!(!h.state().is_modified());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_status_bar_says_when_undo_dropped_its_oldest_steps() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("oldest dropped").is_none());
+    // a budget of one full-map stroke: the second fill drops the first
+    h.state_mut().history.budget = 512 * 512 * 4 + 100_000;
+    h.state_mut().tools.brush.value = 0.2;
+    h.state_mut().flood_fill();
+    h.state_mut().tools.brush.value = 0.8;
+    h.state_mut().flood_fill();
+    h.run_steps(2);
+    assert_eq!(h.state().history.dropped, 1);
+    assert_eq!(h.state().history.undo_len(), 1);
+    assert!(h.query_by_label_contains("1 oldest dropped").is_some());
+}

@@ -5,8 +5,16 @@ use super::Rooms;
 
 /// Lays out the status bar; `readout` is what lies under the pointer.
 pub fn show(ui: &mut egui::Ui, r: &mut Rooms, readout: Option<String>) {
+    let dropped = match r.history.dropped {
+        0 => String::new(),
+        n => format!(
+            " ({n} oldest dropped to stay within {} steps and {} MiB)",
+            crate::history::UNDO_DEPTH,
+            r.history.budget >> 20
+        ),
+    };
     ui.label(format!(
-        "{} | last update {:.2} ms | undo: {}{}",
+        "{} | last update {:.2} ms | undo: {}{dropped}{}",
         r.doc.lattice.geometry.summary(),
         r.state.last_update_ms,
         r.history.undo_len(),
