@@ -226,6 +226,7 @@ impl MarrowApp {
                     self.history.mark_unsaved();
                     // its copy goes (it is open now); if it cannot, it is offered again
                     // next time, which the status bar says
+                    crate::autosave::remove_lock_of(&o.path);
                     if let Err(e) = std::fs::remove_file(&o.path) {
                         self.panels.autosave_error = Some(format!(
                             "the recovered copy {} could not be deleted ({e}); Marrow will \
@@ -865,6 +866,7 @@ impl MarrowApp {
             Request::Recover => self.recover(),
             Request::DiscardRecovery => {
                 if let Some((path, _)) = self.dialogs.recovery.take() {
+                    crate::autosave::remove_lock_of(&path);
                     if let Err(e) = std::fs::remove_file(&path) {
                         if e.kind() != std::io::ErrorKind::NotFound {
                             self.dialogs.error =

@@ -964,7 +964,7 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(650.0, 290.0)]);
     let painted = map_of(h.state());
     // the copy is written on a thread, atomically
-    let copy = dir.join(format!("{}.marrow", std::process::id()));
+    let copy = h.state().jobs.autosave.path.clone().unwrap();
     step_while(
         &mut h,
         |a| a.jobs.autosave.written_at.is_none(),
@@ -977,6 +977,8 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     let orphan = dir.join("4294967295.marrow");
     h.state_mut().jobs.autosave.interval = std::time::Duration::from_secs(3600);
     h.step();
+    // (no copy under way: one finishing after the "death" would be an orphan too, newer)
+    h.state_mut().jobs.autosave.wait();
     std::fs::rename(&copy, &orphan).unwrap();
     drop(h);
     // the next start offers it; Recover brings the paint back, unsaved
@@ -997,6 +999,7 @@ fn unsaved_work_is_autosaved_and_recovered_after_a_crash() {
     // its own copy goes once it is saved
     h.state_mut().jobs.autosave = Autosave::new(Some(dir.clone()));
     h.state_mut().jobs.autosave.interval = std::time::Duration::ZERO;
+    let copy = h.state().jobs.autosave.path.clone().unwrap();
     step_while(
         &mut h,
         |a| a.jobs.autosave.written_at.is_none(),
