@@ -80,11 +80,29 @@ pub fn read_zip(path: &Path) -> Result<Vec<(String, Vec<u8>)>> {
         if method != 0 {
             return Err(bad("compressed members are not supported"));
         }
+        let crc = u32_at(i + 14).ok_or_else(|| bad("truncated"))? as u32;
+        if crc32fast::hash(data) != crc {
+            return Err(bad(&format!(
+                "member {name} does not match its checksum (the file is damaged)"
+            )));
+        }
         out.push((name, data.to_vec()));
         i = start + size;
     }
     if out.is_empty() {
         return Err(bad("not a zip archive of stored members"));
+    }
+    // the central directory and the end record close the archive: a file cut anywhere
+    // after its last member lacks them
+    let end = b.len().checked_sub(22).ok_or_else(|| bad("truncated"))?;
+    let closed = u32_at(end) == Some(0x0605_4b50)
+        && u16_at(end + 10) == Some(out.len())
+        && u32_at(end + 16) == Some(i)
+        && u32_at(end + 12).is_some_and(|size| i + size == end);
+    if !closed {
+        return Err(bad(
+            "the archive's directory is missing or damaged (the file is truncated)",
+        ));
     }
     Ok(out)
 }

@@ -201,3 +201,41 @@ fn a_damaged_rig_or_a_newer_version_is_refused_by_name() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A project cut short at any point, or with any byte of any member changed, is refused
+/// (never a panic, never a wrong project taken for the saved one).
+#[test]
+fn truncated_or_corrupted_projects_are_refused() {
+    let d = dir("walk");
+    let path = d.join("w.marrow");
+    let mut p = project();
+    // an image map too, so an EXR member is walked as well
+    p.channels[0].1 = MapSource::Image(marrow_lattice::MapImage::filled(8, 8, 0.25));
+    save_project(&path, &p).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let bad = d.join("bad.marrow");
+    let mut accepted = Vec::new();
+    for cut in (0..bytes.len()).step_by((bytes.len() / 400).max(1)) {
+        std::fs::write(&bad, &bytes[..cut]).unwrap();
+        if open_project(&bad).is_ok() {
+            accepted.push(cut);
+        }
+    }
+    assert!(
+        accepted.is_empty(),
+        "truncated at {accepted:?} and accepted"
+    );
+    // one byte changed in each member's data (stored members: the CRC-32 catches it)
+    let members = read_zip(&path).unwrap();
+    for (name, data) in &members {
+        let at = bytes
+            .windows(data.len().min(64))
+            .position(|w| w == &data[..data.len().min(64)])
+            .expect("stored member found");
+        let mut b = bytes.clone();
+        b[at + data.len() / 2] ^= 0x5a;
+        std::fs::write(&bad, &b).unwrap();
+        assert!(open_project(&bad).is_err(), "{name} corrupted and accepted");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
