@@ -11,7 +11,7 @@
 //! back but to start again.
 
 use glam::DVec3;
-use marrow_sim::{Body, Drive, SimSettings, Simulation};
+use marrow_sim::{SimSettings, Simulation};
 
 use crate::document::Document;
 
@@ -452,7 +452,7 @@ fn embedded(sim: &Simulation, g: &Grab) -> DVec3 {
         .zip(&g.weights)
         .map(|(&n, &w)| w * (x[n as usize] - t[n as usize]))
         .sum();
-    sim.skin_kinematic()[g.vertex] + deviation / sim.body.meters_per_unit
+    sim.skin_kinematic_vertex(g.vertex) + deviation / sim.body.meters_per_unit
 }
 
 /// The grab's springs (implicit in the step): each of the grabbed point's element nodes is
@@ -507,239 +507,15 @@ pub fn build(
     settings: &SimSettings,
 ) -> Result<Simulation, marrow_sim::SimError> {
     let mut s = settings.clone();
-    let lattice = &doc.lattice;
-    let rig = doc.rig.clone();
-    if rig.is_none() && s.pins.is_empty() {
+    if doc.rig.is_none() && s.pins.is_empty() {
         s.pins.push(marrow_sim::Pin {
             axis: 1,
             below: true,
             fraction: 0.05,
         });
     }
-    let body = Body::build(lattice, rig.as_ref(), &s)?;
-    let drive = match rig {
-        Some(r) => Drive::rig(r, clip),
-        None => Drive::pins(
-            s.shake,
-            lattice
-                .geometry
-                .skin
-                .mesh
-                .positions
-                .iter()
-                .map(|p| DVec3::from_array(*p))
-                .collect(),
-        ),
-    };
-    Ok(Simulation::new(body, drive, &s))
+    marrow_sim::simulate(&doc.lattice, doc.rig.clone(), clip, &s)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::document::default_document;
-
-    fn max_offset(a: &[[f32; 3]], b: &[[f64; 3]]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(p, q)| {
-                (0..3)
-                    .map(|k| (p[k] as f64 - q[k]).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max)
-    }
-
-    #[test]
-    fn playing_moves_the_skin_and_home_brings_it_back() {
-        let doc = default_document();
-        let mut pb = Playback::new(&doc);
-        assert!(!pb.playing, "the window opens paused");
-        let diagonal = doc.lattice.geometry.skin.diagonal;
-        assert!(pb.skins(diagonal).is_none());
-        pb.toggle();
-        for _ in 0..12 {
-            assert!(pb.tick(&doc, FRAME));
-        }
-        assert!((pb.time() - 12.0 * FRAME).abs() < 1e-9);
-        let rest = &doc.lattice.geometry.skin.mesh.positions;
-        let (skin, ghost, values) = pb.skins(diagonal).expect("moving");
-        assert!(ghost.is_none() && values.is_none());
-        // the jog lifts the hips: the skin is centimetres from rest
-        assert!(
-            max_offset(&skin, rest) > 0.01,
-            "{}",
-            max_offset(&skin, rest)
-        );
-        pb.show = Show::Both;
-        let (sim, ghost, _) = pb.skins(diagonal).unwrap();
-        let ghost = ghost.expect("the skinning-only pose");
-        assert_ne!(sim, ghost, "the simulation adds motion to the skinning");
-        // the motion field is the distance between the two, scaled
-        pb.show = Show::Motion;
-        let (_, _, values) = pb.skins(diagonal).unwrap();
-        let values = values.expect("values");
-        let scale = MOTION_SCALE * diagonal;
-        for ((a, b), t) in sim.iter().zip(&ghost).zip(&values) {
-            let d = (0..3)
-                .map(|k| ((a[k] - b[k]) as f64).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            assert!((d / scale).min(1.0) - *t as f64 <= 1e-5 + 1e-6 / scale);
-            assert!((0.0..=1.0).contains(t));
-        }
-        assert!(values.iter().any(|t| *t > 0.01), "something moves");
-        pb.home();
-        assert_eq!(pb.time(), 0.0);
-        assert!(pb.skins(diagonal).is_none(), "at rest after Home");
-        // a slow frame is not caught up beyond MAX_STEPS steps
-        assert!(pb.tick(&doc, 1.0));
-        assert!((pb.time() - MAX_STEPS as f64 * FRAME).abs() < 1e-9);
-    }
-
-    #[test]
-    fn a_dab_while_playing_changes_exactly_its_elements_as_a_fresh_build() {
-        let mut doc = default_document();
-        let mut pb = Playback::new(&doc);
-        pb.toggle();
-        for _ in 0..3 {
-            pb.tick(&doc, FRAME);
-        }
-        let before: Vec<marrow_sim::Material> = pb.current().unwrap().body.materials.clone();
-        // paint the belly's tile (part 3) stiff
-        let map = doc.map(0).unwrap();
-        let (w, h) = (map.width, map.height);
-        let texels: Vec<u32> = (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .filter(|&(x, y)| {
-                let (u, v) = (x as f64 / w as f64, y as f64 / h as f64);
-                (0.61..0.79).contains(&u) && (0.01..0.19).contains(&v)
-            })
-            .map(|(x, y)| y * w + x)
-            .collect();
-        if let Ok(marrow_lattice::MapSource::Image(m)) = doc.lattice.source_mut(0) {
-            for &t in &texels {
-                m.texels[t as usize] = 0.95;
-            }
-        }
-        let up = doc.paint(0, texels, None).unwrap();
-        assert!(!up.changed.is_empty());
-        pb.painted(&doc, &up.changed);
-        let sim = pb.current().unwrap();
-        let fresh = Body::build(&doc.lattice, doc.rig.as_ref(), &pb.settings).unwrap();
-        assert_eq!(
-            sim.body.materials, fresh.materials,
-            "equal to a fresh build"
-        );
-        let touched: std::collections::BTreeSet<u32> = up
-            .changed
-            .iter()
-            .map(|&r| sim.body.element_of_rank[r as usize])
-            .collect();
-        let mut stiffer = 0;
-        for (e, (a, b)) in before.iter().zip(&sim.body.materials).enumerate() {
-            if touched.contains(&(e as u32)) {
-                stiffer += usize::from(b.youngs > a.youngs);
-            } else {
-                assert_eq!(a, b, "element {e} outside the dab changed");
-            }
-        }
-        assert!(stiffer > 0);
-        // and the simulation goes on from where it was
-        assert!(pb.tick(&doc, FRAME));
-        assert!((pb.time() - 4.0 * FRAME).abs() < 1e-9);
-    }
-
-    #[test]
-    fn the_grab_pulls_the_skin_softly_and_it_wobbles_back() {
-        let doc = default_document();
-        let mut pb = Playback::new(&doc);
-        // the front of the belly, paused: pulled 10 cm forward
-        let rest = &doc.lattice.geometry.skin.mesh.positions;
-        let v = (0..rest.len())
-            .min_by(|&a, &b| {
-                let d =
-                    |p: [f64; 3]| (p[0]).powi(2) + (p[1] - 1.08).powi(2) + (p[2] - 0.22).powi(2);
-                d(rest[a]).total_cmp(&d(rest[b]))
-            })
-            .unwrap();
-        let at = DVec3::from_array(rest[v]);
-        assert!(pb.grab_start(&doc, v, at, DVec3::NEG_Z));
-        assert!(pb.running(), "paused, the grab runs the body");
-        let start = pb.grabbed_point().unwrap();
-        assert_eq!(pb.grab.unwrap().target, start, "held where it is");
-        // the clip's first pose is a few centimetres from the bind pose
-        assert!((start - at).length() < 0.05);
-        // a ray from the front through a point 10 cm right of the belly
-        pb.grab_ray(DVec3::new(start.x + 0.1, start.y, 5.0), DVec3::NEG_Z);
-        assert!((pb.grab.unwrap().target - (start + 0.1 * DVec3::X)).length() < 1e-9);
-        for _ in 0..60 {
-            pb.tick(&doc, FRAME);
-        }
-        assert_eq!(pb.time(), 0.0, "paused: the clip stands still");
-        let pulled = pb.grabbed_point().unwrap() - start;
-        assert!(pulled.x > 0.01, "the belly follows the pointer: {pulled}");
-        assert!(pulled.x < 0.1, "softly, not rigidly: {pulled}");
-        pb.grab_end();
-        assert!(pb.running(), "it settles after the grab lets go");
-        // against the same body left alone for as long (it sags under gravity, so rest is
-        // not the skinning pose)
-        let mut alone = Playback::new(&doc);
-        let reference = |alone: &mut Playback, steps: usize| {
-            let sim = alone.simulation(&doc).unwrap();
-            for _ in 0..steps {
-                sim.step_held(FRAME);
-            }
-            let k = sim.skin_kinematic();
-            DVec3::from_array(sim.skin_positions_from(&k)[v].to_array())
-        };
-        let drawn = |pb: &Playback| {
-            let (skin, _, _) = pb.skins(1.0).unwrap();
-            DVec3::from_array(skin[v].map(f64::from))
-        };
-        let released = (drawn(&pb) - reference(&mut alone, 60)).length();
-        assert!(released > 0.01);
-        let settle = (SETTLE / FRAME) as usize;
-        for _ in 0..settle {
-            pb.tick(&doc, FRAME);
-        }
-        assert!(!pb.running(), "settled and stopped");
-        let after = (drawn(&pb) - reference(&mut alone, settle)).length();
-        assert!(
-            after < 0.5 * released,
-            "back towards rest: {after} after {released}"
-        );
-    }
-
-    #[test]
-    fn centimetre_meshes_are_guessed() {
-        let mut doc = default_document();
-        assert_eq!(interactive_settings(&doc).meters_per_unit, 1.0);
-        let mesh = {
-            let mut m = crate::character::mesh();
-            m.positions
-                .iter_mut()
-                .for_each(|p| *p = p.map(|x| 100.0 * x));
-            m
-        };
-        doc.lattice = marrow_lattice::Lattice::assemble(
-            marrow_lattice::Geometry::build(
-                mesh,
-                marrow_lattice::Settings {
-                    resolution: 24,
-                    ..Default::default()
-                },
-            )
-            .unwrap(),
-            None,
-            [(
-                crate::document::default_channel(),
-                marrow_lattice::MapSource::None,
-            )],
-        )
-        .unwrap();
-        let s = interactive_settings(&doc);
-        assert_eq!(s.meters_per_unit, 0.01);
-        assert_eq!(s.youngs, "stiffness");
-    }
-}
+mod tests;

@@ -4,6 +4,9 @@
 use egui::pos2;
 use egui_kittest::Harness;
 use marrow::app::MarrowApp;
+
+mod common;
+use common::harness_on;
 use marrow_lattice::MapSource;
 
 /// The lattice the painting tests are written on: the generated humanoid at N = 64 with one
@@ -29,26 +32,6 @@ fn painting_lattice() -> marrow_lattice::Lattice {
 
 fn harness() -> Harness<'static, MarrowApp> {
     harness_on(|cc| MarrowApp::new(cc, painting_lattice(), "humanoid".into()))
-}
-
-fn harness_on(
-    app: impl FnOnce(&mut eframe::CreationContext<'_>) -> MarrowApp + 'static,
-) -> Harness<'static, MarrowApp> {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let d = std::env::temp_dir().join("marrow-xdg");
-        let _ = std::fs::create_dir_all(&d);
-        std::env::set_var("XDG_RUNTIME_DIR", d);
-    }
-    // the tests use the built-in file browser, and keep their recent files to themselves
-    std::env::set_var("MARROW_FILE_DIALOG", "builtin");
-    std::env::set_var(
-        "MARROW_CONFIG_DIR",
-        std::env::temp_dir().join(format!("marrow-config-{}", std::process::id())),
-    );
-    Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(app)
 }
 
 /// A left-button stroke through `path` (screen points), one frame per point.

@@ -5,23 +5,13 @@
 use egui::Key;
 use egui_kittest::Harness;
 use marrow::app::MarrowApp;
+
+mod common;
+use common::harness_on;
 use marrow::playback::FRAME;
 
 fn harness() -> Harness<'static, MarrowApp> {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let d = std::env::temp_dir().join("marrow-xdg");
-        let _ = std::fs::create_dir_all(&d);
-        std::env::set_var("XDG_RUNTIME_DIR", d);
-    }
-    std::env::set_var("MARROW_FILE_DIALOG", "builtin");
-    std::env::set_var(
-        "MARROW_CONFIG_DIR",
-        std::env::temp_dir().join(format!("marrow-config-play-{}", std::process::id())),
-    );
-    Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(|cc| MarrowApp::default_character(cc))
+    harness_on(|cc| MarrowApp::default_character(cc))
 }
 
 fn offset(app: &MarrowApp) -> f64 {

@@ -99,6 +99,20 @@ impl Drive {
         }
     }
 
+    /// Skin vertex `v`'s kinematic position at `t`, mesh units (one vertex of
+    /// [`Drive::skin_targets`], without skinning the others).
+    pub fn skin_target(&self, v: usize, t: f64) -> DVec3 {
+        match self {
+            Drive::Rig { rig, clip, .. } => {
+                let pose = rig.pose(clip.and_then(|c| rig.clips.get(c)), t);
+                rig.skin_vertex(&pose, v)
+            }
+            Drive::Pins {
+                shake, rest_skin, ..
+            } => rest_skin[v] + shake.map_or(DVec3::ZERO, |s| s.offset(t)),
+        }
+    }
+
     /// The skin's kinematic (skinning-only or pinned-only) positions at `t`, mesh units.
     pub fn skin_targets(&self, t: f64) -> Vec<DVec3> {
         match self {

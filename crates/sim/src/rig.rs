@@ -314,18 +314,21 @@ impl Rig {
 
     /// The skin's vertices in a pose, by linear-blend skinning.
     pub fn skin(&self, pose: &Pose) -> Vec<DVec3> {
-        self.vertices
-            .iter()
-            .map(|v| {
-                let mut p = DVec3::ZERO;
-                for &(j, w) in &v.influences {
-                    if w != 0.0 {
-                        p += w * pose.joints[j as usize].transform_point3(v.local);
-                    }
-                }
-                p
-            })
+        (0..self.vertices.len())
+            .map(|v| self.skin_vertex(pose, v))
             .collect()
+    }
+
+    /// Vertex `v` in a pose, by linear-blend skinning.
+    pub fn skin_vertex(&self, pose: &Pose, v: usize) -> DVec3 {
+        let v = &self.vertices[v];
+        let mut p = DVec3::ZERO;
+        for &(j, w) in &v.influences {
+            if w != 0.0 {
+                p += w * pose.joints[j as usize].transform_point3(v.local);
+            }
+        }
+        p
     }
 
     /// Bone segments in the rest pose, world space: from each bone's joint to each child

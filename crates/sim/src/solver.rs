@@ -479,6 +479,11 @@ impl Simulation {
             .collect()
     }
 
+    /// Skin vertex `v`'s skinning-only (or pinned-only) position now, mesh units.
+    pub fn skin_kinematic_vertex(&self, v: usize) -> DVec3 {
+        self.drive.skin_target(v, self.time)
+    }
+
     /// The skinning-only (or pinned-only) positions of the skin now, mesh units.
     pub fn skin_kinematic(&self) -> Vec<DVec3> {
         self.drive.skin_targets(self.time)

@@ -53,35 +53,7 @@ impl Picker {
         let hit = self
             .bvh
             .raycast(o, d, &|p| cut.is_none_or(|c| !c.removes(p)))?;
-        let tri = skin.mesh.triangles[hit.triangle as usize];
-        let mut uv = [0.0; 2];
-        let mut n = [0.0; 3];
-        for c in 0..3 {
-            let v = tri[c] as usize;
-            if let Some(t) = &skin.mesh.texcoords {
-                for a in 0..2 {
-                    uv[a] += hit.bary[c] * t[v][a];
-                }
-            } else {
-                uv = [f64::NAN; 2];
-            }
-            for a in 0..3 {
-                n[a] += hit.bary[c] * skin.vertex_normals[v][a];
-            }
-        }
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let normal = if len > 0.0 {
-            n.map(|x| x / len)
-        } else {
-            skin.face_normals[hit.triangle as usize]
-        };
-        Some(Pick {
-            world: hit.point,
-            triangle: hit.triangle,
-            bary: hit.bary,
-            uv,
-            normal,
-        })
+        Some(pick_at(skin, hit.point, hit.triangle, hit.bary))
     }
 
     /// [`Picker::pick`] against the skin moved to `moved` (mesh vertex order, world, as the
@@ -131,35 +103,46 @@ impl Picker {
         let (_, triangle, bary) = best?;
         let tri = skin.mesh.triangles[triangle as usize];
         let mut world = [0.0; 3];
-        let mut n = [0.0; 3];
-        let mut uv = [0.0; 2];
         for c in 0..3 {
-            let v = tri[c] as usize;
             for a in 0..3 {
-                world[a] += bary[c] * skin.mesh.positions[v][a];
-                n[a] += bary[c] * skin.vertex_normals[v][a];
-            }
-            match &skin.mesh.texcoords {
-                Some(t) => {
-                    for a in 0..2 {
-                        uv[a] += bary[c] * t[v][a];
-                    }
-                }
-                None => uv = [f64::NAN; 2],
+                world[a] += bary[c] * skin.mesh.positions[tri[c] as usize][a];
             }
         }
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let normal = if len > 0.0 {
-            n.map(|x| x / len)
-        } else {
-            skin.face_normals[triangle as usize]
-        };
-        Some(Pick {
-            world,
-            triangle,
-            bary,
-            uv,
-            normal,
-        })
+        Some(pick_at(skin, world, triangle, bary))
+    }
+}
+
+/// The pick at `world` on `triangle` at `bary`: texture coordinates and the normal
+/// interpolated there (the face normal where the vertex normals cancel).
+fn pick_at(skin: &Skin, world: [f64; 3], triangle: u32, bary: [f64; 3]) -> Pick {
+    let tri = skin.mesh.triangles[triangle as usize];
+    let mut uv = [0.0; 2];
+    let mut n = [0.0; 3];
+    for c in 0..3 {
+        let v = tri[c] as usize;
+        match &skin.mesh.texcoords {
+            Some(t) => {
+                for a in 0..2 {
+                    uv[a] += bary[c] * t[v][a];
+                }
+            }
+            None => uv = [f64::NAN; 2],
+        }
+        for a in 0..3 {
+            n[a] += bary[c] * skin.vertex_normals[v][a];
+        }
+    }
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let normal = if len > 0.0 {
+        n.map(|x| x / len)
+    } else {
+        skin.face_normals[triangle as usize]
+    };
+    Pick {
+        world,
+        triangle,
+        bary,
+        uv,
+        normal,
     }
 }

@@ -1,0 +1,26 @@
+//! What the window tests share: a harness on lavapipe with the built-in file browser and
+//! a configuration folder of the test process's own.
+
+use egui_kittest::Harness;
+use marrow::app::MarrowApp;
+
+/// A 1280 x 800 harness on the app `app` makes.
+pub fn harness_on(
+    app: impl FnOnce(&mut eframe::CreationContext<'_>) -> MarrowApp + 'static,
+) -> Harness<'static, MarrowApp> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join("marrow-xdg");
+        let _ = std::fs::create_dir_all(&d);
+        std::env::set_var("XDG_RUNTIME_DIR", d);
+    }
+    // the tests use the built-in file browser, and keep their recent files to themselves
+    std::env::set_var("MARROW_FILE_DIALOG", "builtin");
+    std::env::set_var(
+        "MARROW_CONFIG_DIR",
+        std::env::temp_dir().join(format!("marrow-config-{}", std::process::id())),
+    );
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(app)
+}
