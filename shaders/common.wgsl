@@ -13,8 +13,7 @@ struct Frame {
     display: vec4<f32>,
     // xyz: corner of site (0, 0, 0), w: cell size
     grid_origin: vec4<f32>,
-    // xyz: lattice dimensions, w: 1 where the target is shown by egui as a texture (the
-    // colours written must then be linear)
+    // xyz: lattice dimensions, w: unused
     grid_dims: vec4<u32>,
     base_color: vec4<f32>,
     // xyz: brush centre, w: radius (0: no cursor)
@@ -43,40 +42,35 @@ fn diverging(t: f32) -> vec3<f32> {
     let cold = vec3<f32>(0.230, 0.299, 0.754);
     let mid = vec3<f32>(0.865, 0.865, 0.865);
     let warm = vec3<f32>(0.706, 0.016, 0.150);
-    if (x < 0.5) {
-        return mix(cold, mid, x * 2.0);
-    }
-    return mix(mid, warm, (x - 0.5) * 2.0);
+    return select(mix(mid, warm, (x - 0.5) * 2.0), mix(cold, mid, x * 2.0), x < 0.5);
 }
 
+// (selects rather than branches here and below: a software rasterizer runs both sides of a
+// branch anyway, masked, and a select is its cheapest form)
 fn colormap(t: f32) -> vec3<f32> {
-    if (frame.display.x > 0.5) {
-        return diverging(t);
-    }
-    return viridis(t);
+    return select(viridis(t), diverging(t), frame.display.x > 0.5);
 }
 
 // whether a world point lies in the part the cross-section cuts away
 fn cut_away(p: vec3<f32>) -> bool {
     let axis = i32(frame.cut.x);
-    if (axis < 0) {
-        return false;
-    }
-    return (p[axis] - frame.cut.y) * frame.cut.z > 0.0;
+    let along = select(select(p.z, p.y, axis == 1), p.x, axis == 0);
+    return axis >= 0 && (along - frame.cut.y) * frame.cut.z > 0.0;
 }
 
-fn linear_from_gamma(c: f32) -> f32 {
-    if (c <= 0.04045) {
-        return c / 12.92;
-    }
-    return pow((c + 0.055) / 1.055, 2.4);
+// true where the pipeline's target is an sRGB format, which encodes what is written: the
+// colours above are display (gamma) values and must then be written linear. A pipeline
+// constant, so that other targets do not pay for the conversion.
+override SRGB_TARGET: bool = false;
+
+fn linear_from_gamma(c: vec3<f32>) -> vec3<f32> {
+    return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
 
-// every pass's last step: the colours above are display (gamma) values; a target that egui
-// samples as a texture needs them linear
+// every pass's last step
 fn finish(c: vec4<f32>) -> vec4<f32> {
-    if (frame.grid_dims.w == 1u) {
-        return vec4<f32>(linear_from_gamma(c.r), linear_from_gamma(c.g), linear_from_gamma(c.b), c.a);
+    if (SRGB_TARGET) {
+        return vec4<f32>(linear_from_gamma(c.rgb), c.a);
     }
     return c;
 }

@@ -16,8 +16,8 @@ fn vs_main(@builtin(vertex_index) i: u32) -> VertexOut {
     let corners = array<vec2<f32>, 6>(vec2(0.0, 0.0), vec2(1.0, 0.0), vec2(1.0, 1.0), vec2(0.0, 0.0), vec2(1.0, 1.0), vec2(0.0, 1.0));
     let c = corners[i];
     var p = vec3<f32>(0.0);
-    let u = (axis + 1u) % 3u;
-    let w = (axis + 2u) % 3u;
+    let u = select(axis + 1u, 0u, axis == 2u);
+    let w = select(axis + 2u, axis - 1u, axis >= 1u);
     p[axis] = frame.cut.y;
     p[u] = mix(lo[u], hi[u], c.x);
     p[w] = mix(lo[w], hi[w], c.y);
@@ -39,12 +39,6 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if (f.a < 0.25) {
         discard;
     }
-    if (f.a < 0.75) {
-        // occupied, but the field is undefined here (outside every influence area)
-        return finish(vec4<f32>(0.45, 0.45, 0.45, 1.0));
-    }
-    if (frame.display.y > 0.5) {
-        return finish(vec4<f32>(f.rgb, 1.0));
-    }
-    return finish(vec4<f32>(colormap(f.r), 1.0));
+    let shown = select(colormap(f.r), f.rgb, frame.display.y > 0.5);
+    return finish(vec4<f32>(select(shown, vec3<f32>(0.45), f.a < 0.75), 1.0));
 }

@@ -26,17 +26,20 @@ fn vs_main(v: VertexIn) -> VertexOut {
 }
 
 // bilinear filtering by hand (texel centres at (i + 0.5) / width, repeat), so that float
-// maps need no filterable format
+// maps need no filterable format; written without branches or integer division, which a
+// software rasterizer runs for every pixel whether or not the map is shown
 fn sample_map(uv: vec2<f32>) -> f32 {
-    let size = vec2<i32>(textureDimensions(map_tex));
-    let x = uv * vec2<f32>(size) - 0.5;
+    let size = vec2<f32>(textureDimensions(map_tex));
+    let x = fract(uv) * size - 0.5;
     let x0 = floor(x);
     let f = x - x0;
-    let i0 = vec2<i32>(x0);
-    let a = textureLoad(map_tex, (i0 % size + size) % size, 0).r;
-    let b = textureLoad(map_tex, ((i0 + vec2<i32>(1, 0)) % size + size) % size, 0).r;
-    let c = textureLoad(map_tex, ((i0 + vec2<i32>(0, 1)) % size + size) % size, 0).r;
-    let d = textureLoad(map_tex, ((i0 + vec2<i32>(1, 1)) % size + size) % size, 0).r;
+    // x0 is in [-1, size - 1]: the left neighbour wraps to the last texel, the right to 0
+    let lo = vec2<i32>(select(x0, size - 1.0, x0 < vec2<f32>(0.0)));
+    let hi = vec2<i32>(select(x0 + 1.0, vec2<f32>(0.0), x0 + 1.0 >= size));
+    let a = textureLoad(map_tex, lo, 0).r;
+    let b = textureLoad(map_tex, vec2<i32>(hi.x, lo.y), 0).r;
+    let c = textureLoad(map_tex, vec2<i32>(lo.x, hi.y), 0).r;
+    let d = textureLoad(map_tex, hi, 0).r;
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
@@ -45,13 +48,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (cut_away(in.world)) {
         discard;
     }
-    var albedo = frame.base_color.rgb;
-    if (frame.display.z > 1.5) {
-        // a value per vertex in uv.x, already in [0, 1] (the secondary motion)
-        albedo = colormap(clamp(in.uv.x, 0.0, 1.0));
-    } else if (frame.display.z > 0.5 && in.uv.x == in.uv.x) {
-        albedo = colormap(sample_map(in.uv));
-    }
+    // a value per vertex in uv.x, already in [0, 1] (the secondary motion), or the map
+    let motion = frame.display.z > 1.5;
+    let mapped = !motion && frame.display.z > 0.5 && in.uv.x == in.uv.x;
+    let t = select(in.uv.x, sample_map(in.uv), mapped);
+    var albedo = select(frame.base_color.rgb, colormap(clamp(t, 0.0, 1.0)), motion || mapped);
     var n = normalize(in.normal);
     if (!front) {
         // the inside of the skin, seen through the cut: darker, unlit by the map

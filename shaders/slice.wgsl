@@ -26,23 +26,17 @@ fn vs_main(@builtin(vertex_index) i: u32) -> VertexOut {
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let axis = slice.axis_index.x;
-    let u = (axis + 1u) % 3u;
-    let w = (axis + 2u) % 3u;
+    // the two axes in the slice's plane, (axis + 1) % 3 and (axis + 2) % 3
+    let u = select(axis + 1u, 0u, axis == 2u);
+    let w = select(axis + 2u, axis - 1u, axis >= 1u);
     let dims = frame.grid_dims.xyz;
-    // image x runs along axis u, image y along axis w, bottom to top
     var ijk = vec3<i32>(0);
     ijk[axis] = i32(slice.axis_index.y);
     ijk[u] = clamp(i32(floor(in.uv.x * f32(dims[u]))), 0, i32(dims[u]) - 1);
     ijk[w] = clamp(i32(floor((1.0 - in.uv.y) * f32(dims[w]))), 0, i32(dims[w]) - 1);
     let f = textureLoad(field_tex, ijk, 0);
-    if (f.a < 0.25) {
-        return finish(vec4<f32>(0.08, 0.08, 0.09, 1.0));
-    }
-    if (f.a < 0.75) {
-        return finish(vec4<f32>(0.45, 0.45, 0.45, 1.0));
-    }
-    if (frame.display.y > 0.5) {
-        return finish(vec4<f32>(f.rgb, 1.0));
-    }
-    return finish(vec4<f32>(colormap(f.r), 1.0));
+    // outside (alpha 0), on the boundary without a value (0.5), or the field
+    let shown = select(colormap(f.r), f.rgb, frame.display.y > 0.5);
+    let c = select(select(shown, vec3<f32>(0.45), f.a < 0.75), vec3<f32>(0.08, 0.08, 0.09), f.a < 0.25);
+    return finish(vec4<f32>(c, 1.0));
 }

@@ -55,18 +55,26 @@ fn setup(doc: Document) -> Setup {
     }
 }
 
-fn one(s: &mut Setup) {
+/// One frame; returns the times of its parts in ms: the step, the skin (moved, normals,
+/// uploaded) and the draw (waited for).
+fn one(s: &mut Setup) -> [f64; 3] {
+    let t0 = Instant::now();
     s.playback.tick(&s.doc, FRAME);
+    let t1 = Instant::now();
     let diagonal = s.doc.lattice.geometry.skin.diagonal;
     let (skin, ghost, values) = s.playback.skins(diagonal).expect("moving");
     s.scene
         .set_pose(&s.gpu, Some(&skin), ghost.as_deref(), values.as_deref());
+    let t2 = Instant::now();
     s.scene
         .render(&s.gpu, &s.target.color_view, &s.target.depth_view, &s.view);
     s.gpu
         .device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
+    let t3 = Instant::now();
+    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+    [ms(t0, t1), ms(t1, t2), ms(t2, t3)]
 }
 
 fn cesium_man(n: u32) -> Option<Document> {
@@ -97,18 +105,19 @@ fn frames(c: &mut Criterion) {
     }
     for (name, doc) in cases {
         let mut s = setup(doc);
-        let mut times: Vec<f64> = (0..300)
-            .map(|_| {
-                let t = Instant::now();
-                one(&mut s);
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        times.sort_by(|a, b| a.total_cmp(b));
+        let parts: Vec<[f64; 3]> = (0..300).map(|_| one(&mut s)).collect();
+        let sorted = |f: &dyn Fn(&[f64; 3]) -> f64| {
+            let mut v: Vec<f64> = parts.iter().map(f).collect();
+            v.sort_by(|a, b| a.total_cmp(b));
+            v
+        };
+        let times = sorted(&|p| p.iter().sum());
+        let [step, skin, draw] = [0, 1, 2].map(|i| sorted(&|p| p[i])[150]);
         let sim = s.playback.current().unwrap();
         eprintln!(
             "{name}: {} elements, {} nodes, {} skin vertices: frame (step, skin, upload, draw \
-             1280x720): median {:.2} ms, p95 {:.2} ms over 300 frames",
+             1280x720): median {:.2} ms, p95 {:.2} ms over 300 frames; medians of the parts: \
+             step {step:.2} ms, skin and upload {skin:.2} ms, draw {draw:.2} ms",
             sim.body.element_count(),
             sim.body.node_count(),
             s.doc.lattice.geometry.skin.mesh.positions.len(),
@@ -117,7 +126,7 @@ fn frames(c: &mut Criterion) {
         );
         let mut g = c.benchmark_group(name);
         g.sample_size(30).measurement_time(Duration::from_secs(8));
-        g.bench_function("play_frame", |b| b.iter(|| one(&mut s)));
+        g.bench_function("play_frame", |b| b.iter(|| one(&mut s)[0]));
         g.finish();
     }
 }

@@ -44,6 +44,9 @@ struct Probe {
     path: std::path::PathBuf,
     seen: u64,
     intervals: Vec<f64>,
+    /// Per frame, in ms: the timeline's tick (the simulation's steps) and the whole update
+    /// (the panels laid out, the 3D view and slices submitted).
+    parts: Vec<[f64; 2]>,
     last: Option<Instant>,
     requested: bool,
     shot: std::sync::Arc<egui::mutex::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
@@ -77,6 +80,12 @@ pub struct MarrowApp {
     last_tick: Option<Instant>,
     /// The playback generation whose skin the GPU has.
     drawn_pose: u64,
+    /// Paint the panels' colour under them. The window clears to it (`clear_color`) and
+    /// leaves this off; egui_kittest clears to transparent, so the tests turn it on to look
+    /// like the window.
+    pub paint_background: bool,
+    /// How long the last frame's timeline tick took (ms; the screenshot probe reports it).
+    tick_ms: f64,
     /// A screenshot to take (`marrow --screenshot`).
     probe: Option<Probe>,
 }
@@ -127,6 +136,8 @@ impl MarrowApp {
             playback: Playback::new(&doc),
             last_tick: None,
             drawn_pose: 0,
+            tick_ms: 0.0,
+            paint_background: false,
             probe: None,
             doc,
             history: History::new(),
@@ -959,12 +970,18 @@ impl MarrowApp {
 }
 
 impl eframe::App for MarrowApp {
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        // the panels' colour: they are drawn without a fill of their own
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn on_exit(&mut self) {
         // quitting normally: the autosaved copy is not needed for recovery
         self.jobs.autosave.discard();
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let start = Instant::now();
         let ctx = ui.ctx().clone();
         self.logic(&ctx);
         let readout = self.readout();
@@ -981,9 +998,21 @@ impl eframe::App for MarrowApp {
             requests: &mut requests,
         };
         let r = &mut rooms;
-        egui::Panel::top("menu").show(ui, |ui| crate::panels::menu::show(ui, r));
-        egui::Panel::bottom("status").show(ui, |ui| crate::panels::status::show(ui, r, readout));
+        // the panels draw on the clear colour (`clear_color`), not on a fill of their own:
+        // a software rasterizer pays for every layer of pixels
+        let frame = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
+        if self.paint_background {
+            ui.painter()
+                .rect_filled(ctx.content_rect(), 0.0, ui.visuals().panel_fill);
+        }
+        egui::Panel::top("menu")
+            .frame(frame)
+            .show(ui, |ui| crate::panels::menu::show(ui, r));
+        egui::Panel::bottom("status")
+            .frame(frame)
+            .show(ui, |ui| crate::panels::status::show(ui, r, readout));
         egui::Panel::left("settings")
+            .frame(frame)
             .resizable(true)
             .default_size(250.0)
             .show(ui, |ui| {
@@ -991,6 +1020,7 @@ impl eframe::App for MarrowApp {
             });
         let layout = r.view.layout;
         egui::Panel::right("slices")
+            .frame(frame)
             .resizable(true)
             .default_size(280.0)
             .show(ui, |ui| {
@@ -1005,7 +1035,9 @@ impl eframe::App for MarrowApp {
             });
         egui::CentralPanel::no_frame().show(ui, |ui| {
             // the timeline under the 3D view (and the map), as in Blender
-            egui::Panel::bottom("timeline").show(ui, |ui| crate::panels::timeline::show(ui, r));
+            egui::Panel::bottom("timeline")
+                .frame(frame)
+                .show(ui, |ui| crate::panels::timeline::show(ui, r));
             central(ui, r, layout)
         });
         let can_save = self.doc.project_path.is_some();
@@ -1016,6 +1048,10 @@ impl eframe::App for MarrowApp {
         self.sync_pose();
         if let Some(g) = &mut self.gpu {
             g.render_frame();
+        }
+        if let Some(p) = &mut self.probe {
+            p.parts
+                .push([self.tick_ms, start.elapsed().as_secs_f64() * 1e3]);
         }
     }
 }

@@ -148,8 +148,6 @@ impl ViewState {
     /// point.
     pub fn view(&self, lattice: &Lattice, size: [u32; 2], show_map: bool, radius: f64) -> View {
         let mut v = View::new(self.camera, size);
-        // egui shows a native Rgba8Unorm texture's values as they are
-        v.linear_output = false;
         v.cut = self.cut(lattice);
         v.show_map = show_map;
         v.diverging = self.diverging;

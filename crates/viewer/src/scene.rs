@@ -82,8 +82,6 @@ pub struct View {
     pub cursor: Option<Cursor>,
     /// Background colour (linear RGBA).
     pub background: [f64; 4],
-    /// The target is shown by egui as a texture: write linear colours.
-    pub linear_output: bool,
 }
 
 impl View {
@@ -100,7 +98,6 @@ impl View {
             diverging: false,
             cursor: None,
             background: [0.17, 0.17, 0.18, 1.0],
-            linear_output: false,
         }
     }
 }
@@ -233,7 +230,11 @@ pub(crate) fn pipeline(gpu: &Gpu, s: PipelineSpec) -> wgpu::RenderPipeline {
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    // see `finish` in common.wgsl
+                    constants: &[("SRGB_TARGET", f64::from(u8::from(s.format.is_srgb())))],
+                    ..Default::default()
+                },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: s.format,
                     blend: s.blend,
@@ -717,12 +718,7 @@ impl SceneRenderer {
                 g.origin[2] as f32,
                 g.cell_size as f32,
             ],
-            grid_dims: [
-                g.dims[0] as u32,
-                g.dims[1] as u32,
-                g.dims[2] as u32,
-                view.linear_output as u32,
-            ],
+            grid_dims: [g.dims[0] as u32, g.dims[1] as u32, g.dims[2] as u32, 0],
             base_color: [0.8, 0.78, 0.74, 1.0],
             cursor: view.cursor.map_or([0.0; 4], |c| {
                 [c.centre[0], c.centre[1], c.centre[2], c.radius]

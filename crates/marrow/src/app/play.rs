@@ -19,6 +19,7 @@ impl MarrowApp {
             self.playback.tick(&self.doc, real);
             ctx.request_repaint();
         }
+        self.tick_ms = now.elapsed().as_secs_f64() * 1e3;
         self.sync_pose();
     }
 
@@ -30,6 +31,7 @@ impl MarrowApp {
             path,
             seen: 0,
             intervals: Vec::new(),
+            parts: Vec::new(),
             last: None,
             requested: false,
             shot: Default::default(),
@@ -60,6 +62,17 @@ impl MarrowApp {
                     t[t.len() / 2],
                     1e3 / t[t.len() / 2],
                     t[(t.len() * 95 / 100).min(t.len() - 1)]
+                );
+                let median = |i: usize| {
+                    let mut v: Vec<f64> = p.parts.iter().map(|x| x[i]).collect();
+                    v.sort_by(f64::total_cmp);
+                    v[v.len() / 2]
+                };
+                eprintln!(
+                    "medians a frame: simulation {:.2} ms, update (with the simulation, the \
+                     panels and the 3D view submitted) {:.2} ms",
+                    median(0),
+                    median(1)
                 );
             }
             if let Some((renders, adapter)) = &renders {

@@ -11,9 +11,12 @@ use crate::view::FULL_UV;
 pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
     let size = ui.available_size();
     let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
-    // the background of the 3D view (a modelling tool's dark grey)
-    ui.painter()
-        .rect_filled(rect, 0.0, egui::Color32::from_rgb(44, 44, 46));
+    if r.gpu.is_none() {
+        // the background of the 3D view (a modelling tool's dark grey); the rendered image
+        // is opaque and covers it when there is one
+        ui.painter()
+            .rect_filled(rect, 0.0, egui::Color32::from_rgb(44, 44, 46));
+    }
     let ppp = ui.ctx().pixels_per_point();
     let px = pixels(ui, rect);
     let lattice = &r.doc.lattice;

@@ -22,5 +22,10 @@ pub fn harness_on(
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
-        .build_eframe(app)
+        .build_eframe(|cc| {
+            let mut a = app(cc);
+            // kittest clears to transparent where the window clears to the panels' colour
+            a.paint_background = true;
+            a
+        })
 }
