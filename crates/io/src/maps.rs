@@ -11,6 +11,14 @@ use crate::error::{IoError, Result};
 /// first channel clamped to [0, 1] for float images. Row 0 is the top of the image.
 pub fn read_map(path: &Path) -> Result<MapImage> {
     let bytes = crate::error::read_file(path)?;
+    if bytes.starts_with(&EXR_MAGIC) {
+        if let Some(map) = read_exr_single_channel(&bytes) {
+            return MapImage::new(map.0, map.1, map.2).map_err(|e| IoError::Map {
+                path: path.to_owned(),
+                message: e.to_string(),
+            });
+        }
+    }
     let img = image::load_from_memory(&bytes).map_err(|e| match e {
         // a valid image beyond the decoder's memory limit: say so, not "save it as a PNG"
         image::ImageError::Limits(_) => {
@@ -52,4 +60,38 @@ pub fn read_map(path: &Path) -> Result<MapImage> {
         path: path.to_owned(),
         message: e.to_string(),
     })
+}
+
+/// The first four bytes of every OpenEXR file.
+const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+
+/// An OpenEXR image of one channel (a greyscale `Y` map, as Nuke, Substance and Houdini
+/// write them), which the image crate refuses: its samples clamped to [0, 1], row 0 at the
+/// top. None for anything else (the image crate reads RGB and RGBA files, and says what is
+/// wrong with a broken one).
+fn read_exr_single_channel(bytes: &[u8]) -> Option<(u32, u32, Vec<f32>)> {
+    use exr::prelude::{read, FlatSamples, ReadChannels, ReadLayers};
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .ok()?;
+    let layer = &image.layer_data;
+    let [channel] = layer.channel_data.list.as_slice() else {
+        return None;
+    };
+    let texels: Vec<f32> = match &channel.sample_data {
+        FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
+        FlatSamples::F32(v) => v.clone(),
+        FlatSamples::U32(v) => v.iter().map(|&x| x as f32).collect(),
+    };
+    let texels = texels.into_iter().map(|t| t.clamp(0.0, 1.0)).collect();
+    Some((
+        layer.size.width() as u32,
+        layer.size.height() as u32,
+        texels,
+    ))
 }

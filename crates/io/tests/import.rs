@@ -586,3 +586,39 @@ fn too_many_instanced_vertices_are_refused_before_importing() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A single-channel (Y) OpenEXR map, as compositing and texturing tools write greyscale
+/// maps (issue 12's class 7: the image crate refuses it, though the README promises EXR
+/// maps): read as that channel, clamped to [0, 1], row 0 at the top.
+#[test]
+fn a_single_channel_exr_map_reads_as_its_channel() {
+    use exr::prelude::*;
+    let dir = std::env::temp_dir().join(format!("marrow-exr-y-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("y.exr");
+    let (w, h) = (5usize, 3usize);
+    // texel (x, y) = (x + 10 y) / 20, with one below 0 and one above 1
+    let mut values: Vec<f32> = (0..w * h)
+        .map(|i| ((i % w) + 10 * (i / w)) as f32 / 20.0)
+        .collect();
+    values[1] = -0.5;
+    values[14] = 3.0;
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes::named("map"),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
+            "Y",
+            FlatSamples::F32(values.clone()),
+        )])),
+    );
+    Image::from_layer(layer).write().to_file(&path).unwrap();
+    // the image crate alone refuses it
+    assert!(image::open(&path).is_err());
+    let map = marrow_io::read_map(&path).unwrap();
+    assert_eq!((map.width, map.height), (5, 3));
+    let want: Vec<f32> = values.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+    assert_eq!(map.texels, want);
+    assert_eq!(map.texels[5 + 2], 12.0 / 20.0, "row 1, column 2");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

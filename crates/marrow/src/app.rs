@@ -409,11 +409,17 @@ impl MarrowApp {
             channel == self.view.channel,
         ) {
             if let Some(map) = self.doc.map(channel) {
-                tex.set_partial(
-                    [r[0] as usize, r[1] as usize],
-                    crate::panels::map_view::map_image(map, r, self.view.diverging),
-                    egui::TextureOptions::NEAREST,
-                );
+                // the texture's pixels whose map texels lie in the changed rectangle
+                let k = self.view.map_step;
+                let d =
+                    [r[0], r[1], r[2].min(map.width), r[3].min(map.height)].map(|v| v.div_ceil(k));
+                if d[0] < d[2] && d[1] < d[3] {
+                    tex.set_partial(
+                        [d[0] as usize, d[1] as usize],
+                        crate::panels::map_view::map_image(map, d, self.view.diverging, k),
+                        egui::TextureOptions::NEAREST,
+                    );
+                }
             }
         }
     }

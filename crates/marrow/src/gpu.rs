@@ -177,6 +177,11 @@ impl GpuBridge {
         self.generation += 1;
     }
 
+    /// What is drawn coarser than it is because of the adapter's limits (None: nothing).
+    pub fn display_note(&self) -> Option<String> {
+        self.scene.display_note(&self.gpu)
+    }
+
     /// The adapter the window renders with (name and backend).
     pub fn adapter(&self) -> String {
         let i = &self.gpu.adapter_info;

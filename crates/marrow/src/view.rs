@@ -74,6 +74,9 @@ pub struct ViewState {
     pub uv_overlay: Option<UvOverlay>,
     /// The map view's texture (None: to be made from the map).
     pub map_texture: Option<egui::TextureHandle>,
+    /// The texture holds every `map_step`-th texel of the map (1 unless the map is wider
+    /// than the GPU's largest texture).
+    pub map_step: u32,
     /// The skin under the pointer in the 3D view.
     pub hover: Option<Pick>,
     /// The texture coordinates under the pointer in the texture view.
@@ -106,6 +109,7 @@ impl ViewState {
             tex_rect: None,
             uv_overlay: None,
             map_texture: None,
+            map_step: 1,
             hover: None,
             texture_hover: None,
             slice_hover: None,

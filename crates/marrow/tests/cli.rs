@@ -731,3 +731,31 @@ fn an_interrupted_export_leaves_nothing_behind() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A map wider than the adapter's largest texture (16,384 on lavapipe) rendered: issue 12's
+/// class 2, a panic with a backtrace before. It renders, the map drawn at every 2nd texel,
+/// and says so in one line.
+#[test]
+fn render_draws_a_map_wider_than_the_gpu_allows_and_says_so() {
+    let d = dir("render-wide");
+    let map = d.join("wide.png");
+    image::GrayImage::from_pixel(16_385, 2, image::Luma([128]))
+        .save(&map)
+        .unwrap();
+    let out = d.join("r.png");
+    let run = marrow()
+        .args(["render", "-r", "24", "--size", "64x48", "--map"])
+        .arg(format!("stiffness={}", map.display()))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(
+        err.contains("note: the map is drawn at every 2nd texel"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (64, 48));
+}

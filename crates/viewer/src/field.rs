@@ -132,14 +132,26 @@ pub fn texel(lat: &Lattice, field: Field, rank: usize) -> [f32; 4] {
 
 /// Texels of the box `lo..=hi` (site coordinates), x fastest; zero outside the skin.
 pub fn texels_in_box(lat: &Lattice, field: Field, lo: [usize; 3], hi: [usize; 3]) -> Vec<[f32; 4]> {
+    texels_strided(lat, field, lo, hi, 1)
+}
+
+/// The texels `lo..=hi` of a texture that holds every `step`-th site: texel (i, j, k) is
+/// site (i step, j step, k step).
+pub fn texels_strided(
+    lat: &Lattice,
+    field: Field,
+    lo: [usize; 3],
+    hi: [usize; 3],
+    step: usize,
+) -> Vec<[f32; 4]> {
     let g = &lat.geometry;
     let mut out =
         Vec::with_capacity((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1));
     for k in lo[2]..=hi[2] {
         for j in lo[1]..=hi[1] {
-            let row = g.grid.linear([0, j, k]);
+            let row = g.grid.linear([0, j * step, k * step]);
             for i in lo[0]..=hi[0] {
-                out.push(match g.rank_at(row + i) {
+                out.push(match g.rank_at(row + i * step) {
                     Some(r) => texel(lat, field, r),
                     None => [0.0; 4],
                 });

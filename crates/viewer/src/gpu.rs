@@ -17,6 +17,12 @@ impl Gpu {
     /// A headless device on the first Vulkan adapter (lavapipe where there is no GPU), with
     /// the adapter's own limits (the defaults cap buffers at 256 MiB).
     pub fn headless() -> Result<Gpu, ViewerError> {
+        Gpu::headless_with_limits(|_| {})
+    }
+
+    /// [`Gpu::headless`] with the adapter's limits changed by `limit` first (tests use it to
+    /// stand in for a smaller GPU).
+    pub fn headless_with_limits(limit: impl FnOnce(&mut wgpu::Limits)) -> Result<Gpu, ViewerError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
@@ -29,10 +35,12 @@ impl Gpu {
         }))
         .map_err(|e| ViewerError::NoAdapter(e.to_string()))?;
         let adapter_info = adapter.get_info();
+        let mut limits = adapter.limits();
+        limit(&mut limits);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("marrow headless"),
             required_features: wgpu::Features::empty(),
-            required_limits: adapter.limits(),
+            required_limits: limits,
             ..Default::default()
         }))
         .map_err(|e| ViewerError::NoAdapter(e.to_string()))?;

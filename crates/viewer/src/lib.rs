@@ -20,12 +20,14 @@ mod scene;
 mod slice;
 
 pub use camera::{Camera, ViewPreset};
-pub use field::{legend, texel, texels_in_box, Field, Legend};
+pub use field::{legend, texel, texels_in_box, texels_strided, Field, Legend};
 pub use gpu::{read_texture, Gpu, Offscreen, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 pub use gpu_data::{FrameUniform, SliceUniform, Vertex};
 pub use pick::{Pick, Picker};
 pub use pose::moved_vertices;
-pub use scene::{shader_source, Cursor, Cut, SceneRenderer, View};
+pub use scene::{
+    display_step, shader_source, Cursor, Cut, SceneRenderer, View, FIELD_TEXEL_BUDGET,
+};
 pub use slice::SliceRenderer;
 
 /// The WGSL of every pass, prelude included, by file name (for validation).

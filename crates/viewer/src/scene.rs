@@ -102,10 +102,61 @@ impl View {
     }
 }
 
-fn map_texels(map: Option<&MapImage>) -> (u32, u32, Vec<f32>) {
+/// Texels of the lattice's field texture at most (16 bytes each: 1 GiB).
+pub const FIELD_TEXEL_BUDGET: u64 = 1 << 26;
+
+/// The stride at which a grid of `dims` is shown so that every axis fits in `max_dim`
+/// texels and the whole in `budget` texels: 1 where it fits, else k (every k-th site or
+/// texel along each axis, starting at 0). Adapters cap textures (lavapipe: 16,384 texels
+/// wide in 2D, 2,048 in 3D), and the data itself stays whole: only what is drawn is coarser.
+pub fn display_step(dims: &[usize], max_dim: u32, budget: u64) -> usize {
+    let fits = |k: usize| {
+        let d: Vec<u64> = dims.iter().map(|&n| n.div_ceil(k) as u64).collect();
+        d.iter().all(|&n| n <= u64::from(max_dim.max(1))) && d.iter().product::<u64>() <= budget
+    };
+    (1..)
+        .find(|&k| fits(k))
+        .expect("a large enough stride fits")
+}
+
+/// "2nd", "3rd", "4th", ...
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (1, x) if x != 11 => "st",
+        (2, x) if x != 12 => "nd",
+        (3, x) if x != 13 => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// The map's texels as drawn: every `step`-th texel of the rows and columns
+/// `rect = [x0, y0, x1, y1)` of the drawn texture (whose texel (x, y) is the map's
+/// (x step, y step)).
+fn map_texels_strided(m: &MapImage, step: u32, rect: [u32; 4]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(((rect[2] - rect[0]) * (rect[3] - rect[1])) as usize);
+    for y in rect[1]..rect[3] {
+        let row = (y * step * m.width) as usize;
+        out.extend((rect[0]..rect[2]).map(|x| m.texels[row + (x * step) as usize]));
+    }
+    out
+}
+
+/// The map's drawn size, texels and stride within the adapter's 2D limit.
+fn map_texels(map: Option<&MapImage>, max_2d: u32) -> (u32, u32, Vec<f32>, u32) {
     match map {
-        Some(m) => (m.width, m.height, m.texels.clone()),
-        None => (1, 1, vec![0.0]),
+        Some(m) => {
+            let step =
+                display_step(&[m.width as usize, m.height as usize], max_2d, u64::MAX) as u32;
+            let (w, h) = (m.width.div_ceil(step), m.height.div_ceil(step));
+            let texels = if step == 1 {
+                m.texels.clone()
+            } else {
+                map_texels_strided(m, step, [0, 0, w, h])
+            };
+            (w, h, texels, step)
+        }
+        None => (1, 1, vec![0.0], 1),
     }
 }
 
@@ -133,10 +184,16 @@ pub struct SceneRenderer {
     edge_count: u32,
     map_tex: wgpu::Texture,
     map_size: [u32; 2],
+    /// The map is drawn at every `map_step`-th texel (1 unless it exceeds the adapter).
+    map_step: u32,
     pub(crate) field_tex: wgpu::Texture,
     pub(crate) field_view: wgpu::TextureView,
     field: Field,
     grid: marrow_lattice::Grid,
+    /// The grid the field texture holds: the lattice's, or every `field_step`-th site
+    /// where the lattice exceeds the adapter's 3D texture limit ([`display_step`]).
+    shown: marrow_lattice::Grid,
+    field_step: usize,
     /// The skin's bounding box (world).
     pub bounds: ([f64; 3], [f64; 3]),
     /// Bytes uploaded since creation (tests check that partial updates stay partial).
@@ -271,6 +328,7 @@ impl SceneRenderer {
         map: Option<&MapImage>,
         field: Field,
     ) -> SceneRenderer {
+        let limits = gpu.device.limits();
         let skin = &lat.geometry.skin;
         let mesh = &skin.mesh;
         let vertices: Vec<Vertex> = (0..mesh.positions.len())
@@ -325,12 +383,22 @@ impl SceneRenderer {
             mapped_at_creation: false,
         });
         let grid = lat.geometry.grid;
+        let field_step = display_step(
+            &grid.dims,
+            limits.max_texture_dimension_3d,
+            FIELD_TEXEL_BUDGET,
+        );
+        let shown = marrow_lattice::Grid {
+            origin: grid.origin,
+            cell_size: grid.cell_size * field_step as f64,
+            dims: grid.dims.map(|n| n.div_ceil(field_step)),
+        };
         let field_tex = dev.create_texture(&wgpu::TextureDescriptor {
             label: Some("lattice field"),
             size: wgpu::Extent3d {
-                width: grid.dims[0] as u32,
-                height: grid.dims[1] as u32,
-                depth_or_array_layers: grid.dims[2] as u32,
+                width: shown.dims[0] as u32,
+                height: shown.dims[1] as u32,
+                depth_or_array_layers: shown.dims[2] as u32,
             },
             mip_level_count: 1,
             sample_count: 1,
@@ -429,7 +497,7 @@ impl SceneRenderer {
                 None,
             ),
         );
-        let (mw, mh, texels) = map_texels(map);
+        let (mw, mh, texels, map_step) = map_texels(map, limits.max_texture_dimension_2d);
         let (map_tex, mesh_bg) = Self::make_map(gpu, &mesh_layout, &frame_buf, mw, mh);
         let field_bg = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("field"),
@@ -473,10 +541,13 @@ impl SceneRenderer {
             edge_count: (edges.len() * 2) as u32,
             map_tex,
             map_size: [mw, mh],
+            map_step,
             field_tex,
             field_view,
             field,
             grid,
+            shown,
+            field_step,
             bounds: (skin.lo, skin.hi),
             uploaded_bytes: 0,
         };
@@ -526,7 +597,9 @@ impl SceneRenderer {
 
     /// Replaces the map shown on the skin (a new texture where the size changes).
     pub fn set_map(&mut self, gpu: &Gpu, map: Option<&MapImage>) {
-        let (w, h, texels) = map_texels(map);
+        let max_2d = gpu.device.limits().max_texture_dimension_2d;
+        let (w, h, texels, step) = map_texels(map, max_2d);
+        self.map_step = step;
         if [w, h] != self.map_size {
             let (tex, bg) = Self::make_map(gpu, &self.mesh_layout, &self.frame_buf, w, h);
             self.map_tex = tex;
@@ -545,6 +618,21 @@ impl SceneRenderer {
             rect[3].min(map.height),
         ];
         if x0 >= x1 || y0 >= y1 {
+            return;
+        }
+        if self.map_step > 1 {
+            // the drawn texels whose map texels (x step, y step) lie in the rectangle
+            let k = self.map_step;
+            let r = [
+                x0.div_ceil(k),
+                y0.div_ceil(k),
+                x1.div_ceil(k),
+                y1.div_ceil(k),
+            ];
+            if r[0] < r[2] && r[1] < r[3] {
+                let sub = map_texels_strided(map, k, r);
+                self.write_map_rect(gpu, &sub, r[2] - r[0], r);
+            }
             return;
         }
         let mut sub = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
@@ -591,6 +679,40 @@ impl SceneRenderer {
         field::legend(lat, field)
     }
 
+    /// Every how many sites the field texture holds one (1 unless the lattice exceeds the
+    /// adapter's 3D texture limit or [`FIELD_TEXEL_BUDGET`]), and likewise for the map's
+    /// texels: what is drawn is that much coarser.
+    pub fn display_steps(&self) -> (usize, u32) {
+        (self.field_step, self.map_step)
+    }
+
+    /// A line saying what is drawn coarser than it is and why (None when nothing is).
+    pub fn display_note(&self, gpu: &Gpu) -> Option<String> {
+        let l = gpu.device.limits();
+        let mut parts = Vec::new();
+        if self.field_step > 1 {
+            parts.push(format!(
+                "the lattice is drawn at every {} site (this GPU's 3D textures stop at {} texels a side)",
+                ordinal(self.field_step),
+                l.max_texture_dimension_3d
+            ));
+        }
+        if self.map_step > 1 {
+            parts.push(format!(
+                "the map is drawn at every {} texel (this GPU's textures stop at {} texels a side)",
+                ordinal(self.map_step as usize),
+                l.max_texture_dimension_2d
+            ));
+        }
+        (!parts.is_empty())
+            .then(|| format!("{}; the data and exports keep every one", parts.join(", ")))
+    }
+
+    /// The grid the field texture holds (the lattice's where `display_steps().0` is 1).
+    pub fn shown_grid(&self) -> &marrow_lattice::Grid {
+        &self.shown
+    }
+
     /// The lattice grid.
     pub fn grid(&self) -> &marrow_lattice::Grid {
         &self.grid
@@ -604,7 +726,14 @@ impl SceneRenderer {
     /// Uploads the sites in the box `lo..=hi` (site coordinates) in place, after an
     /// incremental update changed them (`UpdateReport::bounds`).
     pub fn update_field_box(&mut self, gpu: &Gpu, lat: &Lattice, lo: [usize; 3], hi: [usize; 3]) {
-        let texels = field::texels_in_box(lat, self.field, lo, hi);
+        // the texels whose sites (i step, j step, k step) lie in the box
+        let k = self.field_step;
+        let lo = lo.map(|v| v.div_ceil(k));
+        let hi = hi.map(|v| v / k);
+        if (0..3).any(|a| lo[a] > hi[a]) {
+            return;
+        }
+        let texels = field::texels_strided(lat, self.field, lo, hi, k);
         let bytes: &[u8] = bytemuck::cast_slice(&texels);
         let w = (hi[0] - lo[0] + 1) as u32;
         let h = (hi[1] - lo[1] + 1) as u32;
@@ -682,7 +811,7 @@ impl SceneRenderer {
         let eye = cam.eye();
         // a headlight from above the eye's shoulder, as a modelling tool's default
         let light: Vec3 = (cam.back() + 0.35 * Vec3::Y).normalize();
-        let g = &self.grid;
+        let g = &self.shown;
         let (cut, above) = view.cut.map_or(([-1.0, 0.0, 1.0, 0.0], true), |c| {
             (
                 [

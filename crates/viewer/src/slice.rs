@@ -117,7 +117,8 @@ impl SliceRenderer {
             &self.slice_buf,
             0,
             bytemuck::bytes_of(&SliceUniform {
-                axis_index: [axis as u32, index as u32, 0, 0],
+                // the lattice's slice `index` in the texture's grid
+                axis_index: [axis as u32, (index / scene.display_steps().0) as u32, 0, 0],
             }),
         );
         self.bind_group = Some(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -202,8 +203,9 @@ impl SliceRenderer {
 }
 
 impl SceneRenderer {
-    /// Lattice dimensions.
+    /// Dimensions of the grid the field texture holds (the lattice's unless it exceeds the
+    /// adapter: [`SceneRenderer::display_steps`]).
     pub fn grid_dims(&self) -> [usize; 3] {
-        self.grid().dims
+        self.shown_grid().dims
     }
 }

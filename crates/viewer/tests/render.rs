@@ -410,3 +410,126 @@ fn a_moved_skin_is_drawn_and_picked_where_it_moved_and_back_at_rest() {
     scene.set_pose(&gpu, None, None, None);
     assert_eq!(lit(&render_to_pixels(&gpu, &scene, &view)), at_rest);
 }
+
+/// A lattice and a map larger than the GPU's textures (issue 12: `marrow render` and the app
+/// panicked on them) are drawn at every k-th site and texel: here a stand-in GPU whose 3D
+/// textures stop at 16 texels a side and 2D ones at 64. The slice shows exactly the sites
+/// it keeps, the 3D view and its cut face render, and a dab's partial upload gives the
+/// image of a fresh upload.
+#[test]
+fn a_lattice_and_a_map_larger_than_the_gpu_allows_are_drawn_coarser() {
+    let _ = gpu();
+    let small = Gpu::headless_with_limits(|l| {
+        l.max_texture_dimension_3d = 16;
+        l.max_texture_dimension_2d = 64;
+    })
+    .unwrap();
+    let mut lat = lattice(uv_sphere([0.0; 3], 1.0, 48, 24), 40);
+    let (mw, mh) = (150u32, 100u32);
+    let ch = lat
+        .add_channel(
+            Channel::new("E", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
+            MapSource::Image(MapImage::filled(mw, mh, 0.3)),
+        )
+        .unwrap();
+    let g = &lat.geometry;
+    let dims = g.grid.dims;
+    let mut scene = SceneRenderer::new(&small, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Distance);
+    let (step, map_step) = scene.display_steps();
+    // the largest axis (about 42 sites) needs a stride of 3 to fit in 16; the map's 150
+    // texels need 3 to fit in 64
+    assert_eq!(step, dims.iter().max().unwrap().div_ceil(16));
+    assert_eq!(step, 3);
+    assert_eq!(map_step, 3);
+    assert_eq!(scene.grid_dims(), dims.map(|n| n.div_ceil(3)));
+    let note = scene.display_note(&small).expect("a note");
+    assert!(
+        note.contains("every 3rd site") && note.contains("every 3rd texel"),
+        "{note}"
+    );
+    // the full-size GPU draws everything
+    let full = SceneRenderer::new(&gpu(), OFFSCREEN_FORMAT, &lat, Some(ch), Field::Distance);
+    assert_eq!(full.display_steps(), (1, 1));
+    assert_eq!(full.display_note(&gpu()), None);
+
+    // the slice across z through site k shows the drawn sites (i 3, j 3, 3 (k / 3))
+    let mut slices = SliceRenderer::new(&small, OFFSCREEN_FORMAT);
+    let k = dims[2] / 2;
+    let view = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+        [64, 64],
+    );
+    let (px, size) = slices.render_to_pixels(&small, &scene, &view, 2, k, 1);
+    let shown = scene.grid_dims();
+    assert_eq!(size, [shown[0] as u32, shown[1] as u32]);
+    let top = g.largest_distance().max(2) as f32;
+    let mut inside = 0;
+    for y in 0..size[1] as usize {
+        for x in 0..size[0] as usize {
+            let j = size[1] as usize - 1 - y;
+            let site = [x * 3, j * 3, k / 3 * 3];
+            let p = &px[(y * size[0] as usize + x) * 4..][..3];
+            match g.rank_at(g.grid.linear(site)) {
+                Some(r) => {
+                    inside += 1;
+                    let want = marrow_viewer::colormap_u8(
+                        (g.distance(r) as f32 - 1.0) / (top - 1.0),
+                        false,
+                    );
+                    for c in 0..3 {
+                        assert!((p[c] as i32 - want[c] as i32).abs() <= 1, "{site:?}: {p:?}");
+                    }
+                }
+                None => assert_eq!(p, [20, 20, 23], "outside at {site:?}"),
+            }
+        }
+    }
+    assert!(inside > 50, "{inside} sites inside");
+
+    // the 3D view with a cut, before and after a dab on the map
+    // (at most 64 pixels: the stand-in GPU's render targets stop there too)
+    let mut v3 = View::new(
+        Camera::framing(scene.bounds.0, scene.bounds.1, ViewPreset::Front),
+        [64, 64],
+    );
+    v3.cut = Some(Cut {
+        axis: 2,
+        position: 0.0,
+        above: true,
+    });
+    scene.set_field(&small, &lat, Field::Value(ch));
+    let before = render_to_pixels(&small, &scene, &v3);
+    let rect = [10u32, 10, 140, 90];
+    if let MapSource::Image(img) = lat.source_mut(ch).unwrap() {
+        for y in rect[1]..rect[3] {
+            for x in rect[0]..rect[2] {
+                img.texels[(x + mw * y) as usize] = 0.95;
+            }
+        }
+    }
+    let report = lat
+        .update(
+            ch,
+            &Dirty::Rect {
+                x0: rect[0],
+                y0: rect[1],
+                x1: rect[2],
+                y1: rect[3],
+            },
+        )
+        .unwrap();
+    let (lo, hi) = report.bounds(&lat.geometry).expect("the dab changed sites");
+    let MapSource::Image(img) = lat.source(ch).unwrap() else {
+        unreachable!()
+    };
+    scene.update_map_rect(&small, img, rect);
+    scene.update_field_box(&small, &lat, lo, hi);
+    let after = render_to_pixels(&small, &scene, &v3);
+    assert_ne!(before, after, "the dab shows");
+    let fresh = SceneRenderer::new(&small, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Value(ch));
+    assert_eq!(
+        after,
+        render_to_pixels(&small, &fresh, &v3),
+        "partial and full uploads differ"
+    );
+}

@@ -105,6 +105,9 @@ pub(crate) fn run(a: RenderArgs) -> Result<()> {
         map_channel,
         field,
     );
+    if let (Some(note), false) = (scene.display_note(&gpu), a.lattice.quiet) {
+        eprintln!("note: {note}");
+    }
     let (lo, hi) = scene.bounds;
     let camera = marrow_viewer::Camera::framing(lo, hi, preset);
     let mut view = marrow_viewer::View::new(camera, size);

@@ -7,17 +7,32 @@ use super::{Request, Rooms};
 use crate::tools::{distance, stroke_dabs, Surface, STROKE_SPACING};
 use crate::view::{clamp_uv_view, FULL_UV};
 
-/// The map's texels in `rect` as a colormapped image.
-pub fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool) -> egui::ColorImage {
+/// The texels in `rect` of a colormapped image of the map that holds every `step`-th texel
+/// (its pixel (x, y) is the map's (x step, y step)).
+pub fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool, step: u32) -> egui::ColorImage {
     let (w, h) = ((rect[2] - rect[0]) as usize, (rect[3] - rect[1]) as usize);
     let mut pixels = Vec::with_capacity(w * h);
     for y in rect[1]..rect[3] {
         for x in rect[0]..rect[2] {
-            let c = marrow_viewer::colormap_u8(map.texels[(x + map.width * y) as usize], diverging);
+            let t = map.texels[(x * step + map.width * y * step) as usize];
+            let c = marrow_viewer::colormap_u8(t, diverging);
             pixels.push(egui::Color32::from_rgb(c[0], c[1], c[2]));
         }
     }
     egui::ColorImage::new([w, h], pixels)
+}
+
+/// The stride at which a `map` fits in textures of `max_side` texels, and the drawn size.
+pub fn map_step(map: &MapImage, max_side: usize) -> (u32, [u32; 4]) {
+    let step = marrow_viewer::display_step(
+        &[map.width as usize, map.height as usize],
+        max_side.min(u32::MAX as usize) as u32,
+        u64::MAX,
+    ) as u32;
+    (
+        step,
+        [0, 0, map.width.div_ceil(step), map.height.div_ceil(step)],
+    )
 }
 
 /// The edges of `skin`'s triangles in texture space, as seen through the window `view` (in
@@ -81,7 +96,10 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, max_side: f32) {
     let view_state = &mut *r.view;
     let (mw, mh) = (map.width as f64, map.height as f64);
     if view_state.map_texture.is_none() {
-        let img = map_image(map, [0, 0, map.width, map.height], view_state.diverging);
+        // a map wider than the GPU's largest texture is shown at every step-th texel
+        let (step, drawn) = map_step(map, ui.ctx().input(|i| i.max_texture_side));
+        view_state.map_step = step;
+        let img = map_image(map, drawn, view_state.diverging, step);
         view_state.map_texture = Some(ui.ctx().load_texture(
             "material map",
             img,

@@ -26,4 +26,7 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, readout: Option<String>) {
     {
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
     }
+    if let Some(note) = r.gpu.as_deref().and_then(|g| g.display_note()) {
+        ui.colored_label(egui::Color32::from_rgb(230, 190, 90), note);
+    }
 }
