@@ -7,6 +7,7 @@ mod atomic;
 mod binary;
 mod error;
 mod export;
+mod gltf_buffers;
 mod gltf_import;
 mod header;
 mod json;

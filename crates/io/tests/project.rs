@@ -1,7 +1,7 @@
 //! Projects keep the rig and the simulation's settings (version 2), and version 1 files
 //! still open.
 
-use glam::{DMat4, DQuat, DVec3};
+use glam::{DMat4, DVec3};
 use marrow_io::{open_project, read_zip, save_project, write_zip, Project, PROJECT_VERSION};
 use marrow_lattice::{shapes::cuboid, Channel, MapSource, Scale, Settings};
 use marrow_sim::{
@@ -10,15 +10,7 @@ use marrow_sim::{
 };
 
 fn rig(nv: usize) -> Rig {
-    let node = |name: &str, parent, t: [f64; 3]| RigNode {
-        name: name.into(),
-        parent,
-        rest: Local::Trs {
-            t: DVec3::from_array(t),
-            r: DQuat::IDENTITY,
-            s: DVec3::ONE,
-        },
-    };
+    let node = |name: &str, parent, t: [f64; 3]| RigNode::translated(name, parent, t.into());
     Rig {
         nodes: vec![
             node("root", None, [0.0, 0.0, 0.0]),

@@ -15,6 +15,7 @@
 //!
 //! The crate depends on no GPU, window, UI or file-format crate (a test checks it).
 
+mod budget;
 mod bvh;
 mod channel;
 mod distance;
@@ -27,14 +28,14 @@ mod occupancy;
 mod propagate;
 pub mod shapes;
 
+pub use budget::{estimate_bytes, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET};
 pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
 pub use channel::{Channel, Scale, RESERVED_NAMES};
 pub use distance::surface_distance;
 pub use error::{LatticeError, Result};
 pub use grid::{suggested_resolution, Grid, AXES, CEIL_EPS};
 pub use lattice::{
-    depth_weight, estimate_bytes, BakeStats, Geometry, NormalMode, Registration, Settings,
-    BUILD_STEPS, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET, EMPTY,
+    depth_weight, BakeStats, Geometry, NormalMode, Registration, Settings, BUILD_STEPS, EMPTY,
 };
 pub use maps::{Dirty, Footprint, MapImage, MapSource, Wrap};
 pub use mesh::{Mesh, Skin};

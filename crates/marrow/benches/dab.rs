@@ -14,7 +14,7 @@ use marrow::document::Document;
 use marrow::gpu::upload;
 use marrow::history::Stroke;
 use marrow::tools::dab_skin;
-use marrow_lattice::{Channel, Lattice, MapImage, MapSource, Scale, Settings};
+mod common;
 use marrow_viewer::{Field, Gpu, Picker, SceneRenderer, OFFSCREEN_FORMAT};
 
 struct Setup {
@@ -28,19 +28,7 @@ struct Setup {
 }
 
 fn setup(n: u32) -> Setup {
-    let mut lat = Lattice::bake(
-        marrow_lattice::shapes::humanoid(),
-        Settings {
-            resolution: n,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    lat.add_channel(
-        Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
-        MapSource::Image(MapImage::filled(1024, 1024, 0.5)),
-    )
-    .unwrap();
+    let lat = common::stiffness_lattice(marrow_lattice::shapes::humanoid(), n, 0.5);
     let picker = Picker::new(&lat.geometry.skin);
     let gpu = Gpu::headless().unwrap();
     let scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, Some(0), Field::Value(0));

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, Criterion};
 use marrow::document::{default_document, Document};
 use marrow::playback::{Playback, FRAME};
-use marrow_lattice::{Channel, Lattice, MapImage, MapSource, Scale, Settings};
+mod common;
 use marrow_viewer::{
     Camera, Field, Gpu, Offscreen, SceneRenderer, View, ViewPreset, OFFSCREEN_FORMAT,
 };
@@ -80,19 +80,7 @@ fn one(s: &mut Setup) -> [f64; 3] {
 fn cesium_man(n: u32) -> Option<Document> {
     let dir = marrow_testing::reference_meshes()?;
     let (mesh, _, rig) = marrow_io::load_gltf_rig(&dir.join("CesiumMan.glb")).unwrap();
-    let mut lat = Lattice::bake(
-        mesh,
-        Settings {
-            resolution: n,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    lat.add_channel(
-        Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap(),
-        MapSource::Image(MapImage::filled(1024, 1024, 0.3)),
-    )
-    .unwrap();
+    let lat = common::stiffness_lattice(mesh, n, 0.3);
     let mut doc = Document::new(lat, "CesiumMan".into());
     doc.rig = Some(rig);
     Some(doc)

@@ -1,7 +1,9 @@
 //! The painting application: the egui (eframe, wgpu) shell. This file only composes the
 //! rooms (the document, its history, the tools, the view, the jobs, the GPU side, the
-//! panels' and dialogs' state), polls the jobs, autosaves, lays the panels out and applies
-//! what they asked for. Where a thing lives:
+//! panels' and dialogs' state), polls the jobs, autosaves and applies what the panels asked
+//! for. Beside it: `app/layout.rs` lays the panels out each frame (and reads what lies
+//! under the pointer), `app/files.rs` opens, saves, recovers and exports, `app/play.rs`
+//! glues the timeline, `app/probe.rs` is `marrow --screenshot`. Where a thing lives:
 //!
 //! - `document.rs`: the lattice and its file; opening, saving, exports, the lattice update.
 //! - `history.rs`: undo and redo, transactions for changes whose effect comes later.
@@ -12,7 +14,6 @@
 //! - `commands.rs`: the commands, their shortcuts and help; `panels/`: the panels;
 //!   `dialogs.rs`: the windows over the main one; `files.rs`: file dialogs and recent files.
 
-use std::path::Path;
 use std::time::Instant;
 
 use marrow_lattice::{Channel, Scale, Settings};
@@ -21,36 +22,25 @@ use marrow_viewer::Field;
 use crate::autosave::Autosave;
 use crate::background::Poll;
 use crate::commands::Command;
-use crate::dialogs::{Dialogs, FileDialog};
+use crate::dialogs::Dialogs;
 use crate::document::{Document, DocumentError, Effect, Upload};
-use crate::files::{Browser, NativeDialog, Purpose, Recent};
+use crate::files::{Purpose, Recent};
 use crate::gpu::GpuBridge;
 use crate::history::{Action, History};
-use crate::jobs::{Jobs, Opening, Rebake};
-use crate::panels::{PanelState, Request, Rooms};
+use crate::jobs::{Jobs, Rebake};
+use crate::panels::{PanelState, Request};
 use crate::playback::Playback;
 use crate::tools::{Dab, Tools};
 use crate::view::ViewState;
 
+mod files;
+mod layout;
 mod play;
+mod probe;
 
 pub use crate::document::{default_document, default_lattice};
 pub use crate::panels::side::ChannelEdit;
 pub use crate::view::Layout;
-
-/// A screenshot after some frames, with the frame times (`marrow --screenshot`).
-struct Probe {
-    frames: u64,
-    path: std::path::PathBuf,
-    seen: u64,
-    intervals: Vec<f64>,
-    /// Per frame, in ms: the timeline's tick (the simulation's steps) and the whole update
-    /// (the panels laid out, the 3D view and slices submitted).
-    parts: Vec<[f64; 2]>,
-    last: Option<Instant>,
-    requested: bool,
-    shot: std::sync::Arc<egui::mutex::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
-}
 
 /// The application.
 pub struct MarrowApp {
@@ -84,10 +74,8 @@ pub struct MarrowApp {
     /// leaves this off; egui_kittest clears to transparent, so the tests turn it on to look
     /// like the window.
     pub paint_background: bool,
-    /// How long the last frame's timeline tick took (ms; the screenshot probe reports it).
-    tick_ms: f64,
     /// A screenshot to take (`marrow --screenshot`).
-    probe: Option<Probe>,
+    probe: Option<probe::Probe>,
 }
 
 impl MarrowApp {
@@ -136,7 +124,6 @@ impl MarrowApp {
             playback: Playback::new(&doc),
             last_tick: None,
             drawn_pose: 0,
-            tick_ms: 0.0,
             paint_background: false,
             probe: None,
             doc,
@@ -154,124 +141,6 @@ impl MarrowApp {
             last_dir: None,
             title: String::new(),
         }
-    }
-
-    // ---- the document and its file ----
-
-    /// The document as a project.
-    pub fn project(&self) -> marrow_io::Project {
-        let mut p = self.doc.project();
-        p.simulation = Some((self.playback.settings.clone(), self.playback.clip));
-        p
-    }
-
-    /// Saves the document as a project (atomically).
-    pub fn save_to(&mut self, path: &Path) -> Result<(), DocumentError> {
-        self.end_stroke();
-        self.doc.simulation = Some((self.playback.settings.clone(), self.playback.clip));
-        self.doc.save_to(path)?;
-        self.history.mark_saved();
-        self.jobs.autosave.discard();
-        self.panels.recent.add(path);
-        Ok(())
-    }
-
-    /// Opens a project (.marrow) or a mesh at once; on failure the open document is left
-    /// untouched.
-    pub fn open_path(&mut self, path: &Path) -> Result<(), DocumentError> {
-        let loaded = crate::document::load(path)?;
-        self.install_document(path, loaded);
-        Ok(())
-    }
-
-    /// Opens `path` on a thread (the window keeps drawing, with the old document shown and a
-    /// note that blocks editing until the new one is in); an error is shown when it arrives.
-    pub fn open_in_background(&mut self, path: &Path) {
-        self.start_opening(path, false);
-    }
-
-    fn start_opening(&mut self, path: &Path, recovering: bool) {
-        let p = path.to_owned();
-        self.jobs.opening = Some(Opening {
-            path: path.to_owned(),
-            recovering,
-            job: crate::background::Background::spawn(move |_| crate::document::load(&p)),
-        });
-    }
-
-    /// Whether a file is being opened in the background.
-    pub fn opening(&self) -> bool {
-        self.jobs.opening.is_some()
-    }
-
-    /// Takes the document being opened when it is ready, and shows that it is under way
-    /// meanwhile.
-    fn poll_opening(&mut self, ctx: &egui::Context) {
-        let Some(o) = &mut self.jobs.opening else {
-            return;
-        };
-        let result = match o.job.poll() {
-            Poll::Running => {
-                let name = crate::document::file_name(&o.path, &o.path.display().to_string());
-                let secs = o.job.seconds();
-                egui::Modal::new(egui::Id::unique("opening")).show(ctx, |ui| {
-                    ui.horizontal(|ui| {
-                        ui.spinner();
-                        ui.label(format!("Opening {name} ({secs:.1} s)"));
-                    });
-                });
-                ctx.request_repaint_after(std::time::Duration::from_millis(50));
-                return;
-            }
-            Poll::Done(r) => r,
-            Poll::Lost => Err(DocumentError::Lost("opening the file")),
-        };
-        let o = self.jobs.opening.take().expect("polled above");
-        match result {
-            Ok(loaded) => {
-                self.install_document(&o.path, loaded);
-                if o.recovering {
-                    // recovered work is unsaved work: it has no file of its own yet
-                    self.doc.project_path = None;
-                    self.doc.name = "recovered work".into();
-                    self.history.mark_unsaved();
-                    // its copy goes (it is open now); if it cannot, it is offered again
-                    // next time, which the status bar says
-                    crate::autosave::remove_lock_of(&o.path);
-                    if let Err(e) = std::fs::remove_file(&o.path) {
-                        self.panels.autosave_error = Some(format!(
-                            "the recovered copy {} could not be deleted ({e}); Marrow will \
-                             offer it again",
-                            o.path.display()
-                        ));
-                    }
-                }
-            }
-            Err(e) => self.dialogs.error = Some(e.to_string()),
-        }
-    }
-
-    /// Makes `lattice`, read from `path`, the document.
-    fn install_document(&mut self, path: &Path, loaded: crate::document::Loaded) {
-        self.panels.recent.add(path);
-        self.doc = Document::opened(path, loaded);
-        self.playback.adopt(&self.doc);
-        self.history = History::new();
-        self.tools.state = Default::default();
-        self.view.reset(&self.doc.lattice);
-        // an opened mesh is seen from the front-right and a little above, framed whole
-        let skin = &self.doc.lattice.geometry.skin;
-        self.view.camera = marrow_viewer::Camera::framing(
-            skin.lo,
-            skin.hi,
-            marrow_viewer::ViewPreset::ThreeQuarter,
-        );
-        self.panels.channel_edit = ChannelEdit::of(&self.doc.lattice.channels()[0].channel);
-        self.panels.pending_settings = self.doc.lattice.geometry.settings;
-        self.jobs.rebake = None;
-        // the brush keeps its share of the character's size, whatever the file's units
-        self.tools.brush.radius = 0.04 * self.doc.lattice.geometry.skin.diagonal;
-        self.new_scene();
     }
 
     /// Uploads the whole lattice anew (after it was replaced).
@@ -411,9 +280,7 @@ impl MarrowApp {
             if let Some(map) = self.doc.map(channel) {
                 // the texture's pixels whose map texels lie in the changed rectangle
                 let k = self.view.map_step;
-                let d =
-                    [r[0], r[1], r[2].min(map.width), r[3].min(map.height)].map(|v| v.div_ceil(k));
-                if d[0] < d[2] && d[1] < d[3] {
+                if let Some(d) = marrow_viewer::drawn_rect(map, r, k) {
                     tex.set_partial(
                         [d[0] as usize, d[1] as usize],
                         crate::panels::map_view::map_image(map, d, self.view.diverging, k),
@@ -487,44 +354,6 @@ impl MarrowApp {
         let value = self.tools.brush.value as f32;
         let dab = crate::tools::fill(&mut self.doc.lattice, self.view.channel, |_| value);
         self.record_dab(dab);
-    }
-
-    /// What lies under the pointer, for the status bar: the channel's value on the skin (3D
-    /// view or map view) or at a lattice site (slice views).
-    pub fn readout(&self) -> Option<String> {
-        let lat = &self.doc.lattice;
-        let ch = self.view.channel;
-        let c = &lat.channels().get(ch)?.channel;
-        let unit = |v: f64| format!("{} {:.4} {}", c.name, v, c.unit);
-        if let Some((_, ijk)) = self.view.slice_hover {
-            let g = &lat.geometry;
-            let Some(r) = g.rank_at(g.grid.linear(ijk)) else {
-                return Some(format!("site {ijk:?}: outside the skin"));
-            };
-            let defined = if lat.propagated(ch, r).is_some() {
-                ""
-            } else {
-                ", paint does not reach it (default)"
-            };
-            return Some(format!(
-                "site {ijk:?}, depth {}: {}{defined}",
-                g.distance(r),
-                unit(lat.value(ch, r))
-            ));
-        }
-        let t = self.map_value_under_pointer()?;
-        Some(format!("skin: {} (map {:.3})", unit(c.t_to_unit(t)), t))
-    }
-
-    /// The map value `t` under the pointer: on the skin in the 3D view, or in the map view.
-    fn map_value_under_pointer(&self) -> Option<f64> {
-        let uv = self
-            .view
-            .hover
-            .map(|h| h.uv)
-            .filter(|uv| uv[0].is_finite())
-            .or(self.view.texture_hover)?;
-        Some(self.doc.map(self.view.channel)?.sample(uv))
     }
 
     // ---- the history ----
@@ -646,145 +475,6 @@ impl MarrowApp {
             self.panels.rebake_error = Some(e.to_string());
         }
         self.set_field(self.view.field);
-    }
-
-    // ---- maps and exports ----
-
-    /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
-    pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
-        self.doc.export_lattice(path)
-    }
-
-    /// Writes the current channel's map as a 16-bit grey PNG (atomically).
-    pub fn export_map(&self, path: &Path) -> Result<(), DocumentError> {
-        self.doc.export_map(self.view.channel, path)
-    }
-
-    /// Replaces the current channel's map with an image (undoable where the size matches).
-    pub fn import_map(&mut self, path: &Path) -> Result<(), DocumentError> {
-        let img = marrow_io::read_map(path)?;
-        let channel = self.view.channel;
-        self.end_stroke();
-        match self.doc.map(channel) {
-            Some(m) if m.width == img.width && m.height == img.height => {
-                let texels = img.texels;
-                let dab = crate::tools::fill(&mut self.doc.lattice, channel, |i| texels[i]);
-                self.record_dab(dab);
-            }
-            _ => {
-                let inverse = self.doc.replace_map(channel, img)?;
-                self.history.push(inverse);
-                self.select_channel(channel);
-            }
-        }
-        Ok(())
-    }
-
-    // ---- files ----
-
-    fn save_or_ask(&mut self) {
-        match self.doc.project_path.clone() {
-            Some(p) => {
-                if let Err(e) = self.save_to(&p) {
-                    self.dialogs.error = Some(e.to_string());
-                }
-            }
-            None => self.choose_file(Purpose::SaveAs),
-        }
-    }
-
-    /// Opens a file dialog for `purpose`: the platform's where there is one, else the
-    /// built-in browser; it starts in the folder last used, with a name proposed.
-    pub fn choose_file(&mut self, purpose: Purpose) {
-        let dir = self.last_dir.clone().or_else(|| {
-            self.doc
-                .project_path
-                .as_ref()
-                .and_then(|p| p.parent().map(Into::into))
-        });
-        let stem = Path::new(&self.doc.name)
-            .file_stem()
-            .map_or("untitled".into(), |s| s.to_string_lossy().replace(' ', "-"));
-        let name = match purpose {
-            Purpose::Open | Purpose::ImportMap => String::new(),
-            Purpose::SaveAs => format!("{stem}.marrow"),
-            Purpose::ExportLattice => format!("{stem}.mlat"),
-            Purpose::ExportMotion => format!("{stem}-motion.npz"),
-            Purpose::ExportMap => {
-                let ch = &self.doc.lattice.channels()[self.view.channel].channel;
-                format!("{}.png", ch.name)
-            }
-        };
-        self.dialogs.file = Some(if self.panels.native_dialogs {
-            FileDialog::Native(NativeDialog::open(purpose, dir, name))
-        } else {
-            FileDialog::Browser(Browser::new(purpose, dir, name))
-        });
-    }
-
-    /// The built-in file browser, if it is open (for the tests).
-    pub fn browser_mut(&mut self) -> Option<&mut Browser> {
-        match &mut self.dialogs.file {
-            Some(FileDialog::Browser(b)) => Some(b),
-            _ => None,
-        }
-    }
-
-    /// Does what a file was chosen for.
-    pub fn use_file(&mut self, purpose: Purpose, path: &Path) -> Result<(), DocumentError> {
-        self.last_dir = path.parent().map(Into::into);
-        let path = if purpose.writes() {
-            purpose.name_to_write(path.to_path_buf(), 0)
-        } else {
-            path.to_path_buf()
-        };
-        match purpose {
-            Purpose::Open => {
-                self.request_open(&path);
-                Ok(())
-            }
-            Purpose::SaveAs => self.save_to(&path),
-            Purpose::ExportLattice => self.export_lattice(&path),
-            Purpose::ExportMotion => self.export_motion(&path),
-            Purpose::ImportMap => self.import_map(&path),
-            Purpose::ExportMap => self.export_map(&path),
-        }
-    }
-
-    /// Looks in `folder` for work a Marrow that did not end normally left unsaved; if there
-    /// is some, the window offers to recover it.
-    pub fn check_recovery(&mut self, folder: Option<std::path::PathBuf>) {
-        self.dialogs.recovery = folder.and_then(|f| crate::autosave::find_orphan(&f));
-    }
-
-    /// Opens the work offered for recovery (in the background); it arrives unsaved.
-    pub fn recover(&mut self) {
-        if let Some((path, _)) = self.dialogs.recovery.take() {
-            self.start_opening(&path, true);
-        }
-    }
-
-    /// Opens a file of the recent list (a file gone since is dropped from it, with a message).
-    pub fn open_recent(&mut self, path: &Path) {
-        if !path.exists() {
-            self.panels.recent.remove(path);
-            self.dialogs.error = Some(format!(
-                "{} no longer exists (moved or deleted); it is removed from the recent files",
-                path.display()
-            ));
-            return;
-        }
-        self.request_open(path);
-    }
-
-    /// Opens `path` as File > Open does: at once, or, with unsaved changes, after asking
-    /// whether to save them first (the question shows until answered).
-    pub fn request_open(&mut self, path: &Path) {
-        if self.is_modified() {
-            self.dialogs.pending_open = Some(path.to_owned());
-        } else {
-            self.open_in_background(path);
-        }
     }
 
     // ---- commands and requests ----
@@ -971,121 +661,6 @@ impl MarrowApp {
         if title != self.title {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
             self.title = title;
-        }
-    }
-}
-
-impl eframe::App for MarrowApp {
-    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
-        // the panels' colour: they are drawn without a fill of their own
-        visuals.panel_fill.to_normalized_gamma_f32()
-    }
-
-    fn on_exit(&mut self) {
-        // quitting normally: the autosaved copy is not needed for recovery
-        self.jobs.autosave.discard();
-    }
-
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        let start = Instant::now();
-        let ctx = ui.ctx().clone();
-        self.logic(&ctx);
-        let readout = self.readout();
-        let mut requests = Vec::new();
-        let mut rooms = Rooms {
-            doc: &self.doc,
-            history: &self.history,
-            jobs: &self.jobs,
-            view: &mut self.view,
-            tools: &mut self.tools,
-            gpu: self.gpu.as_mut(),
-            playback: &mut self.playback,
-            state: &mut self.panels,
-            requests: &mut requests,
-        };
-        let r = &mut rooms;
-        // the panels draw on the clear colour (`clear_color`), not on a fill of their own:
-        // a software rasterizer pays for every layer of pixels
-        let frame = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
-        if self.paint_background {
-            ui.painter()
-                .rect_filled(ctx.content_rect(), 0.0, ui.visuals().panel_fill);
-        }
-        egui::Panel::top("menu")
-            .frame(frame)
-            .show(ui, |ui| crate::panels::menu::show(ui, r));
-        egui::Panel::bottom("status")
-            .frame(frame)
-            .show(ui, |ui| crate::panels::status::show(ui, r, readout));
-        egui::Panel::left("settings")
-            .frame(frame)
-            .resizable(true)
-            .default_size(250.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| crate::panels::side::show(ui, r));
-            });
-        let layout = r.view.layout;
-        egui::Panel::right("slices")
-            .frame(frame)
-            .resizable(true)
-            .default_size(280.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    crate::panels::slices::show(ui, r);
-                    if layout == Layout::Model {
-                        ui.separator();
-                        ui.label("Material map (texture space)");
-                        crate::panels::map_view::show(ui, r, 280.0);
-                    }
-                });
-            });
-        egui::CentralPanel::no_frame().show(ui, |ui| {
-            // the timeline under the 3D view (and the map), as in Blender
-            egui::Panel::bottom("timeline")
-                .frame(frame)
-                .show(ui, |ui| crate::panels::timeline::show(ui, r));
-            central(ui, r, layout)
-        });
-        let can_save = self.doc.project_path.is_some();
-        crate::dialogs::show(&ctx, &mut self.dialogs, can_save, &mut requests);
-        for req in requests {
-            self.apply(req, &ctx);
-        }
-        self.sync_pose();
-        if let Some(g) = &mut self.gpu {
-            g.render_frame();
-        }
-        if let Some(p) = &mut self.probe {
-            p.parts
-                .push([self.tick_ms, start.elapsed().as_secs_f64() * 1e3]);
-        }
-    }
-}
-
-/// The middle of the window: the 3D view, the map, or both side by side.
-fn central(ui: &mut egui::Ui, r: &mut Rooms, layout: Layout) {
-    match layout {
-        Layout::Model => crate::panels::viewport::show(ui, r),
-        Layout::Split | Layout::Map => {
-            let full = ui.available_rect_before_wrap();
-            let map_rect = if layout == Layout::Split {
-                let (left, right) = full.split_left_right_at_fraction(0.5);
-                ui.scope_builder(egui::UiBuilder::new().max_rect(left), |ui| {
-                    crate::panels::viewport::show(ui, r)
-                });
-                right
-            } else {
-                full
-            };
-            ui.painter()
-                .rect_filled(map_rect, 0.0, ui.visuals().panel_fill);
-            ui.scope_builder(
-                egui::UiBuilder::new().max_rect(map_rect.shrink(8.0)),
-                |ui| {
-                    let side = ui.available_width().min(ui.available_height() - 32.0);
-                    crate::panels::map_view::show(ui, r, side);
-                },
-            );
         }
     }
 }

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use glam::{DMat4, DQuat, DVec3};
 use marrow_lattice::{shapes, MapImage, Mesh};
-use marrow_sim::{Clip, Interpolation, Joint, Local, Property, Rig, RigNode, Track, VertexSkin};
+use marrow_sim::{Clip, Interpolation, Joint, Property, Rig, RigNode, Track, VertexSkin};
 
 /// The bones: name, parent, rest translation from the parent. The last five are ends
 /// (a hand, a foot, the top of the head) that bind no vertex: they give the leaf bones a
@@ -125,15 +125,7 @@ pub fn rig() -> Rig {
     let world = rest_world();
     let nodes = BONES
         .iter()
-        .map(|&(name, parent, t)| RigNode {
-            name: name.into(),
-            parent,
-            rest: Local::Trs {
-                t: DVec3::from_array(t),
-                r: DQuat::IDENTITY,
-                s: DVec3::ONE,
-            },
-        })
+        .map(|&(name, parent, t)| RigNode::translated(name, parent, t.into()))
         .collect();
     let joints = (0..BONES.len())
         .map(|b| Joint {

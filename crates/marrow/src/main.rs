@@ -64,8 +64,8 @@ extern "C" fn interrupted(sig: libc::c_int) {
     }
 }
 
-/// Installs [`interrupted`] for SIGINT and SIGTERM (with [`keep_freed_memory`], the only
-/// unsafe code in Marrow: libc's signal and allocator APIs have no safe form in std).
+/// Installs [`interrupted`] for SIGINT and SIGTERM (the only unsafe code in Marrow: libc's
+/// signal API has no safe form in std).
 #[cfg(unix)]
 #[allow(unsafe_code)]
 fn clean_up_on_interrupt() {
@@ -74,19 +74,6 @@ fn clean_up_on_interrupt() {
         let h = interrupted as extern "C" fn(libc::c_int) as libc::sighandler_t;
         libc::signal(libc::SIGINT, h);
         libc::signal(libc::SIGTERM, h);
-    }
-}
-
-/// The window keeps up to 128 MiB of freed memory instead of handing it back to the system
-/// at once: lavapipe allocates and frees megabytes for every draw, and faulting fresh pages
-/// in again cost about a third of the 3D view's frame (28 against 19 ms at 1280 x 720 on 2
-/// cores). glibc only; the command line keeps the default.
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
-#[allow(unsafe_code)]
-fn keep_freed_memory() {
-    // SAFETY: mallopt only sets a tunable of the allocator, before any window thread runs
-    unsafe {
-        libc::mallopt(libc::M_TRIM_THRESHOLD, 128 << 20);
     }
 }
 
@@ -99,16 +86,12 @@ fn main() -> ExitCode {
         Some(Command::Info(a)) => cli::info::run(a),
         Some(Command::Render(a)) => cli::render::run(a),
         Some(Command::Simulate(a)) => cli::simulate::run(a),
-        None => {
-            #[cfg(all(target_os = "linux", target_env = "gnu"))]
-            keep_freed_memory();
-            cli::app::run_app(cli::app::AppArgs {
-                file: cli.file,
-                play: cli.play,
-                screenshot: cli.screenshot,
-                frames: cli.frames,
-            })
-        }
+        None => cli::app::run_app(cli::app::AppArgs {
+            file: cli.file,
+            play: cli.play,
+            screenshot: cli.screenshot,
+            frames: cli.frames,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

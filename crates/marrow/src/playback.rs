@@ -87,36 +87,20 @@ pub fn export_motion(
     progress: &crate::background::Progress<Result<usize, String>>,
 ) -> Result<usize, String> {
     let frames = (seconds / FRAME).round() as usize + 1;
-    let f32s = |v: Vec<DVec3>| -> Vec<[f32; 3]> {
-        v.into_iter().map(|p| p.as_vec3().to_array()).collect()
-    };
-    let (mut times, mut positions, mut kinematic) = (Vec::new(), Vec::new(), Vec::new());
     sim.reset();
-    for k in 0..frames {
-        if k > 0 {
-            sim.advance(FRAME, 1);
-        }
-        if k % 10 == 0 {
-            progress.step(&format!("frame {} of {frames}", k + 1));
-        }
-        let kin = sim.skin_kinematic();
-        let p = sim.skin_positions_from(&kin);
-        if p.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "the simulation became unstable at {:.3} s; raise the damping",
-                sim.time()
-            ));
-        }
-        times.push(sim.time());
-        positions.push(f32s(p));
-        kinematic.push(f32s(kin));
-    }
+    let r = sim
+        .record(frames, FRAME, 1, |k| {
+            if k % 10 == 0 {
+                progress.step(&format!("frame {} of {frames}", k + 1));
+            }
+        })
+        .map_err(|t| format!("the simulation became unstable at {t:.3} s; raise the damping"))?;
     progress.step("writing");
     let motion = marrow_io::Motion {
         mesh: &mesh,
-        times,
-        positions,
-        kinematic,
+        times: r.times,
+        positions: r.positions,
+        kinematic: r.kinematic,
     };
     marrow_io::write_motion(out, &motion).map_err(|e| e.to_string())?;
     Ok(frames)

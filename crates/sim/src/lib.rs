@@ -32,7 +32,7 @@ pub use drive::Drive;
 pub use error::{Result, SimError};
 pub use rig::{Clip, Interpolation, Joint, Local, Pose, Property, Rig, RigNode, Track, VertexSkin};
 pub use settings::{pressure_factor, Density, Pin, Shake, SimSettings};
-pub use solver::{Simulation, StepStats};
+pub use solver::{Recording, Simulation, StepStats};
 
 /// Builds a body and a simulation of it in one call: driven by `rig`'s clip where the mesh
 /// has a skeleton, by the settings' pins otherwise.

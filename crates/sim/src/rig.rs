@@ -41,6 +41,21 @@ pub struct RigNode {
     pub rest: Local,
 }
 
+impl RigNode {
+    /// A node at rest at the translation `t` from its parent, unrotated and unscaled.
+    pub fn translated(name: &str, parent: Option<usize>, t: DVec3) -> RigNode {
+        RigNode {
+            name: name.into(),
+            parent,
+            rest: Local::Trs {
+                t,
+                r: DQuat::IDENTITY,
+                s: DVec3::ONE,
+            },
+        }
+    }
+}
+
 /// What a vertex or lattice node is bound to: a node and the matrix from the mesh's space to
 /// the node's (glTF's inverse bind matrix; the identity for an unskinned mesh node, whose
 /// vertices follow their node rigidly).
@@ -444,24 +459,8 @@ mod tests {
         // root at the origin, child one unit up, rotating about z by a quarter turn in 1 s
         let rig = Rig {
             nodes: vec![
-                RigNode {
-                    name: "root".into(),
-                    parent: None,
-                    rest: Local::Trs {
-                        t: DVec3::ZERO,
-                        r: DQuat::IDENTITY,
-                        s: DVec3::ONE,
-                    },
-                },
-                RigNode {
-                    name: "tip".into(),
-                    parent: Some(0),
-                    rest: Local::Trs {
-                        t: DVec3::Y,
-                        r: DQuat::IDENTITY,
-                        s: DVec3::ONE,
-                    },
-                },
+                RigNode::translated("root", None, DVec3::ZERO),
+                RigNode::translated("tip", Some(0), DVec3::Y),
             ],
             joints: vec![
                 Joint {

@@ -72,6 +72,20 @@ fn dot(a: &[DVec3], b: &[DVec3]) -> f64 {
     parts.iter().sum()
 }
 
+/// The skin through [`Simulation::record`]: per frame its time, the simulated positions and
+/// the skinning-only ones (mesh order, f32 as the motion writers take them).
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    /// Seconds.
+    pub times: Vec<f64>,
+    /// The simulated skin.
+    pub positions: Vec<Vec<[f32; 3]>>,
+    /// The skin as the skeleton alone carries it.
+    pub kinematic: Vec<Vec<[f32; 3]>>,
+    /// Solver iterations over every step.
+    pub iterations: usize,
+}
+
 impl Simulation {
     /// A simulation of `body` at rest, at time 0, driven by `drive`.
     pub fn new(body: Body, drive: Drive, s: &SimSettings) -> Simulation {
@@ -164,6 +178,43 @@ impl Simulation {
             total.residual = total.residual.max(s.residual);
         }
         total
+    }
+
+    /// Records `frames` frames `frame` seconds apart, the first at the current state, each
+    /// next one advanced in `substeps` steps; `each(k)` runs before frame k is taken (for
+    /// progress). `Err(time)` where the skin stopped being finite: the simulation became
+    /// unstable at that time.
+    pub fn record(
+        &mut self,
+        frames: usize,
+        frame: f64,
+        substeps: usize,
+        mut each: impl FnMut(usize),
+    ) -> std::result::Result<Recording, f64> {
+        let f32s = |v: Vec<DVec3>| -> Vec<[f32; 3]> {
+            v.into_iter().map(|p| p.as_vec3().to_array()).collect()
+        };
+        let mut r = Recording {
+            times: Vec::with_capacity(frames),
+            positions: Vec::with_capacity(frames),
+            kinematic: Vec::with_capacity(frames),
+            iterations: 0,
+        };
+        for k in 0..frames {
+            if k > 0 {
+                r.iterations += self.advance(frame, substeps).iterations;
+            }
+            each(k);
+            let kin = self.skin_kinematic();
+            let p = self.skin_positions_from(&kin);
+            if p.iter().any(|v| !v.is_finite()) {
+                return Err(self.time());
+            }
+            r.times.push(self.time());
+            r.positions.push(f32s(p));
+            r.kinematic.push(f32s(kin));
+        }
+        Ok(r)
     }
 
     /// Each element's rotation at positions `x`, refined from the last ones.

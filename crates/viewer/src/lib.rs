@@ -11,32 +11,39 @@
 //! `gpu_data.rs` mirrors its structs.
 
 mod camera;
+mod display;
 mod field;
 mod gpu;
 mod gpu_data;
 mod pick;
+mod pipeline;
 mod pose;
 mod scene;
 mod slice;
+mod view;
 
 pub use camera::{Camera, ViewPreset};
+pub use display::{
+    display_step, drawn_rect, drawn_size, map_step, map_texels_strided, shown_grid,
+    FIELD_TEXEL_BUDGET,
+};
 pub use field::{legend, texel, texels_in_box, texels_strided, Field, Legend};
 pub use gpu::{read_texture, Gpu, Offscreen, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 pub use gpu_data::{FrameUniform, SliceUniform, Vertex};
 pub use pick::{Pick, Picker};
+pub use pipeline::shader_source;
 pub use pose::moved_vertices;
-pub use scene::{
-    display_step, shader_source, Cursor, Cut, SceneRenderer, View, FIELD_TEXEL_BUDGET,
-};
+pub use scene::SceneRenderer;
 pub use slice::SliceRenderer;
+pub use view::{Cursor, Cut, View};
 
 /// The WGSL of every pass, prelude included, by file name (for validation).
 pub fn all_shaders() -> Vec<(&'static str, String)> {
     vec![
-        ("mesh.wgsl", shader_source(scene::MESH)),
-        ("cut.wgsl", shader_source(scene::CUT)),
-        ("lines.wgsl", shader_source(scene::LINES)),
-        ("slice.wgsl", shader_source(scene::SLICE)),
+        ("mesh.wgsl", shader_source(pipeline::MESH)),
+        ("cut.wgsl", shader_source(pipeline::CUT)),
+        ("lines.wgsl", shader_source(pipeline::LINES)),
+        ("slice.wgsl", shader_source(pipeline::SLICE)),
     ]
 }
 

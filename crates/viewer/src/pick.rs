@@ -4,7 +4,7 @@
 use marrow_lattice::{Bvh, Skin};
 
 use crate::camera::Camera;
-use crate::scene::Cut;
+use crate::view::Cut;
 
 /// What lies under a pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]

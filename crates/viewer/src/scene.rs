@@ -7,154 +7,25 @@ use glam::Vec3;
 use marrow_lattice::{Lattice, MapImage};
 use wgpu::util::DeviceExt;
 
-use crate::camera::Camera;
+use crate::display::{self, ordinal, FIELD_TEXEL_BUDGET};
 use crate::field::{self, Field, Legend};
-use crate::gpu::{Gpu, DEPTH_FORMAT};
+use crate::gpu::Gpu;
 use crate::gpu_data::{FrameUniform, Vertex};
-
-pub(crate) const COMMON: &str = include_str!("../../../shaders/common.wgsl");
-pub(crate) const MESH: &str = include_str!("../../../shaders/mesh.wgsl");
-pub(crate) const CUT: &str = include_str!("../../../shaders/cut.wgsl");
-pub(crate) const LINES: &str = include_str!("../../../shaders/lines.wgsl");
-pub(crate) const SLICE: &str = include_str!("../../../shaders/slice.wgsl");
-
-/// A pass's WGSL: the shared prelude, then the pass's own file.
-pub fn shader_source(pass: &str) -> String {
-    format!("{COMMON}\n{pass}")
-}
-
-/// An axis-aligned cross-section.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cut {
-    /// 0, 1 or 2 for x, y, z.
-    pub axis: usize,
-    /// Position of the plane (world).
-    pub position: f32,
-    /// Cut away the side above the plane (true) or below.
-    pub above: bool,
-}
-
-impl Cut {
-    /// Whether a world point is in the part cut away.
-    pub fn removes(&self, p: [f64; 3]) -> bool {
-        let d = p[self.axis] - self.position as f64;
-        if self.above {
-            d > 0.0
-        } else {
-            d < 0.0
-        }
-    }
-}
-
-/// The brush cursor.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cursor {
-    /// Centre on the skin (world).
-    pub centre: [f32; 3],
-    /// Surface normal there.
-    pub normal: [f32; 3],
-    /// Radius (world units).
-    pub radius: f32,
-}
-
-/// Everything a frame of the 3D view depends on besides the scene's data.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct View {
-    /// The camera.
-    pub camera: Camera,
-    /// Target size in pixels.
-    pub size: [u32; 2],
-    /// Cross-section, if any.
-    pub cut: Option<Cut>,
-    /// The skin shows the material map (through the colormap) or a plain colour.
-    pub show_map: bool,
-    /// Mesh edges over the skin.
-    pub wireframe: bool,
-    /// The skinning-only pose as a ghost wireframe (where one was set, see
-    /// [`SceneRenderer::set_pose`]).
-    pub ghost: bool,
-    /// The skin shows the values given to [`SceneRenderer::set_pose`] (in [0, 1], through
-    /// the colormap) instead of the map.
-    pub skin_values: bool,
-    /// Diverging colormap instead of viridis.
-    pub diverging: bool,
-    /// The brush cursor.
-    pub cursor: Option<Cursor>,
-    /// Background colour (linear RGBA).
-    pub background: [f64; 4],
-}
-
-impl View {
-    /// A default view of `camera` at `size`.
-    pub fn new(camera: Camera, size: [u32; 2]) -> View {
-        View {
-            camera,
-            size,
-            cut: None,
-            show_map: true,
-            wireframe: false,
-            ghost: false,
-            skin_values: false,
-            diverging: false,
-            cursor: None,
-            background: [0.17, 0.17, 0.18, 1.0],
-        }
-    }
-}
-
-/// Texels of the lattice's field texture at most (16 bytes each: 1 GiB).
-pub const FIELD_TEXEL_BUDGET: u64 = 1 << 26;
-
-/// The stride at which a grid of `dims` is shown so that every axis fits in `max_dim`
-/// texels and the whole in `budget` texels: 1 where it fits, else k (every k-th site or
-/// texel along each axis, starting at 0). Adapters cap textures (lavapipe: 16,384 texels
-/// wide in 2D, 2,048 in 3D), and the data itself stays whole: only what is drawn is coarser.
-pub fn display_step(dims: &[usize], max_dim: u32, budget: u64) -> usize {
-    let fits = |k: usize| {
-        let d: Vec<u64> = dims.iter().map(|&n| n.div_ceil(k) as u64).collect();
-        d.iter().all(|&n| n <= u64::from(max_dim.max(1))) && d.iter().product::<u64>() <= budget
-    };
-    (1..)
-        .find(|&k| fits(k))
-        .expect("a large enough stride fits")
-}
-
-/// "2nd", "3rd", "4th", ...
-fn ordinal(n: usize) -> String {
-    let suffix = match (n % 10, n % 100) {
-        (1, x) if x != 11 => "st",
-        (2, x) if x != 12 => "nd",
-        (3, x) if x != 13 => "rd",
-        _ => "th",
-    };
-    format!("{n}{suffix}")
-}
-
-/// The map's texels as drawn: every `step`-th texel of the rows and columns
-/// `rect = [x0, y0, x1, y1)` of the drawn texture (whose texel (x, y) is the map's
-/// (x step, y step)).
-fn map_texels_strided(m: &MapImage, step: u32, rect: [u32; 4]) -> Vec<f32> {
-    let mut out = Vec::with_capacity(((rect[2] - rect[0]) * (rect[3] - rect[1])) as usize);
-    for y in rect[1]..rect[3] {
-        let row = (y * step * m.width) as usize;
-        out.extend((rect[0]..rect[2]).map(|x| m.texels[row + (x * step) as usize]));
-    }
-    out
-}
+use crate::pipeline::{bind_layout, pipeline, PipelineSpec, CUT, LINES, MESH};
+use crate::view::View;
 
 /// The map's drawn size, texels and stride within the adapter's 2D limit.
 fn map_texels(map: Option<&MapImage>, max_2d: u32) -> (u32, u32, Vec<f32>, u32) {
     match map {
         Some(m) => {
-            let step =
-                display_step(&[m.width as usize, m.height as usize], max_2d, u64::MAX) as u32;
-            let (w, h) = (m.width.div_ceil(step), m.height.div_ceil(step));
-            let texels = if step == 1 {
-                m.texels.clone()
-            } else {
-                map_texels_strided(m, step, [0, 0, w, h])
-            };
-            (w, h, texels, step)
+            let step = display::map_step(m, max_2d);
+            let [w, h] = display::drawn_size(m, step);
+            (
+                w,
+                h,
+                display::map_texels_strided(m, step, [0, 0, w, h]),
+                step,
+            )
         }
         None => (1, 1, vec![0.0], 1),
     }
@@ -190,117 +61,13 @@ pub struct SceneRenderer {
     pub(crate) field_view: wgpu::TextureView,
     field: Field,
     grid: marrow_lattice::Grid,
-    /// The grid the field texture holds: the lattice's, or every `field_step`-th site
-    /// where the lattice exceeds the adapter's 3D texture limit ([`display_step`]).
-    shown: marrow_lattice::Grid,
+    /// The field texture holds every `field_step`-th site (1 unless the lattice exceeds the
+    /// adapter's 3D texture limit: [`display::display_step`]).
     field_step: usize,
     /// The skin's bounding box (world).
     pub bounds: ([f64; 3], [f64; 3]),
     /// Bytes uploaded since creation (tests check that partial updates stay partial).
     pub uploaded_bytes: u64,
-}
-
-fn bind_layout(
-    gpu: &Gpu,
-    label: &str,
-    texture: Option<wgpu::TextureViewDimension>,
-) -> wgpu::BindGroupLayout {
-    let mut entries = vec![wgpu::BindGroupLayoutEntry {
-        binding: 0,
-        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }];
-    if let Some(dim) = texture {
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding: 1,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: dim,
-                multisampled: false,
-            },
-            count: None,
-        });
-    }
-    gpu.device
-        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(label),
-            entries: &entries,
-        })
-}
-
-pub(crate) struct PipelineSpec<'a> {
-    pub label: &'a str,
-    pub source: &'a str,
-    pub layout: &'a wgpu::BindGroupLayout,
-    pub vs: &'a str,
-    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
-    pub topology: wgpu::PrimitiveTopology,
-    pub depth_write: bool,
-    pub depth_compare: wgpu::CompareFunction,
-    pub blend: Option<wgpu::BlendState>,
-    pub format: wgpu::TextureFormat,
-    pub depth: bool,
-}
-
-pub(crate) fn pipeline(gpu: &Gpu, s: PipelineSpec) -> wgpu::RenderPipeline {
-    let module = gpu
-        .device
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(s.label),
-            source: wgpu::ShaderSource::Wgsl(shader_source(s.source).into()),
-        });
-    let layout = gpu
-        .device
-        .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(s.label),
-            bind_group_layouts: &[Some(s.layout)],
-            immediate_size: 0,
-        });
-    gpu.device
-        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(s.label),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some(s.vs),
-                compilation_options: Default::default(),
-                buffers: s.buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: s.topology,
-                ..Default::default()
-            },
-            depth_stencil: s.depth.then_some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(s.depth_write),
-                depth_compare: Some(s.depth_compare),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    // see `finish` in common.wgsl
-                    constants: &[("SRGB_TARGET", f64::from(u8::from(s.format.is_srgb())))],
-                    ..Default::default()
-                },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: s.format,
-                    blend: s.blend,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
 }
 
 impl SceneRenderer {
@@ -383,16 +150,12 @@ impl SceneRenderer {
             mapped_at_creation: false,
         });
         let grid = lat.geometry.grid;
-        let field_step = display_step(
+        let field_step = display::display_step(
             &grid.dims,
             limits.max_texture_dimension_3d,
             FIELD_TEXEL_BUDGET,
         );
-        let shown = marrow_lattice::Grid {
-            origin: grid.origin,
-            cell_size: grid.cell_size * field_step as f64,
-            dims: grid.dims.map(|n| n.div_ceil(field_step)),
-        };
+        let shown = display::shown_grid(&grid, field_step);
         let field_tex = dev.create_texture(&wgpu::TextureDescriptor {
             label: Some("lattice field"),
             size: wgpu::Extent3d {
@@ -546,7 +309,6 @@ impl SceneRenderer {
             field_view,
             field,
             grid,
-            shown,
             field_step,
             bounds: (skin.lo, skin.hi),
             uploaded_bytes: 0,
@@ -611,36 +373,10 @@ impl SceneRenderer {
 
     /// Uploads the texels `x0..x1` by `y0..y1` of `map` in place (a brush dab's dirty rectangle).
     pub fn update_map_rect(&mut self, gpu: &Gpu, map: &MapImage, rect: [u32; 4]) {
-        let [x0, y0, x1, y1] = [
-            rect[0],
-            rect[1],
-            rect[2].min(map.width),
-            rect[3].min(map.height),
-        ];
-        if x0 >= x1 || y0 >= y1 {
-            return;
+        if let Some(r) = display::drawn_rect(map, rect, self.map_step) {
+            let sub = display::map_texels_strided(map, self.map_step, r);
+            self.write_map_rect(gpu, &sub, r[2] - r[0], r);
         }
-        if self.map_step > 1 {
-            // the drawn texels whose map texels (x step, y step) lie in the rectangle
-            let k = self.map_step;
-            let r = [
-                x0.div_ceil(k),
-                y0.div_ceil(k),
-                x1.div_ceil(k),
-                y1.div_ceil(k),
-            ];
-            if r[0] < r[2] && r[1] < r[3] {
-                let sub = map_texels_strided(map, k, r);
-                self.write_map_rect(gpu, &sub, r[2] - r[0], r);
-            }
-            return;
-        }
-        let mut sub = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
-        for y in y0..y1 {
-            let row = (y * map.width) as usize;
-            sub.extend_from_slice(&map.texels[row + x0 as usize..row + x1 as usize]);
-        }
-        self.write_map_rect(gpu, &sub, x1 - x0, [x0, y0, x1, y1]);
     }
 
     fn write_map_rect(&mut self, gpu: &Gpu, texels: &[f32], row_len: u32, rect: [u32; 4]) {
@@ -709,8 +445,8 @@ impl SceneRenderer {
     }
 
     /// The grid the field texture holds (the lattice's where `display_steps().0` is 1).
-    pub fn shown_grid(&self) -> &marrow_lattice::Grid {
-        &self.shown
+    pub fn shown_grid(&self) -> marrow_lattice::Grid {
+        display::shown_grid(&self.grid, self.field_step)
     }
 
     /// The lattice grid.
@@ -811,7 +547,7 @@ impl SceneRenderer {
         let eye = cam.eye();
         // a headlight from above the eye's shoulder, as a modelling tool's default
         let light: Vec3 = (cam.back() + 0.35 * Vec3::Y).normalize();
-        let g = &self.shown;
+        let g = &self.shown_grid();
         let (cut, above) = view.cut.map_or(([-1.0, 0.0, 1.0, 0.0], true), |c| {
             (
                 [

@@ -6,7 +6,9 @@ use wgpu::util::DeviceExt;
 
 use crate::gpu::{Gpu, Offscreen};
 use crate::gpu_data::SliceUniform;
-use crate::scene::{pipeline, PipelineSpec, SceneRenderer, View, SLICE};
+use crate::pipeline::{pipeline, PipelineSpec, SLICE};
+use crate::scene::SceneRenderer;
+use crate::view::View;
 
 /// Renders slices of a [`SceneRenderer`]'s field texture.
 pub struct SliceRenderer {

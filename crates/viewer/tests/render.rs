@@ -191,6 +191,41 @@ fn picking_returns_the_triangle_and_texture_coordinate_under_a_pixel() {
     assert!(b.world[2].abs() < 1e-9);
 }
 
+/// Paints the map texels `rect` of channel `ch` to 0.95, updates the lattice incrementally
+/// and uploads only what changed (the map rectangle, the field's box) to `scene`.
+fn dab_and_upload(
+    gpu: &Gpu,
+    lat: &mut Lattice,
+    ch: usize,
+    scene: &mut SceneRenderer,
+    rect: [u32; 4],
+) {
+    if let MapSource::Image(img) = lat.source_mut(ch).unwrap() {
+        for y in rect[1]..rect[3] {
+            for x in rect[0]..rect[2] {
+                img.texels[(x + img.width * y) as usize] = 0.95;
+            }
+        }
+    }
+    let report = lat
+        .update(
+            ch,
+            &Dirty::Rect {
+                x0: rect[0],
+                y0: rect[1],
+                x1: rect[2],
+                y1: rect[3],
+            },
+        )
+        .unwrap();
+    let (lo, hi) = report.bounds(&lat.geometry).expect("the dab changed sites");
+    let MapSource::Image(img) = lat.source(ch).unwrap() else {
+        unreachable!()
+    };
+    scene.update_map_rect(gpu, img, rect);
+    scene.update_field_box(gpu, lat, lo, hi);
+}
+
 #[test]
 fn partial_updates_give_the_image_of_a_full_upload() {
     let gpu = gpu();
@@ -215,32 +250,8 @@ fn partial_updates_give_the_image_of_a_full_upload() {
     });
     let before = render_to_pixels(&gpu, &scene, &view);
     // a dab on the chest's texture (part 1 of the atlas: column 1, row 0)
-    let rect = [40u32, 10, 56, 40];
-    if let MapSource::Image(img) = lat.source_mut(ch).unwrap() {
-        for y in rect[1]..rect[3] {
-            for x in rect[0]..rect[2] {
-                img.texels[(x + w * y) as usize] = 0.95;
-            }
-        }
-    }
-    let report = lat
-        .update(
-            ch,
-            &Dirty::Rect {
-                x0: rect[0],
-                y0: rect[1],
-                x1: rect[2],
-                y1: rect[3],
-            },
-        )
-        .unwrap();
-    let (lo, hi) = report.bounds(&lat.geometry).expect("the dab changed sites");
-    let MapSource::Image(img) = lat.source(ch).unwrap() else {
-        unreachable!()
-    };
     let uploaded = scene.uploaded_bytes;
-    scene.update_map_rect(&gpu, img, rect);
-    scene.update_field_box(&gpu, &lat, lo, hi);
+    dab_and_upload(&gpu, &mut lat, ch, &mut scene, [40, 10, 56, 40]);
     let partial = scene.uploaded_bytes - uploaded;
     assert!(
         partial * 4 < full_bytes,
@@ -499,31 +510,7 @@ fn a_lattice_and_a_map_larger_than_the_gpu_allows_are_drawn_coarser() {
     });
     scene.set_field(&small, &lat, Field::Value(ch));
     let before = render_to_pixels(&small, &scene, &v3);
-    let rect = [10u32, 10, 140, 90];
-    if let MapSource::Image(img) = lat.source_mut(ch).unwrap() {
-        for y in rect[1]..rect[3] {
-            for x in rect[0]..rect[2] {
-                img.texels[(x + mw * y) as usize] = 0.95;
-            }
-        }
-    }
-    let report = lat
-        .update(
-            ch,
-            &Dirty::Rect {
-                x0: rect[0],
-                y0: rect[1],
-                x1: rect[2],
-                y1: rect[3],
-            },
-        )
-        .unwrap();
-    let (lo, hi) = report.bounds(&lat.geometry).expect("the dab changed sites");
-    let MapSource::Image(img) = lat.source(ch).unwrap() else {
-        unreachable!()
-    };
-    scene.update_map_rect(&small, img, rect);
-    scene.update_field_box(&small, &lat, lo, hi);
+    dab_and_upload(&small, &mut lat, ch, &mut scene, [10, 10, 140, 90]);
     let after = render_to_pixels(&small, &scene, &v3);
     assert_ne!(before, after, "the dab shows");
     let fresh = SceneRenderer::new(&small, OFFSCREEN_FORMAT, &lat, Some(ch), Field::Value(ch));

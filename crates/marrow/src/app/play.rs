@@ -19,84 +19,10 @@ impl MarrowApp {
             self.playback.tick(&self.doc, real);
             ctx.request_repaint();
         }
-        self.tick_ms = now.elapsed().as_secs_f64() * 1e3;
+        if let Some(p) = &mut self.probe {
+            p.tick_ms = now.elapsed().as_secs_f64() * 1e3;
+        }
         self.sync_pose();
-    }
-
-    /// Saves a PNG of the window after `frames` frames, prints the frame times (median and
-    /// 95th percentile of the intervals between frames) and the offscreen renders, and quits.
-    pub fn screenshot_after(&mut self, frames: u64, path: std::path::PathBuf) {
-        self.probe = Some(super::Probe {
-            frames,
-            path,
-            seen: 0,
-            intervals: Vec::new(),
-            parts: Vec::new(),
-            last: None,
-            requested: false,
-            shot: Default::default(),
-        });
-    }
-
-    /// The screenshot probe's frame: counts, times, asks for the picture, saves it.
-    pub(super) fn run_probe(&mut self, ctx: &egui::Context) {
-        let Some(p) = &mut self.probe else {
-            return;
-        };
-        let now = Instant::now();
-        if let Some(t) = p.last {
-            p.intervals.push(now.duration_since(t).as_secs_f64() * 1e3);
-        }
-        p.last = Some(now);
-        p.seen += 1;
-        ctx.request_repaint();
-        let shot = p.shot.lock().take();
-        let renders = self.gpu.as_ref().map(|g| (g.renders, g.adapter()));
-        if let Some(image) = shot {
-            let mut t = p.intervals.clone();
-            t.sort_by(f64::total_cmp);
-            if !t.is_empty() {
-                eprintln!(
-                    "frames: {} timed, interval median {:.2} ms ({:.1} fps), p95 {:.2} ms",
-                    t.len(),
-                    t[t.len() / 2],
-                    1e3 / t[t.len() / 2],
-                    t[(t.len() * 95 / 100).min(t.len() - 1)]
-                );
-                let median = |i: usize| {
-                    let mut v: Vec<f64> = p.parts.iter().map(|x| x[i]).collect();
-                    v.sort_by(f64::total_cmp);
-                    v[v.len() / 2]
-                };
-                eprintln!(
-                    "medians a frame: simulation {:.2} ms, update (with the simulation, the \
-                     panels and the 3D view submitted) {:.2} ms",
-                    median(0),
-                    median(1)
-                );
-            }
-            if let Some((renders, adapter)) = &renders {
-                eprintln!(
-                    "adapter {adapter}; target renders (3D view, slices x, y, z): {renders:?}"
-                );
-            }
-            let [w, h] = image.size;
-            let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-            match image::RgbaImage::from_raw(w as u32, h as u32, bytes).map(|i| i.save(&p.path)) {
-                Some(Ok(())) => eprintln!("saved {}", p.path.display()),
-                _ => eprintln!("could not save {}", p.path.display()),
-            }
-            self.dialogs.allow_close = true;
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-        } else if p.seen >= p.frames && !p.requested {
-            p.requested = true;
-            let slot = p.shot.clone();
-            let c = ctx.clone();
-            ctx.request_screenshot(move |image| {
-                *slot.lock() = Some(image);
-                c.request_repaint();
-            });
-        }
     }
 
     /// Uploads the skin as the timeline shows it, when it changed.

@@ -197,40 +197,26 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         .or_else(|| sim.drive.clip_duration().filter(|&d| d > 0.0))
         .unwrap_or(2.0);
     let frames = (seconds * a.fps).round() as usize + 1;
-    let mut times = Vec::with_capacity(frames);
-    let mut positions = Vec::with_capacity(frames);
-    let mut kinematic = Vec::with_capacity(frames);
-    let f32s = |v: Vec<glam::DVec3>| -> Vec<[f32; 3]> {
-        v.into_iter().map(|p| p.as_vec3().to_array()).collect()
-    };
     let t = Instant::now();
-    let mut iterations = 0usize;
-    for k in 0..frames {
-        if k > 0 {
-            iterations += sim.advance(1.0 / a.fps, a.substeps).iterations;
-        }
-        bar.set_message(format!("simulating frame {} of {frames}", k + 1));
-        let kin = sim.skin_kinematic();
-        let p = sim.skin_positions_from(&kin);
-        if p.iter().any(|v| !v.is_finite()) {
-            anyhow::bail!(
-                "the simulation became unstable at {:.3} s; raise --substeps or --damping",
-                sim.time()
-            );
-        }
-        times.push(sim.time());
-        positions.push(f32s(p));
-        kinematic.push(f32s(kin));
-    }
+    let r = sim
+        .record(frames, 1.0 / a.fps, a.substeps, |k| {
+            bar.set_message(format!("simulating frame {} of {frames}", k + 1))
+        })
+        .map_err(|t| {
+            anyhow::anyhow!(
+                "the simulation became unstable at {t:.3} s; raise --substeps or --damping"
+            )
+        })?;
+    let iterations = r.iterations;
     let sim_seconds = t.elapsed().as_secs_f64();
     steps.push(("simulate".into(), sim_seconds));
     bar.set_message("writing");
     let t = Instant::now();
     let motion = marrow_io::Motion {
         mesh: &lat.geometry.skin.mesh,
-        times,
-        positions,
-        kinematic,
+        times: r.times,
+        positions: r.positions,
+        kinematic: r.kinematic,
     };
     marrow_io::write_motion(&a.out, &motion)?;
     steps.push(("write".into(), t.elapsed().as_secs_f64()));

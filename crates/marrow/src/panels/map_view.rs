@@ -7,32 +7,18 @@ use super::{Request, Rooms};
 use crate::tools::{distance, stroke_dabs, Surface, STROKE_SPACING};
 use crate::view::{clamp_uv_view, FULL_UV};
 
-/// The texels in `rect` of a colormapped image of the map that holds every `step`-th texel
-/// (its pixel (x, y) is the map's (x step, y step)).
+/// The texels `rect` of the colormapped image of the map at `step` (its pixel (x, y) is
+/// the map's (x step, y step): see `marrow_viewer::map_texels_strided`).
 pub fn map_image(map: &MapImage, rect: [u32; 4], diverging: bool, step: u32) -> egui::ColorImage {
     let (w, h) = ((rect[2] - rect[0]) as usize, (rect[3] - rect[1]) as usize);
-    let mut pixels = Vec::with_capacity(w * h);
-    for y in rect[1]..rect[3] {
-        for x in rect[0]..rect[2] {
-            let t = map.texels[(x * step + map.width * y * step) as usize];
+    let pixels = marrow_viewer::map_texels_strided(map, step, rect)
+        .into_iter()
+        .map(|t| {
             let c = marrow_viewer::colormap_u8(t, diverging);
-            pixels.push(egui::Color32::from_rgb(c[0], c[1], c[2]));
-        }
-    }
+            egui::Color32::from_rgb(c[0], c[1], c[2])
+        })
+        .collect();
     egui::ColorImage::new([w, h], pixels)
-}
-
-/// The stride at which a `map` fits in textures of `max_side` texels, and the drawn size.
-pub fn map_step(map: &MapImage, max_side: usize) -> (u32, [u32; 4]) {
-    let step = marrow_viewer::display_step(
-        &[map.width as usize, map.height as usize],
-        max_side.min(u32::MAX as usize) as u32,
-        u64::MAX,
-    ) as u32;
-    (
-        step,
-        [0, 0, map.width.div_ceil(step), map.height.div_ceil(step)],
-    )
 }
 
 /// The edges of `skin`'s triangles in texture space, as seen through the window `view` (in
@@ -97,9 +83,14 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, max_side: f32) {
     let (mw, mh) = (map.width as f64, map.height as f64);
     if view_state.map_texture.is_none() {
         // a map wider than the GPU's largest texture is shown at every step-th texel
-        let (step, drawn) = map_step(map, ui.ctx().input(|i| i.max_texture_side));
+        let max_side = ui
+            .ctx()
+            .input(|i| i.max_texture_side)
+            .min(u32::MAX as usize);
+        let step = marrow_viewer::map_step(map, max_side as u32);
         view_state.map_step = step;
-        let img = map_image(map, drawn, view_state.diverging, step);
+        let [w, h] = marrow_viewer::drawn_size(map, step);
+        let img = map_image(map, [0, 0, w, h], view_state.diverging, step);
         view_state.map_texture = Some(ui.ctx().load_texture(
             "material map",
             img,

@@ -1,0 +1,273 @@
+//! The document and its files: opening (in the background), saving, recovering the
+//! autosaved copy, exports, imported maps, and the file dialogs' choices.
+
+use std::path::Path;
+
+use super::MarrowApp;
+use crate::background::Poll;
+use crate::dialogs::FileDialog;
+use crate::document::{Document, DocumentError};
+use crate::files::Browser;
+use crate::files::{NativeDialog, Purpose};
+use crate::history::History;
+use crate::jobs::Opening;
+use crate::panels::side::ChannelEdit;
+
+impl MarrowApp {
+    // ---- the document and its file ----
+
+    /// The document as a project.
+    pub fn project(&self) -> marrow_io::Project {
+        let mut p = self.doc.project();
+        p.simulation = Some((self.playback.settings.clone(), self.playback.clip));
+        p
+    }
+
+    /// Saves the document as a project (atomically).
+    pub fn save_to(&mut self, path: &Path) -> Result<(), DocumentError> {
+        self.end_stroke();
+        self.doc.simulation = Some((self.playback.settings.clone(), self.playback.clip));
+        self.doc.save_to(path)?;
+        self.history.mark_saved();
+        self.jobs.autosave.discard();
+        self.panels.recent.add(path);
+        Ok(())
+    }
+
+    /// Opens a project (.marrow) or a mesh at once; on failure the open document is left
+    /// untouched.
+    pub fn open_path(&mut self, path: &Path) -> Result<(), DocumentError> {
+        let loaded = crate::document::load(path)?;
+        self.install_document(path, loaded);
+        Ok(())
+    }
+
+    /// Opens `path` on a thread (the window keeps drawing, with the old document shown and a
+    /// note that blocks editing until the new one is in); an error is shown when it arrives.
+    pub fn open_in_background(&mut self, path: &Path) {
+        self.start_opening(path, false);
+    }
+
+    fn start_opening(&mut self, path: &Path, recovering: bool) {
+        let p = path.to_owned();
+        self.jobs.opening = Some(Opening {
+            path: path.to_owned(),
+            recovering,
+            job: crate::background::Background::spawn(move |_| crate::document::load(&p)),
+        });
+    }
+
+    /// Whether a file is being opened in the background.
+    pub fn opening(&self) -> bool {
+        self.jobs.opening.is_some()
+    }
+
+    /// Takes the document being opened when it is ready, and shows that it is under way
+    /// meanwhile.
+    pub(super) fn poll_opening(&mut self, ctx: &egui::Context) {
+        let Some(o) = &mut self.jobs.opening else {
+            return;
+        };
+        let result = match o.job.poll() {
+            Poll::Running => {
+                let name = crate::document::file_name(&o.path, &o.path.display().to_string());
+                let secs = o.job.seconds();
+                egui::Modal::new(egui::Id::unique("opening")).show(ctx, |ui| {
+                    ui.horizontal(|ui| {
+                        ui.spinner();
+                        ui.label(format!("Opening {name} ({secs:.1} s)"));
+                    });
+                });
+                ctx.request_repaint_after(std::time::Duration::from_millis(50));
+                return;
+            }
+            Poll::Done(r) => r,
+            Poll::Lost => Err(DocumentError::Lost("opening the file")),
+        };
+        let o = self.jobs.opening.take().expect("polled above");
+        match result {
+            Ok(loaded) => {
+                self.install_document(&o.path, loaded);
+                if o.recovering {
+                    // recovered work is unsaved work: it has no file of its own yet
+                    self.doc.project_path = None;
+                    self.doc.name = "recovered work".into();
+                    self.history.mark_unsaved();
+                    // its copy goes (it is open now); if it cannot, it is offered again
+                    // next time, which the status bar says
+                    crate::autosave::remove_lock_of(&o.path);
+                    if let Err(e) = std::fs::remove_file(&o.path) {
+                        self.panels.autosave_error = Some(format!(
+                            "the recovered copy {} could not be deleted ({e}); Marrow will \
+                             offer it again",
+                            o.path.display()
+                        ));
+                    }
+                }
+            }
+            Err(e) => self.dialogs.error = Some(e.to_string()),
+        }
+    }
+
+    /// Makes `lattice`, read from `path`, the document.
+    fn install_document(&mut self, path: &Path, loaded: crate::document::Loaded) {
+        self.panels.recent.add(path);
+        self.doc = Document::opened(path, loaded);
+        self.playback.adopt(&self.doc);
+        self.history = History::new();
+        self.tools.state = Default::default();
+        self.view.reset(&self.doc.lattice);
+        // an opened mesh is seen from the front-right and a little above, framed whole
+        let skin = &self.doc.lattice.geometry.skin;
+        self.view.camera = marrow_viewer::Camera::framing(
+            skin.lo,
+            skin.hi,
+            marrow_viewer::ViewPreset::ThreeQuarter,
+        );
+        self.panels.channel_edit = ChannelEdit::of(&self.doc.lattice.channels()[0].channel);
+        self.panels.pending_settings = self.doc.lattice.geometry.settings;
+        self.jobs.rebake = None;
+        // the brush keeps its share of the character's size, whatever the file's units
+        self.tools.brush.radius = 0.04 * self.doc.lattice.geometry.skin.diagonal;
+        self.new_scene();
+    }
+
+    // ---- maps and exports ----
+
+    /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
+    pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
+        self.doc.export_lattice(path)
+    }
+
+    /// Writes the current channel's map as a 16-bit grey PNG (atomically).
+    pub fn export_map(&self, path: &Path) -> Result<(), DocumentError> {
+        self.doc.export_map(self.view.channel, path)
+    }
+
+    /// Replaces the current channel's map with an image (undoable where the size matches).
+    pub fn import_map(&mut self, path: &Path) -> Result<(), DocumentError> {
+        let img = marrow_io::read_map(path)?;
+        let channel = self.view.channel;
+        self.end_stroke();
+        match self.doc.map(channel) {
+            Some(m) if m.width == img.width && m.height == img.height => {
+                let texels = img.texels;
+                let dab = crate::tools::fill(&mut self.doc.lattice, channel, |i| texels[i]);
+                self.record_dab(dab);
+            }
+            _ => {
+                let inverse = self.doc.replace_map(channel, img)?;
+                self.history.push(inverse);
+                self.select_channel(channel);
+            }
+        }
+        Ok(())
+    }
+
+    // ---- files ----
+
+    pub(super) fn save_or_ask(&mut self) {
+        match self.doc.project_path.clone() {
+            Some(p) => {
+                if let Err(e) = self.save_to(&p) {
+                    self.dialogs.error = Some(e.to_string());
+                }
+            }
+            None => self.choose_file(Purpose::SaveAs),
+        }
+    }
+
+    /// Opens a file dialog for `purpose`: the platform's where there is one, else the
+    /// built-in browser; it starts in the folder last used, with a name proposed.
+    pub fn choose_file(&mut self, purpose: Purpose) {
+        let dir = self.last_dir.clone().or_else(|| {
+            self.doc
+                .project_path
+                .as_ref()
+                .and_then(|p| p.parent().map(Into::into))
+        });
+        let stem = Path::new(&self.doc.name)
+            .file_stem()
+            .map_or("untitled".into(), |s| s.to_string_lossy().replace(' ', "-"));
+        let name = match purpose {
+            Purpose::Open | Purpose::ImportMap => String::new(),
+            Purpose::SaveAs => format!("{stem}.marrow"),
+            Purpose::ExportLattice => format!("{stem}.mlat"),
+            Purpose::ExportMotion => format!("{stem}-motion.npz"),
+            Purpose::ExportMap => {
+                let ch = &self.doc.lattice.channels()[self.view.channel].channel;
+                format!("{}.png", ch.name)
+            }
+        };
+        self.dialogs.file = Some(if self.panels.native_dialogs {
+            FileDialog::Native(NativeDialog::open(purpose, dir, name))
+        } else {
+            FileDialog::Browser(Browser::new(purpose, dir, name))
+        });
+    }
+
+    /// The built-in file browser, if it is open (for the tests).
+    pub fn browser_mut(&mut self) -> Option<&mut Browser> {
+        match &mut self.dialogs.file {
+            Some(FileDialog::Browser(b)) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Does what a file was chosen for.
+    pub fn use_file(&mut self, purpose: Purpose, path: &Path) -> Result<(), DocumentError> {
+        self.last_dir = path.parent().map(Into::into);
+        let path = if purpose.writes() {
+            purpose.name_to_write(path.to_path_buf(), 0)
+        } else {
+            path.to_path_buf()
+        };
+        match purpose {
+            Purpose::Open => {
+                self.request_open(&path);
+                Ok(())
+            }
+            Purpose::SaveAs => self.save_to(&path),
+            Purpose::ExportLattice => self.export_lattice(&path),
+            Purpose::ExportMotion => self.export_motion(&path),
+            Purpose::ImportMap => self.import_map(&path),
+            Purpose::ExportMap => self.export_map(&path),
+        }
+    }
+
+    /// Looks in `folder` for work a Marrow that did not end normally left unsaved; if there
+    /// is some, the window offers to recover it.
+    pub fn check_recovery(&mut self, folder: Option<std::path::PathBuf>) {
+        self.dialogs.recovery = folder.and_then(|f| crate::autosave::find_orphan(&f));
+    }
+
+    /// Opens the work offered for recovery (in the background); it arrives unsaved.
+    pub fn recover(&mut self) {
+        if let Some((path, _)) = self.dialogs.recovery.take() {
+            self.start_opening(&path, true);
+        }
+    }
+
+    /// Opens a file of the recent list (a file gone since is dropped from it, with a message).
+    pub fn open_recent(&mut self, path: &Path) {
+        if !path.exists() {
+            self.panels.recent.remove(path);
+            self.dialogs.error = Some(format!(
+                "{} no longer exists (moved or deleted); it is removed from the recent files",
+                path.display()
+            ));
+            return;
+        }
+        self.request_open(path);
+    }
+
+    /// Opens `path` as File > Open does: at once, or, with unsaved changes, after asking
+    /// whether to save them first (the question shows until answered).
+    pub fn request_open(&mut self, path: &Path) {
+        if self.is_modified() {
+            self.dialogs.pending_open = Some(path.to_owned());
+        } else {
+            self.open_in_background(path);
+        }
+    }
+}
