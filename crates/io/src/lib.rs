@@ -37,7 +37,7 @@ pub use project::{open_project, save_project, Project, PROJECT_VERSION};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
 pub use sites::{ChannelArrays, SiteArrays};
 pub use vti::write_vti;
-pub use zip::{read_zip, write_zip};
+pub use zip::{read_zip, write_zip, write_zip_with, Packing};
 
 use std::path::Path;
 

@@ -199,7 +199,7 @@ pub(crate) fn write_arrays<'a>(
             message: format!("an array is over 4 GiB, more than a plain zip holds; {instead}"),
         });
     }
-    crate::zip::write_zip(path, &members)
+    crate::zip::write_zip(path, &members, crate::zip::Packing::Stored)
 }
 
 /// Reads an `.npz` written by [`write_npz`] (stored members only).

@@ -201,7 +201,7 @@ pub fn save_project(path: &Path, p: &Project) -> Result<()> {
             serde_json::to_vec_pretty(&j).expect("json"),
         ),
     );
-    crate::zip::write_zip(path, &members)
+    crate::zip::write_zip(path, &members, crate::zip::Packing::Deflated)
 }
 
 /// Opens a project.

@@ -1,108 +1,117 @@
-//! The zip container (stored members, CRC-32), shared by `.npz` files and projects.
+//! The zip container shared by `.npz` files (stored members, as numpy writes them) and
+//! projects (deflated: the mesh and the EXR maps compress well), through the `zip` crate:
+//! members of 4 GiB or more, and archives past 4 GiB, get ZIP64 records.
 
+use std::io::Read;
 use std::path::Path;
+
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
 use crate::error::Result;
 
-/// Writes a zip of stored (uncompressed) members, atomically.
-pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)]) -> Result<()> {
+/// How members are packed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Packing {
+    /// Uncompressed (what `np.savez` writes; the fastest to write and to memory-map).
+    Stored,
+    /// Deflate at zlib's default level.
+    Deflated,
+}
+
+/// The member size from which ZIP64 records are written (what the 32-bit fields hold).
+const ZIP64_FROM: u64 = u32::MAX as u64;
+
+/// Writes a zip of `members`, atomically.
+pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)], packing: Packing) -> Result<()> {
+    write_zip_with(path, members, packing, ZIP64_FROM)
+}
+
+/// [`write_zip`] with ZIP64 records for every member of `zip64_from` bytes or more (the
+/// tests force them on small members).
+pub fn write_zip_with(
+    path: &Path,
+    members: &[(String, Vec<u8>)],
+    packing: Packing,
+    zip64_from: u64,
+) -> Result<()> {
     crate::atomic::write_atomic(path, |w| {
-        let mut central = Vec::new();
-        let mut offset = 0u32;
+        // a stream writer: the sizes follow each member in a data descriptor, so the writer
+        // needs no seeking (and the output no second copy in memory)
+        let mut zip = ZipWriter::new_stream(w);
         for (name, data) in members {
-            let crc = crc32fast::hash(data);
-            let mut local = Vec::new();
-            local.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
-            local.extend_from_slice(&[20, 0, 0, 0, 0, 0, 0, 0, 0x21, 0]); // version, flags, stored, time, date (1980-01-01)
-            local.extend_from_slice(&crc.to_le_bytes());
-            local.extend_from_slice(&(data.len() as u32).to_le_bytes());
-            local.extend_from_slice(&(data.len() as u32).to_le_bytes());
-            local.extend_from_slice(&(name.len() as u16).to_le_bytes());
-            local.extend_from_slice(&0u16.to_le_bytes());
-            local.extend_from_slice(name.as_bytes());
-            w.write_all(&local)?;
-            w.write_all(data)?;
-            central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
-            central.extend_from_slice(&[20, 0, 20, 0, 0, 0, 0, 0, 0, 0, 0x21, 0]);
-            central.extend_from_slice(&crc.to_le_bytes());
-            central.extend_from_slice(&(data.len() as u32).to_le_bytes());
-            central.extend_from_slice(&(data.len() as u32).to_le_bytes());
-            central.extend_from_slice(&(name.len() as u16).to_le_bytes());
-            central.extend_from_slice(&[0; 12]); // extra, comment, disk, internal and external attributes
-            central.extend_from_slice(&offset.to_le_bytes());
-            central.extend_from_slice(name.as_bytes());
-            offset = offset
-                .checked_add((local.len() + data.len()) as u32)
-                .ok_or_else(|| {
-                    std::io::Error::other("the archive is over 4 GiB; export .mlat instead")
-                })?;
+            let method = match packing {
+                Packing::Stored => CompressionMethod::Stored,
+                Packing::Deflated => CompressionMethod::Deflated,
+            };
+            let options = SimpleFileOptions::default()
+                .compression_method(method)
+                .large_file(data.len() as u64 >= zip64_from);
+            zip.start_file(name.as_str(), options)
+                .map_err(std::io::Error::other)?;
+            std::io::Write::write_all(&mut zip, data)?;
         }
-        w.write_all(&central)?;
-        let mut end = Vec::new();
-        end.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
-        end.extend_from_slice(&[0, 0, 0, 0]);
-        end.extend_from_slice(&(members.len() as u16).to_le_bytes());
-        end.extend_from_slice(&(members.len() as u16).to_le_bytes());
-        end.extend_from_slice(&(central.len() as u32).to_le_bytes());
-        end.extend_from_slice(&offset.to_le_bytes());
-        end.extend_from_slice(&0u16.to_le_bytes());
-        w.write_all(&end)
+        zip.finish().map_err(std::io::Error::other)?;
+        Ok(())
     })
 }
 
-/// Reads the members of a zip of stored members (as [`write_zip`] writes).
+/// Deflate expands at most 1032 times: a member that claims more than that of its
+/// compressed bytes is damaged (or a decompression bomb) and is refused before it is read.
+const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Reads every member of a zip (stored or deflated), checking each one's CRC-32.
 pub fn read_zip(path: &Path) -> Result<Vec<(String, Vec<u8>)>> {
     let b = crate::error::read_file(path)?;
     let bad = |m: &str| crate::error::malformed(path, m);
-    let u16_at = |i: usize| {
-        b.get(i..i + 2)
-            .map(|x| u16::from_le_bytes(x.try_into().unwrap()) as usize)
-    };
-    let u32_at = |i: usize| {
-        b.get(i..i + 4)
-            .map(|x| u32::from_le_bytes(x.try_into().unwrap()) as usize)
-    };
-    let mut out = Vec::new();
-    let mut i = 0;
-    while u32_at(i) == Some(0x0403_4b50) {
-        let method = u16_at(i + 8).ok_or_else(|| bad("truncated"))?;
-        let size = u32_at(i + 18).ok_or_else(|| bad("truncated"))?;
-        let nlen = u16_at(i + 26).ok_or_else(|| bad("truncated"))?;
-        let xlen = u16_at(i + 28).ok_or_else(|| bad("truncated"))?;
-        let name = b
-            .get(i + 30..i + 30 + nlen)
-            .ok_or_else(|| bad("truncated"))?;
-        let name = String::from_utf8_lossy(name).to_string();
-        let start = i + 30 + nlen + xlen;
-        let data = b
-            .get(start..start + size)
-            .ok_or_else(|| bad("truncated member"))?;
-        if method != 0 {
-            return Err(bad("compressed members are not supported"));
-        }
-        let crc = u32_at(i + 14).ok_or_else(|| bad("truncated"))? as u32;
-        if crc32fast::hash(data) != crc {
+    let mut archive = ZipArchive::new(std::io::Cursor::new(&b[..])).map_err(|e| {
+        bad(&format!(
+            "the archive's directory is missing or damaged (the file is truncated or not a \
+             zip archive: {e})"
+        ))
+    })?;
+    if archive.is_empty() {
+        return Err(bad("the archive has no members"));
+    }
+    let mut out = Vec::with_capacity(archive.len());
+    for i in 0..archive.len() {
+        let mut member = archive
+            .by_index(i)
+            .map_err(|e| bad(&format!("member {i} is damaged: {e}")))?;
+        let name = String::from_utf8_lossy(member.name_raw()).into_owned();
+        let (size, packed) = (member.size(), member.compressed_size());
+        let plausible = match member.compression() {
+            CompressionMethod::Stored => size == packed,
+            CompressionMethod::Deflated => size <= packed.saturating_mul(DEFLATE_MAX_RATIO) + 1024,
+            m => {
+                return Err(bad(&format!(
+                    "member {name} is packed with {m}; Marrow reads stored and deflated members"
+                )))
+            }
+        };
+        if !plausible || size > b.len() as u64 * DEFLATE_MAX_RATIO {
             return Err(bad(&format!(
-                "member {name} does not match its checksum (the file is damaged)"
+                "member {name} claims {size} bytes from {packed} (the file is damaged)"
             )));
         }
-        out.push((name, data.to_vec()));
-        i = start + size;
-    }
-    if out.is_empty() {
-        return Err(bad("not a zip archive of stored members"));
-    }
-    // the central directory and the end record close the archive: a file cut anywhere
-    // after its last member lacks them
-    let end = b.len().checked_sub(22).ok_or_else(|| bad("truncated"))?;
-    let closed = u32_at(end) == Some(0x0605_4b50)
-        && u16_at(end + 10) == Some(out.len())
-        && u32_at(end + 16) == Some(i)
-        && u32_at(end + 12).is_some_and(|size| i + size == end);
-    if !closed {
-        return Err(bad(
-            "the archive's directory is missing or damaged (the file is truncated)",
-        ));
+        let mut data = Vec::new();
+        // at most the declared size (and one byte more, to see a member that runs past it)
+        let read = (&mut member).take(size + 1).read_to_end(&mut data);
+        match read {
+            Ok(n) if n as u64 == size => {}
+            Ok(_) => {
+                return Err(bad(&format!(
+                    "member {name} is not the {size} bytes it declares (the file is damaged)"
+                )))
+            }
+            Err(e) => {
+                return Err(bad(&format!(
+                    "member {name} does not match its checksum or is cut short (the file is \
+                     damaged: {e})"
+                )))
+            }
+        }
+        out.push((name, data));
     }
     Ok(out)
 }

@@ -12,21 +12,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn b64(data: &[u8]) -> String {
-    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::new();
-    for c in data.chunks(3) {
-        let n = (c[0] as u32) << 16
-            | (*c.get(1).unwrap_or(&0) as u32) << 8
-            | *c.get(2).unwrap_or(&0) as u32;
-        for i in 0..4 {
-            if i <= c.len() {
-                s.push(A[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
+    marrow_testing::base64(data)
 }
 
 /// A unit tetrahedron's buffer: 4 positions (f32), 4 texture coordinates, 12 u16 indices.
@@ -179,23 +165,7 @@ fn truncated_and_random_bytes_are_errors_not_panics() {
 
 fn tetra_glb() -> Vec<u8> {
     let json = tetra_gltf("", r#"[{"mesh":0}]"#, "[0]").replace(r#","uri":"""#, "");
-    let mut js = json.into_bytes();
-    while !js.len().is_multiple_of(4) {
-        js.push(b' ');
-    }
-    let bin = tetra_buffer();
-    let total = 12 + 8 + js.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend(b"glTF");
-    out.extend(2u32.to_le_bytes());
-    out.extend((total as u32).to_le_bytes());
-    out.extend((js.len() as u32).to_le_bytes());
-    out.extend(b"JSON");
-    out.extend(&js);
-    out.extend((bin.len() as u32).to_le_bytes());
-    out.extend(b"BIN\0");
-    out.extend(&bin);
-    out
+    marrow_testing::glb(&json, &tetra_buffer())
 }
 
 #[test]

@@ -2,7 +2,10 @@
 //! still open.
 
 use glam::{DMat4, DVec3};
-use marrow_io::{open_project, read_zip, save_project, write_zip, Project, PROJECT_VERSION};
+use marrow_io::{
+    open_project, read_zip, save_project, write_zip, write_zip_with, Packing, Project,
+    PROJECT_VERSION,
+};
 use marrow_lattice::{shapes::cuboid, Channel, MapSource, Scale, Settings};
 use marrow_sim::{
     Clip, Density, Interpolation, Joint, Local, Property, Rig, RigNode, SimSettings, Track,
@@ -140,7 +143,7 @@ fn a_version_1_project_opens_without_rig_or_settings() {
     j.as_object_mut().unwrap().remove("rig");
     j.as_object_mut().unwrap().remove("simulation");
     pj.1 = serde_json::to_vec(&j).unwrap();
-    write_zip(&path, &members).unwrap();
+    write_zip(&path, &members, Packing::Deflated).unwrap();
     let q = open_project(&path).unwrap();
     assert!(q.rig.is_none() && q.simulation.is_none());
     assert_eq!(q.mesh.positions, p.mesh.positions);
@@ -157,7 +160,7 @@ fn a_damaged_rig_or_a_newer_version_is_refused_by_name() {
     let with = |f: &dyn Fn(&mut Members)| {
         let mut m = original.clone();
         f(&mut m);
-        write_zip(&path, &m).unwrap();
+        write_zip(&path, &m, Packing::Deflated).unwrap();
         open_project(&path).expect_err("refused").to_string()
     };
     // a joint naming a node that does not exist
@@ -217,17 +220,82 @@ fn truncated_or_corrupted_projects_are_refused() {
         accepted.is_empty(),
         "truncated at {accepted:?} and accepted"
     );
-    // one byte changed in each member's data (stored members: the CRC-32 catches it)
-    let members = read_zip(&path).unwrap();
-    for (name, data) in &members {
-        let at = bytes
-            .windows(data.len().min(64))
-            .position(|w| w == &data[..data.len().min(64)])
-            .expect("stored member found");
+    // one byte changed anywhere (deflated members: the inflater or the CRC-32 catches it;
+    // a changed date or attribute leaves the same project): refused, or the saved project
+    let same = |q: &Project| {
+        q.mesh.positions == p.mesh.positions
+            && q.mesh.triangles == p.mesh.triangles
+            && format!("{:?}", q.channels) == format!("{:?}", p.channels)
+            && q.simulation == p.simulation
+    };
+    let mut wrong = Vec::new();
+    for at in (0..bytes.len()).step_by((bytes.len() / 600).max(1)) {
         let mut b = bytes.clone();
-        b[at + data.len() / 2] ^= 0x5a;
+        b[at] ^= 0x5a;
         std::fs::write(&bad, &b).unwrap();
-        assert!(open_project(&bad).is_err(), "{name} corrupted and accepted");
+        if open_project(&bad).is_ok_and(|q| !same(&q)) {
+            wrong.push(at);
+        }
     }
+    assert!(
+        wrong.is_empty(),
+        "changed at {wrong:?} and taken for another project"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// ZIP64: members written with ZIP64 records (forced here on small members; written for
+/// real from 4 GiB) read back whole, stored and deflated.
+#[test]
+fn zip64_members_read_back() {
+    let d = dir("zip64");
+    let path = d.join("z.zip");
+    let members = vec![
+        (
+            "a.bin".to_string(),
+            (0..70_000u32)
+                .flat_map(|i| (i % 251).to_le_bytes())
+                .collect(),
+        ),
+        ("b.json".to_string(), b"{}".to_vec()),
+    ];
+    for packing in [Packing::Stored, Packing::Deflated] {
+        write_zip_with(&path, &members, packing, 0).unwrap();
+        let raw = std::fs::read(&path).unwrap();
+        // every central directory entry defers its sizes to a ZIP64 extra field
+        let central: Vec<_> = (0..raw.len() - 4)
+            .filter(|&i| raw[i..i + 4] == [0x50, 0x4b, 0x01, 0x02])
+            .collect();
+        assert_eq!(central.len(), 2, "{packing:?}");
+        for i in central {
+            assert_eq!(raw[i + 20..i + 28], [0xff; 8], "{packing:?}");
+        }
+        assert_eq!(read_zip(&path).unwrap(), members, "{packing:?}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A member over 4 GiB (the size the 32-bit fields cannot hold) round-trips. It writes and
+/// reads 4.3 GB, so it is run by hand: `cargo test -p marrow-io --release --test project
+/// -- --ignored`.
+#[test]
+#[ignore = "writes 4.3 GB; run by hand"]
+fn a_member_over_4_gib_round_trips() {
+    let d = dir("big");
+    let path = d.join("big.npz");
+    let n = (1usize << 32) + 4096;
+    let mut data = vec![0u8; n];
+    for (i, b) in data.iter_mut().enumerate().step_by(4093) {
+        *b = (i % 255) as u8 + 1;
+    }
+    let members = vec![
+        ("big.npy".to_string(), data),
+        ("small".to_string(), vec![7; 10]),
+    ];
+    write_zip(&path, &members, Packing::Stored).unwrap();
+    let back = read_zip(&path).unwrap();
+    assert_eq!(back.len(), 2);
+    assert_eq!(back[0].1.len(), n);
+    assert!(back[0].1 == members[0].1 && back[1] == members[1]);
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -1,6 +1,8 @@
 //! One frame of the window while the character plays (issue 11's budget: 30 frames a second
 //! at 1280 x 720): a simulation step of 1/60 s at the window's default settings, the skin
-//! moved with its normals and uploaded, and the 3D view drawn offscreen (waited for). Cases:
+//! deformed with its normals (on the GPU as the window does, and on the CPU as a baseline
+//! measured in the same run, frames alternating), and the 3D view drawn offscreen (waited
+//! for). Cases:
 //! the built-in character (its default lattice, N = 80) and, with MARROW_REFERENCE_MESHES,
 //! CesiumMan painted at N = 128. Besides criterion's figures it prints the median and the
 //! 95th percentile of 300 frames.
@@ -55,16 +57,40 @@ fn setup(doc: Document) -> Setup {
     }
 }
 
-/// One frame; returns the times of its parts in ms: the step, the skin (moved, normals,
-/// uploaded) and the draw (waited for).
-fn one(s: &mut Setup) -> [f64; 3] {
+/// How the frame's skin is deformed.
+#[derive(Clone, Copy, PartialEq)]
+enum Skin {
+    /// On the GPU, as the window does: the palette and the node deviations uploaded, two
+    /// compute passes (their time lands in the draw, which waits for the queue).
+    Gpu,
+    /// On the CPU, the baseline: positions, normals and the vertex upload.
+    Cpu,
+}
+
+/// One frame; returns the times of its parts in ms: the step, the skin (on the CPU: moved,
+/// normals, uploaded; on the GPU: the uploads and the dispatch) and the draw (waited for).
+fn one(s: &mut Setup, how: Skin) -> [f64; 3] {
     let t0 = Instant::now();
     s.playback.tick(&s.doc, FRAME);
     let t1 = Instant::now();
     let diagonal = s.doc.lattice.geometry.skin.diagonal;
-    let (skin, ghost, values) = s.playback.skins(diagonal).expect("moving");
-    s.scene
-        .set_pose(&s.gpu, Some(&skin), ghost.as_deref(), values.as_deref());
+    if how == Skin::Cpu {
+        let (skin, ghost, values) = s.playback.skins(diagonal).expect("moving");
+        s.scene
+            .set_pose(&s.gpu, Some(&skin), ghost.as_deref(), values.as_deref());
+    } else {
+        if s.scene.bound() != Some(s.playback.built) {
+            let (id, binding) = s.playback.skin_binding().expect("built");
+            s.scene.bind_skin(&s.gpu, id, &binding);
+        }
+        let (palette, deviation, shown) = s.playback.deformation(diagonal).expect("moving");
+        let frame = marrow_viewer::Deformation {
+            palette: &palette,
+            deviation: &deviation,
+            shown,
+        };
+        s.scene.deform(&s.gpu, &frame);
+    }
     let t2 = Instant::now();
     s.scene
         .render(&s.gpu, &s.target.color_view, &s.target.depth_view, &s.view);
@@ -93,30 +119,43 @@ fn frames(c: &mut Criterion) {
     }
     for (name, doc) in cases {
         let mut s = setup(doc);
-        let parts: Vec<[f64; 3]> = (0..300).map(|_| one(&mut s)).collect();
-        let sorted = |f: &dyn Fn(&[f64; 3]) -> f64| {
-            let mut v: Vec<f64> = parts.iter().map(f).collect();
-            v.sort_by(|a, b| a.total_cmp(b));
-            v
-        };
-        let times = sorted(&|p| p.iter().sum());
-        let [step, skin, draw] = [0, 1, 2].map(|i| sorted(&|p| p[i])[150]);
-        let sim = s.playback.current().unwrap();
-        eprintln!(
-            "{name}: {} elements, {} nodes, {} skin vertices: frame (step, skin, upload, draw \
-             1280x720): median {:.2} ms, p95 {:.2} ms over 300 frames; medians of the parts: \
-             step {step:.2} ms, skin and upload {skin:.2} ms, draw {draw:.2} ms",
-            sim.body.element_count(),
-            sim.body.node_count(),
-            s.doc.lattice.geometry.skin.mesh.positions.len(),
-            times[150],
-            times[285]
-        );
+        // alternating, so both ways see the same machine
+        let mut both = (Vec::new(), Vec::new());
+        for k in 0..600 {
+            if k % 2 == 0 {
+                both.0.push(one(&mut s, Skin::Gpu));
+            } else {
+                both.1.push(one(&mut s, Skin::Cpu));
+            }
+        }
+        report(&name, &s, "skin on the GPU", &both.0);
+        report(&name, &s, "skin on the CPU (baseline)", &both.1);
         let mut g = c.benchmark_group(name);
         g.sample_size(30).measurement_time(Duration::from_secs(8));
-        g.bench_function("play_frame", |b| b.iter(|| one(&mut s)[0]));
+        g.bench_function("play_frame", |b| b.iter(|| one(&mut s, Skin::Gpu)[0]));
         g.finish();
     }
+}
+
+fn report(name: &str, s: &Setup, how: &str, parts: &[[f64; 3]]) {
+    let sorted = |f: &dyn Fn(&[f64; 3]) -> f64| {
+        let mut v: Vec<f64> = parts.iter().map(f).collect();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v
+    };
+    let times = sorted(&|p| p.iter().sum());
+    let [step, skin, draw] = [0, 1, 2].map(|i| sorted(&|p| p[i])[150]);
+    let sim = s.playback.current().unwrap();
+    eprintln!(
+        "{name}, {how}: {} elements, {} nodes, {} skin vertices: frame (step, skin, draw \
+             1280x720): median {:.2} ms, p95 {:.2} ms over 300 frames; medians of the parts: \
+             step {step:.2} ms, skin {skin:.2} ms, draw {draw:.2} ms",
+        sim.body.element_count(),
+        sim.body.node_count(),
+        s.doc.lattice.geometry.skin.mesh.positions.len(),
+        times[150],
+        times[285]
+    );
 }
 
 criterion_group!(play, frames);

@@ -561,6 +561,7 @@ impl MarrowApp {
             }
             Request::Seek(t) => self.playback.seek(t),
             Request::SimSettings(s) => self.set_sim_settings(s),
+            Request::CancelMotion => self.cancel_motion(),
             Request::SetClip(c) => self.set_clip(c),
             Request::GrabStart { vertex, at, normal } => {
                 let (at, normal) = (glam::DVec3::from(at), glam::DVec3::from(normal));

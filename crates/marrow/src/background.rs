@@ -3,7 +3,9 @@
 //! answers to the same questions (is it done, how far is it, did its thread die, when did it
 //! start) and none can be forgotten on a dropped channel.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What a job's thread sends: progress notes, then its result.
@@ -16,12 +18,19 @@ enum Message<T> {
 #[derive(Clone)]
 pub struct Progress<T> {
     tx: Sender<Message<T>>,
+    cancel: Arc<AtomicBool>,
 }
 
 impl<T> Progress<T> {
     /// Notes the step the job is in (shown while it runs).
     pub fn step(&self, step: &str) {
         let _ = self.tx.send(Message::Step(step.to_string()));
+    }
+
+    /// Whether the window asked the job to stop ([`Background::cancel`]): a job that can
+    /// stop checks it between its steps and returns without finishing its work.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
     }
 }
 
@@ -41,13 +50,18 @@ pub struct Background<T> {
     rx: Receiver<Message<T>>,
     started: Instant,
     step: String,
+    cancel: Arc<AtomicBool>,
 }
 
 impl<T: Send + 'static> Background<T> {
     /// Runs `work` on a new thread; it may report progress through its argument.
     pub fn spawn(work: impl FnOnce(&Progress<T>) -> T + Send + 'static) -> Background<T> {
         let (tx, rx) = channel();
-        let progress = Progress { tx };
+        let cancel = Arc::new(AtomicBool::new(false));
+        let progress = Progress {
+            tx,
+            cancel: cancel.clone(),
+        };
         std::thread::spawn(move || {
             let result = work(&progress);
             let _ = progress.tx.send(Message::Done(result));
@@ -56,6 +70,7 @@ impl<T: Send + 'static> Background<T> {
             rx,
             started: Instant::now(),
             step: String::new(),
+            cancel,
         }
     }
 }
@@ -91,6 +106,16 @@ impl<T> Background<T> {
                 Err(_) => return None,
             }
         }
+    }
+
+    /// Asks the job to stop (it sees [`Progress::cancelled`]).
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether [`Background::cancel`] was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
     }
 
     /// Seconds since it started.

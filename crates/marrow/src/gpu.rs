@@ -200,6 +200,33 @@ impl GpuBridge {
         self.pose += 1;
     }
 
+    /// Deforms the skin on the GPU for one frame of `playback` (binding the skin to its
+    /// simulation first when that was rebuilt, or the scene was).
+    pub fn deform(&mut self, playback: &crate::playback::Playback, frame: crate::playback::Frame) {
+        if self.scene.bound() != Some(playback.built) {
+            if let Some((id, binding)) = playback.skin_binding() {
+                self.scene.bind_skin(&self.gpu, id, &binding);
+            }
+        }
+        let (palette, deviation, shown) = frame;
+        let d = marrow_viewer::Deformation {
+            palette: &palette,
+            deviation: &deviation,
+            shown,
+        };
+        self.scene.deform(&self.gpu, &d);
+        self.pose += 1;
+    }
+
+    /// The skin's vertex positions as drawn now, read back from the GPU (tests).
+    pub fn drawn_positions(&self) -> Vec<[f32; 3]> {
+        self.scene
+            .read_skin(&self.gpu)
+            .iter()
+            .map(|v| v.position)
+            .collect()
+    }
+
     /// Uploads what a dab changed (see [`upload`]).
     pub fn upload(&mut self, lattice: &Lattice, up: &Upload, shown: usize) {
         upload(&self.gpu, &mut self.scene, lattice, up, shown);

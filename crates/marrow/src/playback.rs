@@ -12,6 +12,7 @@
 
 use glam::DVec3;
 use marrow_sim::{SimSettings, Simulation};
+use marrow_viewer::{Shown, SkinBinding};
 
 use crate::document::Document;
 
@@ -46,6 +47,10 @@ pub const MOTION_SCALE: f64 = 0.02;
 /// What the 3D view draws of the moving skin: positions, the ghost's, values in [0, 1].
 pub type Skins = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<f32>>);
 
+/// One frame of the moving skin for the GPU deformer: the skinning palette (column-major),
+/// each simulation node's deviation from its target (mesh units), what is shown.
+pub type Frame = (Vec<[f32; 16]>, Vec<[f32; 3]>, Shown);
+
 /// The timeline and its simulation.
 pub struct Playback {
     /// The simulation's settings (the panel edits them).
@@ -75,6 +80,8 @@ pub struct Playback {
     settle: usize,
     /// Whether the body has moved since it was last put at rest.
     stepped: bool,
+    /// Bumped whenever a simulation is built (the GPU's skin binding follows it).
+    pub built: u64,
 }
 
 /// Simulates `sim` from rest through `seconds` at 60 frames a second and writes the skin's
@@ -93,9 +100,14 @@ pub fn export_motion(
             if k % 10 == 0 {
                 progress.step(&format!("frame {} of {frames}", k + 1));
             }
+            !progress.cancelled()
         })
         .map_err(|t| format!("the simulation became unstable at {t:.3} s; raise the damping"))?;
-    progress.step("writing");
+    if progress.cancelled() {
+        // nothing written: the output, if it exists, is as it was
+        return Err(CANCELLED.into());
+    }
+    progress.step(WRITING);
     let motion = marrow_io::Motion {
         mesh: &mesh,
         times: r.times,
@@ -105,6 +117,12 @@ pub fn export_motion(
     marrow_io::write_motion(out, &motion).map_err(|e| e.to_string())?;
     Ok(frames)
 }
+
+/// What a cancelled motion export returns.
+pub const CANCELLED: &str = "cancelled";
+
+/// The motion export's last step: past it the file is being written and Cancel is gone.
+pub const WRITING: &str = "writing";
 
 /// Seconds a body let go of while paused keeps moving.
 pub const SETTLE: f64 = 3.0;
@@ -148,6 +166,7 @@ impl Playback {
             grab: None,
             settle: 0,
             stepped: false,
+            built: 0,
         };
         p.adopt(doc);
         p
@@ -182,6 +201,7 @@ impl Playback {
                 Ok(mut s) => {
                     s.reset_at(self.time);
                     self.sim = Some(s);
+                    self.built += 1;
                 }
                 Err(e) => {
                     self.error = Some(e.to_string());
@@ -418,6 +438,71 @@ impl Playback {
             }
             _ => (f(&moved), None, None),
         })
+    }
+
+    /// The simulated skin's positions (world, mesh vertex order) as drawn, on the CPU: what
+    /// picking on the moving skin needs (the GPU deforms the drawn copy); None at rest.
+    pub fn moved_positions(&self) -> Option<Vec<[f32; 3]>> {
+        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
+        let kinematic = sim.skin_kinematic();
+        let p = if self.show == Show::Skinned {
+            kinematic
+        } else {
+            sim.skin_positions_from(&kinematic)
+        };
+        Some(p.iter().map(|x| x.as_vec3().to_array()).collect())
+    }
+
+    /// What binds the skin to the simulation built now, for the GPU deformer: the
+    /// simulation's [`Playback::built`] number and the binding.
+    pub fn skin_binding(&self) -> Option<(u64, SkinBinding)> {
+        let sim = self.sim.as_ref()?;
+        let influences = sim.drive.skin_influences();
+        Some((
+            self.built,
+            SkinBinding {
+                local: influences
+                    .iter()
+                    .map(|(p, _)| p.as_vec3().to_array())
+                    .collect(),
+                influences: influences
+                    .iter()
+                    .map(|(_, i)| i.map(|(j, w)| (j, w as f32)))
+                    .collect(),
+                embedding: sim
+                    .body
+                    .embedding
+                    .iter()
+                    .map(|(n, w)| (*n, w.map(|x| x as f32)))
+                    .collect(),
+                node_count: sim.body.node_count(),
+                palette_len: sim.skin_palette().len(),
+            },
+        ))
+    }
+
+    /// One frame of the moving skin for the GPU deformer (column-major skinning matrices,
+    /// each node's deviation from its target in mesh units, and what is shown); None at
+    /// rest. `diagonal` is the skin's (the secondary motion's scale).
+    pub fn deformation(&self, diagonal: f64) -> Option<Frame> {
+        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
+        let palette = sim
+            .skin_palette()
+            .iter()
+            .map(|m| m.as_mat4().to_cols_array())
+            .collect();
+        let deviation = sim
+            .node_deviations()
+            .iter()
+            .map(|d| d.as_vec3().to_array())
+            .collect();
+        let shown = match self.show {
+            Show::Simulated => Shown::Simulated,
+            Show::Skinned => Shown::Skinned,
+            Show::Both => Shown::Both,
+            Show::Motion => Shown::Motion((1.0 / (MOTION_SCALE * diagonal).max(1e-30)) as f32),
+        };
+        Some((palette, deviation, shown))
     }
 
     /// The simulation, if built (for the panel's read-outs and the tests).

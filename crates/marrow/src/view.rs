@@ -62,6 +62,9 @@ pub struct ViewState {
     /// The skin as drawn while the simulation moves it (None: at rest): picking and the
     /// brush cursor follow it, dabs paint the rest skin under it.
     pub moved: Option<Vec<[f32; 3]>>,
+    /// The timeline's generation `moved` was taken at (it is refreshed only when a pick
+    /// needs it: the drawn copy is deformed on the GPU).
+    pub moved_generation: Option<u64>,
     /// The site index of each slice.
     pub slice: [usize; 3],
     /// What the middle of the window shows.
@@ -103,6 +106,7 @@ impl ViewState {
             ghost: false,
             skin_values: false,
             moved: None,
+            moved_generation: None,
             slice: [dims[0] / 2, dims[1] / 2, dims[2] / 2],
             layout: Layout::Model,
             tex_view: FULL_UV,
@@ -164,6 +168,14 @@ impl ViewState {
             radius: radius as f32,
         });
         v
+    }
+
+    /// Brings [`ViewState::moved`] up to the timeline's pose, where it changed since.
+    pub fn refresh_moved(&mut self, playback: &crate::playback::Playback) {
+        if self.moved_generation != Some(playback.generation) {
+            self.moved = playback.moved_positions();
+            self.moved_generation = Some(playback.generation);
+        }
     }
 
     /// The skin under `pixel` of a view `px` pixels large, unless the cut face hides it (no

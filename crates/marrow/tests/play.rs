@@ -59,6 +59,17 @@ fn space_plays_the_character_and_home_brings_it_to_rest() {
     h.run_steps(2);
     let moved = offset(h.state());
     assert!(moved > 0.01, "the drawn skin is {moved} m from rest");
+    // what the GPU drew is the simulation's skin as the CPU computes it
+    let (cpu, drawn) = (
+        h.state().playback.moved_positions().unwrap(),
+        h.state().drawn_skin().unwrap(),
+    );
+    let off = cpu
+        .iter()
+        .zip(&drawn)
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
+        .fold(0.0, f32::max);
+    assert!(off < 1e-4, "the GPU's skin is {off} from the CPU's");
     h.key_press(Key::Space);
     h.step();
     assert!(!h.state().playback.playing);
@@ -266,5 +277,26 @@ fn export_motion_writes_the_clip_on_a_thread() {
         .as_deref()
         .unwrap()
         .contains("jog.npz"));
+    // Cancel: the export stops between frames, writes nothing and says so
+    use egui_kittest::kittest::Queryable;
+    let again = dir.join("again.npz");
+    // a fine simulation lattice, so the export runs long enough to be cancelled midway
+    h.state_mut().playback.settings.resolution = Some(64);
+    h.state_mut().export_motion(&again).unwrap();
+    h.step();
+    h.get_by_label("Cancel").click();
+    let t = std::time::Instant::now();
+    while h.state().exporting_motion() && t.elapsed().as_secs() < 60 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(!h.state().exporting_motion(), "the cancelled export ended");
+    assert!(!again.exists(), "a cancelled export writes nothing");
+    let note = h.state().panels.motion_note.clone().unwrap();
+    assert!(
+        note.contains("cancelled") && note.contains("again.npz"),
+        "{note}"
+    );
+    assert_eq!(h.state().dialogs.error, None);
     std::fs::remove_dir_all(&dir).unwrap();
 }

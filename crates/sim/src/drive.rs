@@ -128,6 +128,41 @@ impl Drive {
         }
     }
 
+    /// What the skin's kinematic pose is made of, for a renderer that skins on the GPU:
+    /// each vertex's position before skinning, mesh units, and its (palette entry, weight)
+    /// influences into [`Drive::skin_palette`]. With pins, the palette is one translation.
+    pub fn skin_influences(&self) -> Vec<(DVec3, [(u32, f64); 4])> {
+        match self {
+            Drive::Rig { rig, .. } => rig
+                .vertices
+                .iter()
+                .map(|v| (v.local, v.influences))
+                .collect(),
+            Drive::Pins { rest_skin, .. } => rest_skin
+                .iter()
+                .map(|p| (*p, [(0, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)]))
+                .collect(),
+        }
+    }
+
+    /// The matrices [`Drive::skin_influences`] blend at `t`: the joints' skinning matrices
+    /// (rig), or the shake's translation (pins). Never empty.
+    pub fn skin_palette(&self, t: f64) -> Vec<DMat4> {
+        match self {
+            Drive::Rig { rig, clip, .. } => {
+                let joints = rig.pose(clip.and_then(|c| rig.clips.get(c)), t).joints;
+                if joints.is_empty() {
+                    vec![DMat4::IDENTITY]
+                } else {
+                    joints
+                }
+            }
+            Drive::Pins { shake, .. } => vec![DMat4::from_translation(
+                shake.map_or(DVec3::ZERO, |s| s.offset(t)),
+            )],
+        }
+    }
+
     /// Length of the clip played, seconds (None without one).
     pub fn clip_duration(&self) -> Option<f64> {
         match self {

@@ -182,14 +182,15 @@ impl Simulation {
 
     /// Records `frames` frames `frame` seconds apart, the first at the current state, each
     /// next one advanced in `substeps` steps; `each(k)` runs before frame k is taken (for
-    /// progress). `Err(time)` where the skin stopped being finite: the simulation became
+    /// progress), and returning false stops the recording there (the frames before k are
+    /// kept: a cancelled export). `Err(time)` where the skin stopped being finite: the simulation became
     /// unstable at that time.
     pub fn record(
         &mut self,
         frames: usize,
         frame: f64,
         substeps: usize,
-        mut each: impl FnMut(usize),
+        mut each: impl FnMut(usize) -> bool,
     ) -> std::result::Result<Recording, f64> {
         let f32s = |v: Vec<DVec3>| -> Vec<[f32; 3]> {
             v.into_iter().map(|p| p.as_vec3().to_array()).collect()
@@ -204,7 +205,9 @@ impl Simulation {
             if k > 0 {
                 r.iterations += self.advance(frame, substeps).iterations;
             }
-            each(k);
+            if !each(k) {
+                break;
+            }
             let kin = self.skin_kinematic();
             let p = self.skin_positions_from(&kin);
             if p.iter().any(|v| !v.is_finite()) {
@@ -528,6 +531,24 @@ impl Simulation {
                 *p + d / mpu
             })
             .collect()
+    }
+
+    /// Every node's deviation from its kinematic target now, mesh units: what the skin's
+    /// embedding interpolates onto the skinning-only pose ([`Simulation::skin_positions`]
+    /// is that sum on the CPU; a renderer does it on the GPU from this, the palette and
+    /// the influences of [`Drive::skin_influences`]).
+    pub fn node_deviations(&self) -> Vec<DVec3> {
+        let to_units = 1.0 / self.body.meters_per_unit;
+        self.x
+            .iter()
+            .zip(&self.target)
+            .map(|(x, t)| (*x - *t) * to_units)
+            .collect()
+    }
+
+    /// The skinning matrices now ([`Drive::skin_palette`]).
+    pub fn skin_palette(&self) -> Vec<glam::DMat4> {
+        self.drive.skin_palette(self.time)
     }
 
     /// Skin vertex `v`'s skinning-only (or pinned-only) position now, mesh units.

@@ -147,6 +147,18 @@ pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture, size: [u32; 2]) -> Vec<u
         },
     );
     gpu.queue.submit([enc.finish()]);
+    read_mapped(gpu, &buffer, |data| {
+        let mut out = Vec::with_capacity((row * size[1]) as usize);
+        for y in 0..size[1] as usize {
+            out.extend_from_slice(&data[y * padded as usize..y * padded as usize + row as usize]);
+        }
+        out
+    })
+}
+
+/// Maps `buffer` (MAP_READ, its copy already submitted), waits for it, and hands its bytes
+/// to `read`.
+pub(crate) fn read_mapped<T>(gpu: &Gpu, buffer: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) -> T {
     let slice = buffer.slice(..);
     slice.map_async(wgpu::MapMode::Read, |r| r.expect("readback maps"));
     gpu.device
@@ -155,10 +167,7 @@ pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture, size: [u32; 2]) -> Vec<u
     let data = slice
         .get_mapped_range()
         .expect("the readback buffer is mapped");
-    let mut out = Vec::with_capacity((row * size[1]) as usize);
-    for y in 0..size[1] as usize {
-        out.extend_from_slice(&data[y * padded as usize..y * padded as usize + row as usize]);
-    }
+    let out = read(&data);
     drop(data);
     buffer.unmap();
     out

@@ -11,6 +11,7 @@
 //! `gpu_data.rs` mirrors its structs.
 
 mod camera;
+mod deform;
 mod display;
 mod field;
 mod gpu;
@@ -23,6 +24,7 @@ mod slice;
 mod view;
 
 pub use camera::{Camera, ViewPreset};
+pub use deform::{Deformation, Shown, SkinBinding};
 pub use display::{
     display_step, drawn_rect, drawn_size, map_step, map_texels_strided, shown_grid,
     FIELD_TEXEL_BUDGET,
@@ -44,6 +46,9 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
         ("cut.wgsl", shader_source(pipeline::CUT)),
         ("lines.wgsl", shader_source(pipeline::LINES)),
         ("slice.wgsl", shader_source(pipeline::SLICE)),
+        // compute passes, standalone (no frame uniform)
+        ("deform.wgsl", deform::DEFORM.to_string()),
+        ("normals.wgsl", deform::NORMALS.to_string()),
     ]
 }
 

@@ -520,3 +520,133 @@ fn a_lattice_and_a_map_larger_than_the_gpu_allows_are_drawn_coarser() {
         "partial and full uploads differ"
     );
 }
+
+/// The GPU deformer moves the skin as the CPU would: linear-blend skinning over the palette
+/// plus the nodes' deviations by each vertex's weights, then area-weighted normals of the
+/// moved triangles (`moved_vertices`), within f32 rounding; the skinning-only mode drops
+/// the deviations and the motion mode carries their size in u.
+#[test]
+fn the_skin_is_deformed_on_the_gpu_as_on_the_cpu() {
+    use marrow_viewer::{moved_vertices, Deformation, Shown, SkinBinding, Vertex};
+    let gpu = gpu();
+    let lat = lattice(uv_sphere([0.0; 3], 1.0, 24, 12), 8);
+    let mut scene = SceneRenderer::new(&gpu, OFFSCREEN_FORMAT, &lat, None, Field::Distance);
+    let rest: Vec<Vertex> = scene.read_skin(&gpu);
+    let mesh = &lat.geometry.skin.mesh;
+    let n = mesh.positions.len();
+    let indices: Vec<u32> = lat
+        .geometry
+        .skin
+        .kept
+        .iter()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .collect();
+    // two joints: a shift, and a turn about z with a lift; each vertex blends them by x
+    let shift = glam::Mat4::from_translation(glam::Vec3::new(0.25, 0.0, 0.0));
+    let turn = glam::Mat4::from_translation(glam::Vec3::new(0.0, 0.5, 0.0))
+        * glam::Mat4::from_rotation_z(0.6);
+    let palette = [shift.to_cols_array(), turn.to_cols_array()];
+    let nodes = 27;
+    let deviation: Vec<[f32; 3]> = (0..nodes)
+        .map(|i| {
+            let f = i as f32;
+            [
+                0.01 * (f * 0.7).sin(),
+                0.02 * (f * 1.3).cos(),
+                -0.015 * (f * 0.4).sin(),
+            ]
+        })
+        .collect();
+    let binding = SkinBinding {
+        local: mesh
+            .positions
+            .iter()
+            .map(|p| [p[0] as f32 - 0.1, p[1] as f32, p[2] as f32])
+            .collect(),
+        influences: mesh
+            .positions
+            .iter()
+            .map(|p| {
+                let w = (0.5 + 0.5 * p[0] as f32).clamp(0.0, 1.0);
+                [(0, 1.0 - w), (1, w), (0, 0.0), (1, 0.0)]
+            })
+            .collect(),
+        embedding: (0..n)
+            .map(|v| {
+                let base = (v * 5) as u32;
+                let nodes = std::array::from_fn(|k| (base + k as u32 * 3) % nodes as u32);
+                let weights = std::array::from_fn(|k| (k + 1) as f32 / 36.0);
+                (nodes, weights)
+            })
+            .collect(),
+        node_count: nodes,
+        palette_len: 2,
+    };
+    scene.bind_skin(&gpu, 7, &binding);
+    assert_eq!(scene.bound(), Some(7));
+    let (kin, dev): (Vec<glam::Vec3>, Vec<glam::Vec3>) = (0..n)
+        .map(|v| {
+            let l = glam::Vec3::from_array(binding.local[v]);
+            let k: glam::Vec3 = binding.influences[v]
+                .iter()
+                .map(|&(j, w)| {
+                    w * glam::Mat4::from_cols_array(&palette[j as usize]).transform_point3(l)
+                })
+                .sum();
+            let (nd, w) = &binding.embedding[v];
+            let d: glam::Vec3 = (0..8)
+                .map(|c| w[c] * glam::Vec3::from_array(deviation[nd[c] as usize]))
+                .sum();
+            (k, d)
+        })
+        .unzip();
+    let close = |a: [f32; 3], b: [f32; 3], tol: f32| (0..3).all(|i| (a[i] - b[i]).abs() <= tol);
+    for shown in [Shown::Simulated, Shown::Skinned, Shown::Motion(20.0)] {
+        let frame = Deformation {
+            palette: &palette,
+            deviation: &deviation,
+            shown,
+        };
+        assert!(scene.deform(&gpu, &frame));
+        let got = scene.read_skin(&gpu);
+        let positions: Vec<[f32; 3]> = (0..n)
+            .map(|v| {
+                let p = if shown == Shown::Skinned {
+                    kin[v]
+                } else {
+                    kin[v] + dev[v]
+                };
+                p.to_array()
+            })
+            .collect();
+        let want = moved_vertices(&rest, &indices, &positions);
+        for v in 0..n {
+            assert!(
+                close(got[v].position, want[v].position, 1e-5),
+                "{shown:?} vertex {v}: {:?} against {:?}",
+                got[v].position,
+                want[v].position
+            );
+            assert!(
+                close(got[v].normal, want[v].normal, 1e-4),
+                "{shown:?} normal {v}: {:?} against {:?}",
+                got[v].normal,
+                want[v].normal
+            );
+            let uv = match shown {
+                Shown::Motion(s) => [(dev[v].length() * s).min(1.0), 0.0],
+                _ => rest[v].uv,
+            };
+            assert!(
+                (got[v].uv[0] - uv[0]).abs() <= 1e-5 || (uv[0].is_nan() && got[v].uv[0].is_nan()),
+                "{shown:?} uv {v}"
+            );
+        }
+        // the skin did move: the check compares something
+        assert!((0..n).any(|v| !close(got[v].position, rest[v].position, 0.05)));
+    }
+    // back to rest
+    scene.set_pose(&gpu, None, None, None);
+    let back = scene.read_skin(&gpu);
+    assert!((0..n).all(|v| back[v].position == rest[v].position));
+}

@@ -4,7 +4,7 @@
 #[test]
 fn every_shader_validates_with_naga() {
     let shaders = marrow_viewer::all_shaders();
-    assert_eq!(shaders.len(), 4);
+    assert_eq!(shaders.len(), 6);
     for (name, source) in shaders {
         let module = naga::front::wgsl::parse_str(&source)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));

@@ -25,29 +25,37 @@ impl MarrowApp {
         self.sync_pose();
     }
 
-    /// Uploads the skin as the timeline shows it, when it changed.
+    /// Deforms the drawn skin as the timeline shows it (on the GPU), when it changed.
     pub(super) fn sync_pose(&mut self) {
         if self.playback.generation == self.drawn_pose {
             return;
         }
         self.drawn_pose = self.playback.generation;
         self.view.ghost = self.playback.show == Show::Both;
-        let skins = self.playback.skins(self.doc.lattice.geometry.skin.diagonal);
-        self.view.skin_values = skins.as_ref().is_some_and(|s| s.2.is_some());
-        self.view.moved = skins.as_ref().map(|s| s.0.clone());
+        let frame = self
+            .playback
+            .deformation(self.doc.lattice.geometry.skin.diagonal);
+        self.view.skin_values = frame
+            .as_ref()
+            .is_some_and(|f| matches!(f.2, marrow_viewer::Shown::Motion(_)));
         if let Some(g) = &mut self.gpu {
-            match &skins {
-                Some((skin, ghost, values)) => {
-                    g.set_pose(Some(skin), ghost.as_deref(), values.as_deref())
-                }
+            match frame {
+                Some(f) => g.deform(&self.playback, f),
                 None => g.set_pose(None, None, None),
             }
         }
     }
 
-    /// The skin positions last drawn (None: the rest mesh).
-    pub fn drawn_skin(&self) -> Option<&[[f32; 3]]> {
-        self.view.moved.as_deref()
+    /// The skin positions last drawn (None: the rest mesh): read back from the GPU where
+    /// there is one (what the deformer wrote), else as the CPU computes them.
+    pub fn drawn_skin(&self) -> Option<Vec<[f32; 3]>> {
+        if self.playback.at_rest() {
+            return None;
+        }
+        match &self.gpu {
+            Some(g) => Some(g.drawn_positions()),
+            None => self.playback.moved_positions(),
+        }
     }
 
     /// Space: play or pause (the simulation is built on the first play).
@@ -108,7 +116,21 @@ impl MarrowApp {
                     path.display()
                 ))
             }
+            Err(e) if e == crate::playback::CANCELLED => {
+                self.panels.motion_note = Some(format!(
+                    "the motion export to {} was cancelled; nothing was written",
+                    path.display()
+                ))
+            }
             Err(e) => self.dialogs.error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// Asks the motion export to stop: its simulation stops between two frames and nothing
+    /// is written (the job's result says so; one already writing its file finishes).
+    pub fn cancel_motion(&mut self) {
+        if let Some((_, job)) = &self.jobs.motion {
+            job.cancel();
         }
     }
 

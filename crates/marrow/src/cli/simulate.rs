@@ -200,7 +200,8 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
     let t = Instant::now();
     let r = sim
         .record(frames, 1.0 / a.fps, a.substeps, |k| {
-            bar.set_message(format!("simulating frame {} of {frames}", k + 1))
+            bar.set_message(format!("simulating frame {} of {frames}", k + 1));
+            true
         })
         .map_err(|t| {
             anyhow::anyhow!(

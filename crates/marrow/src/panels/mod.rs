@@ -85,6 +85,8 @@ pub enum Request {
     Seek(f64),
     /// New simulation settings.
     SimSettings(marrow_sim::SimSettings),
+    /// Stop the motion export.
+    CancelMotion,
     /// Play another clip.
     SetClip(Option<usize>),
     /// The grab tool took the skin at this vertex and point (mesh units), to drag it in the

@@ -120,6 +120,17 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
                 job.step(),
                 job.seconds()
             ));
+            // the simulation stops between frames; once the file is being written, it ends
+            if job.is_cancelled() {
+                ui.label("cancelling");
+            } else if job.step() != crate::playback::WRITING
+                && ui
+                    .button("Cancel")
+                    .on_hover_text("Stop the export; nothing is written")
+                    .clicked()
+            {
+                r.requests.push(Request::CancelMotion);
+            }
         } else if let Some(note) = &r.state.motion_note {
             ui.label(note);
         }

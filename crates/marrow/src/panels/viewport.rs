@@ -40,6 +40,10 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
             camera.dolly((-scroll * 0.002).exp());
         }
     }
+    if response.hovered() || response.dragged() {
+        // picking on the moving skin needs its positions on the CPU
+        r.view.refresh_moved(r.playback);
+    }
     let view = &*r.view;
     let pick = |p: egui::Pos2| {
         view.pick_surface(
