@@ -12,11 +12,21 @@ use crate::error::{IoError, Result};
 pub fn read_map(path: &Path) -> Result<MapImage> {
     let bytes = crate::error::read_file(path)?;
     if bytes.starts_with(&EXR_MAGIC) {
-        if let Some(map) = read_exr_single_channel(&bytes) {
-            return MapImage::new(map.0, map.1, map.2).map_err(|e| IoError::Map {
-                path: path.to_owned(),
-                message: e.to_string(),
-            });
+        match read_exr_single_channel(&bytes) {
+            Some(Ok(map)) => {
+                return MapImage::new(map.0, map.1, map.2).map_err(|e| IoError::Map {
+                    path: path.to_owned(),
+                    message: e.to_string(),
+                })
+            }
+            Some(Err((width, height))) => {
+                return Err(IoError::MapTooLarge {
+                    path: path.to_owned(),
+                    width,
+                    height,
+                })
+            }
+            None => {}
         }
     }
     let img = image::load_from_memory(&bytes).map_err(|e| match e {
@@ -65,12 +75,31 @@ pub fn read_map(path: &Path) -> Result<MapImage> {
 /// The first four bytes of every OpenEXR file.
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
+/// The most bytes of samples a map may decode to: the image crate's default allocation
+/// limit, so an EXR map and a PNG one are held to the same.
+const MAP_DECODE_LIMIT: u64 = 512 << 20;
+
+/// A single-channel EXR: its width, height and texels, or (Err) its size where its samples
+/// would pass [`MAP_DECODE_LIMIT`].
+type SingleChannel = Result<(u32, u32, Vec<f32>), (u32, u32)>;
+
 /// An OpenEXR image of one channel (a greyscale `Y` map, as Nuke, Substance and Houdini
 /// write them), which the image crate refuses: its samples clamped to [0, 1], row 0 at the
 /// top. None for anything else (the image crate reads RGB and RGBA files, and says what is
-/// wrong with a broken one).
-fn read_exr_single_channel(bytes: &[u8]) -> Option<(u32, u32, Vec<f32>)> {
+/// wrong with a broken one). The header is read first: the samples are allocated from its
+/// size, so a file that claims terabytes is refused by its claim, before any allocation.
+fn read_exr_single_channel(bytes: &[u8]) -> Option<SingleChannel> {
     use exr::prelude::{read, FlatSamples, ReadChannels, ReadLayers};
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).ok()?;
+    let header = meta.headers.iter().find(|h| !h.deep)?;
+    if header.channels.list.len() != 1 {
+        return None;
+    }
+    let (w, h) = (header.layer_size.width(), header.layer_size.height());
+    let clamp = |x: usize| u32::try_from(x).unwrap_or(u32::MAX);
+    if (w as u64).saturating_mul(h as u64).saturating_mul(4) > MAP_DECODE_LIMIT {
+        return Some(Err((clamp(w), clamp(h))));
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -89,9 +118,9 @@ fn read_exr_single_channel(bytes: &[u8]) -> Option<(u32, u32, Vec<f32>)> {
         FlatSamples::U32(v) => v.iter().map(|&x| x as f32).collect(),
     };
     let texels = texels.into_iter().map(|t| t.clamp(0.0, 1.0)).collect();
-    Some((
+    Some(Ok((
         layer.size.width() as u32,
         layer.size.height() as u32,
         texels,
-    ))
+    )))
 }

@@ -592,3 +592,54 @@ fn a_single_channel_exr_map_reads_as_its_channel() {
     assert_eq!(map.texels[5 + 2], 12.0 / 20.0, "row 1, column 2");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Found by the `map` fuzzer (crates/io/fuzz): a single-channel EXR whose header claims a
+/// data window of about 6.5 TB of samples, in 525 bytes. The EXR reader allocated the
+/// samples from the claim and the process aborted; now the header is read first (this one
+/// is refused as damaged, its chunk table missing), and a whole header that claims too
+/// much is refused by its size, as an oversized PNG is.
+#[test]
+fn an_exr_that_claims_terabytes_is_refused_not_allocated() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz-exr-huge-window.exr");
+    let e = marrow_io::read_map(&path).expect_err("refused");
+    let text = e.to_string();
+    assert!(
+        text.contains("fuzz-exr-huge-window.exr") && text.contains("OpenExr"),
+        "{text}"
+    );
+    // a valid single-channel file of 40,000 x 4,000 (640 MB of samples, past the 512 MiB
+    // the image crate allows a PNG) is refused by its size before its samples are read
+    use exr::prelude::*;
+    let dir = std::env::temp_dir().join(format!("marrow-exr-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("big.exr");
+    let layer = Layer::new(
+        (40_000, 4_000),
+        LayerAttributes::named("map"),
+        // run-length: a constant image is written fast and small
+        Encoding {
+            compression: Compression::RLE,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        },
+        AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
+            "Y",
+            FlatSamples::F16(vec![f16::from_f32(0.5); 40_000 * 4_000]),
+        )])),
+    );
+    Image::from_layer(layer).write().to_file(&big).unwrap();
+    let e = marrow_io::read_map(&big).expect_err("refused");
+    assert!(
+        matches!(
+            e,
+            IoError::MapTooLarge {
+                width: 40_000,
+                height: 4_000,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
