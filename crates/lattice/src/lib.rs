@@ -37,7 +37,7 @@ pub use grid::{suggested_resolution, Grid, AXES, CEIL_EPS};
 pub use lattice::{
     depth_weight, BakeStats, Geometry, NormalMode, Registration, Settings, BUILD_STEPS, EMPTY,
 };
-pub use maps::{Dirty, Footprint, MapImage, MapSource, Wrap};
+pub use maps::{raster_triangle, Dirty, Footprint, MapImage, MapSource, Wrap};
 pub use mesh::{Mesh, Skin};
 pub use occupancy::{occupancy, winding_number_direct, OccupancyStats};
 pub use propagate::{ChannelLayer, Lattice, UpdateReport};

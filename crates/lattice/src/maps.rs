@@ -138,6 +138,61 @@ impl MapImage {
     }
 }
 
+/// Calls `f(texel, point)` for every texel of a `width` x `height` map whose centre lies in
+/// the triangle with texture coordinates `uv` (glTF's, v down) and corners `p`: `point` is the
+/// place on the triangle under that centre (barycentric). Texel indices repeat past the
+/// map's edges (as REPEAT); a triangle degenerate in texture space, with a coordinate that
+/// is not finite, or covering more than four times the map, visits nothing.
+pub fn raster_triangle(
+    width: u32,
+    height: u32,
+    uv: [[f64; 2]; 3],
+    p: [[f64; 3]; 3],
+    mut f: impl FnMut(u32, [f64; 3]),
+) {
+    if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
+        return;
+    }
+    let (w, h) = (width as f64, height as f64);
+    // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
+    let q = uv.map(|u| [u[0] * w, u[1] * h]);
+    let area =
+        (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+    if area.abs() < 1e-12 {
+        return;
+    }
+    let lo = |a: usize| q.iter().map(|c| c[a]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
+    let hi = |a: usize| {
+        q.iter()
+            .map(|c| c[a])
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil() as i64
+            + 1
+    };
+    let (x0, x1, y0, y1) = (lo(0), hi(0), lo(1), hi(1));
+    if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
+        return;
+    }
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let c = [x as f64 + 0.5, y as f64 + 0.5];
+            let l1 = ((q[2][0] - q[1][0]) * (c[1] - q[1][1])
+                - (q[2][1] - q[1][1]) * (c[0] - q[1][0]))
+                / area;
+            let l2 = ((q[0][0] - q[2][0]) * (c[1] - q[2][1])
+                - (q[0][1] - q[2][1]) * (c[0] - q[2][0]))
+                / area;
+            let l3 = 1.0 - l1 - l2;
+            if l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9 {
+                continue;
+            }
+            let s = [0, 1, 2].map(|a| l1 * p[0][a] + l2 * p[1][a] + l3 * p[2][a]);
+            let idx = x.rem_euclid(width as i64) + width as i64 * y.rem_euclid(height as i64);
+            f(idx as u32, s);
+        }
+    }
+}
+
 /// Where a channel's surface values come from.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum MapSource {
@@ -184,6 +239,37 @@ mod tests {
         // repeat: u = 0 lies halfway between the last and the first column
         assert!((m.sample([0.0, 0.25]) - 0.5).abs() < 1e-12);
         assert!(m.sample([f64::NAN, 0.0]).is_nan());
+    }
+
+    #[test]
+    fn a_triangle_visits_the_texels_whose_centres_it_covers() {
+        // the lower-left half of a 4x4 map: centres with x + 0.5 <= y + 0.5, that is x <= y
+        let mut seen = Vec::new();
+        let uv = [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+        let p = [[0.0, 0.0, 0.0], [0.0, 4.0, 0.0], [4.0, 4.0, 0.0]];
+        raster_triangle(4, 4, uv, p, |i, s| seen.push((i, s)));
+        let mut texels: Vec<u32> = seen.iter().map(|s| s.0).collect();
+        texels.sort();
+        let expected: Vec<u32> = (0..16).filter(|i| i % 4 <= i / 4).collect();
+        assert_eq!(texels, expected);
+        // the point under texel (1, 2)'s centre is (1.5, 2.5) on this triangle
+        let (_, s) = seen.iter().find(|s| s.0 == 1 + 4 * 2).unwrap();
+        assert!(
+            (s[0] - 1.5).abs() < 1e-12 && (s[1] - 2.5).abs() < 1e-12,
+            "{s:?}"
+        );
+        let mut none = 0;
+        raster_triangle(4, 4, [[0.0; 2], [0.5, 0.5], [1.0, 1.0]], p, |_, _| {
+            none += 1
+        });
+        raster_triangle(
+            4,
+            4,
+            [[f64::NAN, 0.0], [0.0, 1.0], [1.0, 1.0]],
+            p,
+            |_, _| none += 1,
+        );
+        assert_eq!(none, 0);
     }
 
     #[test]

@@ -406,6 +406,7 @@ impl MarrowApp {
             Effect::Texels { channel, texels } => self.apply_change(channel, texels, None),
             Effect::Field => self.set_field(self.view.field),
             Effect::Channel(i) => {
+                self.forget_missing_channels();
                 self.playback.invalidate();
                 self.select_channel(i);
             }
@@ -562,6 +563,7 @@ impl MarrowApp {
             Request::Seek(t) => self.playback.seek(t),
             Request::SimSettings(s) => self.set_sim_settings(s),
             Request::CancelMotion => self.cancel_motion(),
+            Request::AttachFromSkeleton => self.attach_from_skeleton(),
             Request::SetClip(c) => self.set_clip(c),
             Request::GrabStart { vertex, at, normal } => {
                 let (at, normal) = (glam::DVec3::from(at), glam::DVec3::from(normal));

@@ -221,67 +221,21 @@ fn collect_weights(
     let Some(tc) = &skin.mesh.texcoords else {
         return;
     };
-    let (w, h) = (map.width as f64, map.height as f64);
     for t in bvh.triangles_within(centre, brush.radius) {
         let tri = skin.mesh.triangles[t as usize];
         let uv = tri.map(|v| tc[v as usize]);
-        if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
-            continue;
-        }
         let p = tri.map(|v| skin.mesh.positions[v as usize]);
-        // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
-        let q = uv.map(|u| [u[0] * w, u[1] * h]);
-        let area =
-            (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
-        if area.abs() < 1e-12 {
-            continue;
-        }
-        let x0 = q.iter().map(|a| a[0]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
-        let x1 = q
-            .iter()
-            .map(|a| a[0])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil() as i64
-            + 1;
-        let y0 = q.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
-        let y1 = q
-            .iter()
-            .map(|a| a[1])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil() as i64
-            + 1;
-        if (x1 - x0) * (y1 - y0) > 4 * (map.width as i64 * map.height as i64) {
-            continue;
-        }
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                let c = [x as f64 + 0.5, y as f64 + 0.5];
-                let l1 = ((q[2][0] - q[1][0]) * (c[1] - q[1][1])
-                    - (q[2][1] - q[1][1]) * (c[0] - q[1][0]))
-                    / area;
-                let l2 = ((q[0][0] - q[2][0]) * (c[1] - q[2][1])
-                    - (q[0][1] - q[2][1]) * (c[0] - q[2][0]))
-                    / area;
-                let l3 = 1.0 - l1 - l2;
-                if l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9 {
-                    continue;
-                }
-                let s = [0, 1, 2].map(|a| l1 * p[0][a] + l2 * p[1][a] + l3 * p[2][a]);
-                let d = ((s[0] - centre[0]).powi(2)
-                    + (s[1] - centre[1]).powi(2)
-                    + (s[2] - centre[2]).powi(2))
-                .sqrt();
-                if d > brush.radius {
-                    continue;
-                }
+        marrow_lattice::raster_triangle(map.width, map.height, uv, p, |idx, s| {
+            let d = ((s[0] - centre[0]).powi(2)
+                + (s[1] - centre[1]).powi(2)
+                + (s[2] - centre[2]).powi(2))
+            .sqrt();
+            if d <= brush.radius {
                 let wt = brush.falloff.weight(d / brush.radius);
-                let idx = (x.rem_euclid(map.width as i64)
-                    + map.width as i64 * y.rem_euclid(map.height as i64))
-                    as u32;
                 let e = out.entry(idx).or_insert(0.0);
                 *e = e.max(wt);
             }
-        }
+        });
     }
 }
 

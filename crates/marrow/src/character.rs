@@ -290,4 +290,63 @@ mod tests {
         assert_eq!(at([0.73, 1.42, 0.0]), Tissue::Firm.t()); // a hand
         assert_eq!(at([0.13, 0.10, 0.07]), Tissue::Firm.t()); // a shin
     }
+
+    #[test]
+    fn the_attach_map_from_the_skeleton_holds_the_forearms_and_frees_the_belly() {
+        let mesh = mesh();
+        let map = marrow_sim::attach_map_from_skeleton(&rig(), &mesh, 512, 512).unwrap();
+        let tc = mesh.texcoords.as_ref().unwrap();
+        let size = (0..3)
+            .map(|k| {
+                let (lo, hi) = mesh
+                    .positions
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(l, h), p| (l.min(p[k]), h.max(p[k])));
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        assert!((size - 1.77).abs() < 0.03, "the character is {size} tall");
+        // the map at the centroid of the triangle whose centroid is nearest p
+        let at = |p: [f64; 3]| {
+            let mid = |t: &[u32; 3], f: &dyn Fn(usize) -> Vec<f64>| -> Vec<f64> {
+                let c = t.map(|v| f(v as usize));
+                (0..c[0].len())
+                    .map(|k| (c[0][k] + c[1][k] + c[2][k]) / 3.0)
+                    .collect()
+            };
+            let pos = |v: usize| mesh.positions[v].to_vec();
+            let t = mesh
+                .triangles
+                .iter()
+                .min_by(|a, b| {
+                    let d = |t: &[u32; 3]| {
+                        let c = mid(t, &pos);
+                        (0..3).map(|k| (c[k] - p[k]).powi(2)).sum::<f64>()
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap();
+            let uv = mid(t, &|v| tc[v].to_vec());
+            let got = map.sample([uv[0], uv[1]]);
+            // what it should be: the value at the centroid's distance from the bones
+            let c = DVec3::from_slice(&mid(t, &pos));
+            let d = rig()
+                .bone_segments()
+                .iter()
+                .map(|&(a, b)| marrow_sim::rig::segment_distance(c, a, b))
+                .fold(f64::INFINITY, f64::min);
+            let want = marrow_sim::attach_at(d, size);
+            assert!((got - want).abs() < 0.03, "at {p:?}: {got} against {want}");
+            got
+        };
+        // the forearm's skin is 5 to 7 cm from its bone, the character 1.75 m tall (attached
+        // from 5.3 cm, free from 10.5 cm): attached 0.65 to 1; the belly's front and the seat
+        // are 0.2 m from the spine: free
+        let forearm = at([0.59, 1.42, 0.05]);
+        assert!(forearm > 0.5 && forearm < 0.8, "forearm {forearm}");
+        let under = at([0.59, 1.37, 0.05]);
+        assert!(under > 0.95, "forearm at the bone's height {under}");
+        assert_eq!(at([0.0, 1.08, 0.22]), 0.0, "front of the belly");
+        assert_eq!(at([0.085, 0.90, -0.18]), 0.0, "the seat");
+    }
 }

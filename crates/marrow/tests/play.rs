@@ -3,6 +3,7 @@
 //! reach the simulation's material exactly as a fresh build would.
 
 use egui::Key;
+use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use marrow::app::MarrowApp;
 
@@ -278,7 +279,6 @@ fn export_motion_writes_the_clip_on_a_thread() {
         .unwrap()
         .contains("jog.npz"));
     // Cancel: the export stops between frames, writes nothing and says so
-    use egui_kittest::kittest::Queryable;
     let again = dir.join("again.npz");
     // a fine simulation lattice, so the export runs long enough to be cancelled midway
     h.state_mut().playback.settings.resolution = Some(64);
@@ -299,4 +299,52 @@ fn export_motion_writes_the_clip_on_a_thread() {
     );
     assert_eq!(h.state().dialogs.error, None);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn attach_from_skeleton_adds_a_channel_the_simulation_reads_and_undo_removes_it() {
+    let mut h = harness();
+    h.step();
+    let channels = h.state().doc.lattice.channels().len();
+    let bones_only = marrow_sim::Body::build(
+        &h.state().doc.lattice,
+        h.state().doc.rig.as_ref(),
+        &h.state().playback.settings,
+    )
+    .unwrap()
+    .attach;
+    h.get_by_label("Attach from skeleton").click_accesskit();
+    h.run_steps(2);
+    let app = h.state();
+    let lattice = &app.doc.lattice;
+    assert_eq!(lattice.channels().len(), channels + 1);
+    let index = lattice.channels().len() - 1;
+    assert_eq!(lattice.channels()[index].channel.name, "attach");
+    assert_eq!(app.view.channel, index, "the new channel is shown");
+    assert_eq!(app.playback.settings.attach.as_deref(), Some("attach"));
+    let map = app.doc.map(index).unwrap();
+    assert!(map.texels.contains(&1.0) && map.texels.contains(&0.0));
+    // the body reads it: every node the bones held is still held, and more follow
+    let body =
+        marrow_sim::Body::build(lattice, app.doc.rig.as_ref(), &app.playback.settings).unwrap();
+    assert!(bones_only.iter().zip(&body.attach).all(|(b, c)| *c >= *b));
+    let held = |a: &[f64]| a.iter().filter(|&&x| x > 0.5).count();
+    assert!(
+        held(&body.attach) > held(&bones_only) + bones_only.len() / 20,
+        "{} nodes held with the channel, {} by the bones alone",
+        held(&body.attach),
+        held(&bones_only)
+    );
+    // one undo takes the channel away, and the simulation stops reading it
+    h.state_mut().undo();
+    h.step();
+    assert_eq!(h.state().doc.lattice.channels().len(), channels);
+    assert_eq!(h.state().playback.settings.attach, None);
+    h.key_press(Key::Space);
+    h.run_steps(3);
+    assert!(
+        h.state().playback.is_built(),
+        "{:?}",
+        h.state().playback.error
+    );
 }

@@ -358,28 +358,28 @@ impl Body {
         if !skinned && s.pins.is_empty() && attach.is_none() && s.gravity != [0.0; 3] {
             return Err(SimError::Unheld);
         }
+        // the bones hold the nodes near them whether or not an attach channel is read: the
+        // channel adds attachment (its default from the skeleton: attach_map_from_skeleton)
         let mut bone_attach = vec![0.0; nn];
-        if attach.is_none() {
-            if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
-                let segments = rig.bone_segments();
-                // never closer than an element's edge: on a coarse simulation lattice a thin
-                // limb's bone may pass no node within the fraction, and the limb would hang free
-                let radius =
-                    (s.attach_radius * (hi - lo).max_element()).max(body.h / s.meters_per_unit);
-                bone_attach = rest_units
-                    .par_iter()
-                    .map(|&p| {
-                        let near = segments
-                            .iter()
-                            .any(|&(a, b)| segment_distance(p, a, b) <= radius);
-                        if near {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-            }
+        if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
+            let segments = rig.bone_segments();
+            // never closer than an element's edge: on a coarse simulation lattice a thin
+            // limb's bone may pass no node within the fraction, and the limb would hang free
+            let radius =
+                (s.attach_radius * (hi - lo).max_element()).max(body.h / s.meters_per_unit);
+            bone_attach = rest_units
+                .par_iter()
+                .map(|&p| {
+                    let near = segments
+                        .iter()
+                        .any(|&(a, b)| segment_distance(p, a, b) <= radius);
+                    if near {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
         }
         body.bone_attach = bone_attach;
         body.held = held;

@@ -18,6 +18,7 @@
 //!
 //! The crate depends on no GPU, window, UI or file-format crate (a test checks it).
 
+mod attach;
 mod body;
 mod drive;
 mod error;
@@ -27,6 +28,7 @@ pub mod rig;
 mod settings;
 mod solver;
 
+pub use attach::{attach_at, attach_map_from_skeleton, ATTACH_FAR, ATTACH_NEAR};
 pub use body::{Body, Material, NONE};
 pub use drive::Drive;
 pub use error::{Result, SimError};

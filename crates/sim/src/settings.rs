@@ -111,12 +111,12 @@ pub struct SimSettings {
     /// Stiffness-proportional (Rayleigh) damping coefficient in seconds; 0: none. A mode of
     /// frequency f is damped with ratio `pi f damping`.
     pub damping: f64,
-    /// The channel of `attach` in [0, 1] (1: follows the skinning); without one, nodes
-    /// within `attach_radius` of a bone are attached.
+    /// The channel of `attach` in [0, 1] (1: follows the skinning), added to what the bones
+    /// hold (`attach_radius`); [`crate::attach_map_from_skeleton`] paints its default.
     pub attach: Option<String>,
-    /// Distance from the bones within which nodes follow the skinning (without an attach
-    /// channel), as a fraction of the bounding box's longest side (at least one element's
-    /// edge, so every bone holds some nodes on a coarse simulation lattice).
+    /// Distance from the bones within which nodes follow the skinning (with or without an
+    /// attach channel), as a fraction of the bounding box's longest side (at least one
+    /// element's edge, so every bone holds some nodes on a coarse simulation lattice).
     pub attach_radius: f64,
     /// Gravity, m/s^2.
     pub gravity: [f64; 3],

@@ -156,3 +156,78 @@ impl MarrowApp {
         }
     }
 }
+
+impl MarrowApp {
+    /// Adds an attach channel painted from the skeleton (the size of the shown channel's
+    /// map, 1024 square without one), makes the simulation read it and shows it; one undo
+    /// removes it.
+    pub fn attach_from_skeleton(&mut self) {
+        self.end_stroke();
+        let Some(rig) = &self.doc.rig else {
+            return;
+        };
+        let (w, h) = self
+            .doc
+            .map(self.view.channel)
+            .map_or((1024, 1024), |m| (m.width, m.height));
+        let mesh = &self.doc.lattice.geometry.skin.mesh;
+        let Some(map) = marrow_sim::attach_map_from_skeleton(rig, mesh, w, h) else {
+            self.dialogs.error = Some(
+                "an attach channel from the skeleton needs a skeleton and texture coordinates"
+                    .into(),
+            );
+            return;
+        };
+        let taken: Vec<String> = self
+            .doc
+            .lattice
+            .channels()
+            .iter()
+            .map(|c| c.channel.name.clone())
+            .collect();
+        let name = std::iter::once("attach".to_string())
+            .chain((2..).map(|k| format!("attach {k}")))
+            .find(|n| !taken.contains(n))
+            .expect("an unused name");
+        let channel =
+            marrow_lattice::Channel::new(&name, "", 0.0, 0.0, 1.0, marrow_lattice::Scale::Linear)
+                .expect("a valid channel");
+        match self
+            .doc
+            .lattice
+            .add_channel(channel, marrow_lattice::MapSource::Image(map))
+        {
+            Ok(index) => {
+                self.history.push(crate::history::Action::Remove { index });
+                let mut s = self.playback.settings.clone();
+                s.attach = Some(name);
+                self.set_sim_settings(s);
+                self.playback.invalidate();
+                self.select_channel(index);
+            }
+            Err(e) => self.dialogs.error = Some(e.to_string()),
+        }
+    }
+
+    /// Forgets an attach or density channel the simulation reads that no longer exists (an
+    /// undo removed it): the bones alone hold the body, one density everywhere.
+    pub(super) fn forget_missing_channels(&mut self) {
+        let names: Vec<&str> = self
+            .doc
+            .lattice
+            .channels()
+            .iter()
+            .map(|c| c.channel.name.as_str())
+            .collect();
+        let mut s = self.playback.settings.clone();
+        if s.attach.as_deref().is_some_and(|a| !names.contains(&a)) {
+            s.attach = None;
+        }
+        if let marrow_sim::Density::Channel(c) = &s.density {
+            if !names.contains(&c.as_str()) {
+                s.density = marrow_sim::Density::Value(1000.0);
+            }
+        }
+        self.set_sim_settings(s);
+    }
+}

@@ -87,6 +87,8 @@ pub enum Request {
     SimSettings(marrow_sim::SimSettings),
     /// Stop the motion export.
     CancelMotion,
+    /// Add an attach channel painted from the skeleton and read it (undoable).
+    AttachFromSkeleton,
     /// Play another clip.
     SetClip(Option<usize>),
     /// The grab tool took the skin at this vertex and point (mesh units), to drag it in the

@@ -71,10 +71,25 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
         ui,
         "attach",
         &mut attach,
-        "near the bones",
-        "A channel in [0, 1]: 1 follows the skinning exactly, 0 is free flesh. Without one, \
-         the nodes near the bones follow them",
+        "the bones only",
+        "A channel in [0, 1]: 1 follows the skinning exactly, 0 is free flesh. The nodes near \
+         the bones follow them in any case; the channel adds to them",
     );
+    let skeleton = r.doc.rig.as_ref().is_some_and(|g| g.has_skeleton());
+    let uv = r.doc.lattice.geometry.skin.mesh.texcoords.is_some();
+    if skeleton
+        && ui
+            .add_enabled(uv, egui::Button::new("Attach from skeleton"))
+            .on_hover_text(
+                "Adds an attach channel painted from the skeleton: 1 where the skin lies near \
+                 a bone (within 3% of the character's size), 0 beyond 6%, and reads it. Paint \
+                 on it like any other channel; undo removes it",
+            )
+            .on_disabled_hover_text("The mesh has no texture coordinates to paint on")
+            .clicked()
+    {
+        r.requests.push(Request::AttachFromSkeleton);
+    }
     s.attach = attach;
     ui.horizontal(|ui| {
         let l = ui.label("gravity y (m/s2)");
