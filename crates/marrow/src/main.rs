@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 mod cli;
 
@@ -44,6 +44,13 @@ enum Command {
     /// Simulate the painted lattice (voxel finite elements) driven by the mesh's skeleton
     /// and clip, or by pins, and write the skin's motion (.npz, .pc2 or .glb).
     Simulate(cli::simulate::SimulateArgs),
+    /// Print a shell completion script: `marrow completions bash > ~/.local/share/bash-completion/completions/marrow`
+    /// (zsh: into a folder of $fpath as _marrow; fish: ~/.config/fish/completions/marrow.fish).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 /// On SIGINT or SIGTERM: delete the temporary file of the export under way (an interrupted
@@ -86,6 +93,10 @@ fn main() -> ExitCode {
         Some(Command::Info(a)) => cli::info::run(a),
         Some(Command::Render(a)) => cli::render::run(a),
         Some(Command::Simulate(a)) => cli::simulate::run(a),
+        Some(Command::Completions { shell }) => {
+            clap_complete::generate(shell, &mut Cli::command(), "marrow", &mut std::io::stdout());
+            Ok(())
+        }
         None => cli::app::run_app(cli::app::AppArgs {
             file: cli.file,
             play: cli.play,

@@ -144,6 +144,30 @@ fn info_describes_a_mesh() {
     assert!(s.contains("closed: yes"));
     assert!(s.contains("texture coordinates: no"));
     assert!(s.contains("suggested resolution: 48"));
+    // --json: the same facts, one object; an open mesh says so in both
+    let json = |p: &std::path::Path| -> serde_json::Value {
+        let out = marrow().args(["info", "--json"]).arg(p).output().unwrap();
+        assert!(out.status.success());
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let j = json(&p);
+    assert_eq!(j["triangles"], 4);
+    assert_eq!(j["vertices"], 4);
+    assert_eq!(j["closed"], true);
+    assert_eq!(j["texcoord_vertices"], 0);
+    assert_eq!(j["suggested_resolution"], 48);
+    assert_eq!(j["bounds"]["lo"], serde_json::json!([0.0, 0.0, 0.0]));
+    assert_eq!(j["bounds"]["size"], serde_json::json!([1.0, 1.0, 1.0]));
+    let open = d.join("open.obj");
+    std::fs::write(&open, OBJ_TETRA.replace("f 2 3 4\n", "")).unwrap();
+    let j = json(&open);
+    assert_eq!(
+        (j["triangles"].clone(), j["closed"].clone()),
+        (3.into(), false.into())
+    );
+    assert_eq!(j["boundary_edges"], 3);
+    let text = marrow().arg("info").arg(&open).output().unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("closed: no (3 boundary edges"));
 }
 
 #[test]
@@ -334,8 +358,15 @@ fn usage_errors_exit_2() {
         (vec!["-r", "5000"], "resolution"),
         (vec!["--channel", "E:kPa:ten:1:2"], "not a number"),
         (vec!["--channel", "E:kPa:10:0:1000:log"], "MIN > 0"),
-        (vec!["--normals", "smooth"], "lattice or mesh"),
+        (
+            vec!["--normals", "smooth"],
+            "[possible values: lattice, mesh]",
+        ),
+        (vec!["--normals", "mseh"], "a similar value exists: 'mesh'"),
+        (vec!["--wrap", "clmap"], "a similar value exists: 'clamp'"),
         (vec!["--tau", "2"], "tau"),
+        (vec!["--dmax", "1"], "dmax"),
+        (vec!["--memory-budget", "0"], "above 0"),
         (vec!["--map", "nofile"], "NAME=FILE"),
     ] {
         let e = stderr_of(
@@ -358,6 +389,19 @@ fn usage_errors_exit_2() {
         2,
     );
     assert!(e.contains(".mlat"), "{e}");
+    // the flags with a fixed set of values list them in --help
+    let help = marrow().args(["render", "-h"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for values in [
+        "[possible values: repeat, clamp, mirror]",
+        "[possible values: lattice, mesh]",
+        "[possible values: front, side, top, three-quarter]",
+    ] {
+        assert!(
+            help.contains(values),
+            "render --help lacks {values}:\n{help}"
+        );
+    }
     let e = stderr_of(marrow().args(["bake", "--frobnicate"]), 2);
     assert!(e.contains("frobnicate"), "{e}");
     assert_no_output(&d, &["t.obj"]);
@@ -583,7 +627,19 @@ fn simulate_refuses_bad_settings_and_leaves_nothing() {
         2
     )
     .contains("Pa, kPa, MPa or GPa"));
-    assert!(try_it(&["--pin", "x<0.1", "--poisson", "0.5"], "a.npz", 2).contains("0.49"));
+    // out of range: the parser refuses it (clap's message, its first line naming the flag)
+    let e = stderr_of(
+        marrow()
+            .args(["simulate"])
+            .arg(&mesh)
+            .args(["--pin", "x<0.1", "--poisson", "0.5", "--out"])
+            .arg(d.join("a.npz")),
+        2,
+    );
+    assert!(
+        e.lines().next().unwrap().contains("--poisson") && e.contains("0.49"),
+        "{e}"
+    );
     assert!(try_it(&["--pin", "x<0.1", "--clip", "walk"], "a.npz", 2).contains("no animation"));
     assert!(try_it(&["--pin", "x<0.1", "--gravity", "0,1"], "a.npz", 2).contains("X,Y,Z"));
     assert_no_output(&d, &["bar.obj"]);
@@ -758,4 +814,24 @@ fn render_draws_a_map_wider_than_the_gpu_allows_and_says_so() {
     );
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(image::open(&out).unwrap().to_rgba8().dimensions(), (64, 48));
+}
+
+#[test]
+fn completions_are_printed_for_each_shell() {
+    for (shell, needle) in [
+        ("bash", "_marrow()"),
+        ("zsh", "#compdef marrow"),
+        ("fish", "complete -c marrow"),
+    ] {
+        let out = marrow().args(["completions", shell]).output().unwrap();
+        assert!(out.status.success(), "{shell}");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(needle), "{shell}: {needle} missing");
+        // the subcommands and a value enum's values are completed
+        for word in ["bake", "simulate", "three-quarter"] {
+            assert!(text.contains(word), "{shell}: {word} missing");
+        }
+    }
+    let e = stderr_of(marrow().args(["completions", "tcsh"]), 2);
+    assert!(e.contains("possible values"), "{e}");
 }

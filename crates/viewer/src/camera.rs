@@ -41,19 +41,6 @@ pub enum ViewPreset {
     ThreeQuarter,
 }
 
-impl ViewPreset {
-    /// From the command line's names.
-    pub fn parse(s: &str) -> Option<ViewPreset> {
-        Some(match s {
-            "front" => ViewPreset::Front,
-            "side" => ViewPreset::Side,
-            "top" => ViewPreset::Top,
-            "three-quarter" => ViewPreset::ThreeQuarter,
-            _ => return None,
-        })
-    }
-}
-
 /// A camera orbiting `target` at `distance`, y up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {

@@ -14,8 +14,9 @@ pub struct Gpu {
 }
 
 impl Gpu {
-    /// A headless device on the first Vulkan adapter (lavapipe where there is no GPU), with
-    /// the adapter's own limits (the defaults cap buffers at 256 MiB).
+    /// A headless device on the first Vulkan adapter (lavapipe where there is no GPU), or on
+    /// OpenGL where there is no Vulkan, with the adapter's own limits (the defaults cap
+    /// buffers at 256 MiB).
     pub fn headless() -> Result<Gpu, ViewerError> {
         Gpu::headless_with_limits(|_| {})
     }
@@ -23,17 +24,33 @@ impl Gpu {
     /// [`Gpu::headless`] with the adapter's limits changed by `limit` first (tests use it to
     /// stand in for a smaller GPU).
     pub fn headless_with_limits(limit: impl FnOnce(&mut wgpu::Limits)) -> Result<Gpu, ViewerError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::VULKAN,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
-        .map_err(|e| ViewerError::NoAdapter(e.to_string()))?;
+        // Vulkan first (lavapipe where there is no GPU), then OpenGL where Vulkan is missing;
+        // WGPU_BACKEND (vulkan, gl, ...) chooses one instead
+        let order = match wgpu::Backends::from_env() {
+            Some(b) => vec![b],
+            None => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        };
+        let mut failures = Vec::new();
+        let mut found = None;
+        for backends in order {
+            let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+                backends,
+                ..wgpu::InstanceDescriptor::new_without_display_handle()
+            });
+            match pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                ..Default::default()
+            })) {
+                Ok(a) => {
+                    found = Some(a);
+                    break;
+                }
+                Err(e) => failures.push(format!("{backends:?}: {e}")),
+            }
+        }
+        let adapter = found.ok_or_else(|| ViewerError::NoAdapter(failures.join("; ")))?;
         let adapter_info = adapter.get_info();
         let mut limits = adapter.limits();
         limit(&mut limits);

@@ -8,6 +8,9 @@ use anyhow::{Context, Result};
 pub(crate) struct InfoArgs {
     /// The mesh (.glb, .gltf, .obj).
     pub(crate) mesh: PathBuf,
+    /// The same facts as one JSON object on standard output, for pipelines.
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 pub(crate) fn run(a: InfoArgs) -> Result<()> {
@@ -25,6 +28,27 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
     let ext = [0, 1, 2].map(|i| skin.hi[i] - skin.lo[i]);
     let suggested = marrow_lattice::suggested_resolution(skin.lo, skin.hi);
     let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, suggested)?;
+    if a.json {
+        let facts = serde_json::json!({
+            "mesh": a.mesh.display().to_string(),
+            "triangles": tris,
+            "degenerate_triangles": skin.degenerate,
+            "vertices": nv,
+            "primitives": report.primitives,
+            "texcoord_vertices": uv,
+            "skinned_instances": report.skinned_instances,
+            "closed": open == 0 && nonmanifold == 0,
+            "boundary_edges": open,
+            "nonmanifold_edges": nonmanifold,
+            "bounds": { "lo": skin.lo, "hi": skin.hi, "size": ext },
+            "suggested_resolution": suggested,
+            "suggested_dims": grid.dims,
+            "bake_bytes_estimate": marrow_lattice::estimate_bytes(&grid),
+            "warnings": report.warnings,
+        });
+        println!("{facts:#}");
+        return Ok(());
+    }
     println!("mesh: {}", a.mesh.display());
     println!(
         "triangles: {tris} ({} degenerate), vertices: {nv}",

@@ -21,7 +21,8 @@ pub(crate) struct LatticeArgs {
     /// The skin mesh (.glb, .gltf, .obj); without one, the built-in sample character.
     pub(crate) mesh: Option<PathBuf>,
     /// Cells along the longest axis of the mesh's bounding box (2 to 4096).
-    #[arg(long, short = 'r', default_value_t = 64)]
+    #[arg(long, short = 'r', default_value_t = 64,
+          value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
     pub(crate) resolution: u32,
     /// A channel: NAME:UNIT:DEFAULT:MIN:MAX[:linear|log]. Default: stiffness:kPa:10:1:1000:log.
     #[arg(long = "channel", value_name = "SPEC")]
@@ -30,24 +31,88 @@ pub(crate) struct LatticeArgs {
     /// NAME=@COLOR_0 for the mesh's per-vertex colour (first channel).
     #[arg(long = "map", value_name = "NAME=FILE")]
     pub(crate) maps: Vec<String>,
-    /// Wrap mode of image maps: repeat, clamp or mirror.
-    #[arg(long, default_value = "repeat")]
-    pub(crate) wrap: String,
-    /// Paint reaches this many sites deep (default: the lattice's largest depth).
-    #[arg(long)]
+    /// Wrap mode of image maps (glTF's samplers).
+    #[arg(long, value_enum, default_value_t = WrapArg::Repeat)]
+    pub(crate) wrap: WrapArg,
+    /// Paint reaches this many sites deep, at least 2 (default: the lattice's largest depth).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
     pub(crate) dmax: Option<u32>,
-    /// Influence threshold in [0, 1].
-    #[arg(long, default_value_t = 0.0)]
+    /// Influence threshold, 0 to 1.
+    #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub(crate) tau: f64,
-    /// Boundary normals: lattice (the poster's rule) or mesh (the skin's normals).
-    #[arg(long, default_value = "lattice")]
-    pub(crate) normals: String,
-    /// Refuse bakes estimated to need more memory than this (GiB).
-    #[arg(long, default_value_t = 8.0)]
+    /// Boundary normals.
+    #[arg(long, value_enum, default_value_t = NormalsArg::Lattice)]
+    pub(crate) normals: NormalsArg,
+    /// Refuse bakes estimated to need more memory than this (GiB, above 0).
+    #[arg(long, default_value_t = 8.0, value_parser = positive)]
     pub(crate) memory_budget: f64,
     /// Print nothing but errors.
     #[arg(long, short = 'q')]
     pub(crate) quiet: bool,
+}
+
+/// `--wrap`'s values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum WrapArg {
+    /// REPEAT (glTF's default).
+    Repeat,
+    /// CLAMP_TO_EDGE.
+    Clamp,
+    /// MIRRORED_REPEAT.
+    Mirror,
+}
+
+impl From<WrapArg> for Wrap {
+    fn from(w: WrapArg) -> Wrap {
+        match w {
+            WrapArg::Repeat => Wrap::Repeat,
+            WrapArg::Clamp => Wrap::Clamp,
+            WrapArg::Mirror => Wrap::Mirror,
+        }
+    }
+}
+
+/// `--normals`' values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum NormalsArg {
+    /// The poster's rule: away from the occupied neighbours.
+    Lattice,
+    /// The skin's interpolated vertex normal at the closest surface point (smoother).
+    Mesh,
+}
+
+impl From<NormalsArg> for NormalMode {
+    fn from(n: NormalsArg) -> NormalMode {
+        match n {
+            NormalsArg::Lattice => NormalMode::Lattice,
+            NormalsArg::Mesh => NormalMode::Mesh,
+        }
+    }
+}
+
+/// A number from 0 to 1 (clap's parser for fractions).
+pub(crate) fn fraction(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 0.0, 1.0)
+}
+
+/// A finite number above 0.
+pub(crate) fn positive(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{s} must be a number above 0"))
+    }
+}
+
+/// A number from `lo` to `hi`, both included.
+pub(crate) fn in_range(s: &str, lo: f64, hi: f64) -> std::result::Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not in {lo} to {hi}"))
+    }
 }
 
 /// A mistake in the arguments: exit status 2.
@@ -200,42 +265,10 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
             eprintln!("{s}");
         }
     };
-    // the arguments first: a usage error costs no loading
-    if !(2..=MAX_RESOLUTION).contains(&a.resolution) {
-        return Err(usage(format!(
-            "--resolution {}: use a resolution from 2 to {MAX_RESOLUTION}",
-            a.resolution
-        )));
-    }
-    let normals = match a.normals.as_str() {
-        "lattice" => NormalMode::Lattice,
-        "mesh" => NormalMode::Mesh,
-        other => return Err(usage(format!("--normals {other:?}: use lattice or mesh"))),
-    };
-    let wrap = match a.wrap.as_str() {
-        "repeat" => Wrap::Repeat,
-        "clamp" => Wrap::Clamp,
-        "mirror" => Wrap::Mirror,
-        other => {
-            return Err(usage(format!(
-                "--wrap {other:?}: use repeat, clamp or mirror"
-            )))
-        }
-    };
-    if !(0.0..=1.0).contains(&a.tau) {
-        return Err(usage(format!(
-            "--tau {}: use a threshold from 0 to 1",
-            a.tau
-        )));
-    }
-    if a.dmax.is_some_and(|d| d < 2) {
-        return Err(usage("--dmax: use a depth of at least 2 sites".into()));
-    }
-    if !(a.memory_budget > 0.0) {
-        return Err(usage(
-            "--memory-budget: give a positive number of GiB".into(),
-        ));
-    }
+    // the arguments first (clap checked the ranges and values): a usage error costs no
+    // loading
+    let normals = NormalMode::from(a.normals);
+    let wrap = Wrap::from(a.wrap);
     let mut channels: Vec<(Channel, MapArg)> = Vec::new();
     for spec in &a.channels {
         let c = parse_channel(spec)?;

@@ -21,9 +21,9 @@ pub(crate) struct RenderArgs {
     /// propagated[:CHANNEL].
     #[arg(long, default_value = "value")]
     pub(crate) field: String,
-    /// Viewpoint: front, side, top or three-quarter.
-    #[arg(long, default_value = "three-quarter")]
-    pub(crate) view: String,
+    /// Viewpoint.
+    #[arg(long, value_enum, default_value_t = ViewArg::ThreeQuarter)]
+    pub(crate) view: ViewArg,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "960x720")]
     pub(crate) size: String,
@@ -38,14 +38,27 @@ pub(crate) struct RenderArgs {
     pub(crate) out: PathBuf,
 }
 
+/// `--view`'s values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum ViewArg {
+    /// Looking along -z.
+    Front,
+    /// Looking along -x.
+    Side,
+    /// Looking down.
+    Top,
+    /// From the front right and a little above (the app's first view).
+    ThreeQuarter,
+}
+
 pub(crate) fn run(a: RenderArgs) -> Result<()> {
     let t0 = Instant::now();
-    let preset = marrow_viewer::ViewPreset::parse(&a.view).ok_or_else(|| {
-        usage(format!(
-            "--view {:?}: use front, side, top or three-quarter",
-            a.view
-        ))
-    })?;
+    let preset = match a.view {
+        ViewArg::Front => marrow_viewer::ViewPreset::Front,
+        ViewArg::Side => marrow_viewer::ViewPreset::Side,
+        ViewArg::Top => marrow_viewer::ViewPreset::Top,
+        ViewArg::ThreeQuarter => marrow_viewer::ViewPreset::ThreeQuarter,
+    };
     let size = a
         .size
         .split_once('x')

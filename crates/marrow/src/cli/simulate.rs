@@ -8,7 +8,8 @@ use anyhow::Result;
 use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
 
 use super::{
-    bake_lattice, refuse_overwriting_inputs, spinner, step_summary, usage, Baked, LatticeArgs,
+    bake_lattice, in_range, positive, refuse_overwriting_inputs, spinner, step_summary, usage,
+    Baked, LatticeArgs,
 };
 
 #[derive(clap::Args)]
@@ -22,33 +23,34 @@ pub(crate) struct SimulateArgs {
     #[arg(long, default_value = "1000", value_name = "KG_M3|CHANNEL")]
     density: String,
     /// Poisson's ratio, 0 to 0.49 (flesh is nearly incompressible).
-    #[arg(long, default_value_t = 0.45)]
+    #[arg(long, default_value_t = 0.45, value_parser = |s: &str| in_range(s, 0.0, 0.49))]
     poisson: f64,
-    /// Stiffness-proportional damping, seconds (a mode of f Hz is damped with ratio pi f D); 0: none.
-    #[arg(long, default_value_t = 0.0)]
+    /// Stiffness-proportional damping, 0 to 1 seconds (a mode of f Hz is damped with ratio
+    /// pi f D); 0: none.
+    #[arg(long, default_value_t = 0.0, value_parser = |s: &str| in_range(s, 0.0, 1.0))]
     damping: f64,
-    /// A channel of attach in [0, 1] (1: follows the skinning exactly); without one, nodes
-    /// within 2.5% of the bounding box's longest side (and at least an element's edge) from
-    /// a bone follow it.
+    /// A channel of attach in [0, 1] (1: follows the skinning exactly), added to what the
+    /// bones hold: nodes within 2.5% of the bounding box's longest side (and at least an
+    /// element's edge) from a bone follow it with or without the channel.
     #[arg(long, value_name = "CHANNEL")]
     attach: Option<String>,
     /// The clip to play, by name or index (default: the first).
     #[arg(long, value_name = "NAME|INDEX")]
     clip: Option<String>,
-    /// Seconds to simulate (default: the clip's length, or 2 without a clip).
-    #[arg(long)]
+    /// Seconds to simulate, up to 3600 (default: the clip's length, or 2 without a clip).
+    #[arg(long, value_parser = |s: &str| in_range(s, 1e-6, 3600.0))]
     seconds: Option<f64>,
-    /// Output frames a second.
-    #[arg(long, default_value_t = 60.0)]
+    /// Output frames a second, 1 to 10000.
+    #[arg(long, default_value_t = 60.0, value_parser = |s: &str| in_range(s, 1.0, 10_000.0))]
     fps: f64,
-    /// Solver steps per output frame.
-    #[arg(long, default_value_t = 1)]
-    substeps: usize,
+    /// Solver steps per output frame, 1 to 1000.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    substeps: u32,
     /// Gravity, m/s^2, as X,Y,Z (y up, as in glTF).
     #[arg(long, default_value = "0,-9.81,0", allow_hyphen_values = true)]
     gravity: String,
-    /// Metres per mesh unit (glTF's convention: 1).
-    #[arg(long, default_value_t = 1.0)]
+    /// Metres per mesh unit, above 0 (glTF's convention: 1).
+    #[arg(long, default_value_t = 1.0, value_parser = positive)]
     meters_per_unit: f64,
     /// Hold the nodes in a fraction of the bounding box: 'AXIS<F' or 'AXIS>F' (meshes
     /// without a skeleton), any number.
@@ -58,11 +60,12 @@ pub(crate) struct SimulateArgs {
     #[arg(long)]
     shake: Option<String>,
     /// Elements along the longest axis of the simulation lattice (default: the lattice's
-    /// resolution); coarser runs faster, each element averaging the sites it covers.
-    #[arg(long)]
+    /// resolution), 2 to 4096; coarser runs faster, each element averaging the sites it
+    /// covers.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..=4096))]
     sim_resolution: Option<u32>,
-    /// Relative residual of each step's linear solve.
-    #[arg(long, default_value_t = 1e-6)]
+    /// Relative residual of each step's linear solve, between 0 and 1.
+    #[arg(long, default_value_t = 1e-6, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
     tolerance: f64,
     /// Output: .npz (NumPy), .pc2 (point cache) or .glb (glTF with the motion as morph targets).
     #[arg(long, short = 'o')]
@@ -111,25 +114,6 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
                 a.gravity
             ))
         })?;
-    if !(a.fps > 0.0 && a.fps <= 10_000.0) {
-        return Err(usage(format!(
-            "--fps {}: use 1 to 10000 frames a second",
-            a.fps
-        )));
-    }
-    if a.seconds.is_some_and(|s| !(s > 0.0 && s <= 3600.0)) {
-        return Err(usage(
-            "--seconds: use a positive number of seconds, at most 3600".into(),
-        ));
-    }
-    if !(1..=1000).contains(&a.substeps) {
-        return Err(usage("--substeps: use 1 to 1000".into()));
-    }
-    if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
-        return Err(usage(
-            "--tolerance: use a relative residual between 0 and 1, for example 1e-6".into(),
-        ));
-    }
     let density = match a.density.parse::<f64>() {
         Ok(v) => Density::Value(v),
         Err(_) => Density::Channel(a.density.clone()),
@@ -199,7 +183,7 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
     let frames = (seconds * a.fps).round() as usize + 1;
     let t = Instant::now();
     let r = sim
-        .record(frames, 1.0 / a.fps, a.substeps, |k| {
+        .record(frames, 1.0 / a.fps, a.substeps as usize, |k| {
             bar.set_message(format!("simulating frame {} of {frames}", k + 1));
             true
         })
