@@ -46,6 +46,9 @@ pub use crate::view::Layout;
 pub struct MarrowApp {
     /// The document.
     pub doc: Document,
+    /// Start playing once the file opening in the background is the document (`marrow FILE
+    /// --play`).
+    pub play_on_open: bool,
     /// Its history.
     pub history: History,
     /// The brush and its state.
@@ -126,6 +129,7 @@ impl MarrowApp {
             drawn_pose: 0,
             paint_background: false,
             probe: None,
+            play_on_open: false,
             doc,
             history: History::new(),
             tools,

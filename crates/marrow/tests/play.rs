@@ -348,3 +348,37 @@ fn attach_from_skeleton_adds_a_channel_the_simulation_reads_and_undo_removes_it(
         h.state().playback.error
     );
 }
+
+#[test]
+fn a_file_opened_with_play_starts_playing_once_it_is_open() {
+    let dir = std::env::temp_dir().join(format!("marrow-play-open-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("character.marrow");
+    let broken = dir.join("broken.marrow");
+    std::fs::write(&broken, b"PK\x03\x04 not really").unwrap();
+    let mut h = harness();
+    h.step();
+    h.state_mut().save_to(&file).unwrap();
+    let open = |h: &mut Harness<'static, MarrowApp>, path: &std::path::Path| {
+        // as `marrow FILE --play` does: the file opens in the background
+        h.state_mut().play_on_open = true;
+        h.state_mut().open_in_background(path);
+        let t = std::time::Instant::now();
+        while h.state().opening() {
+            assert!(t.elapsed().as_secs() < 60, "opening did not finish");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            h.step();
+        }
+        h.step();
+    };
+    // a file that does not open leaves the character paused, and forgets the wish
+    open(&mut h, &broken);
+    assert!(!h.state().playback.playing);
+    assert!(!h.state().play_on_open);
+    h.state_mut().dialogs.error = None;
+    open(&mut h, &file);
+    assert!(h.state().playback.playing, "playing once opened");
+    assert!(h.state().playback.is_built(), "{:?}", h.state().playback.error);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

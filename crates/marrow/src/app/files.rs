@@ -105,7 +105,10 @@ impl MarrowApp {
                     }
                 }
             }
-            Err(e) => self.dialogs.error = Some(e.to_string()),
+            Err(e) => {
+                self.play_on_open = false;
+                self.dialogs.error = Some(e.to_string());
+            }
         }
     }
 
@@ -130,6 +133,9 @@ impl MarrowApp {
         // the brush keeps its share of the character's size, whatever the file's units
         self.tools.brush.radius = 0.04 * self.doc.lattice.geometry.skin.diagonal;
         self.new_scene();
+        if std::mem::take(&mut self.play_on_open) {
+            self.play_pause();
+        }
     }
 
     // ---- maps and exports ----

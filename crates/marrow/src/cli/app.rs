@@ -38,7 +38,11 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
             let mut app = marrow::app::MarrowApp::default_character(cc);
             app.check_recovery(marrow::autosave::folder());
             if play {
-                app.play_pause();
+                if file.is_some() {
+                    app.play_on_open = true;
+                } else {
+                    app.play_pause();
+                }
             }
             if let Some(path) = screenshot {
                 app.screenshot_after(frames, path);
