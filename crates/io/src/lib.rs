@@ -31,7 +31,7 @@ pub use maps::read_map;
 pub use motion::{
     write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat,
 };
-pub use npz::{npz_arrays, read_npz, write_npz, NpyArray};
+pub use npz::{npz_arrays, read_npz, write_npz, NpyArray, NPZ_LAYOUT};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project, PROJECT_VERSION};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};

@@ -89,11 +89,7 @@ pub fn write_motion_npz(path: &Path, m: &Motion) -> Result<()> {
             ),
         ),
     ];
-    write_arrays(
-        path,
-        arrays.iter().map(|(k, a)| (*k, a)),
-        "simulate fewer seconds or write .pc2",
-    )
+    write_arrays(path, arrays.iter().map(|(k, a)| (*k, a)))
 }
 
 /// `.pc2`: header `POINTCACHE2\0`, version 1, points, start frame 0, sample rate 1 (one

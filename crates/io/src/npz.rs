@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::error::{IoError, Result};
+use crate::error::Result;
 use crate::sites::SiteArrays;
 
 /// One array: NumPy dtype string, shape, little-endian bytes.
@@ -84,8 +84,14 @@ pub(crate) fn f32_bytes(it: impl Iterator<Item = f32>) -> Vec<u8> {
     it.flat_map(|x| x.to_le_bytes()).collect()
 }
 
+/// The layout of the `.npz` arrays, in `meta_json`'s `npz_layout` (2: each channel's values
+/// under its name and `NAME_propagated`; version 1 named them `channelC_values` and
+/// `channelC_propagated`).
+pub const NPZ_LAYOUT: u32 = 2;
+
 /// The arrays of an export as written to `.npz`: the site lists of the JSON export (f32
-/// values), the grid, and `meta_json` (the JSON header's bytes as uint8).
+/// values), each channel's under its name, the grid, and `meta_json` (the JSON header's
+/// bytes as uint8, with `npz_layout`).
 pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
     let m = s.count();
     let mut a = BTreeMap::new();
@@ -149,9 +155,12 @@ pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
         "influence".into(),
         NpyArray::new("<f4", vec![m], f32_bytes(s.influence.iter().copied())),
     );
-    for (c, ch) in s.channels.iter().enumerate() {
+    // keyed by the channel's name: no channel may take a built-in array's name or end in
+    // `_propagated` (marrow_lattice::RESERVED_NAMES), so the keys never collide
+    for ch in &s.channels {
+        let name = &ch.channel.name;
         a.insert(
-            format!("channel{c}_propagated"),
+            format!("{name}_propagated"),
             NpyArray::new(
                 "<f4",
                 vec![m],
@@ -159,7 +168,7 @@ pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
             ),
         );
         a.insert(
-            format!("channel{c}_values"),
+            name.clone(),
             NpyArray::new(
                 "<f4",
                 vec![m],
@@ -167,7 +176,10 @@ pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
             ),
         );
     }
-    let meta = serde_json::to_vec(&s.header_json()).expect("json");
+    let mut header = s.header_json();
+    // the layout of the arrays (2: channels keyed by name; 1 had `channelC_values`)
+    header["npz_layout"] = NPZ_LAYOUT.into();
+    let meta = serde_json::to_vec(&header).expect("json");
     a.insert(
         "meta_json".into(),
         NpyArray::new("|u1", vec![meta.len()], meta),
@@ -177,28 +189,17 @@ pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
 
 /// Writes `.npz` (stored, uncompressed zip; atomic).
 pub fn write_npz(path: &Path, s: &SiteArrays) -> Result<()> {
-    write_arrays(
-        path,
-        npz_arrays(s).iter().map(|(k, v)| (k.as_str(), v)),
-        "export .mlat instead",
-    )
+    write_arrays(path, npz_arrays(s).iter().map(|(k, v)| (k.as_str(), v)))
 }
 
-/// Writes named arrays as `.npz` (atomic); an array over 4 GiB, more than a plain zip
-/// holds, is refused with `instead` as the way out.
+/// Writes named arrays as `.npz` (atomic; ZIP64 records for arrays of 4 GiB or more, which
+/// NumPy's zipfile reads).
 pub(crate) fn write_arrays<'a>(
     path: &Path,
     arrays: impl Iterator<Item = (&'a str, &'a NpyArray)>,
-    instead: &str,
 ) -> Result<()> {
     let members: Vec<(String, Vec<u8>)> =
         arrays.map(|(k, v)| (format!("{k}.npy"), v.npy())).collect();
-    if members.iter().any(|(_, d)| d.len() > u32::MAX as usize) {
-        return Err(IoError::Export {
-            path: path.to_owned(),
-            message: format!("an array is over 4 GiB, more than a plain zip holds; {instead}"),
-        });
-    }
     crate::zip::write_zip(path, &members, crate::zip::Packing::Stored)
 }
 

@@ -86,10 +86,15 @@ fn bakes_the_sample_character_to_every_format_with_identical_arrays() {
     assert_eq!(z["index"].u32s(), j.index);
     assert_eq!(z["distance"].u32s(), j.distance);
     assert_eq!(z["normal"].shape, vec![j.count(), 3]);
+    // keyed by name: np.load(f)["density"]
+    assert!(same(&z["density"].f32s(), &f32s(&j.channels[1].values)));
     assert!(same(
-        &z["channel1_values"].f32s(),
-        &f32s(&j.channels[1].values)
+        &z["stiffness_propagated"].f32s(),
+        &f32s(&j.channels[0].propagated)
     ));
+    let meta: serde_json::Value = serde_json::from_slice(&z["meta_json"].data).unwrap();
+    assert_eq!(meta["npz_layout"], 2);
+    assert!(!z.keys().any(|k| k.starts_with("channel")));
     assert_eq!(z["grid_origin"].f64s(), j.grid.origin.to_vec());
     let vti = std::fs::read(d.join("s.vti")).unwrap();
     let head = String::from_utf8_lossy(&vti[..2000]).to_string();

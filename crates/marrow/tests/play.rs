@@ -379,6 +379,10 @@ fn a_file_opened_with_play_starts_playing_once_it_is_open() {
     h.state_mut().dialogs.error = None;
     open(&mut h, &file);
     assert!(h.state().playback.playing, "playing once opened");
-    assert!(h.state().playback.is_built(), "{:?}", h.state().playback.error);
+    assert!(
+        h.state().playback.is_built(),
+        "{:?}",
+        h.state().playback.error
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
