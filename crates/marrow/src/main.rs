@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{CommandFactory, Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod cli;
 
@@ -87,12 +87,18 @@ fn clean_up_on_interrupt() {
 fn main() -> ExitCode {
     #[cfg(unix)]
     clean_up_on_interrupt();
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Some(Command::Bake(a)) => cli::bake::run(a),
         Some(Command::Info(a)) => cli::info::run(a),
         Some(Command::Render(a)) => cli::render::run(a),
-        Some(Command::Simulate(a)) => cli::simulate::run(a),
+        Some(Command::Simulate(a)) => cli::simulate::run(
+            a,
+            matches
+                .subcommand_matches("simulate")
+                .expect("the simulate subcommand's matches"),
+        ),
         Some(Command::Completions { shell }) => {
             clap_complete::generate(shell, &mut Cli::command(), "marrow", &mut std::io::stdout());
             Ok(())

@@ -840,3 +840,105 @@ fn completions_are_printed_for_each_shell() {
     let e = stderr_of(marrow().args(["completions", "tcsh"]), 2);
     assert!(e.contains("possible values"), "{e}");
 }
+
+#[test]
+fn bake_simulate_render_and_info_read_a_project_as_the_app_saved_it() {
+    let d = dir("project");
+    let project = d.join("character.marrow");
+    let mut doc = marrow::document::default_document();
+    let saved = marrow_sim::SimSettings {
+        resolution: Some(12),
+        damping: 0.005,
+        ..marrow_sim::SimSettings::default()
+    };
+    doc.simulation = Some((saved.clone(), Some(0)));
+    doc.save_to(&project).unwrap();
+    // info: the mesh's facts and what the project holds
+    let out = marrow()
+        .args(["info", "--json"])
+        .arg(&project)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &j["project"];
+    assert_eq!(p["resolution"], 80);
+    assert_eq!(p["channels"][0]["name"], "stiffness");
+    assert_eq!(p["channels"][0]["map"], "512x512");
+    assert_eq!(p["skeleton"], true);
+    assert_eq!(p["clips"], serde_json::json!(["jog"]));
+    assert_eq!(p["simulation_saved"], true);
+    assert_eq!(
+        j["triangles"],
+        doc.lattice.geometry.skin.mesh.triangles.len()
+    );
+    // bake: the lattice the app had, its paint included
+    marrow()
+        .args(["bake", "-q"])
+        .arg(&project)
+        .arg("-o")
+        .arg(d.join("p.json"))
+        .assert()
+        .success();
+    let baked = read_json(&d.join("p.json")).unwrap();
+    let app = SiteArrays::from_lattice(&doc.lattice, &[]);
+    assert_eq!(baked.index, app.index);
+    assert_eq!(baked.channels[0].values, app.channels[0].values);
+    // --resolution bakes it again finer; channels and maps cannot be given with a project
+    marrow()
+        .args(["bake", "-q", "-r", "40"])
+        .arg(&project)
+        .arg("-o")
+        .arg(d.join("p40.json"))
+        .assert()
+        .success();
+    assert_eq!(read_json(&d.join("p40.json")).unwrap().resolution, 40);
+    let e = stderr_of(
+        marrow()
+            .arg("bake")
+            .arg(&project)
+            .args(["--channel", "e:kPa:1:0:2", "-o"])
+            .arg(d.join("x.json")),
+        2,
+    );
+    assert!(e.contains("brings its own channels"), "{e}");
+    // simulate: the project's settings, except a flag given
+    let elements = |res: u32| {
+        let s = marrow_sim::SimSettings {
+            resolution: Some(res),
+            ..saved.clone()
+        };
+        marrow_sim::Body::build(&doc.lattice, doc.rig.as_ref(), &s)
+            .unwrap()
+            .element_count()
+    };
+    for (flags, res) in [(vec![], 12), (vec!["--sim-resolution", "16"], 16)] {
+        let out = marrow()
+            .arg("simulate")
+            .arg(&project)
+            .args(["--seconds", "0.05"])
+            .args(&flags)
+            .arg("-o")
+            .arg(d.join("m.npz"))
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{e}");
+        assert!(
+            e.contains(&format!("of {} elements", elements(res))),
+            "{flags:?}: {e}"
+        );
+    }
+    // render reads it too
+    marrow()
+        .args(["render", "-q"])
+        .arg(&project)
+        .args(["--size", "64x48", "-o"])
+        .arg(d.join("p.png"))
+        .assert()
+        .success();
+}

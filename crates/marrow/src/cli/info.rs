@@ -6,7 +6,8 @@ use anyhow::{Context, Result};
 
 #[derive(clap::Args)]
 pub(crate) struct InfoArgs {
-    /// The mesh (.glb, .gltf, .obj).
+    /// The mesh (.glb, .gltf, .obj), or a project (.marrow: its mesh, and what the project
+    /// holds besides).
     pub(crate) mesh: PathBuf,
     /// The same facts as one JSON object on standard output, for pipelines.
     #[arg(long)]
@@ -14,7 +15,37 @@ pub(crate) struct InfoArgs {
 }
 
 pub(crate) fn run(a: InfoArgs) -> Result<()> {
-    let (mesh, report) = marrow_io::load_mesh(&a.mesh)?;
+    let project = if super::is_project(&a.mesh) {
+        Some(marrow_io::open_project(&a.mesh)?)
+    } else {
+        None
+    };
+    let (mesh, report) = match &project {
+        Some(p) => (p.mesh.clone(), marrow_io::ImportReport::default()),
+        None => marrow_io::load_mesh(&a.mesh)?,
+    };
+    // what a project holds besides its mesh
+    let saved = project.as_ref().map(|p| {
+        let rig = p.rig.as_ref();
+        serde_json::json!({
+            "resolution": p.settings.resolution,
+            "tau": p.settings.tau,
+            "normals": p.settings.normals.name(),
+            "d_max": p.d_max,
+            "channels": p.channels.iter().map(|(c, src)| serde_json::json!({
+                "name": c.name, "unit": c.unit, "default": c.default,
+                "range": [c.min, c.max], "scale": c.scale.name(),
+                "map": match src {
+                    marrow_lattice::MapSource::None => "none".to_string(),
+                    marrow_lattice::MapSource::Image(m) => format!("{}x{}", m.width, m.height),
+                    marrow_lattice::MapSource::Vertex(_) => "vertex".to_string(),
+                },
+            })).collect::<Vec<_>>(),
+            "skeleton": rig.is_some_and(|r| r.has_skeleton()),
+            "clips": rig.map_or(Vec::new(), |r| r.clips.iter().map(|c| c.name.clone()).collect()),
+            "simulation_saved": p.simulation.is_some(),
+        })
+    });
     let uv = mesh
         .texcoords
         .as_ref()
@@ -45,6 +76,7 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
             "suggested_dims": grid.dims,
             "bake_bytes_estimate": marrow_lattice::estimate_bytes(&grid),
             "warnings": report.warnings,
+            "project": saved,
         });
         println!("{facts:#}");
         return Ok(());
@@ -103,6 +135,28 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
         grid.dims[2],
         marrow_lattice::estimate_bytes(&grid) >> 20
     );
+    if let Some(j) = &saved {
+        let channels: Vec<String> = j["channels"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|c| {
+                format!(
+                    "{} (map {})",
+                    c["name"].as_str().unwrap_or(""),
+                    c["map"].as_str().unwrap_or("")
+                )
+            })
+            .collect();
+        println!(
+            "project: resolution {}, channels: {}; skeleton: {}, clips: {}; simulation settings saved: {}",
+            j["resolution"],
+            channels.join(", "),
+            if j["skeleton"] == true { "yes" } else { "no" },
+            j["clips"].as_array().map_or(0, |c| c.len()),
+            if j["simulation_saved"] == true { "yes" } else { "no" },
+        );
+    }
     for w in &report.warnings {
         println!("warning: {w}");
     }

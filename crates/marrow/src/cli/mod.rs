@@ -18,12 +18,14 @@ pub(crate) mod simulate;
 
 #[derive(clap::Args)]
 pub(crate) struct LatticeArgs {
-    /// The skin mesh (.glb, .gltf, .obj); without one, the built-in sample character.
+    /// The skin mesh (.glb, .gltf, .obj) or a project the app saved (.marrow: its mesh,
+    /// settings, channels, maps and rig); without one, the built-in sample character.
     pub(crate) mesh: Option<PathBuf>,
-    /// Cells along the longest axis of the mesh's bounding box (2 to 4096).
-    #[arg(long, short = 'r', default_value_t = 64,
+    /// Cells along the longest axis of the mesh's bounding box, 2 to 4096 (default: 64, or
+    /// the project's).
+    #[arg(long, short = 'r',
           value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
-    pub(crate) resolution: u32,
+    pub(crate) resolution: Option<u32>,
     /// A channel: NAME:UNIT:DEFAULT:MIN:MAX[:linear|log]. Default: stiffness:kPa:10:1:1000:log.
     #[arg(long = "channel", value_name = "SPEC")]
     pub(crate) channels: Vec<String>,
@@ -31,18 +33,19 @@ pub(crate) struct LatticeArgs {
     /// NAME=@COLOR_0 for the mesh's per-vertex colour (first channel).
     #[arg(long = "map", value_name = "NAME=FILE")]
     pub(crate) maps: Vec<String>,
-    /// Wrap mode of image maps (glTF's samplers).
-    #[arg(long, value_enum, default_value_t = WrapArg::Repeat)]
-    pub(crate) wrap: WrapArg,
-    /// Paint reaches this many sites deep, at least 2 (default: the lattice's largest depth).
+    /// Wrap mode of image maps (glTF's samplers; default: repeat).
+    #[arg(long, value_enum)]
+    pub(crate) wrap: Option<WrapArg>,
+    /// Paint reaches this many sites deep, at least 2 (default: the lattice's largest depth,
+    /// or the project's).
     #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
     pub(crate) dmax: Option<u32>,
-    /// Influence threshold, 0 to 1.
-    #[arg(long, default_value_t = 0.0, value_parser = fraction)]
-    pub(crate) tau: f64,
-    /// Boundary normals.
-    #[arg(long, value_enum, default_value_t = NormalsArg::Lattice)]
-    pub(crate) normals: NormalsArg,
+    /// Influence threshold, 0 to 1 (default: 0, or the project's).
+    #[arg(long, value_parser = fraction)]
+    pub(crate) tau: Option<f64>,
+    /// Boundary normals (default: lattice, or the project's).
+    #[arg(long, value_enum)]
+    pub(crate) normals: Option<NormalsArg>,
     /// Refuse bakes estimated to need more memory than this (GiB, above 0).
     #[arg(long, default_value_t = 8.0, value_parser = positive)]
     pub(crate) memory_budget: f64,
@@ -252,8 +255,10 @@ pub(crate) struct Baked {
     maps: Vec<Option<String>>,
     /// Seconds per step so far.
     steps: Steps,
-    /// The mesh's rig (glTF files).
+    /// The mesh's rig (glTF files and projects).
     rig: Option<marrow_sim::Rig>,
+    /// A project's simulation settings and clip.
+    simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
 }
 
 /// Loads the mesh and maps and bakes the lattice with its channels (bake, render and
@@ -265,10 +270,14 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
             eprintln!("{s}");
         }
     };
+    // a project brings its mesh, settings, channels and maps
+    if let Some(p) = a.mesh.as_deref().filter(|p| is_project(p)) {
+        return bake_project(a, p, t0);
+    }
     // the arguments first (clap checked the ranges and values): a usage error costs no
     // loading
-    let normals = NormalMode::from(a.normals);
-    let wrap = Wrap::from(a.wrap);
+    let normals = a.normals.map_or(NormalMode::Lattice, NormalMode::from);
+    let wrap = a.wrap.map_or(Wrap::Repeat, Wrap::from);
     let mut channels: Vec<(Channel, MapArg)> = Vec::new();
     for spec in &a.channels {
         let c = parse_channel(spec)?;
@@ -348,10 +357,10 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
     }
     steps.push(("load".into(), t0.elapsed().as_secs_f64()));
     let settings = Settings {
-        resolution: a.resolution,
-        tau: a.tau,
+        resolution: a.resolution.unwrap_or(64),
+        tau: a.tau.unwrap_or(0.0),
         normals,
-        memory_budget: (a.memory_budget * (1u64 << 30) as f64) as u64,
+        memory_budget: budget_bytes(a),
     };
     let geo =
         Geometry::build_with_progress(mesh, settings, &|step| bar.set_message(step.to_string()))?;
@@ -364,19 +373,100 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
         });
     }
     steps.extend(geo.stats.seconds.iter().map(|(n, s)| (n.to_string(), *s)));
-    bar.set_message("channels");
-    let t = Instant::now();
-    let lat = Lattice::assemble(
+    let lat = assemble(
+        &bar,
         geo,
         a.dmax,
         channels.into_iter().map(|(c, _)| c).zip(sources),
+        &mut steps,
     )?;
-    steps.push(("channels".into(), t.elapsed().as_secs_f64()));
-    bar.finish_and_clear();
     Ok(Baked {
         lattice: lat,
         maps,
         steps,
         rig,
+        simulation: None,
+    })
+}
+
+/// The channels laid on the baked geometry, timed as the "channels" step; the spinner ends.
+fn assemble(
+    bar: &indicatif::ProgressBar,
+    geo: Geometry,
+    d_max: Option<u32>,
+    channels: impl IntoIterator<Item = (Channel, MapSource)>,
+    steps: &mut Steps,
+) -> Result<Lattice> {
+    bar.set_message("channels");
+    let t = Instant::now();
+    let lat = Lattice::assemble(geo, d_max, channels)?;
+    steps.push(("channels".into(), t.elapsed().as_secs_f64()));
+    bar.finish_and_clear();
+    Ok(lat)
+}
+
+fn budget_bytes(a: &LatticeArgs) -> u64 {
+    (a.memory_budget * (1u64 << 30) as f64) as u64
+}
+
+/// Whether `path` names a project (`.marrow`).
+pub(crate) fn is_project(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("marrow"))
+}
+
+/// [`bake_lattice`] of a project the app saved: its mesh, channels, maps, rig and
+/// simulation settings as saved; `--resolution`, `--tau`, `--normals` and `--dmax`, where
+/// given, replace the project's (the lattice is baked again at them).
+fn bake_project(a: &LatticeArgs, path: &Path, t0: Instant) -> Result<Baked> {
+    if !a.channels.is_empty() || !a.maps.is_empty() {
+        return Err(usage(format!(
+            "{}: a project brings its own channels and maps; edit them in the app, or give the \
+             mesh instead of the project",
+            path.display()
+        )));
+    }
+    if a.wrap.is_some() {
+        return Err(usage(format!(
+            "--wrap: the maps of {} keep the wrap modes they were saved with",
+            path.display()
+        )));
+    }
+    let bar = spinner(a.quiet);
+    bar.set_message("loading the project");
+    let p = marrow_io::open_project(path)?;
+    if p.channels.is_empty() {
+        anyhow::bail!(
+            "{}: the project has no channel; open it in the app and add one",
+            path.display()
+        );
+    }
+    let mut steps: Vec<(String, f64)> = vec![("load".into(), t0.elapsed().as_secs_f64())];
+    let settings = Settings {
+        resolution: a.resolution.unwrap_or(p.settings.resolution),
+        tau: a.tau.unwrap_or(p.settings.tau),
+        normals: a.normals.map_or(p.settings.normals, NormalMode::from),
+        memory_budget: budget_bytes(a),
+    };
+    let geo =
+        Geometry::build_with_progress(p.mesh, settings, &|step| bar.set_message(step.to_string()))?;
+    steps.extend(geo.stats.seconds.iter().map(|(n, s)| (n.to_string(), *s)));
+    let maps = p
+        .channels
+        .iter()
+        .map(|(c, src)| match src {
+            MapSource::None => None,
+            MapSource::Image(_) => Some(format!("{} ({}'s map)", path.display(), c.name)),
+            MapSource::Vertex(_) => Some("@COLOR_0".to_string()),
+        })
+        .collect();
+    let lat = assemble(&bar, geo, a.dmax.or(p.d_max), p.channels, &mut steps)?;
+    Ok(Baked {
+        lattice: lat,
+        maps,
+        steps,
+        rig: p.rig,
+        simulation: p.simulation,
     })
 }

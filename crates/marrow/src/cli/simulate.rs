@@ -7,6 +7,8 @@ use std::time::Instant;
 use anyhow::Result;
 use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
 
+use clap::parser::ValueSource;
+
 use super::{
     bake_lattice, in_range, positive, refuse_overwriting_inputs, spinner, step_summary, usage,
     Baked, LatticeArgs,
@@ -79,7 +81,7 @@ fn sim_error(e: SimError) -> anyhow::Error {
     }
 }
 
-pub(crate) fn run(a: SimulateArgs) -> Result<()> {
+pub(crate) fn run(a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
     let t0 = Instant::now();
     marrow_io::MotionFormat::of(&a.out).map_err(|e| usage(format!("--out: {e}")))?;
     let pins = a
@@ -124,6 +126,7 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         lattice: lat,
         mut steps,
         rig,
+        simulation: saved,
         ..
     } = bake_lattice(&a.lattice, t0)?;
     let clip = match (&rig, &a.clip) {
@@ -154,10 +157,12 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
                 "--clip {c:?}: the mesh has no animation clips"
             )))
         }
+        // a project's clip as saved (None: the rest pose)
+        (Some(_), None) if saved.is_some() => saved.as_ref().and_then(|s| s.1),
         (Some(r), None) if !r.clips.is_empty() => Some(0),
         _ => None,
     };
-    let settings = SimSettings {
+    let mut settings = SimSettings {
         youngs: a.youngs.clone(),
         density,
         poisson: a.poisson,
@@ -171,6 +176,31 @@ pub(crate) fn run(a: SimulateArgs) -> Result<()> {
         tolerance: a.tolerance,
         ..SimSettings::default()
     };
+    // a project's saved settings, except where a flag is given
+    if let Some((s, _)) = saved {
+        let keep = |id: &str| m.value_source(id) != Some(ValueSource::CommandLine);
+        // each setting whose flag was not given comes from the project
+        macro_rules! from_project {
+            ($($id:literal => $field:ident),* $(,)?) => {
+                $(if keep($id) {
+                    settings.$field = s.$field;
+                })*
+            };
+        }
+        from_project!(
+            "youngs" => youngs,
+            "density" => density,
+            "poisson" => poisson,
+            "damping" => damping,
+            "attach" => attach,
+            "gravity" => gravity,
+            "meters_per_unit" => meters_per_unit,
+            "sim_resolution" => resolution,
+            "pins" => pins,
+            "shake" => shake,
+        );
+        settings.attach_radius = s.attach_radius;
+    }
     let bar = spinner(quiet);
     bar.set_message("building the body");
     let t = Instant::now();
