@@ -19,36 +19,25 @@ struct Frame {
     // xyz: brush centre, w: radius (0: no cursor)
     cursor: vec4<f32>,
     cursor_normal: vec4<f32>,
+    // the colormaps' tables (crates/viewer/src/colormap.rs): viridis 0..255, cool-warm
+    // 256..511, display values
+    colormaps: array<vec4<f32>, 512>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
-fn viridis(t: f32) -> vec3<f32> {
-    // polynomial fit of matplotlib's viridis (Inigo Quilez / mattz, public domain)
-    let c0 = vec3<f32>(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
-    let c1 = vec3<f32>(0.1050930431085774, 1.404613529898575, 1.384590162594685);
-    let c2 = vec3<f32>(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
-    let c3 = vec3<f32>(-4.634230498983486, -5.799100973351585, -19.33244095627987);
-    let c4 = vec3<f32>(6.228269936347081, 14.17993336680509, 56.69055260068105);
-    let c5 = vec3<f32>(4.776384997670288, -13.74514537774601, -65.35303263337234);
-    let c6 = vec3<f32>(-5.435455855934631, 4.645852612178535, 26.3124352495832);
-    let x = clamp(t, 0.0, 1.0);
-    return c0 + x * (c1 + x * (c2 + x * (c3 + x * (c4 + x * (c5 + x * c6)))));
-}
-
-fn diverging(t: f32) -> vec3<f32> {
-    // blue - white - red (Moreland's cool-warm, three control points)
-    let x = clamp(t, 0.0, 1.0);
-    let cold = vec3<f32>(0.230, 0.299, 0.754);
-    let mid = vec3<f32>(0.865, 0.865, 0.865);
-    let warm = vec3<f32>(0.706, 0.016, 0.150);
-    return select(mix(mid, warm, (x - 0.5) * 2.0), mix(cold, mid, x * 2.0), x < 0.5);
+// t in [0, 1] read between two entries of a table, linearly (as colormap::sample does)
+fn lut(base: u32, t: f32) -> vec3<f32> {
+    let x = clamp(t, 0.0, 1.0) * 255.0;
+    let i = min(u32(floor(x)), 255u);
+    let j = min(i + 1u, 255u);
+    return mix(frame.colormaps[base + i].rgb, frame.colormaps[base + j].rgb, x - f32(i));
 }
 
 // (selects rather than branches here and below: a software rasterizer runs both sides of a
 // branch anyway, masked, and a select is its cheapest form)
 fn colormap(t: f32) -> vec3<f32> {
-    return select(viridis(t), diverging(t), frame.display.x > 0.5);
+    return lut(select(0u, 256u, frame.display.x > 0.5), t);
 }
 
 // whether a world point lies in the part the cross-section cuts away

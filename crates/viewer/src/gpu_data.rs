@@ -26,9 +26,11 @@ pub struct FrameUniform {
     pub cursor: [f32; 4],
     /// Surface normal at the brush centre.
     pub cursor_normal: [f32; 4],
+    /// The colormaps' tables, viridis then cool-warm ([`crate::colormap`]).
+    pub colormaps: [[f32; 4]; 2 * crate::LUT_SIZE],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniform>() == 208);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 208 + 2 * 256 * 16);
 
 /// One skin vertex (`VertexIn` in mesh.wgsl).
 #[repr(C)]

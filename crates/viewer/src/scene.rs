@@ -658,6 +658,7 @@ impl SceneRenderer {
             cursor_normal: view.cursor.map_or([0.0, 1.0, 0.0, 0.0], |c| {
                 [c.normal[0], c.normal[1], c.normal[2], 0.0]
             }),
+            colormaps: *crate::colormap::tables(),
         }
     }
 
