@@ -284,7 +284,8 @@ fn export_motion_writes_the_clip_on_a_thread() {
     h.state_mut().playback.settings.resolution = Some(64);
     h.state_mut().export_motion(&again).unwrap();
     h.step();
-    h.get_by_label("Cancel").click();
+    // by its id, not its place: the progress text before it changes width as frames go by
+    h.get_by_label("Cancel").click_accesskit();
     let t = std::time::Instant::now();
     while h.state().exporting_motion() && t.elapsed().as_secs() < 60 {
         h.step();
