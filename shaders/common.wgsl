@@ -20,7 +20,7 @@ struct Frame {
     cursor: vec4<f32>,
     cursor_normal: vec4<f32>,
     // the colormaps' tables (crates/viewer/src/colormap.rs): viridis 0..255, cool-warm
-    // 256..511, display values
+    // 256..511, display values; written once when the buffer is made (gpu_data.rs)
     colormaps: array<vec4<f32>, 512>,
 };
 

@@ -41,7 +41,9 @@ pub fn default_channel() -> Channel {
 
 /// Whether `path` names a project file.
 pub fn is_project_path(path: &Path) -> bool {
-    path.extension().and_then(|e| e.to_str()) == Some("marrow")
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("marrow"))
 }
 
 /// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an

@@ -6,7 +6,7 @@ use egui_kittest::Harness;
 use marrow::app::MarrowApp;
 
 mod common;
-use common::harness_on;
+use common::{harness_on, step_while};
 use marrow_lattice::MapSource;
 
 /// The lattice the painting tests are written on: the generated humanoid at N = 64 with one
@@ -76,16 +76,6 @@ fn pen_stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2], force: f
     touch(h, last, egui::TouchPhase::End);
     h.drop_at(last);
     h.run();
-}
-
-/// Steps the app while `busy` holds (a background task), a minute at most.
-fn step_while(h: &mut Harness<'static, MarrowApp>, busy: fn(&MarrowApp) -> bool, what: &str) {
-    let t = std::time::Instant::now();
-    while busy(h.state()) {
-        assert!(t.elapsed().as_secs() < 60, "{what} did not finish");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        h.step();
-    }
 }
 
 /// Steps the app until the file it opens in the background is in.

@@ -365,12 +365,7 @@ fn a_file_opened_with_play_starts_playing_once_it_is_open() {
         // as `marrow FILE --play` does: the file opens in the background
         h.state_mut().play_on_open = true;
         h.state_mut().open_in_background(path);
-        let t = std::time::Instant::now();
-        while h.state().opening() {
-            assert!(t.elapsed().as_secs() < 60, "opening did not finish");
-            std::thread::sleep(std::time::Duration::from_millis(20));
-            h.step();
-        }
+        common::step_while(h, MarrowApp::opening, "opening the file");
         h.step();
     };
     // a file that does not open leaves the character paused, and forgets the wish

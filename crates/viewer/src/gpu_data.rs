@@ -26,11 +26,24 @@ pub struct FrameUniform {
     pub cursor: [f32; 4],
     /// Surface normal at the brush centre.
     pub cursor_normal: [f32; 4],
-    /// The colormaps' tables, viridis then cool-warm ([`crate::colormap`]).
-    pub colormaps: [[f32; 4]; 2 * crate::LUT_SIZE],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniform>() == 208 + 2 * 256 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 208);
+
+/// The frame uniform's buffer: [`FrameUniform`], written every frame, followed by the
+/// colormaps' tables (`colormaps` in common.wgsl's `Frame`), written once here.
+pub(crate) fn frame_buffer(gpu: &crate::Gpu, label: &str) -> wgpu::Buffer {
+    let tables: &[u8] = bytemuck::cast_slice(&crate::colormap::tables()[..]);
+    let per_frame = std::mem::size_of::<FrameUniform>() as u64;
+    let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: per_frame + tables.len() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    gpu.queue.write_buffer(&buf, per_frame, tables);
+    buf
+}
 
 /// One skin vertex (`VertexIn` in mesh.wgsl).
 #[repr(C)]

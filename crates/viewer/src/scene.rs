@@ -14,6 +14,8 @@ use crate::gpu_data::{FrameUniform, Vertex};
 use crate::pipeline::{bind_layout, pipeline, PipelineSpec, CUT, LINES, MESH};
 use crate::view::View;
 
+mod skin;
+
 /// The map's drawn size, texels and stride within the adapter's 2D limit.
 fn map_texels(map: Option<&MapImage>, max_2d: u32) -> (u32, u32, Vec<f32>, u32) {
     match map {
@@ -152,12 +154,7 @@ impl SceneRenderer {
             contents: bytemuck::cast_slice(&edges),
             usage: wgpu::BufferUsages::INDEX,
         });
-        let frame_buf = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let frame_buf = crate::gpu_data::frame_buffer(gpu, "frame");
         let grid = lat.geometry.grid;
         let field_step = display::display_step(
             &grid.dims,
@@ -510,104 +507,6 @@ impl SceneRenderer {
         self.uploaded_bytes += bytes.len() as u64;
     }
 
-    /// Moves the skin to `positions` (mesh vertex order, world), normals recomputed, or
-    /// back to rest (None); `ghost`, where given, is drawn as a wireframe when the view asks
-    /// for it (the skinning-only pose beside the simulated one); `values`, where given, are
-    /// shown on the skin through the colormap when the view asks for them. The CPU path;
-    /// a playing simulation uses [`SceneRenderer::deform`].
-    pub fn set_pose(
-        &mut self,
-        gpu: &Gpu,
-        positions: Option<&[[f32; 3]]>,
-        ghost: Option<&[[f32; 3]]>,
-        values: Option<&[f32]>,
-    ) {
-        let moved =
-            |p: &[[f32; 3]]| crate::pose::moved_vertices(&self.rest_vertices, &self.indices, p);
-        let mut skin = positions.map_or_else(|| self.rest_vertices.clone(), moved);
-        if let Some(v) = values {
-            // a value per vertex rides in u (see `View::skin_values`)
-            for (x, t) in skin.iter_mut().zip(v) {
-                x.uv = [*t, 0.0];
-            }
-        }
-        gpu.queue
-            .write_buffer(&self.vertex_buf, 0, bytemuck::cast_slice(&skin));
-        self.uploaded_bytes += (skin.len() * std::mem::size_of::<Vertex>()) as u64;
-        self.ghost_shown = ghost.is_some();
-        if let Some(g) = ghost {
-            let v = moved(g);
-            let bytes: &[u8] = bytemuck::cast_slice(&v);
-            let buf = self.ghost_buffer(gpu);
-            gpu.queue.write_buffer(buf, 0, bytes);
-            self.uploaded_bytes += bytes.len() as u64;
-        }
-    }
-
-    fn ghost_buffer(&mut self, gpu: &Gpu) -> &wgpu::Buffer {
-        let size = (self.rest_vertices.len().max(1) * std::mem::size_of::<Vertex>()) as u64;
-        self.ghost_buf.get_or_insert_with(|| {
-            gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("ghost skin"),
-                size,
-                usage: wgpu::BufferUsages::VERTEX
-                    | wgpu::BufferUsages::COPY_DST
-                    | wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            })
-        })
-    }
-
-    /// Binds the skin to a simulation's drivers for [`SceneRenderer::deform`] (once per
-    /// simulation built; the binding's arrays are in mesh vertex order); `id` is the
-    /// caller's number for it ([`SceneRenderer::bound`]).
-    pub fn bind_skin(&mut self, gpu: &Gpu, id: u64, binding: &crate::deform::SkinBinding) {
-        self.ghost_buffer(gpu);
-        let ghost = self.ghost_buf.as_ref().expect("made above");
-        let d = crate::deform::Deformer::new(
-            gpu,
-            binding,
-            &self.rest_vertices,
-            &self.indices,
-            &self.vertex_buf,
-            ghost,
-        );
-        self.deformer = Some((d, id));
-    }
-
-    /// The number of the binding [`SceneRenderer::bind_skin`] took last.
-    pub fn bound(&self) -> Option<u64> {
-        self.deformer.as_ref().map(|d| d.1)
-    }
-
-    /// Deforms the skin on the GPU for one frame (after [`SceneRenderer::bind_skin`]; no
-    /// binding: nothing happens and false is returned).
-    pub fn deform(&mut self, gpu: &Gpu, frame: &crate::deform::Deformation) -> bool {
-        let Some((d, _)) = &self.deformer else {
-            return false;
-        };
-        self.uploaded_bytes += d.deform(gpu, frame);
-        self.ghost_shown = frame.shown == crate::deform::Shown::Both;
-        true
-    }
-
-    /// The skin's vertices as drawn now, read back from the GPU (for tests: it waits).
-    pub fn read_skin(&self, gpu: &Gpu) -> Vec<Vertex> {
-        let size = (self.rest_vertices.len() * std::mem::size_of::<Vertex>()) as u64;
-        let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("skin readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        enc.copy_buffer_to_buffer(&self.vertex_buf, 0, &staging, 0, size);
-        gpu.queue.submit([enc.finish()]);
-        crate::gpu::read_mapped(gpu, &staging, |data| bytemuck::cast_slice(data).to_vec())
-    }
-
     /// The uniforms of a view.
     pub fn frame_uniform(&self, view: &View) -> FrameUniform {
         let cam = &view.camera;
@@ -658,7 +557,6 @@ impl SceneRenderer {
             cursor_normal: view.cursor.map_or([0.0, 1.0, 0.0, 0.0], |c| {
                 [c.normal[0], c.normal[1], c.normal[2], 0.0]
             }),
-            colormaps: *crate::colormap::tables(),
         }
     }
 

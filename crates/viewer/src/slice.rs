@@ -73,12 +73,7 @@ impl SliceRenderer {
                 depth,
             },
         );
-        let frame_buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("slice frame"),
-            size: std::mem::size_of::<crate::FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let frame_buf = crate::gpu_data::frame_buffer(gpu, "slice frame");
         let slice_buf = gpu
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -15,7 +15,7 @@ pub(crate) struct InfoArgs {
 }
 
 pub(crate) fn run(a: InfoArgs) -> Result<()> {
-    let project = if super::is_project(&a.mesh) {
+    let project = if marrow::document::is_project_path(&a.mesh) {
         Some(marrow_io::open_project(&a.mesh)?)
     } else {
         None

@@ -271,7 +271,11 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
         }
     };
     // a project brings its mesh, settings, channels and maps
-    if let Some(p) = a.mesh.as_deref().filter(|p| is_project(p)) {
+    if let Some(p) = a
+        .mesh
+        .as_deref()
+        .filter(|p| marrow::document::is_project_path(p))
+    {
         return bake_project(a, p, t0);
     }
     // the arguments first (clap checked the ranges and values): a usage error costs no
@@ -407,13 +411,6 @@ fn assemble(
 
 fn budget_bytes(a: &LatticeArgs) -> u64 {
     (a.memory_budget * (1u64 << 30) as f64) as u64
-}
-
-/// Whether `path` names a project (`.marrow`).
-pub(crate) fn is_project(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("marrow"))
 }
 
 /// [`bake_lattice`] of a project the app saved: its mesh, channels, maps, rig and

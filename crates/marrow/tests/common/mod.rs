@@ -29,3 +29,13 @@ pub fn harness_on(
             a
         })
 }
+
+/// Steps the app while `busy` holds (a background task), a minute at most.
+pub fn step_while(h: &mut Harness<'static, MarrowApp>, busy: fn(&MarrowApp) -> bool, what: &str) {
+    let t = std::time::Instant::now();
+    while busy(h.state()) {
+        assert!(t.elapsed().as_secs() < 60, "{what} did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+}
