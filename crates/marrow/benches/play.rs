@@ -81,7 +81,7 @@ fn one(s: &mut Setup, how: Skin) -> [f64; 3] {
     } else {
         if s.scene.bound() != Some(s.playback.built) {
             let (id, binding) = s.playback.skin_binding().expect("built");
-            s.scene.bind_skin(&s.gpu, id, &binding);
+            s.scene.bind_skin(&s.gpu, id, binding);
         }
         let (palette, deviation, shown) = s.playback.deformation(diagonal).expect("moving");
         let frame = marrow_viewer::Deformation {
@@ -128,8 +128,8 @@ fn frames(c: &mut Criterion) {
                 both.1.push(one(&mut s, Skin::Cpu));
             }
         }
-        report(&name, &s, "skin on the GPU", &both.0);
-        report(&name, &s, "skin on the CPU (baseline)", &both.1);
+        report(&name, &mut s, "skin on the GPU", &both.0);
+        report(&name, &mut s, "skin on the CPU (baseline)", &both.1);
         let mut g = c.benchmark_group(name);
         g.sample_size(30).measurement_time(Duration::from_secs(8));
         g.bench_function("play_frame", |b| b.iter(|| one(&mut s, Skin::Gpu)[0]));
@@ -137,7 +137,7 @@ fn frames(c: &mut Criterion) {
     }
 }
 
-fn report(name: &str, s: &Setup, how: &str, parts: &[[f64; 3]]) {
+fn report(name: &str, s: &mut Setup, how: &str, parts: &[[f64; 3]]) {
     let sorted = |f: &dyn Fn(&[f64; 3]) -> f64| {
         let mut v: Vec<f64> = parts.iter().map(f).collect();
         v.sort_by(|a, b| a.total_cmp(b));

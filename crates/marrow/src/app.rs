@@ -124,7 +124,12 @@ impl MarrowApp {
                 native_dialogs: crate::files::native_available(),
                 motion_note: None,
             },
-            playback: Playback::new(&doc),
+            playback: {
+                // the simulation steps on a thread of its own, while the frame is drawn
+                let mut p = Playback::new(&doc);
+                p.set_background(true);
+                p
+            },
             last_tick: None,
             drawn_pose: 0,
             paint_background: false,

@@ -49,6 +49,12 @@ pub fn is_project_path(path: &Path) -> bool {
 /// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an
 /// unpainted stiffness channel, a 1024 x 1024 map where it has texture coordinates).
 pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
+    load_at(path, None)
+}
+
+/// [`load`], a mesh baked at `resolution` sites along its longest axis where given (a
+/// project keeps its own).
+pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentError> {
     if is_project_path(path) {
         let p = marrow_io::open_project(path)?;
         if p.channels.is_empty() {
@@ -76,7 +82,7 @@ pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
                 )
             },
         );
-        let resolution = marrow_lattice::suggested_resolution(lo, hi);
+        let resolution = resolution.unwrap_or_else(|| marrow_lattice::suggested_resolution(lo, hi));
         let settings = Settings {
             resolution,
             ..Default::default()
@@ -420,6 +426,35 @@ pub fn file_name(path: &Path, fallback: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A mesh opens at the suggested resolution (`marrow info`'s), or at the one asked for
+    /// (`marrow MESH --resolution N`); a project keeps its own.
+    #[test]
+    fn a_mesh_opens_at_the_suggested_resolution_or_the_one_asked_for() {
+        let dir = std::env::temp_dir().join(format!("marrow-doc-res-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let obj = dir.join("tetra.obj");
+        std::fs::write(
+            &obj,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+        )
+        .unwrap();
+        let res = |l: &Loaded| l.lattice.geometry.settings.resolution;
+        assert_eq!(
+            res(&load(&obj).unwrap()),
+            48,
+            "the unit tetrahedron's suggestion"
+        );
+        assert_eq!(res(&load_at(&obj, Some(20)).unwrap()), 20);
+        let project = dir.join("tetra.marrow");
+        let mut doc = Document::new(load_at(&obj, Some(20)).unwrap().lattice, "tetra".into());
+        doc.save_to(&project).unwrap();
+        assert_eq!(
+            res(&load_at(&project, Some(30)).unwrap()),
+            20,
+            "the project's own"
+        );
+    }
 
     #[test]
     fn a_failed_project_load_names_the_file_and_a_mesh_opens_with_the_default_channel() {

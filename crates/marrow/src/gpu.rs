@@ -52,6 +52,24 @@ pub struct GpuBridge {
     /// How many times each target was rendered (the tests check that idle frames render
     /// nothing).
     pub renders: [u64; 4],
+    /// Whether the moving skin is deformed on the GPU (see [`skin_on_gpu`]).
+    pub skin_on_gpu: bool,
+}
+
+/// Where the moving skin is deformed: on the GPU (two compute passes, only the palette and
+/// the node deviations uploaded) unless the adapter is a software rasterizer (lavapipe,
+/// llvmpipe, SwiftShader, WARP). There the compute passes are CPU code that gathers every
+/// storage access lane by lane: CesiumMan's 3,273 vertices took 3.3 ms a frame of them, the
+/// built-in character's 9,537 took 8.8 ms, against 0.1 and 0.3 ms for the same deformation
+/// on the CPU (`cargo bench -p marrow --bench play`). The simulation's thread computes the
+/// moved positions anyway (picking needs them), so on a software adapter the window uploads
+/// those with their normals. `MARROW_SKIN=gpu` or `cpu` overrides the choice.
+pub fn skin_on_gpu(device: wgpu::DeviceType, setting: Option<&str>) -> bool {
+    match setting {
+        Some("gpu") => true,
+        Some("cpu") => false,
+        _ => device != wgpu::DeviceType::Cpu,
+    }
 }
 
 impl GpuBridge {
@@ -81,6 +99,10 @@ impl GpuBridge {
             drawn: [None; 4],
             wanted: [None; 4],
             renders: [0; 4],
+            skin_on_gpu: skin_on_gpu(
+                rs.adapter.get_info().device_type,
+                std::env::var("MARROW_SKIN").ok().as_deref(),
+            ),
         }
     }
 
@@ -205,7 +227,7 @@ impl GpuBridge {
     pub fn deform(&mut self, playback: &crate::playback::Playback, frame: crate::playback::Frame) {
         if self.scene.bound() != Some(playback.built) {
             if let Some((id, binding)) = playback.skin_binding() {
-                self.scene.bind_skin(&self.gpu, id, &binding);
+                self.scene.bind_skin(&self.gpu, id, binding);
             }
         }
         let (palette, deviation, shown) = frame;
@@ -247,5 +269,22 @@ pub fn upload(gpu: &Gpu, scene: &mut SceneRenderer, lattice: &Lattice, up: &Uplo
     }
     if let Some((lo, hi)) = up.field_box {
         scene.update_field_box(gpu, lattice, lo, hi);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::skin_on_gpu;
+
+    #[test]
+    fn software_adapters_deform_the_skin_on_the_cpu_unless_told() {
+        let (cpu, discrete) = (wgpu::DeviceType::Cpu, wgpu::DeviceType::DiscreteGpu);
+        assert!(!skin_on_gpu(cpu, None));
+        assert!(skin_on_gpu(discrete, None));
+        assert!(skin_on_gpu(wgpu::DeviceType::IntegratedGpu, None));
+        assert!(skin_on_gpu(cpu, Some("gpu")));
+        assert!(!skin_on_gpu(discrete, Some("cpu")));
+        // anything else keeps the adapter's choice
+        assert!(!skin_on_gpu(cpu, Some("fast")));
     }
 }

@@ -31,6 +31,30 @@ struct Cli {
     /// Frames before the screenshot.
     #[arg(long, default_value_t = 240, hide = true)]
     frames: u64,
+    /// The mesh baked at this many sites along its longest axis, 2 to 4096 (default: the
+    /// resolution `marrow info` suggests; a project keeps its own).
+    #[arg(short, long, value_parser = clap::value_parser!(u32).range(2..=4096))]
+    resolution: Option<u32>,
+    /// The window's size in points, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = window_size)]
+    window_size: [f32; 2],
+}
+
+/// `1280x720` as a window size (each side 320 to 16384 points).
+fn window_size(s: &str) -> Result<[f32; 2], String> {
+    let bad = || format!("`{s}` is not a window size: write WIDTHxHEIGHT, for example 1280x720");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let side = |t: &str| -> Result<f32, String> {
+        let v: u32 = t.trim().parse().map_err(|_| bad())?;
+        if (320..=16384).contains(&v) {
+            Ok(v as f32)
+        } else {
+            Err(format!(
+                "a window side of {v} points is outside 320 to 16384"
+            ))
+        }
+    };
+    Ok([side(w)?, side(h)?])
 }
 
 #[derive(Subcommand)]
@@ -108,6 +132,8 @@ fn main() -> ExitCode {
             play: cli.play,
             screenshot: cli.screenshot,
             frames: cli.frames,
+            window_size: cli.window_size,
+            resolution: cli.resolution,
         }),
     };
     match result {

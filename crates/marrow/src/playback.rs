@@ -1,14 +1,22 @@
 //! The timeline and the simulation playing in the window: what the paint does.
 //!
 //! The simulation (marrow-sim) is built from the document's lattice and rig the first time
-//! it is needed and steps on the UI thread, one step of [`FRAME`] seconds for every frame of
-//! real time (at most [`MAX_STEPS`] a drawn frame: a slower machine plays in slow motion
-//! rather than freezing; the status bar says how fast it runs). A dab reaches the running
+//! it is needed and steps one step of [`FRAME`] seconds for every frame of real time (at
+//! most [`MAX_STEPS`] a drawn frame: a slower machine plays in slow motion rather than
+//! freezing; the status bar says how fast it runs). In the window it steps on a thread of
+//! its own ([`Playback::set_background`]), one frame ahead: the steps a frame asks for are
+//! sent off when the frame's update ends ([`Playback::launch`]) and run while the frame is
+//! drawn; the next frame takes the result and draws it. Whatever needs the simulation
+//! itself (a dab, the grab, a seek) waits for steps still running, so it acts on the
+//! simulation exactly as without the thread. A dab reaches the running
 //! simulation within its frame through the lattice's incremental report
 //! ([`Playback::painted`]); a new lattice (a rebake, an opened file) or a change of the
 //! settings rebuilds it at the current time. Scrubbing, stepping back and Home restart the
 //! motion from the skinning pose at that time, at rest: a dynamic simulation has no way
 //! back but to start again.
+
+use std::sync::mpsc;
+use std::sync::Arc;
 
 use glam::DVec3;
 use marrow_sim::{SimSettings, Simulation};
@@ -64,6 +72,18 @@ pub struct Playback {
     /// What the 3D view draws.
     pub show: Show,
     sim: Option<Simulation>,
+    /// Steps running on the worker thread: the simulation comes back through it.
+    away: Option<mpsc::Receiver<Stepped>>,
+    /// The thread the simulation steps on (None: it steps where [`Playback::tick`] is called).
+    worker: Option<Arc<rayon::ThreadPool>>,
+    /// Steps [`Playback::tick`] asked for, sent off by [`Playback::launch`].
+    queued: usize,
+    /// What the last steps left to draw.
+    pose: Option<Pose>,
+    /// The simulation's size and its last step's solver iterations (the panel's read-out).
+    pub stats: Option<Stats>,
+    /// What binds the skin to the simulation built now (for the GPU deformer).
+    binding: Option<SkinBinding>,
     /// Time to restart at when the simulation is built next.
     time: f64,
     /// Real seconds not yet simulated.
@@ -82,6 +102,85 @@ pub struct Playback {
     stepped: bool,
     /// Bumped whenever a simulation is built (the GPU's skin binding follows it).
     pub built: u64,
+}
+
+/// The simulation's size and its last step's solver iterations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stats {
+    /// Hexahedral elements.
+    pub elements: usize,
+    /// Lattice nodes.
+    pub nodes: usize,
+    /// Conjugate-gradient iterations of the last step.
+    pub iterations: usize,
+}
+
+/// What steps leave to draw: the skinning palette (column-major), each node's deviation
+/// from its target (mesh units), the skin's skinning-only and simulated positions (world,
+/// mesh vertex order), the time.
+struct Pose {
+    palette: Vec<[f32; 16]>,
+    deviation: Vec<[f32; 3]>,
+    kinematic: Vec<DVec3>,
+    moved: Vec<DVec3>,
+    time: f64,
+}
+
+impl Pose {
+    fn of(sim: &Simulation) -> Pose {
+        let kinematic = sim.skin_kinematic();
+        Pose {
+            palette: sim
+                .skin_palette()
+                .iter()
+                .map(|m| m.as_mat4().to_cols_array())
+                .collect(),
+            deviation: sim
+                .node_deviations()
+                .iter()
+                .map(|d| d.as_vec3().to_array())
+                .collect(),
+            moved: sim.skin_positions_from(&kinematic),
+            kinematic,
+            time: sim.time(),
+        }
+    }
+}
+
+/// Steps to take: the simulation, how many, whether the clip runs (else the drive is held:
+/// the grab or the settling while paused), the grab.
+struct Job {
+    sim: Simulation,
+    steps: usize,
+    playing: bool,
+    grab: Option<Grab>,
+}
+
+/// Steps taken: the simulation and what it now draws.
+struct Stepped {
+    sim: Simulation,
+    pose: Pose,
+}
+
+impl Job {
+    fn run(mut self) -> Stepped {
+        for _ in 0..self.steps {
+            if let Some(g) = &self.grab {
+                let pulls = grab_pulls(&self.sim, g);
+                self.sim.set_pulls(pulls);
+            }
+            if self.playing {
+                self.sim.advance(FRAME, 1);
+            } else {
+                self.sim.step_held(FRAME);
+            }
+        }
+        let pose = Pose::of(&self.sim);
+        Stepped {
+            sim: self.sim,
+            pose,
+        }
+    }
 }
 
 /// Simulates `sim` from rest through `seconds` at 60 frames a second and writes the skin's
@@ -158,6 +257,12 @@ impl Playback {
             speed: 1.0,
             show: Show::Simulated,
             sim: None,
+            away: None,
+            worker: None,
+            queued: 0,
+            pose: None,
+            stats: None,
+            binding: None,
             time: 0.0,
             debt: 0.0,
             error: None,
@@ -188,19 +293,104 @@ impl Playback {
         }
         self.playing = false;
         self.time = 0.0;
-        self.sim = None;
+        self.drop_simulation();
         self.error = None;
+        self.generation += 1;
+    }
+
+    /// Steps on a thread of its own (true: the window) or where [`Playback::tick`] is called
+    /// (false, the default). Without a thread to be had it stays where it is.
+    pub fn set_background(&mut self, on: bool) {
+        self.join();
+        self.worker = if on {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(|_| "marrow-simulation".into())
+                .build()
+                .ok()
+                .map(Arc::new)
+        } else {
+            None
+        };
+    }
+
+    /// Forgets the simulation (steps still running are let finish and dropped).
+    fn drop_simulation(&mut self) {
+        self.sim = None;
+        self.away = None;
+        self.queued = 0;
+        self.pose = None;
+        self.stats = None;
+        self.binding = None;
+    }
+
+    /// Waits for steps still running and takes their simulation back.
+    fn join(&mut self) {
+        if let Some(rx) = self.away.take() {
+            match rx.recv() {
+                Ok(s) => self.land(s),
+                Err(_) => self.lost(),
+            }
+        }
+    }
+
+    /// Takes back the simulation of finished steps, if they finished; whether they did.
+    fn collect(&mut self) -> bool {
+        let Some(rx) = &self.away else {
+            return false;
+        };
+        match rx.try_recv() {
+            Ok(s) => {
+                self.away = None;
+                self.land(s);
+                true
+            }
+            Err(mpsc::TryRecvError::Empty) => false,
+            Err(mpsc::TryRecvError::Disconnected) => {
+                self.away = None;
+                self.lost();
+                false
+            }
+        }
+    }
+
+    fn land(&mut self, s: Stepped) {
+        if let Some(st) = &mut self.stats {
+            st.iterations = s.sim.last.iterations;
+        }
+        self.sim = Some(s.sim);
+        self.pose = Some(s.pose);
+        self.stepped = true;
+        self.generation += 1;
+    }
+
+    /// The worker's steps panicked: the simulation is gone (built again on next use).
+    fn lost(&mut self) {
+        let time = self.time;
+        self.drop_simulation();
+        self.time = time;
+        self.playing = false;
+        self.error = Some("the simulation stopped unexpectedly; press Space to restart it".into());
         self.generation += 1;
     }
 
     /// The simulation, built on first use (None, with [`Playback::error`] set, when the
     /// lattice cannot be simulated).
     pub fn simulation(&mut self, doc: &Document) -> Option<&mut Simulation> {
+        self.join();
         if self.sim.is_none() && self.error.is_none() {
             match build(doc, self.clip, &self.settings) {
                 Ok(mut s) => {
                     s.reset_at(self.time);
+                    self.stats = Some(Stats {
+                        elements: s.body.element_count(),
+                        nodes: s.body.node_count(),
+                        iterations: 0,
+                    });
+                    self.binding = Some(binding_of(&s));
                     self.sim = Some(s);
+                    self.pose = None;
+                    self.stepped = false;
                     self.built += 1;
                 }
                 Err(e) => {
@@ -214,13 +404,13 @@ impl Playback {
 
     /// Whether a simulation exists now (built and not invalidated since).
     pub fn is_built(&self) -> bool {
-        self.sim.is_some()
+        self.sim.is_some() || self.away.is_some()
     }
 
     /// Rebuilds at the current time on next use (a new lattice, new settings).
     pub fn invalidate(&mut self) {
         self.time = self.time();
-        self.sim = None;
+        self.drop_simulation();
         self.grab = None;
         self.stepped = false;
         self.error = None;
@@ -229,7 +419,12 @@ impl Playback {
 
     /// Seconds on the timeline.
     pub fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(self.time, |s| s.time())
+        match (&self.sim, &self.pose) {
+            (Some(s), _) => s.time(),
+            // away: the time of what is drawn
+            (None, Some(p)) if self.away.is_some() => p.time,
+            _ => self.time,
+        }
     }
 
     /// The clip's length (None without a clip).
@@ -245,12 +440,19 @@ impl Playback {
     }
 
     /// Advances by `real` seconds of wall time while playing (or, paused, while the grab
-    /// holds the body or it settles after one); whether the skin moved.
+    /// holds the body or it settles after one); whether the skin moved. With a worker thread
+    /// it takes the steps that finished since the last frame, and the steps this frame asks
+    /// for wait for [`Playback::launch`].
     pub fn tick(&mut self, doc: &Document, real: f64) -> bool {
+        let landed = self.collect();
         if !self.running() {
-            return false;
+            return landed;
         }
         self.debt += real.clamp(0.0, 0.25) * self.speed;
+        if self.away.is_some() {
+            // still stepping: this frame's time waits for the next
+            return landed;
+        }
         let wanted = (self.debt / FRAME).floor() as usize;
         let steps = wanted.min(MAX_STEPS);
         // what cannot be caught up is dropped: playback slows instead of spiralling
@@ -260,10 +462,55 @@ impl Playback {
             self.debt - steps as f64 * FRAME
         };
         if steps == 0 {
-            return false;
+            return landed;
         }
         self.rate = 0.8 * self.rate + 0.2 * (steps as f64 / wanted.max(1) as f64);
-        self.advance(doc, steps, self.playing)
+        if self.worker.is_some() {
+            self.queued = steps;
+            return landed;
+        }
+        self.advance(doc, steps, self.playing) || landed
+    }
+
+    /// Sends the steps [`Playback::tick`] asked for to the worker thread (the end of the
+    /// window's update: they run while the frame is drawn).
+    pub fn launch(&mut self, doc: &Document) {
+        let steps = std::mem::take(&mut self.queued);
+        if steps == 0 || self.away.is_some() || !self.running() {
+            return;
+        }
+        let Some(pool) = self.worker.clone() else {
+            return;
+        };
+        if self.simulation(doc).is_none() {
+            return;
+        }
+        let Some(job) = self.job(steps, self.playing) else {
+            return;
+        };
+        let (tx, rx) = mpsc::channel();
+        pool.spawn(move || {
+            // a panic drops the sender: the window says the simulation stopped
+            if let Ok(s) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run())) {
+                let _ = tx.send(s);
+            }
+        });
+        self.away = Some(rx);
+    }
+
+    /// Takes the simulation out for `steps` steps (None where there is none), counting the
+    /// settling down.
+    fn job(&mut self, steps: usize, playing: bool) -> Option<Job> {
+        let sim = self.sim.take()?;
+        if !playing && self.grab.is_none() {
+            self.settle = self.settle.saturating_sub(steps);
+        }
+        Some(Job {
+            sim,
+            steps,
+            playing,
+            grab: self.grab,
+        })
     }
 
     /// Whether time runs for the body: playing, or held by the grab, or settling after it.
@@ -271,30 +518,18 @@ impl Playback {
         self.playing || self.grab.is_some() || self.settle > 0
     }
 
-    /// `steps` steps of [`FRAME`] seconds. The clip loops (the rig samples it modulo its
-    /// length), and the body keeps its motion across the seam. Paused, the clip stands
-    /// still and only the body moves (the grab and the settling after it).
+    /// `steps` steps of [`FRAME`] seconds, here and now. The clip loops (the rig samples it
+    /// modulo its length), and the body keeps its motion across the seam. Paused, the clip
+    /// stands still and only the body moves (the grab and the settling after it).
     fn advance(&mut self, doc: &Document, steps: usize, playing: bool) -> bool {
-        let grab = self.grab;
-        let Some(sim) = self.simulation(doc) else {
+        if self.simulation(doc).is_none() {
+            return false;
+        }
+        let Some(job) = self.job(steps, playing) else {
             return false;
         };
-        for _ in 0..steps {
-            if let Some(g) = &grab {
-                let pulls = grab_pulls(sim, g);
-                sim.set_pulls(pulls);
-            }
-            if playing {
-                sim.advance(FRAME, 1);
-            } else {
-                sim.step_held(FRAME);
-            }
-        }
-        if !playing && grab.is_none() {
-            self.settle = self.settle.saturating_sub(steps);
-        }
-        self.stepped = true;
-        self.generation += 1;
+        let done = job.run();
+        self.land(done);
         true
     }
 
@@ -347,6 +582,7 @@ impl Playback {
 
     /// Lets go: the body wobbles back (paused, it keeps moving for [`SETTLE`] seconds).
     pub fn grab_end(&mut self) {
+        self.join();
         if self.grab.take().is_some() {
             if let Some(sim) = &mut self.sim {
                 sim.set_pulls(Vec::new());
@@ -356,7 +592,8 @@ impl Playback {
     }
 
     /// Where the grabbed point is now, mesh units.
-    pub fn grabbed_point(&self) -> Option<DVec3> {
+    pub fn grabbed_point(&mut self) -> Option<DVec3> {
+        self.join();
         let (g, sim) = (self.grab.as_ref()?, self.sim.as_ref()?);
         Some(embedded(sim, g))
     }
@@ -389,6 +626,7 @@ impl Playback {
 
     /// Restarts the motion at `t` seconds.
     pub fn seek(&mut self, t: f64) {
+        self.join();
         self.time = t.max(0.0);
         if let Some(s) = &mut self.sim {
             s.reset_at(self.time);
@@ -396,12 +634,14 @@ impl Playback {
         self.stepped = false;
         self.settle = 0;
         self.debt = 0.0;
+        self.queued = 0;
         self.generation += 1;
     }
 
     /// The lattice changed at `ranks` (a dab, an undo): the running simulation takes the new
     /// material of exactly those elements.
     pub fn painted(&mut self, doc: &Document, ranks: &[u32]) {
+        self.join();
         if let Some(s) = &mut self.sim {
             if !ranks.is_empty() {
                 s.body.update_from_ranks(&doc.lattice, ranks);
@@ -411,103 +651,91 @@ impl Playback {
 
     /// Whether the drawn skin is the rest mesh (nothing simulated since the last reset).
     pub fn at_rest(&self) -> bool {
-        self.sim.is_none() || !self.stepped
+        self.pose.is_none() || !self.stepped
     }
 
     /// The skin to draw (world, mesh vertex order), the skinning-only pose for the ghost and
     /// the secondary motion's values, as [`Playback::show`] asks; None at rest. `diagonal` is
     /// the skin's (the motion's scale).
     pub fn skins(&self, diagonal: f64) -> Option<Skins> {
-        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
+        let pose = self.pose.as_ref().filter(|_| self.stepped)?;
         let f = |v: &[DVec3]| v.iter().map(|p| p.as_vec3().to_array()).collect::<Vec<_>>();
-        let kinematic = sim.skin_kinematic();
-        if self.show == Show::Skinned {
-            return Some((f(&kinematic), None, None));
-        }
-        let moved = sim.skin_positions_from(&kinematic);
+        let (moved, kinematic) = (&pose.moved, &pose.kinematic);
         Some(match self.show {
-            Show::Both => (f(&moved), Some(f(&kinematic)), None),
+            Show::Skinned => (f(kinematic), None, None),
+            Show::Both => (f(moved), Some(f(kinematic)), None),
             Show::Motion => {
                 let scale = 1.0 / (MOTION_SCALE * diagonal).max(1e-300);
                 let values = moved
                     .iter()
-                    .zip(&kinematic)
+                    .zip(kinematic)
                     .map(|(a, b)| ((*a - *b).length() * scale).min(1.0) as f32)
                     .collect();
-                (f(&moved), None, Some(values))
+                (f(moved), None, Some(values))
             }
-            _ => (f(&moved), None, None),
+            _ => (f(moved), None, None),
         })
     }
 
     /// The simulated skin's positions (world, mesh vertex order) as drawn, on the CPU: what
     /// picking on the moving skin needs (the GPU deforms the drawn copy); None at rest.
     pub fn moved_positions(&self) -> Option<Vec<[f32; 3]>> {
-        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
-        let kinematic = sim.skin_kinematic();
+        let pose = self.pose.as_ref().filter(|_| self.stepped)?;
         let p = if self.show == Show::Skinned {
-            kinematic
+            &pose.kinematic
         } else {
-            sim.skin_positions_from(&kinematic)
+            &pose.moved
         };
         Some(p.iter().map(|x| x.as_vec3().to_array()).collect())
     }
 
     /// What binds the skin to the simulation built now, for the GPU deformer: the
     /// simulation's [`Playback::built`] number and the binding.
-    pub fn skin_binding(&self) -> Option<(u64, SkinBinding)> {
-        let sim = self.sim.as_ref()?;
-        let influences = sim.drive.skin_influences();
-        Some((
-            self.built,
-            SkinBinding {
-                local: influences
-                    .iter()
-                    .map(|(p, _)| p.as_vec3().to_array())
-                    .collect(),
-                influences: influences
-                    .iter()
-                    .map(|(_, i)| i.map(|(j, w)| (j, w as f32)))
-                    .collect(),
-                embedding: sim
-                    .body
-                    .embedding
-                    .iter()
-                    .map(|(n, w)| (*n, w.map(|x| x as f32)))
-                    .collect(),
-                node_count: sim.body.node_count(),
-                palette_len: sim.skin_palette().len(),
-            },
-        ))
+    pub fn skin_binding(&self) -> Option<(u64, &SkinBinding)> {
+        Some((self.built, self.binding.as_ref()?))
     }
 
     /// One frame of the moving skin for the GPU deformer (column-major skinning matrices,
     /// each node's deviation from its target in mesh units, and what is shown); None at
     /// rest. `diagonal` is the skin's (the secondary motion's scale).
     pub fn deformation(&self, diagonal: f64) -> Option<Frame> {
-        let sim = self.sim.as_ref().filter(|_| self.stepped)?;
-        let palette = sim
-            .skin_palette()
-            .iter()
-            .map(|m| m.as_mat4().to_cols_array())
-            .collect();
-        let deviation = sim
-            .node_deviations()
-            .iter()
-            .map(|d| d.as_vec3().to_array())
-            .collect();
+        let pose = self.pose.as_ref().filter(|_| self.stepped)?;
         let shown = match self.show {
             Show::Simulated => Shown::Simulated,
             Show::Skinned => Shown::Skinned,
             Show::Both => Shown::Both,
             Show::Motion => Shown::Motion((1.0 / (MOTION_SCALE * diagonal).max(1e-30)) as f32),
         };
-        Some((palette, deviation, shown))
+        Some((pose.palette.clone(), pose.deviation.clone(), shown))
     }
 
-    /// The simulation, if built (for the panel's read-outs and the tests).
-    pub fn current(&self) -> Option<&Simulation> {
+    /// The simulation, if built (waiting for steps still running).
+    pub fn current(&mut self) -> Option<&Simulation> {
+        self.join();
         self.sim.as_ref()
+    }
+}
+
+/// What binds the skin to `sim` for the GPU deformer.
+fn binding_of(sim: &Simulation) -> SkinBinding {
+    let influences = sim.drive.skin_influences();
+    SkinBinding {
+        local: influences
+            .iter()
+            .map(|(p, _)| p.as_vec3().to_array())
+            .collect(),
+        influences: influences
+            .iter()
+            .map(|(_, i)| i.map(|(j, w)| (j, w as f32)))
+            .collect(),
+        embedding: sim
+            .body
+            .embedding
+            .iter()
+            .map(|(n, w)| (*n, w.map(|x| x as f32)))
+            .collect(),
+        node_count: sim.body.node_count(),
+        palette_len: sim.skin_palette().len(),
     }
 }
 

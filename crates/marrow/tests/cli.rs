@@ -942,3 +942,20 @@ fn bake_simulate_render_and_info_read_a_project_as_the_app_saved_it() {
         .assert()
         .success();
 }
+
+#[test]
+fn window_sizes_and_resolutions_are_checked_before_a_window_opens() {
+    for (args, needle) in [
+        (&["--window-size", "1280"][..], "write WIDTHxHEIGHT"),
+        (&["--window-size", "1280xabc"][..], "write WIDTHxHEIGHT"),
+        (
+            &["--window-size", "100x720"][..],
+            "a window side of 100 points",
+        ),
+        (&["--resolution", "1"][..], "2..=4096"),
+        (&["-r", "5000"][..], "2..=4096"),
+    ] {
+        let e = stderr_of(marrow().args(args), 2);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+}

@@ -39,10 +39,13 @@ fn fresh_materials(app: &MarrowApp) -> Vec<marrow_sim::Material> {
     .materials
 }
 
-#[test]
-fn space_plays_the_character_and_home_brings_it_to_rest() {
+/// Space plays, Home brings the skin back to rest, Left and Right step; the skin deformed
+/// on the GPU or uploaded from the simulation's thread.
+fn space_plays_and_home_rests(skin_on_gpu: bool) {
     let mut h = harness();
+    h.state_mut().set_skin_on_gpu(skin_on_gpu);
     h.step();
+    assert_eq!(h.state().skin_on_gpu(), Some(skin_on_gpu));
     assert!(!h.state().playback.playing, "the window opens paused");
     assert!(h.state().drawn_skin().is_none());
     h.key_press(Key::Space);
@@ -60,7 +63,7 @@ fn space_plays_the_character_and_home_brings_it_to_rest() {
     h.run_steps(2);
     let moved = offset(h.state());
     assert!(moved > 0.01, "the drawn skin is {moved} m from rest");
-    // what the GPU drew is the simulation's skin as the CPU computes it
+    // what was drawn is the simulation's skin as the CPU computes it
     let (cpu, drawn) = (
         h.state().playback.moved_positions().unwrap(),
         h.state().drawn_skin().unwrap(),
@@ -70,7 +73,7 @@ fn space_plays_the_character_and_home_brings_it_to_rest() {
         .zip(&drawn)
         .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max))
         .fold(0.0, f32::max);
-    assert!(off < 1e-4, "the GPU's skin is {off} from the CPU's");
+    assert!(off < 1e-4, "the drawn skin is {off} from the CPU's");
     h.key_press(Key::Space);
     h.step();
     assert!(!h.state().playback.playing);
@@ -92,6 +95,17 @@ fn space_plays_the_character_and_home_brings_it_to_rest() {
 }
 
 #[test]
+fn space_plays_the_character_and_home_brings_it_to_rest() {
+    space_plays_and_home_rests(true);
+}
+
+/// As a software adapter does by default (lavapipe here).
+#[test]
+fn space_plays_the_character_with_the_skin_deformed_on_the_cpu() {
+    space_plays_and_home_rests(false);
+}
+
+#[test]
 fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
     let mut h = harness();
     h.step();
@@ -100,7 +114,7 @@ fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
     assert!(h.state().playback.is_built());
     let original = fresh_materials(h.state());
     assert_eq!(
-        h.state().playback.current().unwrap().body.materials,
+        h.state_mut().playback.current().unwrap().body.materials,
         original
     );
     // a stiff dab on the front of the belly, through the app's dab path
@@ -114,7 +128,7 @@ fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
     let painted = fresh_materials(h.state());
     assert_ne!(painted, original, "the dab changed the material");
     assert_eq!(
-        h.state().playback.current().unwrap().body.materials,
+        h.state_mut().playback.current().unwrap().body.materials,
         painted,
         "the running simulation has the dab's material"
     );
@@ -123,16 +137,16 @@ fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
     h.step();
     assert_eq!(fresh_materials(h.state()), original);
     assert_eq!(
-        h.state().playback.current().unwrap().body.materials,
+        h.state_mut().playback.current().unwrap().body.materials,
         original,
         "undo reaches the simulation"
     );
 }
 
-#[test]
-fn the_window_playing() {
-    // deterministic: paused, stepped 24 frames into the jog, the ghost shown
+/// The window paused 24 frames into the jog, the ghost shown.
+fn playing_picture(skin_on_gpu: bool) -> Harness<'static, MarrowApp> {
     let mut h = harness();
+    h.state_mut().set_skin_on_gpu(skin_on_gpu);
     h.step();
     h.state_mut().playback.show = marrow::playback::Show::Both;
     h.state_mut().playback.generation += 1;
@@ -141,7 +155,23 @@ fn the_window_playing() {
         h.step();
     }
     h.run_steps(2);
-    h.snapshot("playing");
+    h
+}
+
+#[test]
+fn the_window_playing() {
+    // deterministic: paused, stepped frame by frame; the skin as a software adapter draws
+    // it by default, uploaded from the simulation's thread
+    playing_picture(false).snapshot("playing");
+}
+
+/// The same picture with the skin and the ghost deformed by the compute passes: their f32
+/// normals differ from the CPU's in the last bits, which may turn a few edge pixels (3 of
+/// the 1,024,000 here when this was written), so up to 16 may differ.
+#[test]
+fn the_window_playing_with_the_skin_deformed_on_the_gpu() {
+    let options = egui_kittest::SnapshotOptions::new().max_failed_pixels(16);
+    playing_picture(true).snapshot_options("playing", &options);
 }
 
 #[test]

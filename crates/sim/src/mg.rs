@@ -353,8 +353,55 @@ impl Level {
                 fmap[flin(p.map(|v| v as i64)).unwrap()] = i as u32;
             }
         }
-        let this = &*self;
-        let mut cblocks = vec![Mat3::ZERO; 27 * nc];
+        let cblocks = self.galerkin(&cijk, &fmap, &flin);
+        Some(Level::new(cijk, cnbr, cblocks, vec![true; nc]))
+    }
+}
+
+impl Level {
+    /// The coarse operator `P^T A P` on the coarse nodes `cijk` (27 blocks each), from this
+    /// level's blocks and parents; `fmap` finds a fine node by its grid position (`flin`).
+    /// First `A P` row by row (each fine node's row reaches the coarse nodes of a 3 x 3 x 3
+    /// window: the parents of its neighbours), then each coarse node sums its children's
+    /// rows by their weights: every product is formed once, where taking the children of
+    /// each coarse node through to their neighbours' parents formed each fine row once
+    /// for every parent (3.4 times on average).
+    fn galerkin(
+        &self,
+        cijk: &[[u32; 3]],
+        fmap: &[u32],
+        flin: &(dyn Fn([i64; 3]) -> Option<usize> + Sync),
+    ) -> Vec<Mat3> {
+        let n = self.len();
+        // the window of fine node i starts at floor((p - 1) / 2) along each axis
+        let lo = |p: [u32; 3]| p.map(|v| (v as i64 - 1).div_euclid(2));
+        let ap: Vec<[DMat3; 27]> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut row = [DMat3::ZERO; 27];
+                if !self.active[i] {
+                    return row;
+                }
+                let base = lo(self.ijk[i]);
+                let bl = &self.blocks[27 * i..27 * i + 27];
+                for (sl, &j) in self.nbr[i].iter().enumerate() {
+                    if j == NONE || !self.active[j as usize] {
+                        continue;
+                    }
+                    let a = bl[sl].as_dmat3();
+                    for &(cj, wj) in &self.parents[j as usize] {
+                        if cj == NONE {
+                            continue;
+                        }
+                        let q = cijk[cj as usize];
+                        let d = [0, 1, 2].map(|k| (q[k] as i64 - base[k]) as usize);
+                        row[d[0] + 3 * d[1] + 9 * d[2]] += a * wj;
+                    }
+                }
+                row
+            })
+            .collect();
+        let mut cblocks = vec![Mat3::ZERO; 27 * cijk.len()];
         cblocks
             .par_chunks_mut(27)
             .enumerate()
@@ -370,28 +417,20 @@ impl Level {
                         continue;
                     }
                     let i = i as usize;
-                    let wi = this.parents[i]
+                    let wi = self.parents[i]
                         .iter()
                         .find(|p| p.0 == ci as u32)
                         .map_or(0.0, |p| p.1);
                     if wi == 0.0 {
                         continue;
                     }
-                    let bl = &this.blocks[27 * i..27 * i + 27];
-                    for (sl, &j) in this.nbr[i].iter().enumerate() {
-                        if j == NONE || !this.active[j as usize] {
-                            continue;
-                        }
-                        let a = bl[sl].as_dmat3() * wi;
-                        for &(cj, wj) in &this.parents[j as usize] {
-                            if cj == NONE {
-                                continue;
-                            }
-                            let q = cijk[cj as usize];
-                            let s = (q[0] + 1 - c[0]) as usize
-                                + 3 * (q[1] + 1 - c[1]) as usize
-                                + 9 * (q[2] + 1 - c[2]) as usize;
-                            out[s] += a * wj;
+                    let base = lo(self.ijk[i]);
+                    for (s, o) in out.iter_mut().enumerate() {
+                        // coarse neighbour s of ci in fine i's window
+                        let off = [s % 3, (s / 3) % 3, s / 9];
+                        let d = [0, 1, 2].map(|k| c[k] as i64 + off[k] as i64 - 1 - base[k]);
+                        if d.iter().all(|&x| (0..3).contains(&x)) {
+                            *o += ap[i][(d[0] + 3 * d[1] + 9 * d[2]) as usize] * wi;
                         }
                     }
                 }
@@ -399,7 +438,7 @@ impl Level {
                     *d = o.as_mat3();
                 }
             });
-        Some(Level::new(cijk, cnbr, cblocks, vec![true; nc]))
+        cblocks
     }
 }
 
@@ -607,5 +646,132 @@ mod tests {
                 r[i]
             );
         }
+    }
+
+    /// The coarse level's blocks equal `P^T A P` formed densely: a 5 x 6 x 5 node grid with
+    /// a missing node and a pinned one, blocks varying from node to node and slot to slot,
+    /// prolongation trilinear from the parents.
+    #[test]
+    fn the_coarse_operator_is_p_transpose_a_p() {
+        let dims = [5i64, 6, 5];
+        let hole = [2i64, 3, 1];
+        let mut ijk = Vec::new();
+        let mut index = std::collections::HashMap::new();
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    if [x, y, z] != hole {
+                        index.insert([x, y, z], ijk.len() as u32);
+                        ijk.push([x as u32, y as u32, z as u32]);
+                    }
+                }
+            }
+        }
+        let n = ijk.len();
+        let mut nbr = Vec::new();
+        let mut blocks = Vec::new();
+        for (i, p) in ijk.iter().enumerate() {
+            let mut row = [NONE; 27];
+            for (s, r) in row.iter_mut().enumerate() {
+                let d = [s % 3, (s / 3) % 3, s / 9].map(|v| v as i64 - 1);
+                let q = [0, 1, 2].map(|k| p[k] as i64 + d[k]);
+                *r = index.get(&q).copied().unwrap_or(NONE);
+                let f = (i * 27 + s) as f32;
+                blocks.push(if s == SELF_SLOT {
+                    Mat3::from_diagonal(glam::Vec3::new(40.0, 41.0, 42.0 + (i % 5) as f32))
+                } else {
+                    Mat3::from_cols_array(&[
+                        -1.0 + 0.01 * (f * 0.37).sin(),
+                        0.2 * (f * 0.11).cos(),
+                        0.05,
+                        0.1,
+                        -0.9,
+                        0.03 * (f * 0.7).sin(),
+                        0.0,
+                        0.02,
+                        -1.1,
+                    ])
+                });
+            }
+            nbr.push(row);
+        }
+        let mut active = vec![true; n];
+        active[7] = false;
+        let mut level = Level::new(ijk.clone(), nbr.clone(), blocks.clone(), active.clone());
+        let coarse = level.coarsen().expect("coarsened");
+        // dense A over the active nodes, P from the parents
+        let nc = coarse.len();
+        let mut a = vec![0.0f64; 9 * n * n];
+        for i in 0..n {
+            for (s, &j) in nbr[i].iter().enumerate() {
+                if j == NONE || !active[i] || !active[j as usize] {
+                    continue;
+                }
+                let m = blocks[27 * i + s].as_dmat3();
+                for r in 0..3 {
+                    for c in 0..3 {
+                        a[(3 * i + r) * 3 * n + 3 * j as usize + c] = m.col(c)[r];
+                    }
+                }
+            }
+        }
+        let mut pw = vec![0.0f64; n * nc];
+        for i in 0..n {
+            for &(c, w) in &level.parents[i] {
+                if c != NONE {
+                    pw[i * nc + c as usize] += w;
+                }
+            }
+        }
+        let mut checked = 0;
+        for ci in 0..nc {
+            for (s, &cj) in coarse.nbr[ci].iter().enumerate() {
+                if cj == NONE {
+                    continue;
+                }
+                let cj = cj as usize;
+                // (P^T A P)_{ci, cj} = sum_ij P_i,ci A_ij P_j,cj
+                let mut want = DMat3::ZERO;
+                for i in 0..n {
+                    let wi = pw[i * nc + ci];
+                    if wi == 0.0 {
+                        continue;
+                    }
+                    for j in 0..n {
+                        let wj = pw[j * nc + cj];
+                        if wj == 0.0 {
+                            continue;
+                        }
+                        let mut m = DMat3::ZERO;
+                        for r in 0..3 {
+                            for c in 0..3 {
+                                let v = a[(3 * i + r) * 3 * n + 3 * j + c];
+                                match c {
+                                    0 => m.x_axis[r] = v,
+                                    1 => m.y_axis[r] = v,
+                                    _ => m.z_axis[r] = v,
+                                }
+                            }
+                        }
+                        want += m * (wi * wj);
+                    }
+                }
+                let got = coarse.blocks[27 * ci + s].as_dmat3();
+                let err = (got - want)
+                    .to_cols_array()
+                    .iter()
+                    .fold(0.0f64, |e, v| e.max(v.abs()));
+                let size = want
+                    .to_cols_array()
+                    .iter()
+                    .fold(0.0f64, |e, v| e.max(v.abs()));
+                assert!(
+                    err <= 1e-5 * size.max(1.0),
+                    "block ({ci}, {cj}): {got} against {want}"
+                );
+                checked += usize::from(size > 0.0);
+            }
+        }
+        assert!(checked > 8 * nc, "{checked} blocks compared");
     }
 }

@@ -45,15 +45,23 @@ impl MarrowApp {
     /// Opens `path` on a thread (the window keeps drawing, with the old document shown and a
     /// note that blocks editing until the new one is in); an error is shown when it arrives.
     pub fn open_in_background(&mut self, path: &Path) {
-        self.start_opening(path, false);
+        self.start_opening(path, false, None);
     }
 
-    fn start_opening(&mut self, path: &Path, recovering: bool) {
+    /// [`MarrowApp::open_in_background`], a mesh baked at `resolution` (`marrow MESH
+    /// --resolution N`; a project keeps its own).
+    pub fn open_in_background_at(&mut self, path: &Path, resolution: Option<u32>) {
+        self.start_opening(path, false, resolution);
+    }
+
+    fn start_opening(&mut self, path: &Path, recovering: bool, resolution: Option<u32>) {
         let p = path.to_owned();
         self.jobs.opening = Some(Opening {
             path: path.to_owned(),
             recovering,
-            job: crate::background::Background::spawn(move |_| crate::document::load(&p)),
+            job: crate::background::Background::spawn(move |_| {
+                crate::document::load_at(&p, resolution)
+            }),
         });
     }
 
@@ -250,7 +258,7 @@ impl MarrowApp {
     /// Opens the work offered for recovery (in the background); it arrives unsaved.
     pub fn recover(&mut self) {
         if let Some((path, _)) = self.dialogs.recovery.take() {
-            self.start_opening(&path, true);
+            self.start_opening(&path, true, None);
         }
     }
 

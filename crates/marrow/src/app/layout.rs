@@ -127,6 +127,8 @@ impl eframe::App for MarrowApp {
         if let Some(g) = &mut self.gpu {
             g.render_frame();
         }
+        // the steps this frame asked for run while it is drawn
+        self.playback.launch(&self.doc);
         if let Some(p) = &mut self.probe {
             p.updated(start);
         }

@@ -25,25 +25,45 @@ impl MarrowApp {
         self.sync_pose();
     }
 
-    /// Deforms the drawn skin as the timeline shows it (on the GPU), when it changed.
+    /// Deforms the drawn skin as the timeline shows it, when it changed: on the GPU, or
+    /// uploaded from the positions the simulation's thread computed on a software adapter
+    /// ([`crate::gpu::skin_on_gpu`]).
     pub(super) fn sync_pose(&mut self) {
         if self.playback.generation == self.drawn_pose {
             return;
         }
         self.drawn_pose = self.playback.generation;
         self.view.ghost = self.playback.show == Show::Both;
-        let frame = self
-            .playback
-            .deformation(self.doc.lattice.geometry.skin.diagonal);
+        let diagonal = self.doc.lattice.geometry.skin.diagonal;
+        let frame = self.playback.deformation(diagonal);
         self.view.skin_values = frame
             .as_ref()
             .is_some_and(|f| matches!(f.2, marrow_viewer::Shown::Motion(_)));
-        if let Some(g) = &mut self.gpu {
-            match frame {
-                Some(f) => g.deform(&self.playback, f),
-                None => g.set_pose(None, None, None),
+        let Some(g) = &mut self.gpu else {
+            return;
+        };
+        match frame {
+            Some(f) if g.skin_on_gpu => g.deform(&self.playback, f),
+            Some(_) => {
+                let (skin, ghost, values) = self.playback.skins(diagonal).expect("moving");
+                g.set_pose(Some(&skin), ghost.as_deref(), values.as_deref());
             }
+            None => g.set_pose(None, None, None),
         }
+    }
+
+    /// Deforms the moving skin on the GPU (true) or uploads it from the simulation's thread
+    /// (false); the default follows the adapter ([`crate::gpu::skin_on_gpu`]).
+    pub fn set_skin_on_gpu(&mut self, on: bool) {
+        if let Some(g) = &mut self.gpu {
+            g.skin_on_gpu = on;
+        }
+        self.drawn_pose = u64::MAX;
+    }
+
+    /// Where the moving skin is deformed now (None without a GPU).
+    pub fn skin_on_gpu(&self) -> Option<bool> {
+        self.gpu.as_ref().map(|g| g.skin_on_gpu)
     }
 
     /// The skin positions last drawn (None: the rest mesh): read back from the GPU where

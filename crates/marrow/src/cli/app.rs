@@ -14,6 +14,10 @@ pub(crate) struct AppArgs {
     pub screenshot: Option<PathBuf>,
     /// Frames before the screenshot.
     pub frames: u64,
+    /// The window's size, points.
+    pub window_size: [f32; 2],
+    /// The mesh's resolution (None: the suggested one).
+    pub resolution: Option<u32>,
 }
 
 /// Opens the painting application on a file or the built-in character.
@@ -23,10 +27,12 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
         play,
         screenshot,
         frames,
+        window_size,
+        resolution,
     } = args;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1280.0, 800.0])
+            .with_inner_size(window_size)
             .with_title("Marrow"),
         depth_buffer: 0,
         ..Default::default()
@@ -50,7 +56,7 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
             if let Some(f) = &file {
                 // opened in the background: the window shows at once; a file that cannot be
                 // opened leaves the default character, with the reason
-                app.open_in_background(f);
+                app.open_in_background_at(f, resolution);
             }
             Ok(Box::new(app))
         }),

@@ -124,12 +124,12 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
     if r.doc.rig.is_none() {
         held(ui, &mut s, r.doc.lattice.geometry.skin.diagonal);
     }
-    if let Some(sim) = r.playback.current() {
+    if let Some(st) = r.playback.stats {
         ui.label(format!(
             "{} elements, {} nodes, {} solver iterations a step, {:.0}% of real time",
-            sim.body.element_count(),
-            sim.body.node_count(),
-            sim.last.iterations,
+            st.elements,
+            st.nodes,
+            st.iterations,
             100.0 * r.playback.rate
         ));
     }

@@ -90,8 +90,9 @@ fn a_dab_while_playing_changes_exactly_its_elements_as_a_fresh_build() {
     let up = doc.paint(0, texels, None).unwrap();
     assert!(!up.changed.is_empty());
     pb.painted(&doc, &up.changed);
+    let settings = pb.settings.clone();
     let sim = pb.current().unwrap();
-    let fresh = Body::build(&doc.lattice, doc.rig.as_ref(), &pb.settings).unwrap();
+    let fresh = Body::build(&doc.lattice, doc.rig.as_ref(), &settings).unwrap();
     assert_eq!(
         sim.body.materials, fresh.materials,
         "equal to a fresh build"
@@ -205,4 +206,67 @@ fn centimetre_meshes_are_guessed() {
     let s = interactive_settings(&doc);
     assert_eq!(s.meters_per_unit, 0.01);
     assert_eq!(s.youngs, "stiffness");
+}
+
+/// The window's way: each frame's steps go to the worker thread when its update ends and
+/// land at the next frame's tick. The motion is the one stepped in place, bit for bit, one
+/// frame later; while the steps run the timeline shows the drawn pose's time, and whatever
+/// needs the simulation itself (here the read-out of its positions) waits for them.
+#[test]
+fn stepping_on_the_worker_thread_gives_the_motion_stepped_in_place() {
+    let doc = default_document();
+    let mut here = Playback::new(&doc);
+    let mut away = Playback::new(&doc);
+    away.set_background(true);
+    here.toggle();
+    away.toggle();
+    // the first tick only asks for the step; launch sends it off
+    assert!(!away.tick(&doc, FRAME), "nothing landed yet");
+    assert_eq!(away.time(), 0.0);
+    away.launch(&doc);
+    assert!(away.is_built());
+    for k in 1..=20 {
+        assert!(here.tick(&doc, FRAME));
+        // the step sent off last frame lands (waited for, so the test is deterministic)
+        let _ = away.current();
+        assert!(!away.tick(&doc, FRAME), "landed already, by current()");
+        assert!((away.time() - k as f64 * FRAME).abs() < 1e-12);
+        assert_eq!(
+            away.current().unwrap().positions(),
+            here.current().unwrap().positions(),
+            "frame {k}"
+        );
+        assert_eq!(
+            away.moved_positions(),
+            here.moved_positions(),
+            "the drawn skin at frame {k}"
+        );
+        away.launch(&doc);
+        // in flight: the timeline shows what is drawn
+        assert!((away.time() - k as f64 * FRAME).abs() < 1e-12);
+    }
+    // a seek waits for the steps in flight, then rests
+    away.seek(0.0);
+    assert!(away.at_rest());
+    assert_eq!(away.time(), 0.0);
+}
+
+/// A tick while steps still run only adds to the time owed: nothing is sent twice and no
+/// frame is lost when they land.
+#[test]
+fn a_slow_step_is_not_sent_twice() {
+    let doc = default_document();
+    let mut pb = Playback::new(&doc);
+    pb.set_background(true);
+    pb.toggle();
+    pb.tick(&doc, FRAME);
+    pb.launch(&doc);
+    // the worker may or may not have finished: either way one step was taken
+    pb.launch(&doc);
+    let _ = pb.current();
+    assert!((pb.time() - FRAME).abs() < 1e-12);
+    pb.tick(&doc, FRAME);
+    pb.launch(&doc);
+    let _ = pb.current();
+    assert!((pb.time() - 2.0 * FRAME).abs() < 1e-12);
 }
