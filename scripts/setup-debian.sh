@@ -4,6 +4,8 @@
 # Skips apt when everything is there already; needs root (or sudo) otherwise.
 set -euo pipefail
 pkgs=(mesa-vulkan-drivers xvfb xauth libxcursor1 libxi6 libxkbcommon-x11-0)
+# the tests' Python tools need venv (Debian's python3 ships without it)
+python3 -c "import ensurepip" >/dev/null 2>&1 || pkgs+=(python3-venv)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -8,6 +8,16 @@ source scripts/setup-debian.sh
 if [ -n "${MARROW_REFERENCE_MESHES:-}" ] && [ -d "$MARROW_REFERENCE_MESHES" ]; then
   export MARROW_REFERENCE_MESHES=$(cd "$MARROW_REFERENCE_MESHES" && pwd)
 fi
+# VTK's own reader for the .vtu test (scripts/read_vtu.py): the vtk wheel alone (its
+# optional dependencies are not needed) in a private virtual environment, kept in target/
+PYTOOLS=target/pytools
+if ! "$PYTOOLS/bin/python" -c "import vtkmodules.vtkIOXML" 2>/dev/null; then
+  echo "== python tools (vtk) in $PYTOOLS"
+  rm -rf "$PYTOOLS"; mkdir -p target
+  python3 -m venv "$PYTOOLS"
+  "$PYTOOLS/bin/pip" install -q --no-deps vtk==9.7.2
+fi
+export MARROW_PYTHON=$PWD/$PYTOOLS/bin/python
 echo "== cargo fmt --check"; cargo fmt --all --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== cargo test"; cargo test --workspace --locked

@@ -17,6 +17,8 @@ pub enum Format {
     Vti,
     /// `.npz`: NumPy arrays.
     Npz,
+    /// `.vtu`: VTK XML unstructured grid, the occupied sites as hexahedra.
+    Vtu,
 }
 
 impl Format {
@@ -27,10 +29,11 @@ impl Format {
             "mlat" => Format::Binary,
             "vti" => Format::Vti,
             "npz" => Format::Npz,
+            "vtu" => Format::Vtu,
             _ => {
                 return Err(IoError::Export {
                     path: path.to_owned(),
-                    message: "unknown export format; name the file .json, .mlat (binary), .vti (ParaView) or .npz (NumPy)".into(),
+                    message: "unknown export format; name the file .json, .mlat (binary), .vti (ParaView image), .vtu (hexahedral mesh) or .npz (NumPy)".into(),
                 })
             }
         })
@@ -44,5 +47,6 @@ pub fn export(path: &Path, s: &SiteArrays) -> Result<()> {
         Format::Binary => crate::binary::write_binary(path, s),
         Format::Vti => crate::vti::write_vti(path, s),
         Format::Npz => crate::npz::write_npz(path, s),
+        Format::Vtu => crate::vtu::write_vtu(path, s),
     }
 }

@@ -19,6 +19,7 @@ mod project;
 mod rig_json;
 mod sites;
 mod vti;
+mod vtu;
 mod zip;
 
 pub use atomic::{in_flight_temp, write_atomic};

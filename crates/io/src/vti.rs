@@ -11,7 +11,7 @@ use std::path::Path;
 use crate::error::Result;
 use crate::sites::SiteArrays;
 
-fn xml_escape(s: &str) -> String {
+pub(crate) fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -1,8 +1,11 @@
 //! One frame of the window while the character plays (issue 11's budget: 30 frames a second
 //! at 1280 x 720): a simulation step of 1/60 s at the window's default settings, the skin
-//! deformed with its normals (on the GPU as the window does, and on the CPU as a baseline
-//! measured in the same run, frames alternating), and the 3D view drawn offscreen (waited
-//! for). Cases:
+//! deformed with its normals, and the 3D view drawn offscreen (waited for). Three ways,
+//! frames interleaved so all see the same machine: one after the other with the skin
+//! deformed by the GPU's compute passes, the same with the skin deformed on the CPU and
+//! uploaded, and as the window plays: the step on the simulation's own thread while the
+//! previous step's skin is uploaded and drawn (the frame waits for the step sent off the
+//! frame before; the window would draw the older pose instead). Cases:
 //! the built-in character (its default lattice, N = 80) and, with MARROW_REFERENCE_MESHES,
 //! CesiumMan painted at N = 128. Besides criterion's figures it prints the median and the
 //! 95th percentile of 300 frames.
@@ -20,6 +23,8 @@ use marrow_viewer::{
 struct Setup {
     doc: Document,
     playback: Playback,
+    /// Stepping on its own thread, as in the window.
+    window: Playback,
     scene: SceneRenderer,
     gpu: Gpu,
     target: Offscreen,
@@ -42,14 +47,20 @@ fn setup(doc: Document) -> Setup {
     );
     let target = Offscreen::new(&gpu, [1280, 720]);
     let mut playback = Playback::new(&doc);
-    playback.toggle();
+    let mut window = Playback::new(&doc);
+    window.set_background(true);
     // the body moving before timing starts
-    for _ in 0..10 {
-        playback.tick(&doc, FRAME);
+    for p in [&mut playback, &mut window] {
+        p.toggle();
+        for _ in 0..10 {
+            p.tick(&doc, FRAME);
+            p.launch(&doc);
+        }
     }
     Setup {
         doc,
         playback,
+        window,
         scene,
         gpu,
         target,
@@ -65,6 +76,37 @@ enum Skin {
     Gpu,
     /// On the CPU, the baseline: positions, normals and the vertex upload.
     Cpu,
+}
+
+/// One frame as the window plays it on a software adapter: the step sent off last frame
+/// waited for, this frame's step queued, the skin it left moved on the CPU and uploaded,
+/// the step sent off, the 3D view drawn (waited for) while it runs. The parts in ms: the
+/// wait for the step, the skin with the launch, the draw.
+fn pipelined(s: &mut Setup) -> [f64; 3] {
+    let t0 = Instant::now();
+    let _ = s.window.current();
+    s.window.tick(&s.doc, FRAME);
+    let t1 = Instant::now();
+    let diagonal = s.doc.lattice.geometry.skin.diagonal;
+    let (skin, ghost, values) = s.window.skins(diagonal).expect("moving");
+    s.scene
+        .set_pose(&s.gpu, Some(&skin), ghost.as_deref(), values.as_deref());
+    s.window.launch(&s.doc);
+    draw(s, [t0, t1, Instant::now()])
+}
+
+/// Draws the 3D view and waits for it; the frame's parts in ms from the instants at which
+/// it began, its step ended and its skin was uploaded.
+fn draw(s: &mut Setup, [t0, t1, t2]: [Instant; 3]) -> [f64; 3] {
+    s.scene
+        .render(&s.gpu, &s.target.color_view, &s.target.depth_view, &s.view);
+    s.gpu
+        .device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    let t3 = Instant::now();
+    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+    [ms(t0, t1), ms(t1, t2), ms(t2, t3)]
 }
 
 /// One frame; returns the times of its parts in ms: the step, the skin (on the CPU: moved,
@@ -91,16 +133,7 @@ fn one(s: &mut Setup, how: Skin) -> [f64; 3] {
         };
         s.scene.deform(&s.gpu, &frame);
     }
-    let t2 = Instant::now();
-    s.scene
-        .render(&s.gpu, &s.target.color_view, &s.target.depth_view, &s.view);
-    s.gpu
-        .device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .unwrap();
-    let t3 = Instant::now();
-    let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-    [ms(t0, t1), ms(t1, t2), ms(t2, t3)]
+    draw(s, [t0, t1, Instant::now()])
 }
 
 fn cesium_man(n: u32) -> Option<Document> {
@@ -119,17 +152,28 @@ fn frames(c: &mut Criterion) {
     }
     for (name, doc) in cases {
         let mut s = setup(doc);
-        // alternating, so both ways see the same machine
-        let mut both = (Vec::new(), Vec::new());
-        for k in 0..600 {
-            if k % 2 == 0 {
-                both.0.push(one(&mut s, Skin::Gpu));
-            } else {
-                both.1.push(one(&mut s, Skin::Cpu));
+        // interleaved, so the three ways see the same machine
+        let mut all = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..900 {
+            match k % 3 {
+                0 => all.0.push(one(&mut s, Skin::Gpu)),
+                1 => all.1.push(one(&mut s, Skin::Cpu)),
+                _ => all.2.push(pipelined(&mut s)),
             }
         }
-        report(&name, &mut s, "skin on the GPU", &both.0);
-        report(&name, &mut s, "skin on the CPU (baseline)", &both.1);
+        report(&name, &mut s, "step, then skin on the GPU", &all.0);
+        report(
+            &name,
+            &mut s,
+            "step, then skin on the CPU (baseline)",
+            &all.1,
+        );
+        report(
+            &name,
+            &mut s,
+            "as the window plays (step on its thread; parts: wait, skin, draw)",
+            &all.2,
+        );
         let mut g = c.benchmark_group(name);
         g.sample_size(30).measurement_time(Duration::from_secs(8));
         g.bench_function("play_frame", |b| b.iter(|| one(&mut s, Skin::Gpu)[0]));

@@ -74,6 +74,7 @@ impl Purpose {
                 ("Marrow binary lattice", &["mlat"]),
                 ("JSON", &["json"]),
                 ("VTK image data", &["vti"]),
+                ("VTK hexahedral mesh", &["vtu"]),
                 ("NumPy arrays", &["npz"]),
             ],
             Purpose::ImportMap => &[("Images", &["png", "exr"])],

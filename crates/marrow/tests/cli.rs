@@ -959,3 +959,126 @@ fn window_sizes_and_resolutions_are_checked_before_a_window_opens() {
         assert!(e.contains(needle), "{args:?}: {e}");
     }
 }
+
+/// A `.vtu` export read by VTK's own reader (`MARROW_PYTHON`: a Python with the `vtk`
+/// package; `scripts/test.sh` makes one in `target/pytools`): every occupied site is one
+/// linear hexahedron on shared corner points, at the cube SPEC centres it in, and every
+/// field equals the JSON export's.
+#[test]
+fn a_vtu_export_reads_back_in_vtk_as_the_json_export() {
+    let Some(python) = std::env::var_os("MARROW_PYTHON") else {
+        eprintln!("MARROW_PYTHON is not set: the VTK reader check did not run");
+        return;
+    };
+    let d = dir("vtu");
+    for f in ["s.json", "s.vtu"] {
+        marrow()
+            .args(["bake", "-r", "24", "-q", "--out"])
+            .arg(d.join(f))
+            .assert()
+            .success();
+    }
+    let j = read_json(&d.join("s.json")).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/read_vtu.py");
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(d.join("s.vtu"))
+        .arg("50")
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", Path::new(&python).display()));
+    assert!(
+        out.status.success(),
+        "VTK's reader failed (is the vtk package installed for MARROW_PYTHON?): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let n = j.count();
+    assert_eq!(v["cells"], n);
+    assert_eq!(v["types"], serde_json::json!([12]), "linear hexahedra only");
+    // shared corners: far fewer points than 8 a cell, at least the cells' own count
+    let points = v["points"].as_u64().unwrap() as usize;
+    assert!(
+        points > n && points < 4 * n,
+        "{points} points for {n} cells"
+    );
+    let g = j.grid;
+    let [nx, ny, _] = g.dims;
+    for (c, corners) in v["corners"].as_array().unwrap().iter().enumerate() {
+        let l = j.index[c] as usize;
+        let ijk = [l % nx, (l / nx) % ny, l / (nx * ny)];
+        let corners = corners.as_array().unwrap();
+        assert_eq!(corners.len(), 8);
+        // VTK's hexahedron: the face at k counter-clockwise from (i, j), then k + 1
+        let order = [
+            [0, 0, 0],
+            [1, 0, 0],
+            [1, 1, 0],
+            [0, 1, 0],
+            [0, 0, 1],
+            [1, 0, 1],
+            [1, 1, 1],
+            [0, 1, 1],
+        ];
+        for (p, o) in corners.iter().zip(order) {
+            for a in 0..3 {
+                let want = g.origin[a] + g.cell_size * (ijk[a] + o[a]) as f64;
+                let got = p[a].as_f64().unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-9 * g.cell_size,
+                    "cell {c}: {got} against {want}"
+                );
+            }
+        }
+    }
+    let values = |name: &str| -> Vec<Option<f64>> {
+        v["arrays"][name]["values"]
+            .as_array()
+            .unwrap_or_else(|| panic!("no array {name}"))
+            .iter()
+            .map(|x| x.as_f64())
+            .collect()
+    };
+    let as_f32 = |x: f64| Some(x as f32 as f64);
+    let same = |got: Vec<Option<f64>>, want: Vec<Option<f64>>, name: &str| {
+        assert_eq!(got.len(), want.len(), "{name}");
+        for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(a, b, "{name}[{k}]");
+        }
+    };
+    same(
+        values("site_index"),
+        j.index.iter().map(|&x| Some(x as f64)).collect(),
+        "site_index",
+    );
+    same(
+        values("distance"),
+        j.distance.iter().map(|&x| Some(x as f64)).collect(),
+        "distance",
+    );
+    same(
+        values("normal"),
+        j.normal.iter().flatten().map(|&x| Some(x as f64)).collect(),
+        "normal",
+    );
+    same(
+        values("influence"),
+        j.influence.iter().map(|&x| Some(x as f64)).collect(),
+        "influence",
+    );
+    for ch in &j.channels {
+        let name = &ch.channel.name;
+        same(
+            values(name),
+            ch.values.iter().map(|&x| as_f32(x)).collect(),
+            name,
+        );
+        same(
+            values(&format!("{name}_propagated")),
+            ch.propagated
+                .iter()
+                .map(|&x| if x.is_nan() { None } else { as_f32(x) })
+                .collect(),
+            name,
+        );
+    }
+}

@@ -12,7 +12,8 @@ use super::{bake_lattice, refuse_overwriting_inputs, step_summary, usage, Baked,
 pub(crate) struct BakeArgs {
     #[command(flatten)]
     pub(crate) lattice: LatticeArgs,
-    /// Output file: .json, .mlat (binary), .vti (ParaView) or .npz (NumPy).
+    /// Output file: .json, .mlat (binary), .vti (ParaView image), .vtu (hexahedral mesh, for
+    /// finite elements) or .npz (NumPy).
     #[arg(long, short = 'o')]
     pub(crate) out: PathBuf,
 }
