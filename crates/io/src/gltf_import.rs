@@ -48,36 +48,228 @@ fn local_matrix(node: &gltf::Node) -> M4 {
             translation,
             rotation,
             scale,
-        } => {
-            let [x, y, z, w] = rotation.map(|v| v as f64);
-            let s = scale.map(|v| v as f64);
-            let r = [
-                [
-                    1.0 - 2.0 * (y * y + z * z),
-                    2.0 * (x * y - z * w),
-                    2.0 * (x * z + y * w),
-                ],
-                [
-                    2.0 * (x * y + z * w),
-                    1.0 - 2.0 * (x * x + z * z),
-                    2.0 * (y * z - x * w),
-                ],
-                [
-                    2.0 * (x * z - y * w),
-                    2.0 * (y * z + x * w),
-                    1.0 - 2.0 * (x * x + y * y),
-                ],
-            ];
-            let mut m = IDENTITY;
-            for i in 0..3 {
-                for j in 0..3 {
-                    m[i][j] = r[i][j] * s[j];
-                }
-                m[i][3] = translation[i] as f64;
-            }
-            m
-        }
+        } => trs_matrix(
+            translation.map(|v| v as f64),
+            rotation.map(|v| v as f64),
+            scale.map(|v| v as f64),
+        ),
     }
+}
+
+/// Translation times rotation (a unit quaternion x, y, z, w) times scale.
+fn trs_matrix(translation: [f64; 3], rotation: [f64; 4], s: [f64; 3]) -> M4 {
+    let [x, y, z, w] = rotation;
+    let r = [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ];
+    let mut m = IDENTITY;
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = r[i][j] * s[j];
+        }
+        m[i][3] = translation[i];
+    }
+    m
+}
+
+/// Extensions a file may require that change nothing Marrow reads (materials, lights,
+/// texture formats, metadata), and the three it reads.
+fn check_required(ext: &str) -> std::result::Result<(), String> {
+    const READ: [&str; 3] = [
+        "KHR_mesh_quantization",
+        "KHR_texture_transform",
+        "EXT_mesh_gpu_instancing",
+    ];
+    const NEUTRAL: [&str; 8] = [
+        "KHR_lights_punctual",
+        "KHR_texture_basisu",
+        "EXT_texture_webp",
+        "EXT_texture_avif",
+        "MSFT_texture_dds",
+        "KHR_xmp_json_ld",
+        "EXT_lights_image_based",
+        "KHR_materials_variants",
+    ];
+    if READ.contains(&ext) || NEUTRAL.contains(&ext) || ext.starts_with("KHR_materials_") {
+        return Ok(());
+    }
+    if ext.contains("draco") || ext.contains("meshopt") {
+        return Err(format!(
+            "the meshes are compressed with {ext}, which Marrow does not decode; decompress the \
+             file first (for example import it into Blender and export glTF without \
+             compression)"
+        ));
+    }
+    Err(format!(
+        "the file requires the glTF extension {ext}, which Marrow does not read; export it \
+         without {ext}"
+    ))
+}
+
+/// An accessor's elements of `N` components as numbers: float, or the integer types
+/// KHR_mesh_quantization allows (normalized ones mapped to [0, 1] or [-1, 1] as glTF
+/// defines), dense or sparse.
+fn read_floats<const N: usize>(
+    a: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<Vec<[f64; N]>, String>
+where
+    [f32; N]: gltf::accessor::Item,
+    [i8; N]: gltf::accessor::Item,
+    [u8; N]: gltf::accessor::Item,
+    [i16; N]: gltf::accessor::Item,
+    [u16; N]: gltf::accessor::Item,
+    [u32; N]: gltf::accessor::Item,
+{
+    use gltf::accessor::DataType as D;
+    if a.dimensions().multiplicity() != N {
+        return Err(format!(
+            "accessor {} holds {:?} elements where {N} components are expected",
+            a.index(),
+            a.dimensions()
+        ));
+    }
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    let norm = a.normalized();
+    let out: Option<Vec<[f64; N]>> = match a.data_type() {
+        D::F32 => gltf::accessor::Iter::<[f32; N]>::new(a.clone(), get)
+            .map(|i| i.map(|v| v.map(f64::from)).collect()),
+        D::I8 => gltf::accessor::Iter::<[i8; N]>::new(a.clone(), get).map(|i| {
+            i.map(|v| {
+                v.map(|x| {
+                    if norm {
+                        (x as f64 / 127.0).max(-1.0)
+                    } else {
+                        x as f64
+                    }
+                })
+            })
+            .collect()
+        }),
+        D::U8 => gltf::accessor::Iter::<[u8; N]>::new(a.clone(), get).map(|i| {
+            i.map(|v| v.map(|x| if norm { x as f64 / 255.0 } else { x as f64 }))
+                .collect()
+        }),
+        D::I16 => gltf::accessor::Iter::<[i16; N]>::new(a.clone(), get).map(|i| {
+            i.map(|v| {
+                v.map(|x| {
+                    if norm {
+                        (x as f64 / 32767.0).max(-1.0)
+                    } else {
+                        x as f64
+                    }
+                })
+            })
+            .collect()
+        }),
+        D::U16 => gltf::accessor::Iter::<[u16; N]>::new(a.clone(), get).map(|i| {
+            i.map(|v| v.map(|x| if norm { x as f64 / 65535.0 } else { x as f64 }))
+                .collect()
+        }),
+        D::U32 => gltf::accessor::Iter::<[u32; N]>::new(a.clone(), get)
+            .map(|i| i.map(|v| v.map(f64::from)).collect()),
+    };
+    out.ok_or_else(|| format!("accessor {} has no data to read", a.index()))
+}
+
+/// A node's EXT_mesh_gpu_instancing instances as matrices (mesh to node: translation,
+/// rotation, scale), or None without the extension.
+fn gpu_instances(
+    node: &gltf::Node,
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> std::result::Result<Option<Vec<M4>>, String> {
+    let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else {
+        return Ok(None);
+    };
+    let bad = |what: &str| format!("node {}'s EXT_mesh_gpu_instancing {what}", node.index());
+    let attrs = ext
+        .get("attributes")
+        .and_then(|v| v.as_object())
+        .ok_or_else(|| bad("has no attributes"))?;
+    let accessor = |name: &str| -> std::result::Result<Option<gltf::Accessor>, String> {
+        attrs
+            .get(name)
+            .map(|v| {
+                v.as_u64()
+                    .and_then(|i| doc.accessors().nth(i as usize))
+                    .ok_or_else(|| bad(&format!("names no accessor for {name}")))
+            })
+            .transpose()
+    };
+    let t = accessor("TRANSLATION")?
+        .map(|a| read_floats::<3>(&a, buffers))
+        .transpose()?;
+    let r = accessor("ROTATION")?
+        .map(|a| read_floats::<4>(&a, buffers))
+        .transpose()?;
+    let s = accessor("SCALE")?
+        .map(|a| read_floats::<3>(&a, buffers))
+        .transpose()?;
+    let counts: Vec<usize> = [
+        t.as_ref().map(Vec::len),
+        r.as_ref().map(Vec::len),
+        s.as_ref().map(Vec::len),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let Some(&n) = counts.first() else {
+        return Err(bad("has none of TRANSLATION, ROTATION and SCALE"));
+    };
+    if counts.iter().any(|&c| c != n) {
+        return Err(bad("has attributes of different counts"));
+    }
+    Ok(Some(
+        (0..n)
+            .map(|k| {
+                let q = r.as_ref().map_or([0.0, 0.0, 0.0, 1.0], |r| r[k]);
+                let len = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let q = if len > 0.0 {
+                    q.map(|x| x / len)
+                } else {
+                    [0.0, 0.0, 0.0, 1.0]
+                };
+                trs_matrix(
+                    t.as_ref().map_or([0.0; 3], |t| t[k]),
+                    q,
+                    s.as_ref().map_or([1.0; 3], |s| s[k]),
+                )
+            })
+            .collect(),
+    ))
+}
+
+/// The KHR_texture_transform of a material's base colour texture, where it applies to
+/// TEXCOORD_0, as a function of the texture coordinates.
+fn uv_transform(m: &gltf::Material) -> Option<impl Fn([f64; 2]) -> [f64; 2]> {
+    let info = m.pbr_metallic_roughness().base_color_texture()?;
+    let t = info.texture_transform()?;
+    if t.tex_coord().unwrap_or(info.tex_coord()) != 0 {
+        return None;
+    }
+    let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
+    let (c, s) = ((r as f64).cos(), (r as f64).sin());
+    let (ox, oy, sx, sy) = (ox as f64, oy as f64, sx as f64, sy as f64);
+    // translation * rotation * scale, as the extension defines
+    Some(move |[u, v]: [f64; 2]| {
+        let (x, y) = (sx * u, sy * v);
+        [c * x + s * y + ox, -s * x + c * y + oy]
+    })
 }
 
 fn det3(m: &M4) -> f64 {
@@ -192,10 +384,14 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         // accessor bounds are required by the specification but often missing in files
         // from real tools, and nothing here reads them: accept a file whose only problem
         // is missing min / max
+        // and required extensions the crate does not know: Marrow judges them below
         Err(gltf::Error::Validation(errors))
             if errors.iter().all(|(path, e)| {
-                matches!(e, gltf::json::validation::Error::Missing)
-                    && (path.as_str().ends_with(".min") || path.as_str().ends_with(".max"))
+                let p = path.as_str();
+                (matches!(e, gltf::json::validation::Error::Missing)
+                    && (p.ends_with(".min") || p.ends_with(".max")))
+                    || (matches!(e, gltf::json::validation::Error::Unsupported)
+                        && p.starts_with("extensionsRequired"))
             }) =>
         {
             gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gerr(e.to_string()))?
@@ -218,11 +414,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     let doc = &gltf.document;
     check_bounds(doc, &buffers).map_err(gerr)?;
     for ext in doc.extensions_required() {
-        if ext.contains("draco") || ext.contains("meshopt") {
-            return Err(gerr(format!(
-                "compressed meshes ({ext}) are not supported; export without mesh compression"
-            )));
-        }
+        check_required(ext).map_err(gerr)?;
     }
     // world matrices of every node
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
@@ -329,12 +521,25 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     // what instancing makes of the file, known before a vertex is copied: many instances of
     // a small mesh can ask for more than any bake takes
     let (mut instanced_vertices, mut instances) = (0u64, 0u64);
+    // EXT_mesh_gpu_instancing: a node's instances, each its own copy of the mesh
+    let mut placements: Vec<(usize, Option<M4>)> = Vec::new();
     for &ni in &order {
         if let Some(mesh) = nodes[ni].mesh() {
-            instances += 1;
+            let copies = match gpu_instances(&nodes[ni], doc, &buffers).map_err(gerr)? {
+                Some(trs) if nodes[ni].skin().is_none() => {
+                    let n = trs.len() as u64;
+                    placements.extend(trs.into_iter().map(|m| (ni, Some(m))));
+                    n
+                }
+                _ => {
+                    placements.push((ni, None));
+                    1
+                }
+            };
+            instances += copies;
             for prim in mesh.primitives() {
                 if let Some(a) = prim.get(&gltf::Semantic::Positions) {
-                    instanced_vertices += a.count() as u64;
+                    instanced_vertices += copies * a.count() as u64;
                 }
             }
         }
@@ -353,7 +558,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
     let mut colors: Vec<f32> = Vec::new();
     let (mut any_uv, mut any_normal, mut any_color) = (false, false, false);
     let mut report = ImportReport::default();
-    for &ni in &order {
+    for &(ni, instance) in &placements {
         let node = &nodes[ni];
         let Some(mesh) = node.mesh() else { continue };
         let morph_weights: Vec<f32> = node
@@ -384,33 +589,36 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 continue;
             }
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let Some(pos) = reader.read_positions() else {
+            // float or quantized (KHR_mesh_quantization), dense or sparse
+            let attr3 = |a: Option<gltf::Accessor>| -> Result<Option<Vec<[f64; 3]>>> {
+                a.map(|a| read_floats::<3>(&a, &buffers).map_err(gerr))
+                    .transpose()
+            };
+            let Some(mut p) = attr3(prim.get(&gltf::Semantic::Positions))? else {
                 return Err(gerr(format!(
                     "mesh {} has a primitive without POSITION",
                     mesh.index()
                 )));
             };
-            let mut p: Vec<[f64; 3]> = pos.map(|v| v.map(|x| x as f64)).collect();
             let nv = p.len();
-            let mut nrm: Option<Vec<[f64; 3]>> = reader
-                .read_normals()
-                .map(|it| it.map(|v| v.map(|x| x as f64)).collect());
-            for (t, (tp, tn, _)) in reader.read_morph_targets().enumerate() {
+            let mut nrm = attr3(prim.get(&gltf::Semantic::Normals))?;
+            for (t, target) in prim.morph_targets().enumerate() {
                 let wt = morph_weights.get(t).copied().unwrap_or(0.0) as f64;
                 if wt == 0.0 {
                     continue;
                 }
+                let (tp, tn) = (attr3(target.positions())?, attr3(target.normals())?);
                 if let Some(tp) = tp {
                     for (v, d) in p.iter_mut().zip(tp) {
                         for a in 0..3 {
-                            v[a] += wt * d[a] as f64;
+                            v[a] += wt * d[a];
                         }
                     }
                 }
                 if let (Some(n), Some(tn)) = (nrm.as_mut(), tn) {
                     for (v, d) in n.iter_mut().zip(tn) {
                         for a in 0..3 {
-                            v[a] += wt * d[a] as f64;
+                            v[a] += wt * d[a];
                         }
                     }
                 }
@@ -448,6 +656,24 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 )),
                 _ => None,
             };
+            if let Some(m) = &instance {
+                // an instance's own transform (EXT_mesh_gpu_instancing), after the morph
+                // targets and before the node's; a mirroring one flips its triangles
+                for v in p.iter_mut() {
+                    *v = apply(m, *v);
+                }
+                if let Some(n) = nrm.as_mut() {
+                    let nm = normal_matrix(m);
+                    for v in n.iter_mut() {
+                        *v = nm.map_or([f64::NAN; 3], |nm| apply3(&nm, *v));
+                    }
+                }
+                if det3(m) < 0.0 {
+                    for t in tris.iter_mut() {
+                        t.swap(1, 2);
+                    }
+                }
+            }
             let locals = p.clone();
             if let Some((jm, js, ws)) = skin_data {
                 let base = node.skin().map_or(0, |s| skin_base[s.index()]);
@@ -535,10 +761,17 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 }
             }
             let base = out.positions.len() as u32;
-            match reader.read_tex_coords(0) {
+            let tc = prim
+                .get(&gltf::Semantic::TexCoords(0))
+                .map(|a| read_floats::<2>(&a, &buffers).map_err(gerr))
+                .transpose()?;
+            match tc {
                 Some(tc) => {
                     any_uv = true;
-                    uvs.extend(tc.into_f32().map(|v| [v[0] as f64, v[1] as f64]));
+                    // KHR_texture_transform of the base colour texture, where it reads
+                    // TEXCOORD_0: the map is painted in the texture's space
+                    let t = uv_transform(&prim.material());
+                    uvs.extend(tc.into_iter().map(|uv| t.as_ref().map_or(uv, |t| t(uv))));
                 }
                 None => {
                     report.primitives_without_texcoords += 1;

@@ -15,21 +15,8 @@ fn b64(data: &[u8]) -> String {
     marrow_testing::base64(data)
 }
 
-/// A unit tetrahedron's buffer: 4 positions (f32), 4 texture coordinates, 12 u16 indices.
 fn tetra_buffer() -> Vec<u8> {
-    let p: [[f32; 3]; 4] = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-    ];
-    let uv: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.5]];
-    let idx: [u16; 12] = [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3];
-    let mut b = Vec::new();
-    p.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
-    uv.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
-    idx.iter().for_each(|x| b.extend(x.to_le_bytes()));
-    b
+    marrow_testing::tetra_buffer()
 }
 
 fn tetra_gltf(uri: &str, nodes: &str, scene_nodes: &str) -> String {

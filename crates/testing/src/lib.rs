@@ -123,6 +123,24 @@ pub fn base64(data: &[u8]) -> String {
     s
 }
 
+/// A unit tetrahedron's glTF buffer: 4 positions (f32, 48 bytes), 4 texture coordinates
+/// (f32, 32 bytes), 12 u16 indices (24 bytes), the faces wound outwards.
+pub fn tetra_buffer() -> Vec<u8> {
+    let p: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let uv: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.5]];
+    let idx: [u16; 12] = [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3];
+    let mut b = Vec::new();
+    p.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+    uv.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+    idx.iter().for_each(|x| b.extend(x.to_le_bytes()));
+    b
+}
+
 /// A binary glTF (.glb) of `json` and `bin`: the header, the JSON chunk padded with spaces
 /// and the binary chunk padded with zeros to 4 bytes, as the specification frames them.
 pub fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
