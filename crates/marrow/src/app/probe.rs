@@ -18,6 +18,8 @@ pub(super) struct Probe {
     /// 3D view and slices submitted).
     parts: Vec<[f64; 2]>,
     last: Option<Instant>,
+    /// The timeline's time and the wall clock at the first timed frame.
+    started: Option<(f64, Instant)>,
     requested: bool,
     shot: std::sync::Arc<egui::mutex::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
 }
@@ -43,6 +45,7 @@ impl MarrowApp {
             tick_ms: 0.0,
             parts: Vec::new(),
             last: None,
+            started: None,
             requested: false,
             shot: Default::default(),
         });
@@ -56,6 +59,9 @@ impl MarrowApp {
         let now = Instant::now();
         if let Some(t) = p.last {
             p.intervals.push(now.duration_since(t).as_secs_f64() * 1e3);
+        }
+        if p.started.is_none() && self.playback.playing {
+            p.started = Some((self.playback.time(), now));
         }
         p.last = Some(now);
         p.seen += 1;
@@ -83,6 +89,13 @@ impl MarrowApp {
                      panels and the 3D view submitted) {:.2} ms",
                     median(0),
                     median(1)
+                );
+            }
+            if let Some((t0, w0)) = p.started {
+                let (sim, wall) = (self.playback.time() - t0, w0.elapsed().as_secs_f64());
+                eprintln!(
+                    "simulated {sim:.2} s in {wall:.2} s of wall time ({:.0}% of real time)",
+                    100.0 * sim / wall.max(1e-9)
                 );
             }
             if let Some((renders, adapter)) = &renders {
