@@ -69,6 +69,8 @@ pub struct MarrowApp {
     title: String,
     /// The timeline and its simulation.
     pub playback: Playback,
+    /// A window size to take on the next frame (`--window-size`), points.
+    pub resize_to: Option<[f32; 2]>,
     /// When the timeline's clock last ticked.
     last_tick: Option<Instant>,
     /// The playback generation whose skin the GPU has.
@@ -130,6 +132,7 @@ impl MarrowApp {
                 p.set_background(true);
                 p
             },
+            resize_to: None,
             last_tick: None,
             drawn_pose: 0,
             paint_background: false,
@@ -604,6 +607,9 @@ impl MarrowApp {
     /// What runs every frame before the panels: the jobs, the autosave, dropped files, the
     /// close request, the shortcuts and the title.
     fn logic(&mut self, ctx: &egui::Context) {
+        if let Some([w, h]) = self.resize_to.take() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(egui::vec2(w, h)));
+        }
         self.poll_rebake();
         self.poll_opening(ctx);
         self.tick_playback(ctx);

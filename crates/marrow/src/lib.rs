@@ -16,5 +16,6 @@ pub mod history;
 pub mod jobs;
 pub mod panels;
 pub mod playback;
+pub mod prefs;
 pub mod tools;
 pub mod view;

@@ -35,9 +35,10 @@ struct Cli {
     /// resolution `marrow info` suggests; a project keeps its own).
     #[arg(short, long, value_parser = clap::value_parser!(u32).range(2..=4096))]
     resolution: Option<u32>,
-    /// The window's size in points, WIDTHxHEIGHT.
-    #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = window_size)]
-    window_size: [f32; 2],
+    /// The window's size in points, WIDTHxHEIGHT (default: as the last run left it, at first
+    /// 1280x800).
+    #[arg(long, value_name = "WxH", value_parser = window_size)]
+    window_size: Option<[f32; 2]>,
 }
 
 /// `1280x720` as a window size (each side 320 to 16384 points).

@@ -1001,3 +1001,89 @@ fn the_status_bar_says_when_undo_dropped_its_oldest_steps() {
     assert_eq!(h.state().history.undo_len(), 1);
     assert!(h.query_by_label_contains("1 oldest dropped").is_some());
 }
+
+/// eframe's storage as a map, for the preferences test.
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_string(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+/// The brush (its radius as a fraction of the skin's size), the colormap and the layout
+/// come back in the next run through eframe's storage; unreadable fields are skipped one
+/// by one, and garbage changes nothing.
+#[test]
+fn the_brush_colormap_and_layout_are_remembered_between_runs() {
+    use marrow::brush::{Falloff, Mode};
+    let mut h = harness_on(|cc| MarrowApp::default_character(cc));
+    h.step();
+    let defaults = h.state().tools.brush;
+    {
+        let app = h.state_mut();
+        let d = app.doc.lattice.geometry.skin.diagonal;
+        app.tools.brush.radius = 0.1 * d;
+        app.tools.brush.strength = 0.25;
+        app.tools.brush.value = 0.75;
+        app.tools.brush.falloff = Falloff::Sharp;
+        app.tools.brush.mode = Mode::Erase;
+        app.tools.brush.mirror = Some(0);
+        app.view.diverging = true;
+        app.view.layout = marrow::view::Layout::Split;
+    }
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    let stored = eframe::Storage::get_string(&storage, marrow::prefs::KEY).expect("saved");
+    // the next run, on another mesh of another size: the same brush relative to it
+    let mut next = harness_on(|cc| {
+        MarrowApp::with_document(
+            cc,
+            marrow::document::Document::new(painting_lattice(), "humanoid".into()),
+        )
+    });
+    next.step();
+    next.state_mut().apply_preferences(&stored);
+    let app = next.state();
+    let b = app.tools.brush;
+    let d = app.doc.lattice.geometry.skin.diagonal;
+    assert!(
+        (b.radius - 0.1 * d).abs() < 1e-12 * d,
+        "{} of {d}",
+        b.radius
+    );
+    assert_eq!(
+        (b.strength, b.value, b.falloff, b.mode, b.mirror),
+        (0.25, 0.75, Falloff::Sharp, Mode::Erase, Some(0))
+    );
+    assert!(app.view.diverging);
+    assert_eq!(app.view.layout, marrow::view::Layout::Split);
+    // a broken or hostile store: ignored, field by field
+    let mut third = harness_on(|cc| MarrowApp::default_character(cc));
+    third.step();
+    third.state_mut().apply_preferences("not json");
+    third
+        .state_mut()
+        .apply_preferences(r#"{"brush":{"strength":7,"falloff":"spiky","mode":"set","mirror":5,"radius_of_size":-1},"layout":"nowhere","diverging":"yes"}"#);
+    let b = third.state().tools.brush;
+    assert_eq!(
+        (b.strength, b.falloff, b.mirror, b.radius),
+        (
+            defaults.strength,
+            defaults.falloff,
+            defaults.mirror,
+            defaults.radius
+        )
+    );
+    assert_eq!(b.mode, Mode::Set);
+    assert!(!third.state().view.diverging);
+    assert_eq!(third.state().view.layout, marrow::view::Layout::Model);
+}

@@ -53,6 +53,11 @@ impl eframe::App for MarrowApp {
         visuals.panel_fill.to_normalized_gamma_f32()
     }
 
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        // the window's size and place eframe keeps itself
+        storage.set_string(crate::prefs::KEY, self.preferences());
+    }
+
     fn on_exit(&mut self) {
         // quitting normally: the autosaved copy is not needed for recovery
         self.jobs.autosave.discard();

@@ -14,8 +14,8 @@ pub(crate) struct AppArgs {
     pub screenshot: Option<PathBuf>,
     /// Frames before the screenshot.
     pub frames: u64,
-    /// The window's size, points.
-    pub window_size: [f32; 2],
+    /// The window's size, points (None: as the last run left it).
+    pub window_size: Option<[f32; 2]>,
     /// The mesh's resolution (None: the suggested one).
     pub resolution: Option<u32>,
 }
@@ -32,9 +32,11 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
     } = args;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
-            .with_inner_size(window_size)
+            .with_inner_size(window_size.unwrap_or([1280.0, 800.0]))
             .with_title("Marrow"),
         depth_buffer: 0,
+        // a size asked for is not remembered for the next run
+        persist_window: window_size.is_none(),
         ..Default::default()
     };
     eframe::run_native(
@@ -42,6 +44,12 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
         options,
         Box::new(move |cc| {
             let mut app = marrow::app::MarrowApp::default_character(cc);
+            // the brush, colormap, layout and file-dialog choice of the last run
+            if let Some(p) = cc.storage.and_then(|s| s.get_string(marrow::prefs::KEY)) {
+                app.apply_preferences(&p);
+            }
+            // eframe restores the remembered size: a size asked for is set on the first frame
+            app.resize_to = window_size;
             app.check_recovery(marrow::autosave::folder());
             if play {
                 if file.is_some() {
