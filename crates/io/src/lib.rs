@@ -8,6 +8,7 @@ mod binary;
 mod error;
 mod export;
 mod gltf_buffers;
+mod gltf_extensions;
 mod gltf_import;
 mod header;
 mod json;

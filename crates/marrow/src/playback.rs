@@ -15,12 +15,10 @@
 //! motion from the skinning pose at that time, at rest: a dynamic simulation has no way
 //! back but to start again.
 
-use std::sync::mpsc;
-use std::sync::Arc;
-
 use glam::DVec3;
 use marrow_sim::{SimSettings, Simulation};
 use marrow_viewer::{Shown, SkinBinding};
+use worker::{binding_of, Pose, Stepped};
 
 use crate::document::Document;
 
@@ -73,9 +71,9 @@ pub struct Playback {
     pub show: Show,
     sim: Option<Simulation>,
     /// Steps running on the worker thread: the simulation comes back through it.
-    away: Option<mpsc::Receiver<Stepped>>,
+    away: Option<std::sync::mpsc::Receiver<Stepped>>,
     /// The thread the simulation steps on (None: it steps where [`Playback::tick`] is called).
-    worker: Option<Arc<rayon::ThreadPool>>,
+    worker: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Steps [`Playback::tick`] asked for, sent off by [`Playback::launch`].
     queued: usize,
     /// What the last steps left to draw.
@@ -113,74 +111,6 @@ pub struct Stats {
     pub nodes: usize,
     /// Conjugate-gradient iterations of the last step.
     pub iterations: usize,
-}
-
-/// What steps leave to draw: the skinning palette (column-major), each node's deviation
-/// from its target (mesh units), the skin's skinning-only and simulated positions (world,
-/// mesh vertex order), the time.
-struct Pose {
-    palette: Vec<[f32; 16]>,
-    deviation: Vec<[f32; 3]>,
-    kinematic: Vec<DVec3>,
-    moved: Vec<DVec3>,
-    time: f64,
-}
-
-impl Pose {
-    fn of(sim: &Simulation) -> Pose {
-        let kinematic = sim.skin_kinematic();
-        Pose {
-            palette: sim
-                .skin_palette()
-                .iter()
-                .map(|m| m.as_mat4().to_cols_array())
-                .collect(),
-            deviation: sim
-                .node_deviations()
-                .iter()
-                .map(|d| d.as_vec3().to_array())
-                .collect(),
-            moved: sim.skin_positions_from(&kinematic),
-            kinematic,
-            time: sim.time(),
-        }
-    }
-}
-
-/// Steps to take: the simulation, how many, whether the clip runs (else the drive is held:
-/// the grab or the settling while paused), the grab.
-struct Job {
-    sim: Simulation,
-    steps: usize,
-    playing: bool,
-    grab: Option<Grab>,
-}
-
-/// Steps taken: the simulation and what it now draws.
-struct Stepped {
-    sim: Simulation,
-    pose: Pose,
-}
-
-impl Job {
-    fn run(mut self) -> Stepped {
-        for _ in 0..self.steps {
-            if let Some(g) = &self.grab {
-                let pulls = grab_pulls(&self.sim, g);
-                self.sim.set_pulls(pulls);
-            }
-            if self.playing {
-                self.sim.advance(FRAME, 1);
-            } else {
-                self.sim.step_held(FRAME);
-            }
-        }
-        let pose = Pose::of(&self.sim);
-        Stepped {
-            sim: self.sim,
-            pose,
-        }
-    }
 }
 
 /// Simulates `sim` from rest through `seconds` at 60 frames a second and writes the skin's
@@ -298,82 +228,6 @@ impl Playback {
         self.generation += 1;
     }
 
-    /// Steps on a thread of its own (true: the window) or where [`Playback::tick`] is called
-    /// (false, the default). Without a thread to be had it stays where it is.
-    pub fn set_background(&mut self, on: bool) {
-        self.join();
-        self.worker = if on {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .thread_name(|_| "marrow-simulation".into())
-                .build()
-                .ok()
-                .map(Arc::new)
-        } else {
-            None
-        };
-    }
-
-    /// Forgets the simulation (steps still running are let finish and dropped).
-    fn drop_simulation(&mut self) {
-        self.sim = None;
-        self.away = None;
-        self.queued = 0;
-        self.pose = None;
-        self.stats = None;
-        self.binding = None;
-    }
-
-    /// Waits for steps still running and takes their simulation back.
-    fn join(&mut self) {
-        if let Some(rx) = self.away.take() {
-            match rx.recv() {
-                Ok(s) => self.land(s),
-                Err(_) => self.lost(),
-            }
-        }
-    }
-
-    /// Takes back the simulation of finished steps, if they finished; whether they did.
-    fn collect(&mut self) -> bool {
-        let Some(rx) = &self.away else {
-            return false;
-        };
-        match rx.try_recv() {
-            Ok(s) => {
-                self.away = None;
-                self.land(s);
-                true
-            }
-            Err(mpsc::TryRecvError::Empty) => false,
-            Err(mpsc::TryRecvError::Disconnected) => {
-                self.away = None;
-                self.lost();
-                false
-            }
-        }
-    }
-
-    fn land(&mut self, s: Stepped) {
-        if let Some(st) = &mut self.stats {
-            st.iterations = s.sim.last.iterations;
-        }
-        self.sim = Some(s.sim);
-        self.pose = Some(s.pose);
-        self.stepped = true;
-        self.generation += 1;
-    }
-
-    /// The worker's steps panicked: the simulation is gone (built again on next use).
-    fn lost(&mut self) {
-        let time = self.time;
-        self.drop_simulation();
-        self.time = time;
-        self.playing = false;
-        self.error = Some("the simulation stopped unexpectedly; press Space to restart it".into());
-        self.generation += 1;
-    }
-
     /// The simulation, built on first use (None, with [`Playback::error`] set, when the
     /// lattice cannot be simulated).
     pub fn simulation(&mut self, doc: &Document) -> Option<&mut Simulation> {
@@ -437,6 +291,10 @@ impl Playback {
     pub fn toggle(&mut self) {
         self.playing = !self.playing;
         self.debt = 0.0;
+        if self.playing && self.sim.is_none() && self.away.is_none() {
+            // a simulation that could not be built (or was lost) is tried again
+            self.error = None;
+        }
     }
 
     /// Advances by `real` seconds of wall time while playing (or, paused, while the grab
@@ -470,47 +328,6 @@ impl Playback {
             return landed;
         }
         self.advance(doc, steps, self.playing) || landed
-    }
-
-    /// Sends the steps [`Playback::tick`] asked for to the worker thread (the end of the
-    /// window's update: they run while the frame is drawn).
-    pub fn launch(&mut self, doc: &Document) {
-        let steps = std::mem::take(&mut self.queued);
-        if steps == 0 || self.away.is_some() || !self.running() {
-            return;
-        }
-        let Some(pool) = self.worker.clone() else {
-            return;
-        };
-        if self.simulation(doc).is_none() {
-            return;
-        }
-        let Some(job) = self.job(steps, self.playing) else {
-            return;
-        };
-        let (tx, rx) = mpsc::channel();
-        pool.spawn(move || {
-            // a panic drops the sender: the window says the simulation stopped
-            if let Ok(s) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run())) {
-                let _ = tx.send(s);
-            }
-        });
-        self.away = Some(rx);
-    }
-
-    /// Takes the simulation out for `steps` steps (None where there is none), counting the
-    /// settling down.
-    fn job(&mut self, steps: usize, playing: bool) -> Option<Job> {
-        let sim = self.sim.take()?;
-        if !playing && self.grab.is_none() {
-            self.settle = self.settle.saturating_sub(steps);
-        }
-        Some(Job {
-            sim,
-            steps,
-            playing,
-            grab: self.grab,
-        })
     }
 
     /// Whether time runs for the body: playing, or held by the grab, or settling after it.
@@ -716,29 +533,6 @@ impl Playback {
     }
 }
 
-/// What binds the skin to `sim` for the GPU deformer.
-fn binding_of(sim: &Simulation) -> SkinBinding {
-    let influences = sim.drive.skin_influences();
-    SkinBinding {
-        local: influences
-            .iter()
-            .map(|(p, _)| p.as_vec3().to_array())
-            .collect(),
-        influences: influences
-            .iter()
-            .map(|(_, i)| i.map(|(j, w)| (j, w as f32)))
-            .collect(),
-        embedding: sim
-            .body
-            .embedding
-            .iter()
-            .map(|(n, w)| (*n, w.map(|x| x as f32)))
-            .collect(),
-        node_count: sim.body.node_count(),
-        palette_len: sim.skin_palette().len(),
-    }
-}
-
 /// The grabbed skin point now, mesh units, as the 3D view draws it: its skinning-only
 /// position plus its element's nodes' deviation from their targets, by its weights.
 fn embedded(sim: &Simulation, g: &Grab) -> DVec3 {
@@ -816,3 +610,4 @@ pub fn build(
 
 #[cfg(test)]
 mod tests;
+mod worker;

@@ -35,20 +35,19 @@ impl MarrowApp {
         self.drawn_pose = self.playback.generation;
         self.view.ghost = self.playback.show == Show::Both;
         let diagonal = self.doc.lattice.geometry.skin.diagonal;
-        let frame = self.playback.deformation(diagonal);
-        self.view.skin_values = frame
-            .as_ref()
-            .is_some_and(|f| matches!(f.2, marrow_viewer::Shown::Motion(_)));
+        self.view.skin_values = self.playback.show == Show::Motion && !self.playback.at_rest();
         let Some(g) = &mut self.gpu else {
             return;
         };
-        match frame {
-            Some(f) if g.skin_on_gpu => g.deform(&self.playback, f),
-            Some(_) => {
-                let (skin, ghost, values) = self.playback.skins(diagonal).expect("moving");
-                g.set_pose(Some(&skin), ghost.as_deref(), values.as_deref());
-            }
-            None => g.set_pose(None, None, None),
+        if self.playback.at_rest() {
+            g.set_pose(None, None, None);
+        } else if g.skin_on_gpu {
+            // the palette and deviations only where the GPU deforms
+            let frame = self.playback.deformation(diagonal).expect("moving");
+            g.deform(&self.playback, frame);
+        } else {
+            let (skin, ghost, values) = self.playback.skins(diagonal).expect("moving");
+            g.set_pose(Some(&skin), ghost.as_deref(), values.as_deref());
         }
     }
 
