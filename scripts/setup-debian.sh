@@ -4,6 +4,8 @@
 # Skips apt when everything is there already; needs root (or sudo) otherwise.
 set -euo pipefail
 pkgs=(mesa-vulkan-drivers xvfb xauth libxcursor1 libxi6 libxkbcommon-x11-0)
+# OpenVDB itself reads the .vdb exports back in a test: its Python module and vdb_print
+pkgs+=(python3-openvdb libopenvdb-tools)
 # the tests' Python tools need venv (Debian's python3 ships without it)
 python3 -c "import ensurepip" >/dev/null 2>&1 || pkgs+=(python3-venv)
 missing=()
@@ -17,7 +19,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 if ! command -v cargo >/dev/null; then
-  echo "error: no Rust toolchain; install Rust 1.85 or newer with rustup (https://rustup.rs), then rerun" >&2
+  echo "error: no Rust toolchain; install Rust 1.95 or newer with rustup (https://rustup.rs), then rerun" >&2
   exit 1
 fi
 # a private runtime directory silences a harmless warning on every Vulkan instance

@@ -18,6 +18,13 @@ if ! "$PYTOOLS/bin/python" -c "import vtkmodules.vtkIOXML" 2>/dev/null; then
   "$PYTOOLS/bin/pip" install -q --no-deps vtk==9.7.2
 fi
 export MARROW_PYTHON=$PWD/$PYTOOLS/bin/python
+# OpenVDB's reader for the .vdb test (scripts/read_vdb.py): Debian's python3-openvdb, in
+# the system Python (a venv or pyenv Python does not see it)
+export MARROW_VDB_PYTHON=/usr/bin/python3
+if ! "$MARROW_VDB_PYTHON" -c "import pyopenvdb" || ! command -v vdb_print >/dev/null; then
+  echo "error: python3-openvdb and libopenvdb-tools are needed (scripts/setup-debian.sh installs them)" >&2
+  exit 1
+fi
 echo "== cargo fmt --check"; cargo fmt --all --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== cargo test"; cargo test --workspace --locked

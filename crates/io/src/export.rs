@@ -19,6 +19,8 @@ pub enum Format {
     Npz,
     /// `.vtu`: VTK XML unstructured grid, the occupied sites as hexahedra.
     Vtu,
+    /// `.vdb`: OpenVDB, a grid per field (Houdini, Blender, Maya).
+    Vdb,
 }
 
 impl Format {
@@ -30,10 +32,11 @@ impl Format {
             "vti" => Format::Vti,
             "npz" => Format::Npz,
             "vtu" => Format::Vtu,
+            "vdb" => Format::Vdb,
             _ => {
                 return Err(IoError::Export {
                     path: path.to_owned(),
-                    message: "unknown export format; name the file .json, .mlat (binary), .vti (ParaView image), .vtu (hexahedral mesh) or .npz (NumPy)".into(),
+                    message: "unknown export format; name the file .json, .mlat (binary), .vti (ParaView image), .vtu (hexahedral mesh), .vdb (OpenVDB) or .npz (NumPy)".into(),
                 })
             }
         })
@@ -48,5 +51,6 @@ pub fn export(path: &Path, s: &SiteArrays) -> Result<()> {
         Format::Vti => crate::vti::write_vti(path, s),
         Format::Npz => crate::npz::write_npz(path, s),
         Format::Vtu => crate::vtu::write_vtu(path, s),
+        Format::Vdb => crate::vdb::write_vdb(path, s),
     }
 }

@@ -19,6 +19,7 @@ mod obj;
 mod project;
 mod rig_json;
 mod sites;
+mod vdb;
 mod vti;
 mod vtu;
 mod zip;
@@ -38,6 +39,7 @@ pub use obj::load_obj;
 pub use project::{open_project, save_project, Project, PROJECT_VERSION};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
 pub use sites::{ChannelArrays, SiteArrays};
+pub use vdb::{write_vdb, write_vdb_with, VdbCompression};
 pub use vti::write_vti;
 pub use zip::{read_zip, write_zip, write_zip_with, Packing};
 

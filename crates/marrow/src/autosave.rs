@@ -36,9 +36,19 @@ pub struct Autosave {
     lock: Option<(std::fs::File, PathBuf)>,
 }
 
-/// The folder of the autosave copies.
+/// The folder of the autosave copies: `autosave` in the platform's data folder
+/// ([`crate::files::Folder::Data`]).
 pub fn folder() -> Option<PathBuf> {
-    crate::files::config_dir().map(|d| d.join("autosave"))
+    crate::files::folder(crate::files::Folder::Data).map(|d| d.join("autosave"))
+}
+
+/// The folders to look in for copies a Marrow that did not end normally left: [`folder`],
+/// then where earlier versions wrote them ([`crate::files::legacy_dir`]).
+pub fn folders() -> Vec<PathBuf> {
+    folder()
+        .into_iter()
+        .chain(crate::files::legacy_dir().map(|d| d.join("autosave")))
+        .collect()
 }
 
 impl Autosave {

@@ -120,7 +120,7 @@ impl Command {
             }
             Command::ExportMap => "Write this channel's map as a 16-bit grey PNG.",
             Command::ExportLattice => {
-                "Write the lattice as .json, .mlat, .vti, .vtu or .npz, as marrow bake does."
+                "Write the lattice as .json, .mlat, .vti, .vtu, .vdb or .npz, as marrow bake does."
             }
             Command::ExportMotion => {
                 "Simulate the clip once through (2 s without one) at 60 frames a second with \

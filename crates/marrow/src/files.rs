@@ -75,6 +75,7 @@ impl Purpose {
                 ("JSON", &["json"]),
                 ("VTK image data", &["vti"]),
                 ("VTK hexahedral mesh", &["vtu"]),
+                ("OpenVDB volume", &["vdb"]),
                 ("NumPy arrays", &["npz"]),
             ],
             Purpose::ImportMap => &[("Images", &["png", "exr"])],
@@ -194,11 +195,39 @@ pub struct Recent {
     pub error: Option<String>,
 }
 
-/// Marrow's configuration folder: `$MARROW_CONFIG_DIR`, else `$XDG_CONFIG_HOME/marrow`, else
-/// `~/.config/marrow` (`%APPDATA%\Marrow` on Windows).
-pub fn config_dir() -> Option<PathBuf> {
-    if let Some(d) = std::env::var_os("MARROW_CONFIG_DIR") {
+/// The kinds of folder Marrow keeps its own files in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Folder {
+    /// Data worth keeping (the autosave copies): `~/.local/share/marrow` on Linux
+    /// (`$XDG_DATA_HOME`), `~/Library/Application Support/Marrow` on macOS,
+    /// `%LOCALAPPDATA%\Marrow\data` on Windows.
+    Data,
+    /// State that may be lost (the recent files): `~/.local/state/marrow` on Linux
+    /// (`$XDG_STATE_HOME`); the data folder elsewhere (macOS and Windows have no state
+    /// folder).
+    State,
+}
+
+/// One of Marrow's folders, as the platform names it (the `directories` crate), or
+/// `$MARROW_CONFIG_DIR` for all of them when that is set (tests, a portable install). None
+/// where the platform gives no home folder.
+pub fn folder(kind: Folder) -> Option<PathBuf> {
+    if let Some(d) = std::env::var_os("MARROW_CONFIG_DIR").filter(|d| !d.is_empty()) {
         return Some(PathBuf::from(d));
+    }
+    let p = directories::ProjectDirs::from("", "", "Marrow")?;
+    Some(match kind {
+        Folder::Data => p.data_local_dir().to_path_buf(),
+        Folder::State => p.state_dir().unwrap_or(p.data_local_dir()).to_path_buf(),
+    })
+}
+
+/// Where Marrow kept the recent files and the autosave copies before it used the platform's
+/// data and state folders: `$XDG_CONFIG_HOME/marrow` (`~/.config/marrow`; `%APPDATA%\Marrow`
+/// on Windows). Read once, to carry the recent list over and to offer copies left there.
+pub fn legacy_dir() -> Option<PathBuf> {
+    if std::env::var_os("MARROW_CONFIG_DIR").is_some_and(|d| !d.is_empty()) {
+        return None;
     }
     if cfg!(windows) {
         return std::env::var_os("APPDATA").map(|d| PathBuf::from(d).join("Marrow"));
@@ -208,6 +237,9 @@ pub fn config_dir() -> Option<PathBuf> {
     }
     std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config").join("marrow"))
 }
+
+/// The recent list's file name.
+const RECENT_FILE: &str = "recent-files.txt";
 
 impl Recent {
     /// The list kept in `store` (empty when the file is missing or unreadable).
@@ -228,11 +260,29 @@ impl Recent {
         }
     }
 
-    /// The user's list, in [`config_dir`].
+    /// The user's list, in the [`Folder::State`] folder; on the first run after an update,
+    /// the list an earlier Marrow kept in [`legacy_dir`] (then written to the new place).
     pub fn user() -> Recent {
-        config_dir().map_or_else(Recent::default, |d| {
-            Recent::load(d.join("recent-files.txt"))
+        folder(Folder::State).map_or_else(Recent::default, |d| {
+            Recent::kept(
+                d.join(RECENT_FILE),
+                legacy_dir().map(|d| d.join(RECENT_FILE)),
+            )
         })
+    }
+
+    /// The list kept in `store`; where `store` does not exist yet and `old` does, the list in
+    /// `old`, written to `store` (the old file stays, for an older Marrow).
+    pub fn kept(store: PathBuf, old: Option<PathBuf>) -> Recent {
+        match old.filter(|o| !store.exists() && o.exists()) {
+            Some(o) => {
+                let mut r = Recent::load(o);
+                r.store = Some(store);
+                r.save();
+                r
+            }
+            None => Recent::load(store),
+        }
     }
 
     /// Puts `path` first (made absolute) and writes the list (atomically; a failure to write
@@ -297,6 +347,60 @@ mod tests {
             PathBuf::from("a/b.v2.marrow")
         );
         assert_eq!(with_extension("a/b".into(), &[]), PathBuf::from("a/b"));
+    }
+
+    #[test]
+    fn marrows_folders_are_the_platforms_unless_one_is_named() {
+        // (the only test of this binary that touches these variables)
+        let base = std::env::temp_dir().join(format!("marrow-xdg-{}", std::process::id()));
+        std::env::remove_var("MARROW_CONFIG_DIR");
+        std::env::set_var("XDG_DATA_HOME", base.join("data"));
+        std::env::set_var("XDG_STATE_HOME", base.join("state"));
+        std::env::set_var("XDG_CONFIG_HOME", base.join("config"));
+        if cfg!(target_os = "linux") {
+            assert_eq!(folder(Folder::Data), Some(base.join("data/marrow")));
+            assert_eq!(folder(Folder::State), Some(base.join("state/marrow")));
+            assert_eq!(
+                crate::autosave::folder(),
+                Some(base.join("data/marrow/autosave"))
+            );
+            assert_eq!(
+                crate::autosave::folders(),
+                [
+                    base.join("data/marrow/autosave"),
+                    base.join("config/marrow/autosave")
+                ]
+            );
+        }
+        assert_eq!(legacy_dir(), Some(base.join("config/marrow")));
+        std::env::set_var("MARROW_CONFIG_DIR", base.join("mine"));
+        assert_eq!(folder(Folder::Data), Some(base.join("mine")));
+        assert_eq!(folder(Folder::State), Some(base.join("mine")));
+        assert_eq!(legacy_dir(), None, "a named folder is the only one");
+        std::env::remove_var("MARROW_CONFIG_DIR");
+    }
+
+    #[test]
+    fn an_earlier_recent_list_is_carried_over_once() {
+        let dir = std::env::temp_dir().join(format!("marrow-recent-old-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let old = dir.join("old.txt");
+        std::fs::write(&old, "/a/one.marrow\n/b/two.glb\n").unwrap();
+        let store = dir.join("state").join("recent-files.txt");
+        let r = Recent::kept(store.clone(), Some(old.clone()));
+        let want = vec![PathBuf::from("/a/one.marrow"), PathBuf::from("/b/two.glb")];
+        assert_eq!(r.paths, want);
+        assert_eq!(r.store.as_ref(), Some(&store));
+        assert_eq!(
+            Recent::load(store.clone()).paths,
+            want,
+            "written to the new place"
+        );
+        // once the new list exists, the old one is not read again
+        let mut r = Recent::kept(store.clone(), Some(old.clone()));
+        r.clear();
+        assert!(Recent::kept(store, Some(old)).paths.is_empty());
     }
 
     #[test]

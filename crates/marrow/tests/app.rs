@@ -364,12 +364,23 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
         back.index,
         marrow_io::SiteArrays::from_lattice(&h.state().doc.lattice, &[]).index
     );
-    assert!(h
+    // and the OpenVDB volume for Houdini and Blender (read back by OpenVDB in tests/cli.rs)
+    let vdb = dir.join("lattice.vdb");
+    h.state().export_lattice(&vdb).unwrap();
+    let bytes = std::fs::read(&vdb).unwrap();
+    assert_eq!(
+        &bytes[..12],
+        b" BDV\0\0\0\0\xe0\0\0\0",
+        "VDB magic, format 224"
+    );
+    let name = &h.state().doc.lattice.channels()[0].channel.name;
+    assert!(bytes.windows(name.len()).any(|w| w == name.as_bytes()));
+    let e = h
         .state()
         .export_lattice(&dir.join("lattice.xyz"))
         .unwrap_err()
-        .to_string()
-        .contains(".mlat"));
+        .to_string();
+    assert!(e.contains(".mlat") && e.contains(".vdb"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

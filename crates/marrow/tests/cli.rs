@@ -1082,3 +1082,140 @@ fn a_vtu_export_reads_back_in_vtk_as_the_json_export() {
         );
     }
 }
+
+/// A `.vdb` export read by OpenVDB itself (`MARROW_VDB_PYTHON`: a Python with Debian's
+/// `python3-openvdb`; `scripts/test.sh` sets it, and `vdb_print` from `libopenvdb-tools`
+/// lists the file): one float grid per channel with its unit, range and scale, `distance`,
+/// `influence` and a vec3 `normal` grid, every occupied site active at its (i, j, k) and
+/// nothing else, each value the JSON export's, and the transform putting voxel centres on
+/// SPEC's site centres.
+#[test]
+fn a_vdb_export_reads_back_in_openvdb_as_the_json_export() {
+    let Some(python) = std::env::var_os("MARROW_VDB_PYTHON") else {
+        eprintln!("MARROW_VDB_PYTHON is not set: the OpenVDB reader check did not run");
+        return;
+    };
+    let d = dir("vdb");
+    // a map that varies across the skin, so every site's value counts
+    let map = d.join("ramp.png");
+    image::GrayImage::from_fn(32, 32, |x, y| image::Luma([(x * 8 + y) as u8]))
+        .save(&map)
+        .unwrap();
+    for f in ["s.json", "s.vdb"] {
+        marrow()
+            .args(["bake", "-r", "32", "-q", "--channel"])
+            .args(["stiffness:kPa:10:1:1000:log", "--channel"])
+            .args(["density:kg/m3:1000:900:1100:linear", "--map"])
+            .arg(format!("stiffness={}", map.display()))
+            .arg("--out")
+            .arg(d.join(f))
+            .assert()
+            .success();
+    }
+    let j = read_json(&d.join("s.json")).unwrap();
+    let listing = std::process::Command::new("vdb_print")
+        .args(["-l", "-m"])
+        .arg(d.join("s.vdb"))
+        .output()
+        .expect("vdb_print (Debian's libopenvdb-tools) runs");
+    let listing_text = String::from_utf8_lossy(&listing.stdout).to_string()
+        + &String::from_utf8_lossy(&listing.stderr);
+    assert!(
+        listing.status.success() && !listing_text.contains("WARN"),
+        "vdb_print: {listing_text}"
+    );
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/read_vdb.py");
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(d.join("s.vdb"))
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", Path::new(&python).display()));
+    assert!(
+        out.status.success(),
+        "OpenVDB's reader failed (is python3-openvdb installed for MARROW_VDB_PYTHON?): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let grids = v["grids"].as_object().unwrap();
+    let mut names: Vec<&str> = grids.keys().map(|s| s.as_str()).collect();
+    names.sort();
+    let mut want: Vec<String> = j.channels.iter().map(|c| c.channel.name.clone()).collect();
+    want.extend(["distance", "influence", "normal"].map(String::from));
+    want.sort();
+    assert_eq!(names, want);
+    for name in &names {
+        assert!(
+            listing_text.contains(name),
+            "vdb_print lists {name}: {listing_text}"
+        );
+    }
+    assert_eq!(v["metadata"]["resolution"], 32);
+    let stiffness = &j.channels[0].values;
+    let distinct: std::collections::BTreeSet<u64> = stiffness.iter().map(|x| x.to_bits()).collect();
+    assert!(
+        distinct.len() > 20,
+        "the map paints {} values",
+        distinct.len()
+    );
+    let g = j.grid;
+    let [nx, ny, _] = g.dims;
+    let n = j.count();
+    // site (i, j, k) of the JSON export at rank e
+    let ijk = |e: usize| {
+        let l = j.index[e] as usize;
+        [l % nx, (l / nx) % ny, l / (nx * ny)]
+    };
+    let by_site = |name: &str| -> std::collections::HashMap<[usize; 3], serde_json::Value> {
+        let grid = &grids[name];
+        assert_eq!(grid["active"], n, "{name}: active voxels");
+        assert_eq!(grid["class"], "unknown");
+        // voxel centres on SPEC's site centres
+        for (key, at) in [("voxel_000", 0.5), ("voxel_111", 1.5)] {
+            for a in 0..3 {
+                let got = grid[key][a].as_f64().unwrap();
+                let want = g.origin[a] + g.cell_size * at;
+                assert!((got - want).abs() <= 1e-9 * g.cell_size, "{name} {key}");
+            }
+        }
+        grid["voxels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| {
+                let x = x.as_array().unwrap();
+                let p = [0, 1, 2].map(|a| x[a].as_u64().unwrap() as usize);
+                (p, x[3].clone())
+            })
+            .collect()
+    };
+    let scalar = |name: &str, want: &dyn Fn(usize) -> f32| {
+        let got = by_site(name);
+        assert_eq!(got.len(), n, "{name}");
+        for e in 0..n {
+            let x = got[&ijk(e)].as_f64().unwrap();
+            assert_eq!(x as f32, want(e), "{name} at {:?}", ijk(e));
+        }
+    };
+    scalar("distance", &|e| j.distance[e] as f32);
+    scalar("influence", &|e| j.influence[e]);
+    for ch in &j.channels {
+        let c = &ch.channel;
+        scalar(&c.name, &|e| ch.values[e] as f32);
+        let meta = &grids[&c.name]["metadata"];
+        assert_eq!(meta["unit"], c.unit.as_str());
+        assert_eq!(meta["scale"], c.scale.name());
+        assert_eq!(meta["range"], serde_json::json!([c.min, c.max]));
+    }
+    assert_eq!(grids["normal"]["type"], "vec3s");
+    assert_eq!(
+        grids["normal"]["metadata"]["vector_type"],
+        "covariant_normalize"
+    );
+    let normals = by_site("normal");
+    for e in 0..n {
+        let got = normals[&ijk(e)].as_array().unwrap();
+        for a in 0..3 {
+            assert_eq!(got[a].as_f64().unwrap() as f32, j.normal[e][a], "normal");
+        }
+    }
+}

@@ -249,10 +249,12 @@ impl MarrowApp {
         }
     }
 
-    /// Looks in `folder` for work a Marrow that did not end normally left unsaved; if there
-    /// is some, the window offers to recover it.
-    pub fn check_recovery(&mut self, folder: Option<std::path::PathBuf>) {
-        self.dialogs.recovery = folder.and_then(|f| crate::autosave::find_orphan(&f));
+    /// Looks in `folders` (in order) for work a Marrow that did not end normally left
+    /// unsaved; if there is some, the window offers to recover it.
+    pub fn check_recovery(&mut self, folders: impl IntoIterator<Item = std::path::PathBuf>) {
+        self.dialogs.recovery = folders
+            .into_iter()
+            .find_map(|f| crate::autosave::find_orphan(&f));
     }
 
     /// Opens the work offered for recovery (in the background); it arrives unsaved.

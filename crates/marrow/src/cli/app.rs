@@ -50,7 +50,7 @@ pub(crate) fn run_app(args: AppArgs) -> Result<()> {
             }
             // eframe restores the remembered size: a size asked for is set on the first frame
             app.resize_to = window_size;
-            app.check_recovery(marrow::autosave::folder());
+            app.check_recovery(marrow::autosave::folders());
             if play {
                 if file.is_some() {
                     app.play_on_open = true;

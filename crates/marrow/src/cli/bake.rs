@@ -13,7 +13,7 @@ pub(crate) struct BakeArgs {
     #[command(flatten)]
     pub(crate) lattice: LatticeArgs,
     /// Output file: .json, .mlat (binary), .vti (ParaView image), .vtu (hexahedral mesh, for
-    /// finite elements) or .npz (NumPy).
+    /// finite elements), .vdb (OpenVDB, for Houdini, Blender and Maya) or .npz (NumPy).
     #[arg(long, short = 'o')]
     pub(crate) out: PathBuf,
 }

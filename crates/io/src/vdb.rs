@@ -1,0 +1,536 @@
+//! OpenVDB (`.vdb`): the volume format Houdini, Blender and Maya read natively, written from
+//! the format as OpenVDB 10 writes it (file format 224), since no Rust crate writes it.
+//!
+//! One grid per channel (its final value, `Tree_float_5_4_3`, named by the channel, with
+//! `unit`, `range` (min, max), `default` and `scale` as grid metadata), then `distance` and
+//! `influence` (float grids) and `normal` (a `Tree_vec3s_5_4_3` grid whose `vector_type` is
+//! `covariant_normalize`). Voxel (i, j, k) of every grid is site (i, j, k): the transform is a
+//! `UniformScaleTranslateMap` of scale h and translation `origin + h / 2`, so OpenVDB's voxel
+//! centres (integer index coordinates) fall on SPEC 1's site centres
+//! `origin + h (i + 0.5, j + 0.5, k + 0.5)`. Only occupied sites are active; every inactive
+//! voxel holds the background, 0. File metadata: `creator`, `resolution`, `d_max`, `tau`,
+//! `normals`.
+//!
+//! Layout, as `openvdb::io::Archive` writes it: the header (magic, format version, library
+//! version, "has grid offsets", a 36-character UUID), the file's metadata, the grid count,
+//! then per grid its descriptor (unique name, type, instance parent), its three stream
+//! offsets, the compression flags, its metadata, its transform, its topology (root, internal
+//! and leaf node masks, depth first) and its leaf buffers. Compression is "active values"
+//! (only active voxels' values are stored) with zlib on every buffer by default, what
+//! OpenVDB built without Blosc writes and every reader accepts; [`VdbCompression::None`]
+//! leaves the zlib out.
+
+use std::io::Write;
+use std::ops::Range;
+use std::path::Path;
+
+use rayon::prelude::*;
+
+use crate::error::{IoError, Result};
+use crate::sites::SiteArrays;
+
+/// The format's magic number (`"VDB "` little-endian, as an int64).
+const MAGIC: i64 = 0x5644_4220;
+/// File format version: 224, OpenVDB 6 to 12's (multi-pass I/O).
+const FILE_VERSION: u32 = 224;
+/// The library version written (the format of OpenVDB 10, Debian's).
+const LIBRARY_VERSION: (u32, u32) = (10, 0);
+const COMPRESS_ZIP: u32 = 0x1;
+const COMPRESS_ACTIVE_MASK: u32 = 0x2;
+/// `NO_MASK_OR_INACTIVE_VALS`: every inactive value is the background, only active values
+/// follow.
+const NO_MASK_OR_INACTIVE_VALS: u8 = 0;
+
+/// How the buffers are packed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VdbCompression {
+    /// Active values only, uncompressed.
+    None,
+    /// Active values only, each buffer zlib-compressed (OpenVDB's `COMPRESS_ZIP`).
+    Zip,
+}
+
+/// Writes the `.vdb` file (atomic), zlib-compressed.
+pub fn write_vdb(path: &Path, s: &SiteArrays) -> Result<()> {
+    write_vdb_with(path, s, VdbCompression::Zip)
+}
+
+/// [`write_vdb`] with the compression chosen.
+pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) -> Result<()> {
+    if s.grid.dims.iter().any(|&d| d >= 1 << 16) {
+        return Err(IoError::Export {
+            path: path.to_owned(),
+            message: format!(
+                "a lattice of {:?} sites is too large for the VDB writer (at most 65535 a \
+                 side); bake at a lower resolution",
+                s.grid.dims
+            ),
+        });
+    }
+    let tree = Tree::build(s);
+    let mut grids: Vec<GridSpec> = Vec::new();
+    for ch in &s.channels {
+        let c = &ch.channel;
+        grids.push(GridSpec {
+            name: c.name.clone(),
+            meta: vec![
+                ("unit".into(), Meta::Str(c.unit.clone())),
+                ("range".into(), Meta::Vec2d([c.min, c.max])),
+                ("default".into(), Meta::F64(c.default)),
+                ("scale".into(), Meta::Str(c.scale.name().into())),
+            ],
+            values: Values::F64(&ch.values),
+        });
+    }
+    grids.push(GridSpec {
+        name: "distance".into(),
+        meta: vec![(
+            "description".into(),
+            Meta::Str("SPEC 3's surface distance d, in sites".into()),
+        )],
+        values: Values::U32(&s.distance),
+    });
+    grids.push(GridSpec {
+        name: "influence".into(),
+        meta: vec![(
+            "description".into(),
+            Meta::Str("dot(m, n), 0 outside every influence area".into()),
+        )],
+        values: Values::F32(&s.influence),
+    });
+    grids.push(GridSpec {
+        name: "normal".into(),
+        meta: vec![(
+            "vector_type".into(),
+            Meta::Str("covariant_normalize".into()),
+        )],
+        values: Values::Vec3(&s.normal),
+    });
+    let flags = match compression {
+        VdbCompression::None => COMPRESS_ACTIVE_MASK,
+        VdbCompression::Zip => COMPRESS_ACTIVE_MASK | COMPRESS_ZIP,
+    };
+    let file_meta = vec![
+        (
+            "creator".into(),
+            Meta::Str(format!("Marrow {}", env!("CARGO_PKG_VERSION"))),
+        ),
+        ("resolution".into(), Meta::I32(s.resolution as i32)),
+        ("d_max".into(), Meta::I32(s.d_max as i32)),
+        ("tau".into(), Meta::F64(s.tau)),
+        ("normals".into(), Meta::Str(s.normals.clone())),
+    ];
+    crate::atomic::write_atomic(path, |w| {
+        let mut out = Counted { w, at: 0 };
+        let mut head = Vec::new();
+        put_header(&mut head);
+        put_meta(&mut head, &file_meta);
+        put(&mut head, &(grids.len() as i32).to_le_bytes());
+        out.write(&head)?;
+        for g in &grids {
+            let body = grid_body(g, &tree, s, flags);
+            let mut desc = Vec::new();
+            put_string(&mut desc, &g.name);
+            put_string(
+                &mut desc,
+                match g.values {
+                    Values::Vec3(_) => "Tree_vec3s_5_4_3",
+                    _ => "Tree_float_5_4_3",
+                },
+            );
+            put_string(&mut desc, "");
+            let grid_pos = out.at + desc.len() as u64 + 24;
+            for p in [
+                grid_pos,
+                grid_pos + body.blocks_at as u64,
+                grid_pos + body.bytes.len() as u64,
+            ] {
+                put(&mut desc, &(p as i64).to_le_bytes());
+            }
+            out.write(&desc)?;
+            out.write(&body.bytes)?;
+        }
+        Ok(())
+    })
+}
+
+/// A writer that counts what it wrote: the grid offsets are absolute file positions.
+struct Counted<'a> {
+    w: &'a mut dyn Write,
+    at: u64,
+}
+
+impl Counted<'_> {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<()> {
+        self.at += b.len() as u64;
+        self.w.write_all(b)
+    }
+}
+
+/// One grid to write.
+struct GridSpec<'a> {
+    name: String,
+    meta: Vec<(String, Meta)>,
+    values: Values<'a>,
+}
+
+/// A grid's values, by the sites' export rank (written as 32-bit floats).
+enum Values<'a> {
+    F64(&'a [f64]),
+    F32(&'a [f32]),
+    U32(&'a [u32]),
+    Vec3(&'a [[f32; 3]]),
+}
+
+/// Metadata values, by OpenVDB's type names.
+#[derive(Clone)]
+enum Meta {
+    Str(String),
+    F64(f64),
+    I32(i32),
+    I64(i64),
+    Vec2d([f64; 2]),
+    Vec3i([i32; 3]),
+}
+
+fn put(v: &mut Vec<u8>, b: &[u8]) {
+    v.extend_from_slice(b);
+}
+
+fn put_string(v: &mut Vec<u8>, s: &str) {
+    put(v, &(s.len() as u32).to_le_bytes());
+    put(v, s.as_bytes());
+}
+
+fn put_header(v: &mut Vec<u8>) {
+    put(v, &MAGIC.to_le_bytes());
+    put(v, &FILE_VERSION.to_le_bytes());
+    put(v, &LIBRARY_VERSION.0.to_le_bytes());
+    put(v, &LIBRARY_VERSION.1.to_le_bytes());
+    v.push(1); // has grid offsets
+    put(v, uuid().as_bytes());
+}
+
+/// A random-enough UUID (version 4 layout, 36 characters) from the clock and the process:
+/// OpenVDB uses it only to tell files apart.
+fn uuid() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let mut x = (t as u64) ^ ((std::process::id() as u64) << 32) ^ 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        // splitmix64
+        x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = x;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let (a, b) = (next(), next());
+    format!(
+        "{:08x}-{:04x}-4{:03x}-{:04x}-{:012x}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xfff,
+        0x8000 | ((b >> 48) & 0x3fff),
+        b & 0xffff_ffff_ffff
+    )
+}
+
+fn put_meta(v: &mut Vec<u8>, meta: &[(String, Meta)]) {
+    put(v, &(meta.len() as u32).to_le_bytes());
+    for (name, m) in meta {
+        put_string(v, name);
+        let (ty, bytes): (&str, Vec<u8>) = match m {
+            Meta::Str(s) => ("string", s.as_bytes().to_vec()),
+            Meta::F64(x) => ("double", x.to_le_bytes().to_vec()),
+            Meta::I32(x) => ("int32", x.to_le_bytes().to_vec()),
+            Meta::I64(x) => ("int64", x.to_le_bytes().to_vec()),
+            Meta::Vec2d(x) => ("vec2d", x.iter().flat_map(|c| c.to_le_bytes()).collect()),
+            Meta::Vec3i(x) => ("vec3i", x.iter().flat_map(|c| c.to_le_bytes()).collect()),
+        };
+        put_string(v, ty);
+        put(v, &(bytes.len() as u32).to_le_bytes());
+        put(v, &bytes);
+    }
+}
+
+/// A grid's bytes from its compression flags on, and where its leaf buffers start.
+struct Body {
+    bytes: Vec<u8>,
+    blocks_at: usize,
+}
+
+fn grid_body(g: &GridSpec, tree: &Tree, s: &SiteArrays, flags: u32) -> Body {
+    let zip = flags & COMPRESS_ZIP != 0;
+    let mut v = Vec::new();
+    put(&mut v, &flags.to_le_bytes());
+    let (lo, hi) = tree.bbox();
+    let mut meta = vec![
+        ("class".to_string(), Meta::Str("unknown".into())),
+        ("name".to_string(), Meta::Str(g.name.clone())),
+        (
+            "file_compression".to_string(),
+            Meta::Str(
+                if zip {
+                    "zip + active values"
+                } else {
+                    "active values"
+                }
+                .into(),
+            ),
+        ),
+        ("file_bbox_min".to_string(), Meta::Vec3i(lo)),
+        ("file_bbox_max".to_string(), Meta::Vec3i(hi)),
+        (
+            "file_voxel_count".to_string(),
+            Meta::I64(tree.order.len() as i64),
+        ),
+    ];
+    meta.extend(g.meta.iter().cloned());
+    put_meta(&mut v, &meta);
+    // the transform: index (i, j, k) to world origin + h (i + 1/2, j + 1/2, k + 1/2)
+    put_string(&mut v, "UniformScaleTranslateMap");
+    let h = s.grid.cell_size;
+    for a in 0..3 {
+        put(&mut v, &(s.grid.origin[a] + 0.5 * h).to_le_bytes());
+    }
+    // ScaleTranslateMap's fields: the scale, then what OpenVDB derives from it (the voxel
+    // size, 1 / s, 1 / s², 1 / 2s)
+    for x in [h, h.abs(), 1.0 / h, 1.0 / (h * h), 0.5 / h] {
+        for _ in 0..3 {
+            put(&mut v, &x.to_le_bytes());
+        }
+    }
+    // topology
+    let value_size = match g.values {
+        Values::Vec3(_) => 12,
+        _ => 4,
+    };
+    put(&mut v, &1u32.to_le_bytes()); // buffer count
+    put(&mut v, &vec![0u8; value_size]); // background
+    put(&mut v, &0u32.to_le_bytes()); // root tiles
+    put(&mut v, &(tree.uppers.len() as u32).to_le_bytes());
+    let no_values = |v: &mut Vec<u8>| {
+        v.push(NO_MASK_OR_INACTIVE_VALS);
+        if zip {
+            put(v, &0i64.to_le_bytes()); // an empty chunk, stored
+        }
+    };
+    let words = |v: &mut Vec<u8>, w: &[u64]| {
+        for x in w {
+            put(v, &x.to_le_bytes());
+        }
+    };
+    for u in &tree.uppers {
+        for c in u.origin {
+            put(&mut v, &c.to_le_bytes());
+        }
+        words(&mut v, &u.mask[..]);
+        put(&mut v, &[0u8; 4096]); // no active tiles
+        no_values(&mut v);
+        for l in &tree.lowers[u.lowers.clone()] {
+            words(&mut v, &l.mask);
+            put(&mut v, &[0u8; 512]);
+            no_values(&mut v);
+            for leaf in &tree.leaves[l.leaves.clone()] {
+                words(&mut v, &leaf.mask);
+            }
+        }
+    }
+    let blocks_at = v.len();
+    // each leaf's buffer on its own (zlib is most of the time: the leaves go in parallel)
+    let leaf_buffer = |z: &mut flate2::Compress, leaf: &Leaf| {
+        let mut b = Vec::with_capacity(72 + 512 * value_size);
+        words(&mut b, &leaf.mask);
+        b.push(NO_MASK_OR_INACTIVE_VALS);
+        let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
+        for &e in &tree.order[leaf.sites.clone()] {
+            let e = e as usize;
+            match g.values {
+                Values::F64(x) => put(&mut raw, &(x[e] as f32).to_le_bytes()),
+                Values::F32(x) => put(&mut raw, &x[e].to_le_bytes()),
+                Values::U32(x) => put(&mut raw, &(x[e] as f32).to_le_bytes()),
+                Values::Vec3(x) => {
+                    for c in x[e] {
+                        put(&mut raw, &c.to_le_bytes());
+                    }
+                }
+            }
+        }
+        if zip {
+            put_zipped(&mut b, &raw, z);
+        } else {
+            put(&mut b, &raw);
+        }
+        b
+    };
+    let buffers: Vec<Vec<u8>> = tree
+        .leaves
+        .par_iter()
+        .map_init(
+            || flate2::Compress::new(flate2::Compression::fast(), true),
+            leaf_buffer,
+        )
+        .collect();
+    v.reserve(buffers.iter().map(Vec::len).sum());
+    for b in buffers {
+        put(&mut v, &b);
+    }
+    Body {
+        bytes: v,
+        blocks_at,
+    }
+}
+
+/// OpenVDB's `zipToStream`: the zlib stream's length and the stream, or, where zlib does not
+/// make it smaller, minus the raw length and the raw bytes. `z` is reused (a new stream
+/// zeroes its window: most of the time for chunks of at most 6 KiB).
+fn put_zipped(v: &mut Vec<u8>, raw: &[u8], z: &mut flate2::Compress) {
+    z.reset();
+    let mut out = Vec::with_capacity(raw.len() + 64);
+    let done = z.compress_vec(raw, &mut out, flate2::FlushCompress::Finish);
+    match done {
+        Ok(flate2::Status::StreamEnd) if out.len() < raw.len() => {
+            put(v, &(out.len() as i64).to_le_bytes());
+            put(v, &out);
+        }
+        _ => {
+            put(v, &(-(raw.len() as i64)).to_le_bytes());
+            put(v, raw);
+        }
+    }
+}
+
+/// The standard tree (5, 4, 3) over the occupied sites: upper internal nodes of 4096³
+/// voxels, lower internal nodes of 128³, leaves of 8³, each listed depth first in OpenVDB's
+/// order (x slowest, z fastest).
+struct Tree {
+    /// Export ranks of the sites, in tree order.
+    order: Vec<u32>,
+    uppers: Vec<Upper>,
+    lowers: Vec<Lower>,
+    leaves: Vec<Leaf>,
+}
+
+struct Upper {
+    origin: [i32; 3],
+    /// Child mask: 32³ bits.
+    mask: Box<[u64; 512]>,
+    lowers: Range<usize>,
+}
+
+struct Lower {
+    /// Child mask: 16³ bits.
+    mask: [u64; 64],
+    leaves: Range<usize>,
+}
+
+struct Leaf {
+    origin: [i32; 3],
+    /// Value mask: 8³ bits.
+    mask: [u64; 8],
+    sites: Range<usize>,
+}
+
+/// A site's place in the tree as one sortable key: the root child (4 bits an axis, for
+/// sides under 65536), the upper node's child (15 bits), the lower node's child (12 bits),
+/// the leaf's voxel (9 bits), each OpenVDB's `coordToOffset`.
+fn key([x, y, z]: [u64; 3]) -> u64 {
+    let root = ((x >> 12) << 8) | ((y >> 12) << 4) | (z >> 12);
+    let upper = (((x >> 7) & 31) << 10) | (((y >> 7) & 31) << 5) | ((z >> 7) & 31);
+    let lower = (((x >> 3) & 15) << 8) | (((y >> 3) & 15) << 4) | ((z >> 3) & 15);
+    let voxel = ((x & 7) << 6) | ((y & 7) << 3) | (z & 7);
+    (root << 36) | (upper << 21) | (lower << 9) | voxel
+}
+
+impl Tree {
+    fn build(s: &SiteArrays) -> Tree {
+        let [nx, ny, _] = s.grid.dims.map(|d| d as u64);
+        let ijk = |e: u32| {
+            let l = s.index[e as usize] as u64;
+            [l % nx, (l / nx) % ny, l / (nx * ny)]
+        };
+        let mut keyed: Vec<(u64, u32)> = (0..s.index.len() as u32)
+            .into_par_iter()
+            .map(|e| (key(ijk(e)), e))
+            .collect();
+        keyed.par_sort_unstable();
+        let order: Vec<u32> = keyed.into_iter().map(|(_, e)| e).collect();
+        let mut t = Tree {
+            order,
+            uppers: Vec::new(),
+            lowers: Vec::new(),
+            leaves: Vec::new(),
+        };
+        let (mut last_upper, mut last_lower, mut last_leaf) = (u64::MAX, u64::MAX, u64::MAX);
+        for n in 0..t.order.len() {
+            let p = ijk(t.order[n]);
+            let k = key(p);
+            let origin = |m: u64| p.map(|c| (c & !m) as i32);
+            if k >> 36 != last_upper {
+                last_upper = k >> 36;
+                let at = t.lowers.len();
+                t.uppers.push(Upper {
+                    origin: origin(4095),
+                    mask: Box::new([0; 512]),
+                    lowers: at..at,
+                });
+            }
+            if k >> 21 != last_lower {
+                last_lower = k >> 21;
+                let bit = ((k >> 21) & 0x7fff) as usize;
+                let u = t.uppers.last_mut().expect("an upper node");
+                u.mask[bit >> 6] |= 1 << (bit & 63);
+                u.lowers.end += 1;
+                let at = t.leaves.len();
+                t.lowers.push(Lower {
+                    mask: [0; 64],
+                    leaves: at..at,
+                });
+            }
+            if k >> 9 != last_leaf {
+                last_leaf = k >> 9;
+                let bit = ((k >> 9) & 0xfff) as usize;
+                let l = t.lowers.last_mut().expect("a lower node");
+                l.mask[bit >> 6] |= 1 << (bit & 63);
+                l.leaves.end += 1;
+                t.leaves.push(Leaf {
+                    origin: origin(7),
+                    mask: [0; 8],
+                    sites: n..n,
+                });
+            }
+            let bit = (k & 511) as usize;
+            let leaf = t.leaves.last_mut().expect("a leaf");
+            leaf.mask[bit >> 6] |= 1 << (bit & 63);
+            leaf.sites.end = n + 1;
+        }
+        t
+    }
+
+    /// The active voxels' bounding box, inclusive (the origin alone when empty).
+    fn bbox(&self) -> ([i32; 3], [i32; 3]) {
+        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
+        for leaf in &self.leaves {
+            for n in 0..512 {
+                if leaf.mask[n >> 6] >> (n & 63) & 1 == 1 {
+                    let p = [n >> 6, (n >> 3) & 7, n & 7];
+                    for a in 0..3 {
+                        let c = leaf.origin[a] + p[a] as i32;
+                        lo[a] = lo[a].min(c);
+                        hi[a] = hi[a].max(c);
+                    }
+                }
+            }
+        }
+        if self.leaves.is_empty() {
+            ([0; 3], [0; 3])
+        } else {
+            (lo, hi)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
