@@ -8,88 +8,33 @@
 use std::path::Path;
 
 use crate::error::{IoError, Result};
-use crate::sites::{ChannelArrays, SiteArrays};
+use crate::sites::{ChannelArrays, SiteArrays, Sites};
 
 /// The file's first eight bytes.
 pub const MAGIC: &[u8; 8] = b"MARROWLT";
 /// The format version written.
 pub const VERSION: u32 = 1;
 
-enum Data<'a> {
-    U32(&'a [u32]),
-    F32(Vec<f32>),
-}
-
-impl Data<'_> {
-    fn dtype(&self) -> &'static str {
-        match self {
-            Data::U32(_) => "<u4",
-            Data::F32(_) => "<f4",
-        }
-    }
-    fn bytes(&self) -> Vec<u8> {
-        match self {
-            Data::U32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Data::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        }
-    }
-}
-
-fn arrays(s: &SiteArrays) -> Vec<(String, Data<'_>, Vec<usize>)> {
+/// Writes the binary format (atomically), streaming each array from `s`.
+pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
+    let fields = crate::sites::fields(s);
     let m = s.count();
-    let mut out = vec![
-        ("index".to_string(), Data::U32(&s.index), vec![m]),
-        ("distance".to_string(), Data::U32(&s.distance), vec![m]),
-        (
-            "normal".to_string(),
-            Data::F32(s.normal.iter().flatten().copied().collect()),
-            vec![m, 3],
-        ),
-        (
-            "depth_weight".to_string(),
-            Data::F32(s.depth_weight.iter().map(|&x| x as f32).collect()),
-            vec![m],
-        ),
-        (
-            "influence".to_string(),
-            Data::F32(s.influence.clone()),
-            vec![m],
-        ),
-    ];
-    for (c, ch) in s.channels.iter().enumerate() {
-        out.push((
-            format!("channels/{c}/propagated"),
-            Data::F32(ch.propagated.iter().map(|&x| x as f32).collect()),
-            vec![m],
-        ));
-        out.push((
-            format!("channels/{c}/values"),
-            Data::F32(ch.values.iter().map(|&x| x as f32).collect()),
-            vec![m],
-        ));
-    }
-    out
-}
-
-/// Writes the binary format (atomically).
-pub fn write_binary(path: &Path, s: &SiteArrays) -> Result<()> {
-    let arrs = arrays(s);
-    let sizes: Vec<usize> = arrs
-        .iter()
-        .map(|(_, _, shape)| {
-            // both element types are four bytes
-            shape.iter().product::<usize>() * 4
-        })
-        .collect();
+    // every element type is four bytes
+    let sizes: Vec<usize> = fields.iter().map(|f| m * f.components * 4).collect();
     // the header holds the offsets, which depend on its length: lay it out twice
     let layout = |start: usize| {
         let mut off = start.div_ceil(8) * 8;
         let mut table = Vec::new();
-        for ((name, d, shape), size) in arrs.iter().zip(&sizes) {
-            table.push(serde_json::json!({ "name": name, "dtype": d.dtype(), "shape": shape, "offset": off }));
+        for (f, size) in fields.iter().zip(&sizes) {
+            let shape = if f.components == 1 {
+                vec![m]
+            } else {
+                vec![m, f.components]
+            };
+            table.push(serde_json::json!({ "name": f.binary_name, "dtype": f.dtype, "shape": shape, "offset": off }));
             off = (off + size).div_ceil(8) * 8;
         }
-        let mut h = s.header_json();
+        let mut h = crate::header::header_json(s);
         h["arrays"] = serde_json::Value::Array(table);
         serde_json::to_vec(&h).expect("json")
     };
@@ -108,13 +53,11 @@ pub fn write_binary(path: &Path, s: &SiteArrays) -> Result<()> {
         w.write_all(&(header.len() as u32).to_le_bytes())?;
         w.write_all(&header)?;
         let mut pos = 16 + header.len();
-        for ((_, d, _), size) in arrs.iter().zip(&sizes) {
+        for (f, size) in fields.iter().zip(&sizes) {
             let pad = pos.div_ceil(8) * 8 - pos;
             w.write_all(&[0u8; 8][..pad])?;
-            let b = d.bytes();
-            debug_assert_eq!(b.len(), *size);
-            w.write_all(&b)?;
-            pos += pad + b.len();
+            crate::sites::write_field(w, m, &*f.fill)?;
+            pos += pad + size;
         }
         Ok(())
     })

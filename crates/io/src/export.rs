@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use crate::error::{IoError, Result};
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
 /// Export formats, chosen by the file's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,7 +44,7 @@ impl Format {
 }
 
 /// Writes an export in the format its extension names (atomically).
-pub fn export(path: &Path, s: &SiteArrays) -> Result<()> {
+pub fn export(path: &Path, s: &dyn Sites) -> Result<()> {
     match Format::of(path)? {
         Format::Json => crate::json::write_json(path, s),
         Format::Binary => crate::binary::write_binary(path, s),

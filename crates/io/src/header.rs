@@ -3,24 +3,25 @@
 
 use marrow_lattice::{Channel, Grid, Scale};
 
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
-impl SiteArrays {
-    /// The metadata shared by every format, as a JSON object (no per-site arrays).
-    pub fn header_json(&self) -> serde_json::Value {
-        let g = &self.grid;
-        serde_json::json!({
-            "format": "marrow-lattice",
-            "version": 1,
-            "grid": { "origin": g.origin, "cell_size": g.cell_size, "dims": g.dims },
-            "params": { "resolution": self.resolution, "d_max": self.d_max, "tau": self.tau, "normals": self.normals },
-            "sites": { "count": self.count() },
-            "channels": self.channels.iter().map(|c| serde_json::json!({
-                "name": c.channel.name, "unit": c.channel.unit, "default": c.channel.default,
-                "range": [c.channel.min, c.channel.max], "scale": c.channel.scale.name(), "map": c.map,
-            })).collect::<Vec<_>>(),
-        })
-    }
+/// The metadata shared by every format, as a JSON object (no per-site arrays).
+pub fn header_json(s: &dyn Sites) -> serde_json::Value {
+    let g = s.grid();
+    serde_json::json!({
+        "format": "marrow-lattice",
+        "version": 1,
+        "grid": { "origin": g.origin, "cell_size": g.cell_size, "dims": g.dims },
+        "params": { "resolution": s.resolution(), "d_max": s.d_max(), "tau": s.tau(), "normals": s.normals() },
+        "sites": { "count": s.count() },
+        "channels": (0..s.channel_count()).map(|c| {
+            let ch = s.channel(c);
+            serde_json::json!({
+                "name": ch.name, "unit": ch.unit, "default": ch.default,
+                "range": [ch.min, ch.max], "scale": ch.scale.name(), "map": s.map(c),
+            })
+        }).collect::<Vec<_>>(),
+    })
 }
 
 pub(crate) fn parse_grid(h: &serde_json::Value) -> Option<Grid> {

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::atomic::write_atomic;
 use crate::error::Result;
-use crate::sites::{ChannelArrays, SiteArrays};
+use crate::sites::{ChannelArrays, SiteArrays, Sites};
 
 struct Floats<'a, I: Iterator<Item = f64>>(&'a mut dyn Write, I);
 
@@ -47,12 +47,13 @@ fn json_str(s: &str) -> String {
 }
 
 /// Writes the JSON export (the layout in README.md and the checking tools' README).
-pub fn write_json(path: &Path, s: &SiteArrays) -> Result<()> {
+pub fn write_json(path: &Path, s: &dyn Sites) -> Result<()> {
     write_atomic(path, |w| json_body(w, s))
 }
 
-fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
-    let g = &s.grid;
+fn json_body(w: &mut dyn Write, s: &dyn Sites) -> std::io::Result<()> {
+    let g = s.grid();
+    let m = s.count();
     write!(
         w,
         "{{\"format\":\"marrow-lattice\",\"version\":1,\"grid\":{{\"origin\":[{},{},{}],\"cell_size\":{},\"dims\":[{},{},{}]}},",
@@ -61,28 +62,28 @@ fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
     write!(
         w,
         "\"params\":{{\"resolution\":{},\"d_max\":{},\"tau\":{},\"normals\":{}}},",
-        s.resolution,
-        s.d_max,
-        s.tau,
-        json_str(&s.normals)
+        s.resolution(),
+        s.d_max(),
+        s.tau(),
+        json_str(s.normals())
     )?;
-    write!(w, "\"sites\":{{\"count\":{},\"index\":", s.count())?;
-    ints(w, s.index.iter().map(|&x| x as u64))?;
+    write!(w, "\"sites\":{{\"count\":{m},\"index\":")?;
+    ints(w, (0..m).map(|e| s.index(e) as u64))?;
     w.write_all(b",\"distance\":")?;
-    ints(w, s.distance.iter().map(|&x| x as u64))?;
+    ints(w, (0..m).map(|e| s.distance(e) as u64))?;
     w.write_all(b",\"normal\":")?;
-    floats(w, s.normal.iter().flat_map(|n| n.map(|x| x as f64)))?;
+    floats(w, (0..m).flat_map(|e| s.normal(e).map(|x| x as f64)))?;
     w.write_all(b",\"depth_weight\":")?;
-    floats(w, s.depth_weight.iter().copied())?;
+    floats(w, (0..m).map(|e| s.depth_weight(e)))?;
     w.write_all(b",\"influence\":")?;
-    floats(w, s.influence.iter().map(|&x| x as f64))?;
+    floats(w, (0..m).map(|e| s.influence(e) as f64))?;
     w.write_all(b"},\"channels\":[")?;
-    for (c, ch) in s.channels.iter().enumerate() {
+    for c in 0..s.channel_count() {
         if c > 0 {
             w.write_all(b",")?;
         }
-        let d = &ch.channel;
-        let map = ch.map.as_ref().map_or("null".to_string(), |m| json_str(m));
+        let d = s.channel(c);
+        let map = s.map(c).map_or("null".to_string(), json_str);
         write!(
             w,
             "{{\"name\":{},\"unit\":{},\"default\":{},\"range\":[{},{}],\"scale\":\"{}\",\"map\":{},\"propagated\":",
@@ -94,9 +95,9 @@ fn json_body(w: &mut dyn Write, s: &SiteArrays) -> std::io::Result<()> {
             d.scale.name(),
             map
         )?;
-        floats(w, ch.propagated.iter().copied())?;
+        floats(w, (0..m).map(|e| s.propagated(c, e)))?;
         w.write_all(b",\"values\":")?;
-        floats(w, ch.values.iter().copied())?;
+        floats(w, (0..m).map(|e| s.value(c, e)))?;
         w.write_all(b"}")?;
     }
     w.write_all(b"]}")

@@ -29,16 +29,17 @@ pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
 pub use export::{export, Format};
 pub use gltf_import::{load_gltf, load_gltf_rig, ImportReport};
+pub use header::header_json;
 pub use json::{read_json, write_json};
 pub use maps::read_map;
 pub use motion::{
     write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat,
 };
-pub use npz::{npz_arrays, read_npz, write_npz, NpyArray, NPZ_LAYOUT};
+pub use npz::{read_npz, write_npz, NpyArray, NPZ_LAYOUT};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project, PROJECT_VERSION};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
-pub use sites::{ChannelArrays, SiteArrays};
+pub use sites::{ChannelArrays, LatticeSites, SiteArrays, Sites};
 pub use vdb::{write_vdb, write_vdb_with, VdbCompression};
 pub use vti::write_vti;
 pub use zip::{read_zip, write_zip, write_zip_with, Packing};

@@ -1,10 +1,14 @@
 //! NumPy `.npz` export (an uncompressed zip of `.npy` arrays) and a reader for it.
 
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::Path;
 
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
 use crate::error::Result;
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
 /// One array: NumPy dtype string, shape, little-endian bytes.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,34 +54,37 @@ impl NpyArray {
 
     /// The array as a `.npy` file.
     pub fn npy(&self) -> Vec<u8> {
-        let shape = match self.shape.len() {
-            1 => format!("({},)", self.shape[0]),
-            _ => format!(
-                "({})",
-                self.shape
-                    .iter()
-                    .map(|x| x.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        };
-        let mut dict = format!(
-            "{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
-            self.dtype, shape
-        );
-        // magic (6) + version (2) + length (2) + dict + '\n', padded to 64 bytes
-        let total = (10 + dict.len() + 1).div_ceil(64) * 64;
-        while 10 + dict.len() + 1 < total {
-            dict.push(' ');
-        }
-        dict.push('\n');
-        let mut out = Vec::with_capacity(total + self.data.len());
-        out.extend_from_slice(b"\x93NUMPY\x01\x00");
-        out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
-        out.extend_from_slice(dict.as_bytes());
+        let mut out = npy_header(&self.dtype, &self.shape);
         out.extend_from_slice(&self.data);
         out
     }
+}
+
+/// A `.npy` file's header (version 1.0) for an array of `dtype` and `shape`, C order.
+fn npy_header(dtype: &str, shape: &[usize]) -> Vec<u8> {
+    let shape = match shape.len() {
+        1 => format!("({},)", shape[0]),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let mut dict = format!("{{'descr': '{dtype}', 'fortran_order': False, 'shape': {shape}, }}");
+    // magic (6) + version (2) + length (2) + dict + '\n', padded to 64 bytes
+    let total = (10 + dict.len() + 1).div_ceil(64) * 64;
+    while 10 + dict.len() + 1 < total {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    out.extend_from_slice(dict.as_bytes());
+    out
 }
 
 pub(crate) fn f32_bytes(it: impl Iterator<Item = f32>) -> Vec<u8> {
@@ -89,107 +96,75 @@ pub(crate) fn f32_bytes(it: impl Iterator<Item = f32>) -> Vec<u8> {
 /// `channelC_propagated`).
 pub const NPZ_LAYOUT: u32 = 2;
 
-/// The arrays of an export as written to `.npz`: the site lists of the JSON export (f32
-/// values), each channel's under its name, the grid, and `meta_json` (the JSON header's
-/// bytes as uint8, with `npz_layout`).
-pub fn npz_arrays(s: &SiteArrays) -> BTreeMap<String, NpyArray> {
+/// Writes `.npz` (stored, uncompressed zip; atomic): the site lists of the JSON export (f32
+/// values), each channel's under its name, the grid, and `meta_json` (the JSON header's bytes
+/// as uint8, with `npz_layout`). Each array is streamed from `s` into its member.
+pub fn write_npz(path: &Path, s: &dyn Sites) -> Result<()> {
+    let g = s.grid();
     let m = s.count();
-    let mut a = BTreeMap::new();
-    let g = &s.grid;
-    a.insert(
-        "grid_origin".into(),
-        NpyArray::new(
-            "<f8",
-            vec![3],
-            g.origin.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
-    );
-    a.insert(
-        "grid_cell_size".into(),
-        NpyArray::new("<f8", vec![1], g.cell_size.to_le_bytes().to_vec()),
-    );
-    a.insert(
-        "grid_dims".into(),
-        NpyArray::new(
-            "<u4",
-            vec![3],
-            g.dims
-                .iter()
-                .flat_map(|&x| (x as u32).to_le_bytes())
-                .collect(),
-        ),
-    );
-    a.insert(
-        "index".into(),
-        NpyArray::new(
-            "<u4",
-            vec![m],
-            s.index.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
-    );
-    a.insert(
-        "distance".into(),
-        NpyArray::new(
-            "<u4",
-            vec![m],
-            s.distance.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
-    );
-    a.insert(
-        "normal".into(),
-        NpyArray::new(
-            "<f4",
-            vec![m, 3],
-            f32_bytes(s.normal.iter().flatten().copied()),
-        ),
-    );
-    a.insert(
-        "depth_weight".into(),
-        NpyArray::new(
-            "<f4",
-            vec![m],
-            f32_bytes(s.depth_weight.iter().map(|&x| x as f32)),
-        ),
-    );
-    a.insert(
-        "influence".into(),
-        NpyArray::new("<f4", vec![m], f32_bytes(s.influence.iter().copied())),
-    );
-    // keyed by the channel's name: no channel may take a built-in array's name or end in
-    // `_propagated` (marrow_lattice::RESERVED_NAMES), so the keys never collide
-    for ch in &s.channels {
-        let name = &ch.channel.name;
-        a.insert(
-            format!("{name}_propagated"),
-            NpyArray::new(
-                "<f4",
-                vec![m],
-                f32_bytes(ch.propagated.iter().map(|&x| x as f32)),
-            ),
-        );
-        a.insert(
-            name.clone(),
-            NpyArray::new(
-                "<f4",
-                vec![m],
-                f32_bytes(ch.values.iter().map(|&x| x as f32)),
-            ),
-        );
-    }
-    let mut header = s.header_json();
+    let mut header = crate::header::header_json(s);
     // the layout of the arrays (2: channels keyed by name; 1 had `channelC_values`)
     header["npz_layout"] = NPZ_LAYOUT.into();
     let meta = serde_json::to_vec(&header).expect("json");
-    a.insert(
-        "meta_json".into(),
-        NpyArray::new("|u1", vec![meta.len()], meta),
-    );
-    a
-}
-
-/// Writes `.npz` (stored, uncompressed zip; atomic).
-pub fn write_npz(path: &Path, s: &SiteArrays) -> Result<()> {
-    write_arrays(path, npz_arrays(s).iter().map(|(k, v)| (k.as_str(), v)))
+    let small = [
+        (
+            "grid_origin",
+            NpyArray::new(
+                "<f8",
+                vec![3],
+                g.origin.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            ),
+        ),
+        (
+            "grid_cell_size",
+            NpyArray::new("<f8", vec![1], g.cell_size.to_le_bytes().to_vec()),
+        ),
+        (
+            "grid_dims",
+            NpyArray::new(
+                "<u4",
+                vec![3],
+                g.dims
+                    .iter()
+                    .flat_map(|&x| (x as u32).to_le_bytes())
+                    .collect(),
+            ),
+        ),
+        ("meta_json", NpyArray::new("|u1", vec![meta.len()], meta)),
+    ];
+    // keyed by the channel's name: no channel may take a built-in array's name or end in
+    // `_propagated` (marrow_lattice::RESERVED_NAMES), so the keys never collide
+    let fields = crate::sites::fields(s);
+    crate::atomic::write_atomic(path, |w| {
+        // a stream writer: each member's sizes follow it in a data descriptor
+        let mut zip = ZipWriter::new_stream(w);
+        let stored = |size: u64| {
+            SimpleFileOptions::default()
+                .compression_method(CompressionMethod::Stored)
+                .large_file(size >= crate::zip::ZIP64_FROM)
+        };
+        for f in &fields {
+            let shape = if f.components == 1 {
+                vec![m]
+            } else {
+                vec![m, f.components]
+            };
+            let head = npy_header(f.dtype, &shape);
+            let size = head.len() as u64 + (m * f.components * 4) as u64;
+            zip.start_file(format!("{}.npy", f.npz_name), stored(size))
+                .map_err(std::io::Error::other)?;
+            zip.write_all(&head)?;
+            crate::sites::write_field(&mut zip, m, &*f.fill)?;
+        }
+        for (name, a) in &small {
+            let npy = a.npy();
+            zip.start_file(format!("{name}.npy"), stored(npy.len() as u64))
+                .map_err(std::io::Error::other)?;
+            zip.write_all(&npy)?;
+        }
+        zip.finish().map_err(std::io::Error::other)?;
+        Ok(())
+    })
 }
 
 /// Writes named arrays as `.npz` (atomic; ZIP64 records for arrays of 4 GiB or more, which

@@ -1,6 +1,175 @@
-//! The lattice gathered into per-site arrays in export order (increasing linear index).
+//! What the exports read, site by site in export order (increasing linear index): the
+//! [`Sites`] trait, over a lattice in place ([`LatticeSites`], what `bake` and the app
+//! export: no copy of the lattice) or over owned arrays ([`SiteArrays`], what the readers
+//! return).
 
 use marrow_lattice::{Channel, Grid, Lattice};
+
+/// An export's sites and fields, read one site at a time by export rank `e` (the sites in
+/// increasing linear index `i + nx * (j + ny * k)`).
+pub trait Sites: Sync {
+    /// The grid.
+    fn grid(&self) -> Grid;
+    /// SPEC 1's N.
+    fn resolution(&self) -> u32;
+    /// SPEC 7's d_max in effect.
+    fn d_max(&self) -> u32;
+    /// SPEC 6's tau.
+    fn tau(&self) -> f64;
+    /// "lattice" or "mesh".
+    fn normals(&self) -> &str;
+    /// Number of sites.
+    fn count(&self) -> usize;
+    /// Linear index of site e.
+    fn index(&self, e: usize) -> u32;
+    /// Surface distance.
+    fn distance(&self, e: usize) -> u32;
+    /// Unit normal.
+    fn normal(&self, e: usize) -> [f32; 3];
+    /// Depth falloff s.
+    fn depth_weight(&self, e: usize) -> f64;
+    /// dot(m, n), 0 outside every influence area.
+    fn influence(&self, e: usize) -> f32;
+    /// Number of channels.
+    fn channel_count(&self) -> usize;
+    /// Channel c's definition.
+    fn channel(&self, c: usize) -> &Channel;
+    /// Channel c's map file, as recorded.
+    fn map(&self, c: usize) -> Option<&str>;
+    /// Channel c's propagated value in the unit; NaN where undefined.
+    fn propagated(&self, c: usize, e: usize) -> f64;
+    /// Channel c's final value in the unit.
+    fn value(&self, c: usize, e: usize) -> f64;
+    /// The (i, j, k) of site e.
+    fn ijk(&self, e: usize) -> [usize; 3] {
+        self.grid().ijk(self.index(e) as usize)
+    }
+}
+
+/// A lattice read in place, in export order.
+pub struct LatticeSites<'a> {
+    lat: &'a Lattice,
+    maps: &'a [Option<String>],
+    order: &'a [u32],
+    d_max: u32,
+}
+
+impl<'a> LatticeSites<'a> {
+    /// The sites of `lat`; `maps[c]` is channel c's map file as recorded (or `None`).
+    pub fn new(lat: &'a Lattice, maps: &'a [Option<String>]) -> LatticeSites<'a> {
+        LatticeSites {
+            lat,
+            maps,
+            order: lat.geometry.ranks_by_linear(),
+            d_max: lat.d_max(),
+        }
+    }
+    fn rank(&self, e: usize) -> usize {
+        self.order[e] as usize
+    }
+}
+
+impl Sites for LatticeSites<'_> {
+    fn grid(&self) -> Grid {
+        self.lat.geometry.grid
+    }
+    fn resolution(&self) -> u32 {
+        self.lat.geometry.settings.resolution
+    }
+    fn d_max(&self) -> u32 {
+        self.d_max
+    }
+    fn tau(&self) -> f64 {
+        self.lat.geometry.settings.tau
+    }
+    fn normals(&self) -> &str {
+        self.lat.geometry.settings.normals.name()
+    }
+    fn count(&self) -> usize {
+        self.order.len()
+    }
+    fn index(&self, e: usize) -> u32 {
+        self.lat.geometry.linear(self.rank(e)) as u32
+    }
+    fn distance(&self, e: usize) -> u32 {
+        self.lat.geometry.distance(self.rank(e))
+    }
+    fn normal(&self, e: usize) -> [f32; 3] {
+        self.lat.geometry.normal(self.rank(e))
+    }
+    fn depth_weight(&self, e: usize) -> f64 {
+        self.lat.geometry.depth_weight(self.rank(e), self.d_max)
+    }
+    fn influence(&self, e: usize) -> f32 {
+        self.lat.geometry.influence(self.rank(e))
+    }
+    fn channel_count(&self) -> usize {
+        self.lat.channels().len()
+    }
+    fn channel(&self, c: usize) -> &Channel {
+        &self.lat.channels()[c].channel
+    }
+    fn map(&self, c: usize) -> Option<&str> {
+        self.maps.get(c).and_then(|m| m.as_deref())
+    }
+    fn propagated(&self, c: usize, e: usize) -> f64 {
+        self.lat.propagated(c, self.rank(e)).unwrap_or(f64::NAN)
+    }
+    fn value(&self, c: usize, e: usize) -> f64 {
+        self.lat.value(c, self.rank(e))
+    }
+}
+
+impl Sites for SiteArrays {
+    fn grid(&self) -> Grid {
+        self.grid
+    }
+    fn resolution(&self) -> u32 {
+        self.resolution
+    }
+    fn d_max(&self) -> u32 {
+        self.d_max
+    }
+    fn tau(&self) -> f64 {
+        self.tau
+    }
+    fn normals(&self) -> &str {
+        &self.normals
+    }
+    fn count(&self) -> usize {
+        self.index.len()
+    }
+    fn index(&self, e: usize) -> u32 {
+        self.index[e]
+    }
+    fn distance(&self, e: usize) -> u32 {
+        self.distance[e]
+    }
+    fn normal(&self, e: usize) -> [f32; 3] {
+        self.normal[e]
+    }
+    fn depth_weight(&self, e: usize) -> f64 {
+        self.depth_weight[e]
+    }
+    fn influence(&self, e: usize) -> f32 {
+        self.influence[e]
+    }
+    fn channel_count(&self) -> usize {
+        self.channels.len()
+    }
+    fn channel(&self, c: usize) -> &Channel {
+        &self.channels[c].channel
+    }
+    fn map(&self, c: usize) -> Option<&str> {
+        self.channels[c].map.as_deref()
+    }
+    fn propagated(&self, c: usize, e: usize) -> f64 {
+        self.channels[c].propagated[e]
+    }
+    fn value(&self, c: usize, e: usize) -> f64 {
+        self.channels[c].values[e]
+    }
+}
 
 /// One channel's arrays over the sites.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,35 +214,29 @@ pub struct SiteArrays {
 impl SiteArrays {
     /// Gathers a lattice; `maps[c]` is channel c's map file as recorded (or `None`).
     pub fn from_lattice(lat: &Lattice, maps: &[Option<String>]) -> SiteArrays {
-        let g = &lat.geometry;
-        let order = g.ranks_by_linear();
-        let d_max = lat.d_max();
+        SiteArrays::from_sites(&LatticeSites::new(lat, maps))
+    }
+
+    /// Gathers any sites into arrays.
+    pub fn from_sites(s: &dyn Sites) -> SiteArrays {
+        let m = s.count();
         SiteArrays {
-            grid: g.grid,
-            resolution: g.settings.resolution,
-            d_max,
-            tau: g.settings.tau,
-            normals: g.settings.normals.name().to_string(),
-            index: order.iter().map(|&r| g.linear(r as usize) as u32).collect(),
-            distance: order.iter().map(|&r| g.distance(r as usize)).collect(),
-            normal: order.iter().map(|&r| g.normal(r as usize)).collect(),
-            depth_weight: order
-                .iter()
-                .map(|&r| g.depth_weight(r as usize, d_max))
-                .collect(),
-            influence: order.iter().map(|&r| g.influence(r as usize)).collect(),
-            channels: lat
-                .channels()
-                .iter()
-                .enumerate()
-                .map(|(c, layer)| ChannelArrays {
-                    channel: layer.channel.clone(),
-                    map: maps.get(c).cloned().flatten(),
-                    propagated: order
-                        .iter()
-                        .map(|&r| lat.propagated(c, r as usize).unwrap_or(f64::NAN))
-                        .collect(),
-                    values: order.iter().map(|&r| lat.value(c, r as usize)).collect(),
+            grid: s.grid(),
+            resolution: s.resolution(),
+            d_max: s.d_max(),
+            tau: s.tau(),
+            normals: s.normals().to_string(),
+            index: (0..m).map(|e| s.index(e)).collect(),
+            distance: (0..m).map(|e| s.distance(e)).collect(),
+            normal: (0..m).map(|e| s.normal(e)).collect(),
+            depth_weight: (0..m).map(|e| s.depth_weight(e)).collect(),
+            influence: (0..m).map(|e| s.influence(e)).collect(),
+            channels: (0..s.channel_count())
+                .map(|c| ChannelArrays {
+                    channel: s.channel(c).clone(),
+                    map: s.map(c).map(str::to_string),
+                    propagated: (0..m).map(|e| s.propagated(c, e)).collect(),
+                    values: (0..m).map(|e| s.value(c, e)).collect(),
                 })
                 .collect(),
         }
@@ -83,4 +246,173 @@ impl SiteArrays {
     pub fn count(&self) -> usize {
         self.index.len()
     }
+}
+
+/// Sites a chunk of [`write_fields`] holds.
+const CHUNK: usize = 1 << 15;
+
+/// Writes one field of every site as little-endian bytes, `fill(e, out)` appending site e's:
+/// chunk by chunk (a few chunks filled in parallel, then written in order), so no array of
+/// the whole field is ever in memory.
+pub(crate) fn write_field(
+    w: &mut dyn std::io::Write,
+    count: usize,
+    fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
+) -> std::io::Result<()> {
+    use rayon::prelude::*;
+    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
+    for start in (0..count).step_by(group) {
+        let end = (start + group).min(count);
+        let chunks: Vec<Vec<u8>> = (start..end)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|a| {
+                let mut b = Vec::with_capacity(CHUNK * 12);
+                for e in a..(a + CHUNK).min(end) {
+                    fill(e, &mut b);
+                }
+                b
+            })
+            .collect();
+        for b in chunks {
+            w.write_all(&b)?;
+        }
+    }
+    Ok(())
+}
+
+/// Appends site e's bytes of a field to a buffer.
+pub(crate) type Fill<'a> = Box<dyn Fn(usize, &mut Vec<u8>) + Sync + 'a>;
+
+/// An export's per-site fields in the order of the binary and NumPy formats, each with its
+/// NumPy dtype, its components per site and the bytes of one site.
+pub(crate) struct Field<'a> {
+    /// The field's name in the binary format's table.
+    pub binary_name: String,
+    /// Its key in `.npz`.
+    pub npz_name: String,
+    /// `<u4` or `<f4`.
+    pub dtype: &'static str,
+    /// Components per site (3 for the normal).
+    pub components: usize,
+    /// Appends site e's bytes.
+    pub fill: Fill<'a>,
+}
+
+/// The per-site fields every array format writes: index, distance, normal, depth_weight,
+/// influence, then per channel its propagated and final values (f32).
+pub(crate) fn fields(s: &dyn Sites) -> Vec<Field<'_>> {
+    let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
+    let mut out = vec![
+        Field {
+            binary_name: "index".into(),
+            npz_name: "index".into(),
+            dtype: "<u4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &s.index(e).to_le_bytes())),
+        },
+        Field {
+            binary_name: "distance".into(),
+            npz_name: "distance".into(),
+            dtype: "<u4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
+        },
+        Field {
+            binary_name: "normal".into(),
+            npz_name: "normal".into(),
+            dtype: "<f4",
+            components: 3,
+            fill: Box::new(move |e, b| {
+                for x in s.normal(e) {
+                    put(b, &x.to_le_bytes());
+                }
+            }),
+        },
+        Field {
+            binary_name: "depth_weight".into(),
+            npz_name: "depth_weight".into(),
+            dtype: "<f4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
+        },
+        Field {
+            binary_name: "influence".into(),
+            npz_name: "influence".into(),
+            dtype: "<f4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
+        },
+    ];
+    for c in 0..s.channel_count() {
+        let name = &s.channel(c).name;
+        out.push(Field {
+            binary_name: format!("channels/{c}/propagated"),
+            npz_name: format!("{name}_propagated"),
+            dtype: "<f4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
+        });
+        out.push(Field {
+            binary_name: format!("channels/{c}/values"),
+            npz_name: name.clone(),
+            dtype: "<f4",
+            components: 1,
+            fill: Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
+        });
+    }
+    out
+}
+
+/// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
+/// the cells outside and `fill(e, out)` for site e's: chunk by chunk as [`write_field`].
+pub(crate) fn write_dense_field(
+    w: &mut dyn std::io::Write,
+    s: &dyn Sites,
+    empty: &[u8],
+    fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
+) -> std::io::Result<()> {
+    use rayon::prelude::*;
+    let (cells, m) = (s.grid().len(), s.count());
+    // the first site at or past linear index l
+    let first_from = |l: usize| {
+        let (mut lo, mut hi) = (0, m);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if (s.index(mid) as usize) < l {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
+    for start in (0..cells).step_by(group) {
+        let end = (start + group).min(cells);
+        let chunks: Vec<Vec<u8>> = (start..end)
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|a| {
+                let b_end = (a + CHUNK).min(end);
+                let mut b = Vec::with_capacity((b_end - a) * empty.len());
+                let mut e = first_from(a);
+                for l in a..b_end {
+                    if e < m && s.index(e) as usize == l {
+                        fill(e, &mut b);
+                        e += 1;
+                    } else {
+                        b.extend_from_slice(empty);
+                    }
+                }
+                b
+            })
+            .collect();
+        for b in chunks {
+            w.write_all(&b)?;
+        }
+    }
+    Ok(())
 }

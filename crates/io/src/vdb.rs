@@ -27,7 +27,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::error::{IoError, Result};
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
 /// The format's magic number (`"VDB "` little-endian, as an int64).
 const MAGIC: i64 = 0x5644_4220;
@@ -51,26 +51,26 @@ pub enum VdbCompression {
 }
 
 /// Writes the `.vdb` file (atomic), zlib-compressed.
-pub fn write_vdb(path: &Path, s: &SiteArrays) -> Result<()> {
+pub fn write_vdb(path: &Path, s: &dyn Sites) -> Result<()> {
     write_vdb_with(path, s, VdbCompression::Zip)
 }
 
 /// [`write_vdb`] with the compression chosen.
-pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) -> Result<()> {
-    if s.grid.dims.iter().any(|&d| d >= 1 << 16) {
+pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -> Result<()> {
+    if s.grid().dims.iter().any(|&d| d >= 1 << 16) {
         return Err(IoError::Export {
             path: path.to_owned(),
             message: format!(
                 "a lattice of {:?} sites is too large for the VDB writer (at most 65535 a \
                  side); bake at a lower resolution",
-                s.grid.dims
+                s.grid().dims
             ),
         });
     }
     let tree = Tree::build(s);
     let mut grids: Vec<GridSpec> = Vec::new();
-    for ch in &s.channels {
-        let c = &ch.channel;
+    for k in 0..s.channel_count() {
+        let c = s.channel(k);
         grids.push(GridSpec {
             name: c.name.clone(),
             meta: vec![
@@ -79,7 +79,7 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
                 ("default".into(), Meta::F64(c.default)),
                 ("scale".into(), Meta::Str(c.scale.name().into())),
             ],
-            values: Values::F64(&ch.values),
+            values: Values::Channel(k),
         });
     }
     grids.push(GridSpec {
@@ -88,7 +88,7 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
             "description".into(),
             Meta::Str("SPEC 3's surface distance d, in sites".into()),
         )],
-        values: Values::U32(&s.distance),
+        values: Values::Distance,
     });
     grids.push(GridSpec {
         name: "influence".into(),
@@ -96,7 +96,7 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
             "description".into(),
             Meta::Str("dot(m, n), 0 outside every influence area".into()),
         )],
-        values: Values::F32(&s.influence),
+        values: Values::Influence,
     });
     grids.push(GridSpec {
         name: "normal".into(),
@@ -104,7 +104,7 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
             "vector_type".into(),
             Meta::Str("covariant_normalize".into()),
         )],
-        values: Values::Vec3(&s.normal),
+        values: Values::Normal,
     });
     let flags = match compression {
         VdbCompression::None => COMPRESS_ACTIVE_MASK,
@@ -115,10 +115,10 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
             "creator".into(),
             Meta::Str(format!("Marrow {}", env!("CARGO_PKG_VERSION"))),
         ),
-        ("resolution".into(), Meta::I32(s.resolution as i32)),
-        ("d_max".into(), Meta::I32(s.d_max as i32)),
-        ("tau".into(), Meta::F64(s.tau)),
-        ("normals".into(), Meta::Str(s.normals.clone())),
+        ("resolution".into(), Meta::I32(s.resolution() as i32)),
+        ("d_max".into(), Meta::I32(s.d_max() as i32)),
+        ("tau".into(), Meta::F64(s.tau())),
+        ("normals".into(), Meta::Str(s.normals().to_string())),
     ];
     crate::atomic::write_atomic(path, |w| {
         let mut out = Counted { w, at: 0 };
@@ -134,7 +134,7 @@ pub fn write_vdb_with(path: &Path, s: &SiteArrays, compression: VdbCompression) 
             put_string(
                 &mut desc,
                 match g.values {
-                    Values::Vec3(_) => "Tree_vec3s_5_4_3",
+                    Values::Normal => "Tree_vec3s_5_4_3",
                     _ => "Tree_float_5_4_3",
                 },
             );
@@ -168,18 +168,19 @@ impl Counted<'_> {
 }
 
 /// One grid to write.
-struct GridSpec<'a> {
+struct GridSpec {
     name: String,
     meta: Vec<(String, Meta)>,
-    values: Values<'a>,
+    values: Values,
 }
 
-/// A grid's values, by the sites' export rank (written as 32-bit floats).
-enum Values<'a> {
-    F64(&'a [f64]),
-    F32(&'a [f32]),
-    U32(&'a [u32]),
-    Vec3(&'a [[f32; 3]]),
+/// Which field a grid holds (written as 32-bit floats).
+enum Values {
+    /// Channel c's final value.
+    Channel(usize),
+    Distance,
+    Influence,
+    Normal,
 }
 
 /// Metadata values, by OpenVDB's type names.
@@ -261,7 +262,7 @@ struct Body {
     blocks_at: usize,
 }
 
-fn grid_body(g: &GridSpec, tree: &Tree, s: &SiteArrays, flags: u32) -> Body {
+fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
     let zip = flags & COMPRESS_ZIP != 0;
     let mut v = Vec::new();
     put(&mut v, &flags.to_le_bytes());
@@ -291,9 +292,10 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &SiteArrays, flags: u32) -> Body {
     put_meta(&mut v, &meta);
     // the transform: index (i, j, k) to world origin + h (i + 1/2, j + 1/2, k + 1/2)
     put_string(&mut v, "UniformScaleTranslateMap");
-    let h = s.grid.cell_size;
+    let grid = s.grid();
+    let h = grid.cell_size;
     for a in 0..3 {
-        put(&mut v, &(s.grid.origin[a] + 0.5 * h).to_le_bytes());
+        put(&mut v, &(grid.origin[a] + 0.5 * h).to_le_bytes());
     }
     // ScaleTranslateMap's fields: the scale, then what OpenVDB derives from it (the voxel
     // size, 1 / s, 1 / s², 1 / 2s)
@@ -304,7 +306,7 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &SiteArrays, flags: u32) -> Body {
     }
     // topology
     let value_size = match g.values {
-        Values::Vec3(_) => 12,
+        Values::Normal => 12,
         _ => 4,
     };
     put(&mut v, &1u32.to_le_bytes()); // buffer count
@@ -348,11 +350,11 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &SiteArrays, flags: u32) -> Body {
         for &e in &tree.order[leaf.sites.clone()] {
             let e = e as usize;
             match g.values {
-                Values::F64(x) => put(&mut raw, &(x[e] as f32).to_le_bytes()),
-                Values::F32(x) => put(&mut raw, &x[e].to_le_bytes()),
-                Values::U32(x) => put(&mut raw, &(x[e] as f32).to_le_bytes()),
-                Values::Vec3(x) => {
-                    for c in x[e] {
+                Values::Channel(c) => put(&mut raw, &(s.value(c, e) as f32).to_le_bytes()),
+                Values::Distance => put(&mut raw, &(s.distance(e) as f32).to_le_bytes()),
+                Values::Influence => put(&mut raw, &s.influence(e).to_le_bytes()),
+                Values::Normal => {
+                    for c in s.normal(e) {
                         put(&mut raw, &c.to_le_bytes());
                     }
                 }
@@ -445,13 +447,13 @@ fn key([x, y, z]: [u64; 3]) -> u64 {
 }
 
 impl Tree {
-    fn build(s: &SiteArrays) -> Tree {
-        let [nx, ny, _] = s.grid.dims.map(|d| d as u64);
+    fn build(s: &dyn Sites) -> Tree {
+        let [nx, ny, _] = s.grid().dims.map(|d| d as u64);
         let ijk = |e: u32| {
-            let l = s.index[e as usize] as u64;
+            let l = s.index(e as usize) as u64;
             [l % nx, (l / nx) % ny, l / (nx * ny)]
         };
-        let mut keyed: Vec<(u64, u32)> = (0..s.index.len() as u32)
+        let mut keyed: Vec<(u64, u32)> = (0..s.count() as u32)
             .into_par_iter()
             .map(|e| (key(ijk(e)), e))
             .collect();

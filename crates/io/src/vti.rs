@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use crate::error::Result;
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
 pub(crate) fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -18,64 +18,73 @@ pub(crate) fn xml_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Writes the `.vti` file (atomic).
-pub fn write_vti(path: &Path, s: &SiteArrays) -> Result<()> {
-    let g = &s.grid;
+/// One dense array of the image: its VTK type, components, the bytes of a cell outside the
+/// skin, and how to append a site's.
+type Dense<'a> = (String, &'static str, usize, Vec<u8>, crate::sites::Fill<'a>);
+
+/// Writes the `.vti` file (atomic), streaming every array (cells in linear order, sites
+/// merged in).
+pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
+    let g = s.grid();
     let cells = g.len();
-    let dense_f32 = |vals: &dyn Fn(usize) -> f32| -> Vec<u8> {
-        let mut d = vec![f32::NAN; cells];
-        for (e, &l) in s.index.iter().enumerate() {
-            d[l as usize] = vals(e);
-        }
-        d.iter().flat_map(|x| x.to_le_bytes()).collect()
-    };
-    let mut arrays: Vec<(String, &'static str, usize, Vec<u8>)> = Vec::new();
-    let mut occ = vec![0u8; cells];
-    let mut dist = vec![0u32; cells];
-    let mut nrm = vec![0f32; cells * 3];
-    for (e, &l) in s.index.iter().enumerate() {
-        occ[l as usize] = 1;
-        dist[l as usize] = s.distance[e];
-        nrm[l as usize * 3..l as usize * 3 + 3].copy_from_slice(&s.normal[e]);
-    }
-    arrays.push(("occupied".into(), "UInt8", 1, occ));
-    arrays.push((
-        "distance".into(),
-        "UInt32",
-        1,
-        dist.iter().flat_map(|x| x.to_le_bytes()).collect(),
-    ));
-    arrays.push((
-        "normal".into(),
-        "Float32",
-        3,
-        nrm.iter().flat_map(|x| x.to_le_bytes()).collect(),
-    ));
-    arrays.push((
-        "depth_weight".into(),
-        "Float32",
-        1,
-        dense_f32(&|e| s.depth_weight[e] as f32),
-    ));
-    arrays.push((
-        "influence".into(),
-        "Float32",
-        1,
-        dense_f32(&|e| s.influence[e]),
-    ));
-    for ch in &s.channels {
-        let name = xml_escape(&ch.channel.name);
+    let nan = f32::NAN.to_le_bytes().to_vec();
+    let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
+    let mut arrays: Vec<Dense> = vec![
+        (
+            "occupied".into(),
+            "UInt8",
+            1,
+            vec![0],
+            Box::new(|_, b: &mut Vec<u8>| b.push(1)),
+        ),
+        (
+            "distance".into(),
+            "UInt32",
+            1,
+            vec![0; 4],
+            Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
+        ),
+        (
+            "normal".into(),
+            "Float32",
+            3,
+            vec![0; 12],
+            Box::new(move |e, b| {
+                for x in s.normal(e) {
+                    put(b, &x.to_le_bytes());
+                }
+            }),
+        ),
+        (
+            "depth_weight".into(),
+            "Float32",
+            1,
+            nan.clone(),
+            Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
+        ),
+        (
+            "influence".into(),
+            "Float32",
+            1,
+            nan.clone(),
+            Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
+        ),
+    ];
+    for c in 0..s.channel_count() {
+        let name = xml_escape(&s.channel(c).name);
         arrays.push((
             format!("{name}_propagated"),
             "Float32",
             1,
-            dense_f32(&|e| ch.propagated[e] as f32),
+            nan.clone(),
+            Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
         ));
         arrays.push((
-            name.clone(),
+            name,
             "Float32",
             1,
-            dense_f32(&|e| ch.values[e] as f32),
+            nan.clone(),
+            Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
         ));
     }
     let [nx, ny, nz] = g.dims;
@@ -86,20 +95,20 @@ pub fn write_vti(path: &Path, s: &SiteArrays) -> Result<()> {
         g.origin[0], g.origin[1], g.origin[2], h = g.cell_size
     ));
     let mut offset = 0usize;
-    for (name, ty, comps, data) in &arrays {
+    for (name, ty, comps, empty, _) in &arrays {
         xml.push_str(&format!(
             "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{offset}\"/>\n"
         ));
-        offset += 8 + data.len();
+        offset += 8 + cells * empty.len();
     }
     xml.push_str(
         "      </CellData>\n    </Piece>\n  </ImageData>\n  <AppendedData encoding=\"raw\">\n   _",
     );
     crate::atomic::write_atomic(path, |w| {
         w.write_all(xml.as_bytes())?;
-        for (_, _, _, data) in &arrays {
-            w.write_all(&(data.len() as u64).to_le_bytes())?;
-            w.write_all(data)?;
+        for (_, _, _, empty, fill) in &arrays {
+            w.write_all(&((cells * empty.len()) as u64).to_le_bytes())?;
+            crate::sites::write_dense_field(w, s, empty, &**fill)?;
         }
         w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })

@@ -14,7 +14,7 @@
 use std::path::Path;
 
 use crate::error::Result;
-use crate::sites::SiteArrays;
+use crate::sites::Sites;
 
 /// VTK's cell type of a linear hexahedron.
 const VTK_HEXAHEDRON: u8 = 12;
@@ -32,8 +32,10 @@ const CORNERS: [[u64; 3]; 8] = [
 ];
 
 /// Writes the `.vtu` file (atomic).
-pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
-    let g = &s.grid;
+pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
+    let g = s.grid();
+    let m = s.count();
+    let index: Vec<u32> = (0..m).map(|e| s.index(e)).collect();
     let [nx, ny, _] = g.dims.map(|d| d as u64);
     let (px, py) = (nx + 1, ny + 1);
     let site = |l: u32| {
@@ -43,8 +45,7 @@ pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
     let corner =
         |p: [u64; 3], c: [u64; 3]| (p[0] + c[0]) + px * ((p[1] + c[1]) + py * (p[2] + c[2]));
     // every corner of every site, sorted once: a point's index is its rank among them
-    let mut points: Vec<u64> = s
-        .index
+    let mut points: Vec<u64> = index
         .iter()
         .flat_map(|&l| {
             let p = site(l);
@@ -65,9 +66,9 @@ pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
             );
         }
     }
-    let cells = s.index.len();
+    let cells = m;
     let mut connectivity = Vec::with_capacity(cells * 64);
-    for &l in &s.index {
+    for &l in &index {
         let p = site(l);
         for c in CORNERS {
             le(&mut connectivity, &point_of(corner(p, c)).to_le_bytes());
@@ -84,13 +85,13 @@ pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
             "site_index".into(),
             "UInt32",
             1,
-            s.index.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            index.iter().flat_map(|x| x.to_le_bytes()).collect(),
         ),
         (
             "ijk".into(),
             "Int32",
             3,
-            s.index
+            index
                 .iter()
                 .flat_map(|&l| site(l).map(|x| x as i32))
                 .flat_map(i32::to_le_bytes)
@@ -100,40 +101,40 @@ pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
             "distance".into(),
             "UInt32",
             1,
-            s.distance.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            (0..m).flat_map(|e| s.distance(e).to_le_bytes()).collect(),
         ),
         (
             "normal".into(),
             "Float32",
             3,
-            f32s(&mut s.normal.iter().flatten().copied()),
+            f32s(&mut (0..m).flat_map(|e| s.normal(e))),
         ),
         (
             "depth_weight".into(),
             "Float32",
             1,
-            f32s(&mut s.depth_weight.iter().map(|&x| x as f32)),
+            f32s(&mut (0..m).map(|e| s.depth_weight(e) as f32)),
         ),
         (
             "influence".into(),
             "Float32",
             1,
-            f32s(&mut s.influence.iter().copied()),
+            f32s(&mut (0..m).map(|e| s.influence(e))),
         ),
     ];
-    for ch in &s.channels {
-        let name = crate::vti::xml_escape(&ch.channel.name);
+    for c in 0..s.channel_count() {
+        let name = crate::vti::xml_escape(&s.channel(c).name);
         cell_data.push((
             format!("{name}_propagated"),
             "Float32",
             1,
-            f32s(&mut ch.propagated.iter().map(|&x| x as f32)),
+            f32s(&mut (0..m).map(|e| s.propagated(c, e) as f32)),
         ));
         cell_data.push((
             name,
             "Float32",
             1,
-            f32s(&mut ch.values.iter().map(|&x| x as f32)),
+            f32s(&mut (0..m).map(|e| s.value(c, e) as f32)),
         ));
     }
     let mut xml = String::new();
@@ -184,7 +185,7 @@ pub fn write_vtu(path: &Path, s: &SiteArrays) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sites::ChannelArrays;
+    use crate::sites::{ChannelArrays, SiteArrays};
     use marrow_lattice::{Channel, Grid, Scale};
 
     /// The `DataArray`s of a file this module wrote: (name, type, components, raw bytes).

@@ -20,7 +20,7 @@ pub enum Packing {
 }
 
 /// The member size from which ZIP64 records are written (what the 32-bit fields hold).
-const ZIP64_FROM: u64 = u32::MAX as u64;
+pub(crate) const ZIP64_FROM: u64 = u32::MAX as u64;
 
 /// Writes a zip of `members`, atomically.
 pub fn write_zip(path: &Path, members: &[(String, Vec<u8>)], packing: Packing) -> Result<()> {

@@ -14,8 +14,17 @@ fn no_module_imports_form_a_loop() {
         if name == "lib" {
             continue;
         }
-        let text = std::fs::read_to_string(&p).unwrap();
-        let mut deps: Vec<String> = text
+        // a module's folder (its submodules, such as its tests) counts as the module
+        let text = if p.is_dir() {
+            let mut t = String::new();
+            for f in std::fs::read_dir(&p).unwrap() {
+                t += &std::fs::read_to_string(f.unwrap().path()).unwrap();
+            }
+            t
+        } else {
+            std::fs::read_to_string(&p).unwrap()
+        };
+        let deps: Vec<String> = text
             .match_indices("crate::")
             .map(|(i, _)| {
                 text[i + 7..]
@@ -25,9 +34,10 @@ fn no_module_imports_form_a_loop() {
             })
             .filter(|d| *d != name)
             .collect();
-        deps.sort();
-        deps.dedup();
-        uses.insert(name, deps);
+        let all = uses.entry(name).or_default();
+        all.extend(deps);
+        all.sort();
+        all.dedup();
     }
     assert!(uses.contains_key("export") && uses.contains_key("atomic"));
     // depth-first search for a cycle among the modules

@@ -395,8 +395,8 @@ impl Document {
     /// Writes the lattice export the file name's extension names (the writers of `marrow
     /// bake`).
     pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
-        let arrays = marrow_io::SiteArrays::from_lattice(&self.lattice, &[]);
-        Ok(marrow_io::export(path, &arrays)?)
+        let sites = marrow_io::LatticeSites::new(&self.lattice, &[]);
+        Ok(marrow_io::export(path, &sites)?)
     }
 
     /// Writes channel `channel`'s map as a 16-bit grey PNG (atomically).

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::io::Read;
 
 use super::*;
-use crate::sites::ChannelArrays;
+use crate::sites::{ChannelArrays, SiteArrays};
 use marrow_lattice::{Channel, Grid, Scale};
 
 /// A metadata map as read: name to (type name, raw bytes).

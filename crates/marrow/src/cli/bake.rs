@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use marrow_io::SiteArrays;
+use marrow_io::LatticeSites;
 
 use super::{bake_lattice, refuse_overwriting_inputs, step_summary, usage, Baked, LatticeArgs};
 
@@ -36,8 +36,8 @@ pub(crate) fn run(args: BakeArgs) -> Result<()> {
         }
     };
     let t = Instant::now();
-    let arrays = SiteArrays::from_lattice(&lat, &maps);
-    marrow_io::export(&out, &arrays)?;
+    // the writers read the lattice in place: no copy of it is made
+    marrow_io::export(&out, &LatticeSites::new(&lat, &maps))?;
     steps.push(("export".into(), t.elapsed().as_secs_f64()));
     say(format!(
         "baked a {} into {}",
