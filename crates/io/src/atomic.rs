@@ -34,7 +34,7 @@ fn mark_in_flight(tmp: Option<&Path>) {
 /// failure leaves no partial file and an existing file untouched.
 pub fn write_atomic(
     path: &Path,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    write: impl FnOnce(&mut (dyn Write + Send)) -> std::io::Result<()>,
 ) -> Result<()> {
     let dir = path
         .parent()

@@ -255,15 +255,13 @@ const CHUNK: usize = 1 << 15;
 /// chunk by chunk (a few chunks filled in parallel, then written in order), so no array of
 /// the whole field is ever in memory.
 pub(crate) fn write_field(
-    w: &mut dyn std::io::Write,
+    w: &mut (dyn std::io::Write + Send),
     count: usize,
     fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
-    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
-    for start in (0..count).step_by(group) {
-        let end = (start + group).min(count);
-        let chunks: Vec<Vec<u8>> = (start..end)
+    write_groups(w, count, &|start, end| {
+        (start..end)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -274,12 +272,30 @@ pub(crate) fn write_field(
                 }
                 b
             })
-            .collect();
-        for b in chunks {
-            w.write_all(&b)?;
-        }
+            .collect()
+    })
+}
+
+/// Writes `count` items in groups of a few chunks: `make(start, end)` fills a group's
+/// chunks (in parallel) while the group before is written, so the disk and the cores work
+/// at the same time.
+fn write_groups(
+    w: &mut (dyn std::io::Write + Send),
+    count: usize,
+    make: &(dyn Fn(usize, usize) -> Vec<Vec<u8>> + Sync),
+) -> std::io::Result<()> {
+    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
+    let mut pending: Vec<Vec<u8>> = Vec::new();
+    for start in (0..count).step_by(group) {
+        let end = (start + group).min(count);
+        let (wrote, next) = rayon::join(
+            || pending.iter().try_for_each(|b| w.write_all(b)),
+            || make(start, end),
+        );
+        wrote?;
+        pending = next;
     }
-    Ok(())
+    pending.iter().try_for_each(|b| w.write_all(b))
 }
 
 /// Appends site e's bytes of a field to a buffer.
@@ -368,7 +384,7 @@ pub(crate) fn fields(s: &dyn Sites) -> Vec<Field<'_>> {
 /// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
 /// the cells outside and `fill(e, out)` for site e's: chunk by chunk as [`write_field`].
 pub(crate) fn write_dense_field(
-    w: &mut dyn std::io::Write,
+    w: &mut (dyn std::io::Write + Send),
     s: &dyn Sites,
     empty: &[u8],
     fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
@@ -388,10 +404,8 @@ pub(crate) fn write_dense_field(
         }
         lo
     };
-    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
-    for start in (0..cells).step_by(group) {
-        let end = (start + group).min(cells);
-        let chunks: Vec<Vec<u8>> = (start..end)
+    write_groups(w, cells, &|start, end| {
+        (start..end)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -409,10 +423,6 @@ pub(crate) fn write_dense_field(
                 }
                 b
             })
-            .collect();
-        for b in chunks {
-            w.write_all(&b)?;
-        }
-    }
-    Ok(())
+            .collect()
+    })
 }

@@ -293,7 +293,7 @@ impl Geometry {
         progress(BUILD_STEPS[3]);
 
         // SPEC 4: boundary normals
-        let mut n = vec![[0.0f64; 3]; m];
+        let mut n = vec![[0.0f64; 3]; nb];
         let fallbacks: usize = n[..nb]
             .par_iter_mut()
             .enumerate()
@@ -335,112 +335,170 @@ impl Geometry {
             .sum();
         stats.normal_fallbacks = fallbacks;
         // SPEC 4 (interior normals) and SPEC 6 (weights, carried normals, influence), fused:
-        // one pass per layer over each site's lower neighbours
+        // one pass per layer over each site's lower neighbours, which all lie in the layer
+        // below. So the f64 normals and carried normals are kept for two layers only, and
+        // each layer's flow goes straight into the CSR arrays (entries in rank order): the
+        // build never holds a per-site buffer of six slots or an f64 vector per site.
         let thr = settings.tau - 1e-6;
-        let mut mvec = vec![[0.0f64; 3]; m];
+        let mut normal: Vec<[f32; 3]> = vec![[0.0; 3]; m];
         let mut defined = vec![false; m];
         let mut influence = vec![0.0f32; m];
-        // sources + 1 (0: no entry) and weights in six slots per site, zero-initialised so
-        // that the allocation costs nothing until written
-        let mut src6: Vec<[u32; 6]> = vec![[0; 6]; m];
-        let mut w6: Vec<[f32; 6]> = vec![[0.0; 6]; m];
+        let mut flow_start = vec![0u32; m + 1];
+        let interior = m - nb;
+        let mut flow: Vec<(u32, f32)> = Vec::with_capacity(interior * 3 + interior / 4);
         for r in 0..nb {
-            mvec[r] = n[r];
+            normal[r] = n[r].map(|x| x as f32);
             defined[r] = true;
             influence[r] = dot(n[r], n[r]) as f32;
         }
+        // the layer below: its first rank, its normals and carried normals (f64)
+        let mut below_lo = 0usize;
+        let mut n_below: Vec<[f64; 3]> = n;
+        let mut m_below: Vec<[f64; 3]> = n_below.clone();
+        /// A flow entry: source rank, weight.
+        type FlowEntry = (u32, f32);
+        /// One site's results, before they are stored.
+        struct Out {
+            n: [f64; 3],
+            m: [f64; 3],
+            /// Flow entries (source rank, weight); `count` used; 0 when undefined.
+            src: [u32; 6],
+            w: [f32; 6],
+            count: u8,
+            influence: f32,
+        }
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-            let (n_below, n_layer) = n.split_at_mut(lo);
-            let (m_below, m_layer) = mvec.split_at_mut(lo);
-            let (def_below, def_layer) = defined.split_at_mut(lo);
-            let (n_below, m_below, def_below) = (&*n_below, &*m_below, &*def_below);
-            (
-                n_layer[..hi - lo].par_iter_mut(),
-                m_layer[..hi - lo].par_iter_mut(),
-                def_layer[..hi - lo].par_iter_mut(),
-                influence[lo..hi].par_iter_mut(),
-                src6[lo..hi].par_iter_mut(),
-                w6[lo..hi].par_iter_mut(),
-            )
+            let def_below = &defined[below_lo..lo];
+            let outs: Vec<Out> = (lo..hi)
                 .into_par_iter()
                 .with_min_len(256)
-                .enumerate()
-                .for_each(
-                    |(off, (n_out, m_out, def_out, infl_out, src_out, w_out))| {
-                        let r = lo + off;
-                        // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
-                        let mut lower = [0u32; 6];
-                        let mut nl = 0;
-                        for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                            let k = cell_rank[nbr];
-                            if k != EMPTY && dist[k as usize] as usize == d - 1 {
-                                lower[nl] = k;
-                                nl += 1;
-                            }
+                .map(|r| {
+                    // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
+                    let mut lower = [0u32; 6];
+                    let mut nl = 0;
+                    for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
+                        let k = cell_rank[nbr];
+                        if k != EMPTY && dist[k as usize] as usize == d - 1 {
+                            lower[nl] = k;
+                            nl += 1;
                         }
-                        let lower = &lower[..nl];
-                        let mut s = [0.0; 3];
-                        for &k in lower {
-                            let v = n_below[k as usize];
+                    }
+                    let lower = &lower[..nl];
+                    let at = |k: u32| k as usize - below_lo;
+                    let mut s = [0.0; 3];
+                    for &k in lower {
+                        let v = n_below[at(k)];
+                        for a in 0..3 {
+                            s[a] += v[a];
+                        }
+                    }
+                    let len = dot(s, s).sqrt();
+                    // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
+                    let ni = if len <= 1e-9 {
+                        n_below[at(*lower
+                            .first()
+                            .expect("an interior site has a lower neighbour"))]
+                    } else {
+                        [s[0] / len, s[1] / len, s[2] / len]
+                    };
+                    let mut src = [0u32; 6];
+                    let mut w = [0.0f64; 6];
+                    let mut count = 0;
+                    let mut total = 0.0;
+                    let mut ms = [0.0; 3];
+                    for &k in lower {
+                        if !def_below[at(k)] {
+                            continue;
+                        }
+                        let mk = m_below[at(k)];
+                        let raw = dot(mk, ni);
+                        if raw >= thr && raw != 0.0 {
+                            src[count] = k;
+                            w[count] = raw;
+                            count += 1;
+                            total += raw;
                             for a in 0..3 {
-                                s[a] += v[a];
+                                ms[a] += raw * mk[a];
                             }
                         }
-                        let len = dot(s, s).sqrt();
-                        // "where that sum is zero": |sum| <= 1e-9 (a cancelling sum leaves ~1e-16)
-                        let ni = if len <= 1e-9 {
-                            n_below[*lower
-                                .first()
-                                .expect("an interior site has a lower neighbour")
-                                as usize]
-                        } else {
-                            [s[0] / len, s[1] / len, s[2] / len]
-                        };
-                        *n_out = ni;
-                        let mut src = [0u32; 6];
-                        let mut w = [0.0f64; 6];
-                        let mut count = 0;
-                        let mut total = 0.0;
-                        let mut ms = [0.0; 3];
-                        for &k in lower {
-                            if !def_below[k as usize] {
-                                continue;
-                            }
-                            let mk = m_below[k as usize];
-                            let raw = dot(mk, ni);
-                            if raw >= thr && raw != 0.0 {
-                                src[count] = k;
-                                w[count] = raw;
-                                count += 1;
-                                total += raw;
-                                for a in 0..3 {
-                                    ms[a] += raw * mk[a];
-                                }
-                            }
+                    }
+                    let mi = if count > 0 && total != 0.0 {
+                        try_normalize(ms)
+                    } else {
+                        None
+                    };
+                    let mut out = Out {
+                        n: ni,
+                        m: [0.0; 3],
+                        src,
+                        w: [0.0; 6],
+                        count: 0,
+                        influence: 0.0,
+                    };
+                    if let Some(mi) = mi {
+                        for e in 0..count {
+                            out.w[e] = (w[e] / total) as f32;
                         }
-                        let mi = if count > 0 && total != 0.0 {
-                            try_normalize(ms)
-                        } else {
-                            None
-                        };
-                        if let Some(mi) = mi {
-                            for e in 0..count {
-                                src_out[e] = src[e] + 1;
-                                w_out[e] = (w[e] / total) as f32;
-                            }
-                            *m_out = mi;
-                            *def_out = true;
-                            *infl_out = dot(mi, ni) as f32;
-                        }
-                    },
-                );
+                        out.count = count as u8;
+                        out.m = mi;
+                        out.influence = dot(mi, ni) as f32;
+                    }
+                    out
+                })
+                .collect();
+            // the layer's flow entries: offsets in one sequential pass over the counts, the
+            // entries and the per-site results stored in parallel
+            let base = flow.len();
+            let mut at = base as u32;
+            for (r, o) in (lo..hi).zip(&outs) {
+                at += o.count as u32;
+                flow_start[r + 1] = at;
+            }
+            flow.resize(at as usize, (0, 0.0));
+            (
+                &outs[..],
+                &mut normal[lo..hi],
+                &mut defined[lo..hi],
+                &mut influence[lo..hi],
+            )
+                .into_par_iter()
+                .with_min_len(1024)
+                .for_each(|(o, n_out, def_out, infl_out)| {
+                    *n_out = o.n.map(|x| x as f32);
+                    *def_out = o.count > 0;
+                    *infl_out = o.influence;
+                });
+            // disjoint pieces of the layer's entries, one per block of sites, filled in
+            // parallel
+            const BLOCK: usize = 1 << 12;
+            let mut pieces: Vec<(&[Out], &mut [FlowEntry])> = Vec::new();
+            let mut rest = &mut flow[base..];
+            for (b, block) in outs.chunks(BLOCK).enumerate() {
+                let (b0, b1) = (lo + b * BLOCK, lo + b * BLOCK + block.len());
+                let len = (flow_start[b1] - flow_start[b0]) as usize;
+                let (piece, tail) = rest.split_at_mut(len);
+                pieces.push((block, piece));
+                rest = tail;
+            }
+            pieces.into_par_iter().for_each(|(block, piece)| {
+                let mut k = 0;
+                for o in block {
+                    for e in 0..o.count as usize {
+                        piece[k] = (o.src[e], o.w[e]);
+                        k += 1;
+                    }
+                }
+            });
+            below_lo = lo;
+            n_below = outs.par_iter().map(|o| o.n).collect();
+            m_below = outs.par_iter().map(|o| o.m).collect();
         }
-        drop(mvec);
+        drop((n_below, m_below));
         lap(&mut stats, "normals_weights");
-        // storage: the flow as CSR arrays (entries in rank order), and its reverse (each
-        // site's consumers: its neighbours one layer up whose flow reads it) in six fixed
-        // slots, filled in parallel and read in one place by incremental updates
+        // the flow's reverse (each site's consumers: its neighbours one layer up whose flow
+        // reads it) in six fixed slots, filled in parallel and read in one place by
+        // incremental updates
         let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
         down.par_iter_mut()
             .with_min_len(1024)
@@ -449,50 +507,18 @@ impl Geometry {
                 let d = dist[r] as usize;
                 let mut c = 0;
                 for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                    let u = cell_rank[nbr];
-                    if u != EMPTY
-                        && dist[u as usize] as usize == d + 1
-                        && src6[u as usize].contains(&(r as u32 + 1))
+                    let u = cell_rank[nbr] as usize;
+                    if u != EMPTY as usize
+                        && dist[u] as usize == d + 1
+                        && flow[flow_start[u] as usize..flow_start[u + 1] as usize]
+                            .iter()
+                            .any(|e| e.0 == r as u32)
                     {
-                        out[c] = u + 1;
+                        out[c] = u as u32 + 1;
                         c += 1;
                     }
                 }
             });
-        let mut flow_start = vec![0u32; m + 1];
-        for r in 0..m {
-            let c = src6[r].iter().take_while(|&&s| s != 0).count() as u32;
-            flow_start[r + 1] = flow_start[r] + c;
-        }
-        let mut arena: Vec<(u32, f32)> = vec![(0, 0.0); flow_start[m] as usize];
-        {
-            // disjoint pieces of the arena, one per block of ranks, filled in parallel
-            const BLOCK: usize = 1 << 14;
-            let mut pieces: Vec<(usize, &mut [(u32, f32)])> = Vec::new();
-            let mut rest = &mut arena[..];
-            for b0 in (0..m).step_by(BLOCK) {
-                let b1 = (b0 + BLOCK).min(m);
-                let (piece, tail) = rest.split_at_mut((flow_start[b1] - flow_start[b0]) as usize);
-                pieces.push((b0, piece));
-                rest = tail;
-            }
-            pieces.into_par_iter().for_each(|(b0, piece)| {
-                let mut k = 0;
-                for r in b0..(b0 + BLOCK).min(m) {
-                    for (&s, &w) in src6[r].iter().zip(&w6[r]).take_while(|e| *e.0 != 0) {
-                        piece[k] = (s - 1, w);
-                        k += 1;
-                    }
-                }
-            });
-        }
-        drop(src6);
-        drop(w6);
-        let flow = arena;
-        let normal = n
-            .par_iter()
-            .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
-            .collect();
         lap(&mut stats, "reverse");
         Ok(Geometry {
             grid,
