@@ -1,6 +1,8 @@
 //! Benchmarks of the lattice core at N = 256 (budgets from issue 2, on a 2-core machine):
 //! - occupancy of spot_dense.glb: under 1.0 s;
 //! - distance, normals, registration and full propagation of one channel: under 0.5 s;
+//! - each step of the build alone (`..._steps`: distance, ranks, registration,
+//!   normals_weights, reverse), from the build's own clock;
 //! - an incremental update after a brush dab (a disc of radius 3% of the map's width):
 //!   median under 5 ms and at least 50 times faster than `propagate_full` in the same run.
 //!
@@ -79,6 +81,42 @@ fn benches(c: &mut Criterion) {
             BatchSize::PerIteration,
         )
     });
+    g.finish();
+
+    // each step of the build on its own, timed by the build's own clock (BakeStats), so a
+    // regression shows in the step it is in
+    let mut g = c.benchmark_group(format!("{name}_N{n}_steps"));
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    for step in [
+        "distance",
+        "ranks",
+        "registration",
+        "normals_weights",
+        "reverse",
+    ] {
+        g.bench_function(step, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    let geo = Geometry::from_occupancy(
+                        skin.clone(),
+                        grid,
+                        occ.clone(),
+                        settings,
+                        BakeStats::default(),
+                    )
+                    .unwrap();
+                    let s = geo.stats.seconds.iter().find(|(k, _)| *k == step);
+                    total += Duration::from_secs_f64(s.expect("a timed step").1);
+                    black_box(geo);
+                }
+                total
+            })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group(format!("{name}_N{n}"));
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
     let mut lat = Lattice::bake(mesh, settings).unwrap();
     let ch = lat
         .add_channel(stiffness(), MapSource::Image(test_map(1024)))

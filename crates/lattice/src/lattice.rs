@@ -357,23 +357,35 @@ impl Geometry {
         let mut m_below: Vec<[f64; 3]> = n_below.clone();
         /// A flow entry: source rank, weight.
         type FlowEntry = (u32, f32);
-        /// One site's results, before they are stored.
+        /// One site's flow entries (source rank, weight), `count` of them (0 where the
+        /// carried normal is undefined), before they go into the CSR arrays.
+        #[derive(Clone, Copy, Default)]
         struct Out {
-            n: [f64; 3],
-            m: [f64; 3],
-            /// Flow entries (source rank, weight); `count` used; 0 when undefined.
             src: [u32; 6],
             w: [f32; 6],
             count: u8,
-            influence: f32,
         }
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-            let def_below = &defined[below_lo..lo];
-            let outs: Vec<Out> = (lo..hi)
+            let (def_head, def_rest) = defined.split_at_mut(lo);
+            let def_below = &def_head[below_lo..];
+            let len = hi - lo;
+            let mut n_layer = vec![[0.0f64; 3]; len];
+            let mut m_layer = vec![[0.0f64; 3]; len];
+            let mut outs = vec![Out::default(); len];
+            (
+                &mut n_layer[..],
+                &mut m_layer[..],
+                &mut outs[..],
+                &mut normal[lo..hi],
+                &mut def_rest[..len],
+                &mut influence[lo..hi],
+            )
                 .into_par_iter()
                 .with_min_len(256)
-                .map(|r| {
+                .enumerate()
+                .for_each(|(i, (n_out, m_out, out, normal_out, def_out, infl_out))| {
+                    let r = lo + i;
                     // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
                     let mut lower = [0u32; 6];
                     let mut nl = 0;
@@ -428,27 +440,21 @@ impl Geometry {
                     } else {
                         None
                     };
-                    let mut out = Out {
-                        n: ni,
-                        m: [0.0; 3],
-                        src,
-                        w: [0.0; 6],
-                        count: 0,
-                        influence: 0.0,
-                    };
+                    *n_out = ni;
+                    *normal_out = ni.map(|x| x as f32);
                     if let Some(mi) = mi {
+                        out.src = src;
                         for e in 0..count {
                             out.w[e] = (w[e] / total) as f32;
                         }
                         out.count = count as u8;
-                        out.m = mi;
-                        out.influence = dot(mi, ni) as f32;
+                        *m_out = mi;
+                        *def_out = true;
+                        *infl_out = dot(mi, ni) as f32;
                     }
-                    out
-                })
-                .collect();
+                });
             // the layer's flow entries: offsets in one sequential pass over the counts, the
-            // entries and the per-site results stored in parallel
+            // entries stored in parallel
             let base = flow.len();
             let mut at = base as u32;
             for (r, o) in (lo..hi).zip(&outs) {
@@ -456,19 +462,6 @@ impl Geometry {
                 flow_start[r + 1] = at;
             }
             flow.resize(at as usize, (0, 0.0));
-            (
-                &outs[..],
-                &mut normal[lo..hi],
-                &mut defined[lo..hi],
-                &mut influence[lo..hi],
-            )
-                .into_par_iter()
-                .with_min_len(1024)
-                .for_each(|(o, n_out, def_out, infl_out)| {
-                    *n_out = o.n.map(|x| x as f32);
-                    *def_out = o.count > 0;
-                    *infl_out = o.influence;
-                });
             // disjoint pieces of the layer's entries, one per block of sites, filled in
             // parallel
             const BLOCK: usize = 1 << 12;
@@ -491,8 +484,8 @@ impl Geometry {
                 }
             });
             below_lo = lo;
-            n_below = outs.par_iter().map(|o| o.n).collect();
-            m_below = outs.par_iter().map(|o| o.m).collect();
+            n_below = n_layer;
+            m_below = m_layer;
         }
         drop((n_below, m_below));
         lap(&mut stats, "normals_weights");

@@ -669,7 +669,8 @@ fn over_budget_requests_are_refused_with_the_estimate() {
 
 /// A bake whose sites would not fit is refused before the occupancy, which allocates and
 /// works over the whole grid, even starts (issue 12, class 5): a sphere fills about half its
-/// box, so at N = 250 it needs about 1.4 GiB, over a 1 GiB budget its cells alone fit in.
+/// box, so at N = 250 it needs about 0.8 GiB, over a 0.5 GiB budget its cells alone (0.14
+/// GiB) fit in.
 #[test]
 fn a_bake_that_cannot_fit_is_refused_before_any_work() {
     let steps = std::sync::Mutex::new(Vec::new());
@@ -677,7 +678,7 @@ fn a_bake_that_cannot_fit_is_refused_before_any_work() {
         uv_sphere([0.0; 3], 1.0, 16, 8),
         Settings {
             resolution: 250,
-            memory_budget: 1 << 30,
+            memory_budget: 1 << 29,
             ..Default::default()
         },
         &|s| steps.lock().unwrap().push(s.to_string()),
@@ -704,7 +705,7 @@ fn a_bake_that_cannot_fit_is_refused_before_any_work() {
         (fraction - truth).abs() < 0.03,
         "{fraction} against {truth}"
     );
-    assert!(estimate > 1 << 30);
+    assert!(estimate > 1 << 29);
 }
 
 #[test]

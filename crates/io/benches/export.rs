@@ -1,0 +1,86 @@
+//! The exports against the disk: for each format, writing the lattice's export (atomic, as
+//! `marrow bake` does) and writing the same number of bytes with one `write` (then
+//! `sync_all`, as the atomic writer does), interleaved, seven times each. Prints the medians
+//! and their ratio (issue 14's target: at most 2).
+//!
+//! The lattice is spot_dense.glb (`$MARROW_REFERENCE_MESHES`) or the generated sample
+//! character, with one painted channel, at N = 256 (`MARROW_BENCH_N`).
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use marrow_io::LatticeSites;
+use marrow_lattice::{Channel, Lattice, MapImage, MapSource, Scale, Settings};
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return;
+    }
+    let n: u32 = std::env::var("MARROW_BENCH_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(256);
+    let (name, mesh) = match marrow_testing::reference_meshes() {
+        Some(dir) => (
+            "spot_dense",
+            marrow_io::load_mesh(&dir.join("spot_dense.glb")).unwrap().0,
+        ),
+        None => ("humanoid", marrow_lattice::shapes::humanoid()),
+    };
+    let settings = Settings {
+        resolution: n,
+        ..Default::default()
+    };
+    let mut lat = Lattice::bake(mesh, settings).unwrap();
+    let w = 1024;
+    let texels = (0..w * w)
+        .map(|i| 0.5 + 0.25 * ((i % w) as f32 / 40.0).sin())
+        .collect();
+    let channel = Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap();
+    lat.add_channel(
+        channel,
+        MapSource::Image(MapImage::new(w, w, texels).unwrap()),
+    )
+    .unwrap();
+    let maps = [None];
+    let sites = LatticeSites::new(&lat, &maps);
+    let dir = std::env::temp_dir().join(format!("marrow-export-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    println!(
+        "{name} at N = {n}: {} sites, {} threads",
+        lat.geometry.site_count(),
+        rayon::current_num_threads()
+    );
+    println!("format   bytes        export (median)   one write (median)   ratio");
+    for ext in ["mlat", "npz", "vdb", "vti", "vtu", "json"] {
+        let path = dir.join(format!("lattice.{ext}"));
+        marrow_io::export(&path, &sites).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let plain = dir.join("plain.bin");
+        let (mut export, mut write) = (Vec::new(), Vec::new());
+        for _ in 0..7 {
+            let t = Instant::now();
+            marrow_io::export(&path, &sites).unwrap();
+            export.push(t.elapsed());
+            let t = Instant::now();
+            let mut f = std::fs::File::create(&plain).unwrap();
+            f.write_all(&bytes).unwrap();
+            f.sync_all().unwrap();
+            write.push(t.elapsed());
+        }
+        let (e, o) = (median(export), median(write));
+        println!(
+            "{ext:<8} {:>11}  {:>10.1} ms       {:>10.1} ms          {:.2}",
+            bytes.len(),
+            e.as_secs_f64() * 1e3,
+            o.as_secs_f64() * 1e3,
+            e.as_secs_f64() / o.as_secs_f64()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
