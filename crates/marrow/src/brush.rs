@@ -118,7 +118,29 @@ impl Default for Brush {
 }
 
 /// Texels a dab changed: index -> value before.
-pub type Before = HashMap<u32, f32>;
+pub type Before = HashMap<u32, f32, TexelHash>;
+
+/// Texel maps hash their u32 keys with one multiplication (Fibonacci hashing): a dab inserts
+/// thousands of texels, and SipHash's cost showed in the dab's profile.
+pub type TexelHash = std::hash::BuildHasherDefault<TexelHasher>;
+
+/// The hasher of [`TexelHash`].
+#[derive(Default, Clone, Copy)]
+pub struct TexelHasher(u64);
+
+impl std::hash::Hasher for TexelHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0 ^ i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
 
 /// Applies one dab centred at `centre` (world) with pressure `pressure` (1 without a pen).
 /// `default_t` is the channel's default as a map value (for Erase). Returns the texels it
@@ -132,7 +154,7 @@ pub fn dab(
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    let mut weights: HashMap<u32, f64> = HashMap::new();
+    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::default();
     collect_weights(skin, bvh, map, brush, centre, &mut weights);
     if let Some(axis) = brush.mirror {
         let mid = 0.5 * (skin.lo[axis] + skin.hi[axis]);
@@ -153,7 +175,7 @@ pub fn dab_texture(
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    let mut weights: HashMap<u32, f64> = HashMap::new();
+    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::default();
     let (w, h) = (map.width as i64, map.height as i64);
     let r = radius.max(0.5);
     for y in (centre[1] - r).floor() as i64..=(centre[1] + r).ceil() as i64 {
@@ -172,11 +194,11 @@ pub fn dab_texture(
 fn apply(
     map: &mut MapImage,
     brush: &Brush,
-    weights: &HashMap<u32, f64>,
+    weights: &HashMap<u32, f64, TexelHash>,
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    let mut before = Before::new();
+    let mut before = Before::with_capacity_and_hasher(weights.len(), TexelHash::default());
     let (w, h) = (map.width as i64, map.height as i64);
     let mut updates = Vec::with_capacity(weights.len());
     for (&i, &wt) in weights {
@@ -203,7 +225,8 @@ fn apply(
     for (i, new) in updates {
         let slot = &mut map.texels[i as usize];
         if new.to_bits() != slot.to_bits() {
-            before.entry(i).or_insert(*slot);
+            // each texel once: the weights' keys are distinct
+            before.insert(i, *slot);
             *slot = new;
         }
     }
@@ -216,7 +239,7 @@ fn collect_weights(
     map: &MapImage,
     brush: &Brush,
     centre: [f64; 3],
-    out: &mut HashMap<u32, f64>,
+    out: &mut HashMap<u32, f64, TexelHash>,
 ) {
     let Some(tc) = &skin.mesh.texcoords else {
         return;

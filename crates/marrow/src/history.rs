@@ -6,7 +6,7 @@
 //! touches a tile the stroke has not touched yet copies that tile once. Undo swaps the stored
 //! tiles with the map's, so the same record then redoes the stroke.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashSet};
 
 use marrow_lattice::{Channel, MapImage, MapSource, Settings};
 
@@ -75,10 +75,17 @@ impl Stroke {
     /// their values before. Tiles this stroke already keeps are left as they are (they hold
     /// the values from before the stroke); a tile touched for the first time is copied, with
     /// the dab's texels put back to their values before.
-    pub fn record(&mut self, map: &MapImage, before: &HashMap<u32, f32>) {
+    pub fn record(&mut self, map: &MapImage, before: &crate::brush::Before) {
+        // the dab's tiles, each once (a dab has thousands of texels in a few tiles)
+        let mut ids: Vec<u32> = Vec::new();
+        for &t in before.keys() {
+            let id = tile_of(map, t);
+            if !ids.contains(&id) {
+                ids.push(id);
+            }
+        }
         let mut fresh = HashSet::new();
-        for &texel in before.keys() {
-            let id = tile_of(map, texel);
+        for id in ids {
             if let std::collections::btree_map::Entry::Vacant(e) = self.tiles.entry(id) {
                 e.insert(copy_tile(map, id));
                 fresh.insert(id);
@@ -389,8 +396,8 @@ mod tests {
 
     use super::*;
 
-    fn dab(map: &mut MapImage, texels: &[u32], value: f32) -> HashMap<u32, f32> {
-        let mut before = HashMap::new();
+    fn dab(map: &mut MapImage, texels: &[u32], value: f32) -> crate::brush::Before {
+        let mut before = crate::brush::Before::default();
         for &i in texels {
             before.insert(i, map.texels[i as usize]);
             map.texels[i as usize] = value;

@@ -3,8 +3,6 @@
 //! (`stroke_dabs`), a dab writes the map and says what it changed (`Dab`), the document
 //! carries that into the lattice and says what the GPU must upload (`Document::paint`).
 
-use std::collections::HashMap;
-
 use marrow_lattice::{Lattice, MapImage, MapSource};
 use marrow_viewer::Picker;
 
@@ -171,13 +169,13 @@ pub struct Dab {
     /// The channel.
     pub channel: usize,
     /// The changed texels with their values before.
-    pub before: HashMap<u32, f32>,
+    pub before: crate::brush::Before,
     /// Their bounding rectangle `[x0, y0, x1, y1)` on the map (None: nothing changed).
     pub rect: Option<[u32; 4]>,
 }
 
 impl Dab {
-    fn new(lattice: &Lattice, channel: usize, before: HashMap<u32, f32>) -> Dab {
+    fn new(lattice: &Lattice, channel: usize, before: crate::brush::Before) -> Dab {
         let rect = match lattice.source(channel) {
             Ok(MapSource::Image(map)) => brush::bounds(map, before.keys().copied()),
             _ => None,
@@ -253,7 +251,7 @@ pub fn fill(lattice: &mut Lattice, channel: usize, values: impl Fn(usize) -> f32
     let Ok(MapSource::Image(map)) = lattice.source_mut(channel) else {
         return Dab::default();
     };
-    let mut before = HashMap::new();
+    let mut before = crate::brush::Before::default();
     for (i, t) in map.texels.iter_mut().enumerate() {
         let v = values(i);
         if t.to_bits() != v.to_bits() {
