@@ -492,24 +492,33 @@ impl Geometry {
         // the flow's reverse (each site's consumers: its neighbours one layer up whose flow
         // reads it) in six fixed slots, filled in parallel and read in one place by
         // incremental updates
+        // scattered from the flow (each entry of u names a lower neighbour r: u consumes r),
+        // then each site's slots put in neighbour order (-x, +x, -y, +y, -z, +z), as a scan
+        // of its neighbours would list them
         let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
+        {
+            let mut used = vec![0u8; m];
+            for u in nb..m {
+                for e in &flow[flow_start[u] as usize..flow_start[u + 1] as usize] {
+                    let r = e.0 as usize;
+                    down[r][used[r] as usize] = u as u32 + 1;
+                    used[r] += 1;
+                }
+            }
+        }
+        let steps = grid.neighbour_steps();
         down.par_iter_mut()
             .with_min_len(1024)
             .enumerate()
-            .for_each(|(r, out)| {
-                let d = dist[r] as usize;
-                let mut c = 0;
-                for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                    let u = cell_rank[nbr] as usize;
-                    if u != EMPTY as usize
-                        && dist[u] as usize == d + 1
-                        && flow[flow_start[u] as usize..flow_start[u + 1] as usize]
-                            .iter()
-                            .any(|e| e.0 == r as u32)
-                    {
-                        out[c] = u as u32 + 1;
-                        c += 1;
-                    }
+            .for_each(|(r, slots)| {
+                let c = slots.iter().take_while(|&&s| s != 0).count();
+                if c > 1 {
+                    let at = lin[r] as isize;
+                    let direction = |s: &u32| {
+                        let step = lin[*s as usize - 1] as isize - at;
+                        steps.iter().position(|&d| d == step)
+                    };
+                    slots[..c].sort_unstable_by_key(direction);
                 }
             });
         lap(&mut stats, "reverse");

@@ -721,3 +721,41 @@ fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
     // only the crate itself, rayon, robust, thiserror and their own dependencies
     marrow_testing::assert_depends_only_on("marrow-lattice", &["robust"]);
 }
+
+/// Each site's consumers are its face neighbours, in SPEC 4's order (-x, +x, -y, +y, -z,
+/// +z), whose flow reads it: exactly what a scan of the neighbours finds (the build scatters
+/// them from the flow and sorts them).
+#[test]
+fn consumers_are_the_neighbours_whose_flow_reads_a_site_in_neighbour_order() {
+    let mut several = 0;
+    for mesh in [
+        uv_sphere([0.0; 3], 1.0, 48, 24),
+        cuboid([0.0; 3], [2.0, 1.0, 0.5]),
+        marrow_lattice::shapes::humanoid(),
+    ] {
+        let lat = Lattice::bake(mesh, settings(40)).unwrap();
+        let g = &lat.geometry;
+        let mut with_several = 0;
+        for r in 0..g.site_count() {
+            let want: Vec<u32> = g
+                .grid
+                .neighbours(g.linear(r))
+                .into_iter()
+                .flatten()
+                .filter_map(|c| g.rank_at(c))
+                .filter(|&u| g.sources(u).any(|(s, _)| s == r))
+                .map(|u| u as u32)
+                .collect();
+            let got: Vec<u32> = g.consumers(r).collect();
+            assert_eq!(got, want, "site {r}");
+            with_several += (want.len() > 1) as usize;
+        }
+        eprintln!(
+            "{with_several} of {} sites with several consumers",
+            g.site_count()
+        );
+        several += with_several;
+    }
+    // the order is exercised: many sites have more than one consumer
+    assert!(several > 100, "{several} sites with several consumers");
+}
