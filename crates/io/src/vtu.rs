@@ -14,7 +14,9 @@
 use std::path::Path;
 
 use crate::error::Result;
-use crate::sites::Sites;
+use rayon::prelude::*;
+
+use crate::sites::{Fill, Sites};
 
 /// VTK's cell type of a linear hexahedron.
 const VTK_HEXAHEDRON: u8 = 12;
@@ -46,95 +48,137 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         |p: [u64; 3], c: [u64; 3]| (p[0] + c[0]) + px * ((p[1] + c[1]) + py * (p[2] + c[2]));
     // every corner of every site, sorted once: a point's index is its rank among them
     let mut points: Vec<u64> = index
-        .iter()
-        .flat_map(|&l| {
+        .par_iter()
+        .flat_map_iter(|&l| {
             let p = site(l);
             CORNERS.map(|c| corner(p, c))
         })
         .collect();
-    points.sort_unstable();
+    points.par_sort_unstable();
     points.dedup();
     let point_of = |id: u64| points.binary_search(&id).expect("a corner of a site") as i64;
-    let le = |v: &mut Vec<u8>, b: &[u8]| v.extend_from_slice(b);
-    let mut xyz = Vec::with_capacity(points.len() * 24);
-    for &id in &points {
-        let p = [id % px, (id / px) % py, id / (px * py)];
-        for a in 0..3 {
-            le(
-                &mut xyz,
-                &(g.origin[a] + g.cell_size * p[a] as f64).to_le_bytes(),
-            );
-        }
-    }
+    let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
     let cells = m;
-    let mut connectivity = Vec::with_capacity(cells * 64);
-    for &l in &index {
-        let p = site(l);
-        for c in CORNERS {
-            le(&mut connectivity, &point_of(corner(p, c)).to_le_bytes());
-        }
-    }
-    let offsets: Vec<u8> = (1..=cells as i64)
-        .flat_map(|c| (8 * c).to_le_bytes())
-        .collect();
-    let types = vec![VTK_HEXAHEDRON; cells];
-    let f32s =
-        |v: &mut dyn Iterator<Item = f32>| -> Vec<u8> { v.flat_map(f32::to_le_bytes).collect() };
-    let mut cell_data: Vec<(String, &'static str, usize, Vec<u8>)> = vec![
-        (
-            "site_index".into(),
-            "UInt32",
-            1,
-            index.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        ),
-        (
-            "ijk".into(),
-            "Int32",
-            3,
-            index
-                .iter()
-                .flat_map(|&l| site(l).map(|x| x as i32))
-                .flat_map(i32::to_le_bytes)
-                .collect(),
-        ),
-        (
-            "distance".into(),
-            "UInt32",
-            1,
-            (0..m).flat_map(|e| s.distance(e).to_le_bytes()).collect(),
-        ),
-        (
-            "normal".into(),
-            "Float32",
-            3,
-            f32s(&mut (0..m).flat_map(|e| s.normal(e))),
-        ),
-        (
-            "depth_weight".into(),
-            "Float32",
-            1,
-            f32s(&mut (0..m).map(|e| s.depth_weight(e) as f32)),
-        ),
-        (
-            "influence".into(),
-            "Float32",
-            1,
-            f32s(&mut (0..m).map(|e| s.influence(e))),
-        ),
-    ];
+    // every array as its length in bytes and how to append item e's bytes; all streamed
+    let mut arrays: Vec<(String, &'static str, usize, usize, usize, Fill)> = Vec::new();
+    // (name, VTK type, components, items, bytes an item, fill)
+    arrays.push((
+        "Points".into(),
+        "Float64",
+        3,
+        points.len(),
+        24,
+        Box::new(|e, b| {
+            let id = points[e];
+            let p = [id % px, (id / px) % py, id / (px * py)];
+            for a in 0..3 {
+                put(b, &(g.origin[a] + g.cell_size * p[a] as f64).to_le_bytes());
+            }
+        }),
+    ));
+    arrays.push((
+        "connectivity".into(),
+        "Int64",
+        1,
+        cells,
+        64,
+        Box::new(|e, b| {
+            let p = site(index[e]);
+            for c in CORNERS {
+                put(b, &point_of(corner(p, c)).to_le_bytes());
+            }
+        }),
+    ));
+    arrays.push((
+        "offsets".into(),
+        "Int64",
+        1,
+        cells,
+        8,
+        Box::new(|e, b| put(b, &(8 * (e as i64 + 1)).to_le_bytes())),
+    ));
+    arrays.push((
+        "types".into(),
+        "UInt8",
+        1,
+        cells,
+        1,
+        Box::new(|_, b| b.push(VTK_HEXAHEDRON)),
+    ));
+    let cell_data_from = arrays.len();
+    arrays.push((
+        "site_index".into(),
+        "UInt32",
+        1,
+        cells,
+        4,
+        Box::new(|e, b| put(b, &index[e].to_le_bytes())),
+    ));
+    arrays.push((
+        "ijk".into(),
+        "Int32",
+        3,
+        cells,
+        12,
+        Box::new(|e, b| {
+            for x in site(index[e]) {
+                put(b, &(x as i32).to_le_bytes());
+            }
+        }),
+    ));
+    arrays.push((
+        "distance".into(),
+        "UInt32",
+        1,
+        cells,
+        4,
+        Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
+    ));
+    arrays.push((
+        "normal".into(),
+        "Float32",
+        3,
+        cells,
+        12,
+        Box::new(move |e, b| {
+            for x in s.normal(e) {
+                put(b, &x.to_le_bytes());
+            }
+        }),
+    ));
+    arrays.push((
+        "depth_weight".into(),
+        "Float32",
+        1,
+        cells,
+        4,
+        Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
+    ));
+    arrays.push((
+        "influence".into(),
+        "Float32",
+        1,
+        cells,
+        4,
+        Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
+    ));
     for c in 0..s.channel_count() {
         let name = crate::vti::xml_escape(&s.channel(c).name);
-        cell_data.push((
+        arrays.push((
             format!("{name}_propagated"),
             "Float32",
             1,
-            f32s(&mut (0..m).map(|e| s.propagated(c, e) as f32)),
+            cells,
+            4,
+            Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
         ));
-        cell_data.push((
+        arrays.push((
             name,
             "Float32",
             1,
-            f32s(&mut (0..m).map(|e| s.value(c, e) as f32)),
+            cells,
+            4,
+            Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
         ));
     }
     let mut xml = String::new();
@@ -147,26 +191,20 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         points.len()
     ));
     let mut offset = 0usize;
-    let mut blocks: Vec<&[u8]> = Vec::new();
-    let mut entry = |xml: &mut String, name: &str, ty: &str, comps: usize, len: usize| {
+    for (k, (name, ty, comps, items, size, _)) in arrays.iter().enumerate() {
+        match k {
+            0 => xml.push_str("      <Points>\n"),
+            1 => xml.push_str("      </Points>\n      <Cells>\n"),
+            _ if k == cell_data_from => xml.push_str(
+                "      </Cells>\n      <CellData Scalars=\"distance\" Vectors=\"normal\">\n",
+            ),
+            _ => {}
+        }
         xml.push_str(&format!(
             "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" \
              format=\"appended\" offset=\"{offset}\"/>\n"
         ));
-        offset += 8 + len;
-    };
-    xml.push_str("      <Points>\n");
-    entry(&mut xml, "Points", "Float64", 3, xyz.len());
-    blocks.push(&xyz);
-    xml.push_str("      </Points>\n      <Cells>\n");
-    entry(&mut xml, "connectivity", "Int64", 1, connectivity.len());
-    entry(&mut xml, "offsets", "Int64", 1, offsets.len());
-    entry(&mut xml, "types", "UInt8", 1, types.len());
-    blocks.extend([&connectivity[..], &offsets[..], &types[..]]);
-    xml.push_str("      </Cells>\n      <CellData Scalars=\"distance\" Vectors=\"normal\">\n");
-    for (name, ty, comps, data) in &cell_data {
-        entry(&mut xml, name, ty, *comps, data.len());
-        blocks.push(data);
+        offset += 8 + items * size;
     }
     xml.push_str(
         "      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n  \
@@ -174,9 +212,9 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
     );
     crate::atomic::write_atomic(path, |w| {
         w.write_all(xml.as_bytes())?;
-        for b in &blocks {
-            w.write_all(&(b.len() as u64).to_le_bytes())?;
-            w.write_all(b)?;
+        for (_, _, _, items, size, fill) in &arrays {
+            w.write_all(&((items * size) as u64).to_le_bytes())?;
+            crate::sites::write_field(w, *items, &**fill)?;
         }
         w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })
