@@ -201,12 +201,19 @@ fn the_grab_tool_pulls_the_skin_under_the_pointer_and_lets_it_go() {
         g.target.x > rest[0] + 0.05,
         "the pointer holds it to the right"
     );
-    // held for a while, the skin under the pointer follows
+    // held for a while, the skin under the pointer follows (the simulation is built and
+    // steps on its own thread: under load its first steps may take longer than 30 frames)
     for _ in 0..30 {
         h.step();
     }
-    let x =
-        |h: &Harness<'static, MarrowApp>, v: usize| h.state().drawn_skin().unwrap()[v][0] as f64;
+    let x = |h: &Harness<'static, MarrowApp>, v: usize| {
+        h.state().drawn_skin().map_or(f64::NAN, |s| s[v][0] as f64)
+    };
+    let t = std::time::Instant::now();
+    while !(x(&h, g.vertex) > rest[0] + 0.01) && t.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        h.step();
+    }
     assert!(
         x(&h, g.vertex) > rest[0] + 0.01,
         "{} against {}",
