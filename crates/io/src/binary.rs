@@ -26,12 +26,7 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
         let mut off = start.div_ceil(8) * 8;
         let mut table = Vec::new();
         for (f, size) in fields.iter().zip(&sizes) {
-            let shape = if f.components == 1 {
-                vec![m]
-            } else {
-                vec![m, f.components]
-            };
-            table.push(serde_json::json!({ "name": f.binary_name, "dtype": f.dtype, "shape": shape, "offset": off }));
+            table.push(serde_json::json!({ "name": f.binary_name, "dtype": f.dtype, "shape": f.shape(m), "offset": off }));
             off = (off + size).div_ceil(8) * 8;
         }
         let mut h = crate::header::header_json(s);

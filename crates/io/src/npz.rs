@@ -144,12 +144,7 @@ pub fn write_npz(path: &Path, s: &dyn Sites) -> Result<()> {
                 .large_file(size >= crate::zip::ZIP64_FROM)
         };
         for f in &fields {
-            let shape = if f.components == 1 {
-                vec![m]
-            } else {
-                vec![m, f.components]
-            };
-            let head = npy_header(f.dtype, &shape);
+            let head = npy_header(f.dtype, &f.shape(m));
             let size = head.len() as u64 + (m * f.components * 4) as u64;
             zip.start_file(format!("{}.npy", f.npz_name), stored(size))
                 .map_err(std::io::Error::other)?;

@@ -248,7 +248,7 @@ impl SiteArrays {
     }
 }
 
-/// Sites a chunk of [`write_fields`] holds.
+/// Sites a chunk of [`write_field`] holds.
 const CHUNK: usize = 1 << 15;
 
 /// Writes one field of every site as little-endian bytes, `fill(e, out)` appending site e's:
@@ -259,32 +259,33 @@ pub(crate) fn write_field(
     count: usize,
     fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
+    write_chunks(w, count, &|a, b| {
+        let mut out = Vec::with_capacity(CHUNK * 12);
+        for e in a..b {
+            fill(e, &mut out);
+        }
+        out
+    })
+}
+
+/// Writes `count` items chunk by chunk, `chunk(start, end)` making the bytes of items
+/// `start..end`: a group of chunks is made in parallel while the group before is written,
+/// so the disk and the cores work at the same time.
+fn write_chunks(
+    w: &mut (dyn std::io::Write + Send),
+    count: usize,
+    chunk: &(dyn Fn(usize, usize) -> Vec<u8> + Sync),
+) -> std::io::Result<()> {
     use rayon::prelude::*;
-    write_groups(w, count, &|start, end| {
+    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
+    let make = |start: usize, end: usize| -> Vec<Vec<u8>> {
         (start..end)
             .step_by(CHUNK)
             .collect::<Vec<_>>()
             .into_par_iter()
-            .map(|a| {
-                let mut b = Vec::with_capacity(CHUNK * 12);
-                for e in a..(a + CHUNK).min(end) {
-                    fill(e, &mut b);
-                }
-                b
-            })
+            .map(|a| chunk(a, (a + CHUNK).min(end)))
             .collect()
-    })
-}
-
-/// Writes `count` items in groups of a few chunks: `make(start, end)` fills a group's
-/// chunks (in parallel) while the group before is written, so the disk and the cores work
-/// at the same time.
-fn write_groups(
-    w: &mut (dyn std::io::Write + Send),
-    count: usize,
-    make: &(dyn Fn(usize, usize) -> Vec<Vec<u8>> + Sync),
-) -> std::io::Result<()> {
-    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
+    };
     let mut pending: Vec<Vec<u8>> = Vec::new();
     for start in (0..count).step_by(group) {
         let end = (start + group).min(count);
@@ -314,6 +315,17 @@ pub(crate) struct Field<'a> {
     pub components: usize,
     /// Appends site e's bytes.
     pub fill: Fill<'a>,
+}
+
+impl Field<'_> {
+    /// The array's shape for `m` sites: `[m]`, or `[m, components]`.
+    pub fn shape(&self, m: usize) -> Vec<usize> {
+        if self.components == 1 {
+            vec![m]
+        } else {
+            vec![m, self.components]
+        }
+    }
 }
 
 /// The per-site fields every array format writes: index, distance, normal, depth_weight,
@@ -389,7 +401,6 @@ pub(crate) fn write_dense_field(
     empty: &[u8],
     fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
-    use rayon::prelude::*;
     let (cells, m) = (s.grid().len(), s.count());
     // the first site at or past linear index l
     let first_from = |l: usize| {
@@ -404,25 +415,17 @@ pub(crate) fn write_dense_field(
         }
         lo
     };
-    write_groups(w, cells, &|start, end| {
-        (start..end)
-            .step_by(CHUNK)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|a| {
-                let b_end = (a + CHUNK).min(end);
-                let mut b = Vec::with_capacity((b_end - a) * empty.len());
-                let mut e = first_from(a);
-                for l in a..b_end {
-                    if e < m && s.index(e) as usize == l {
-                        fill(e, &mut b);
-                        e += 1;
-                    } else {
-                        b.extend_from_slice(empty);
-                    }
-                }
-                b
-            })
-            .collect()
+    write_chunks(w, cells, &|a, b_end| {
+        let mut b = Vec::with_capacity((b_end - a) * empty.len());
+        let mut e = first_from(a);
+        for l in a..b_end {
+            if e < m && s.index(e) as usize == l {
+                fill(e, &mut b);
+                e += 1;
+            } else {
+                b.extend_from_slice(empty);
+            }
+        }
+        b
     })
 }

@@ -266,7 +266,7 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
     let zip = flags & COMPRESS_ZIP != 0;
     let mut v = Vec::new();
     put(&mut v, &flags.to_le_bytes());
-    let (lo, hi) = tree.bbox();
+    let (lo, hi) = tree.bbox;
     let mut meta = vec![
         ("class".to_string(), Meta::Str("unknown".into())),
         ("name".to_string(), Meta::Str(g.name.clone())),
@@ -410,6 +410,8 @@ fn put_zipped(v: &mut Vec<u8>, raw: &[u8], z: &mut flate2::Compress) {
 struct Tree {
     /// Export ranks of the sites, in tree order.
     order: Vec<u32>,
+    /// The active voxels' bounding box, inclusive (the origin alone when empty).
+    bbox: ([i32; 3], [i32; 3]),
     uppers: Vec<Upper>,
     lowers: Vec<Lower>,
     leaves: Vec<Leaf>,
@@ -429,7 +431,6 @@ struct Lower {
 }
 
 struct Leaf {
-    origin: [i32; 3],
     /// Value mask: 8³ bits.
     mask: [u64; 8],
     sites: Range<usize>,
@@ -448,11 +449,7 @@ fn key([x, y, z]: [u64; 3]) -> u64 {
 
 impl Tree {
     fn build(s: &dyn Sites) -> Tree {
-        let [nx, ny, _] = s.grid().dims.map(|d| d as u64);
-        let ijk = |e: u32| {
-            let l = s.index(e as usize) as u64;
-            [l % nx, (l / nx) % ny, l / (nx * ny)]
-        };
+        let ijk = |e: u32| s.ijk(e as usize).map(|c| c as u64);
         let mut keyed: Vec<(u64, u32)> = (0..s.count() as u32)
             .into_par_iter()
             .map(|e| (key(ijk(e)), e))
@@ -461,6 +458,7 @@ impl Tree {
         let order: Vec<u32> = keyed.into_iter().map(|(_, e)| e).collect();
         let mut t = Tree {
             order,
+            bbox: ([0; 3], [0; 3]),
             uppers: Vec::new(),
             lowers: Vec::new(),
             leaves: Vec::new(),
@@ -498,39 +496,26 @@ impl Tree {
                 l.mask[bit >> 6] |= 1 << (bit & 63);
                 l.leaves.end += 1;
                 t.leaves.push(Leaf {
-                    origin: origin(7),
                     mask: [0; 8],
                     sites: n..n,
                 });
             }
+            let c = p.map(|c| c as i32);
+            t.bbox = if n == 0 {
+                (c, c)
+            } else {
+                let (lo, hi) = t.bbox;
+                (
+                    [0, 1, 2].map(|a| lo[a].min(c[a])),
+                    [0, 1, 2].map(|a| hi[a].max(c[a])),
+                )
+            };
             let bit = (k & 511) as usize;
             let leaf = t.leaves.last_mut().expect("a leaf");
             leaf.mask[bit >> 6] |= 1 << (bit & 63);
             leaf.sites.end = n + 1;
         }
         t
-    }
-
-    /// The active voxels' bounding box, inclusive (the origin alone when empty).
-    fn bbox(&self) -> ([i32; 3], [i32; 3]) {
-        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
-        for leaf in &self.leaves {
-            for n in 0..512 {
-                if leaf.mask[n >> 6] >> (n & 63) & 1 == 1 {
-                    let p = [n >> 6, (n >> 3) & 7, n & 7];
-                    for a in 0..3 {
-                        let c = leaf.origin[a] + p[a] as i32;
-                        lo[a] = lo[a].min(c);
-                        hi[a] = hi[a].max(c);
-                    }
-                }
-            }
-        }
-        if self.leaves.is_empty() {
-            ([0; 3], [0; 3])
-        } else {
-            (lo, hi)
-        }
     }
 }
 

@@ -18,73 +18,46 @@ pub(crate) fn xml_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// VTK's name of a per-site field's NumPy dtype (every field is `<u4` or `<f4`).
+pub(crate) fn vtk_type(dtype: &str) -> &'static str {
+    match dtype {
+        "<u4" => "UInt32",
+        _ => "Float32",
+    }
+}
+
 /// One dense array of the image: its VTK type, components, the bytes of a cell outside the
 /// skin, and how to append a site's.
 type Dense<'a> = (String, &'static str, usize, Vec<u8>, crate::sites::Fill<'a>);
 
 /// Writes the `.vti` file (atomic), streaming every array (cells in linear order, sites
-/// merged in).
+/// merged in): `occupied`, then the per-site fields of the other formats but the index,
+/// 0 outside the skin for the distance and the normal, NaN for the rest.
 pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
     let g = s.grid();
     let cells = g.len();
-    let nan = f32::NAN.to_le_bytes().to_vec();
-    let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
-    let mut arrays: Vec<Dense> = vec![
-        (
-            "occupied".into(),
-            "UInt8",
-            1,
-            vec![0],
-            Box::new(|_, b: &mut Vec<u8>| b.push(1)),
-        ),
-        (
-            "distance".into(),
-            "UInt32",
-            1,
-            vec![0; 4],
-            Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
-        ),
-        (
-            "normal".into(),
-            "Float32",
-            3,
-            vec![0; 12],
-            Box::new(move |e, b| {
-                for x in s.normal(e) {
-                    put(b, &x.to_le_bytes());
-                }
-            }),
-        ),
-        (
-            "depth_weight".into(),
-            "Float32",
-            1,
-            nan.clone(),
-            Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
-        ),
-        (
-            "influence".into(),
-            "Float32",
-            1,
-            nan.clone(),
-            Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
-        ),
-    ];
-    for c in 0..s.channel_count() {
-        let name = xml_escape(&s.channel(c).name);
+    let mut arrays: Vec<Dense> = vec![(
+        "occupied".into(),
+        "UInt8",
+        1,
+        vec![0],
+        Box::new(|_, b: &mut Vec<u8>| b.push(1)),
+    )];
+    for f in crate::sites::fields(s) {
+        if f.npz_name == "index" {
+            continue;
+        }
+        let empty = if f.dtype == "<u4" || f.npz_name == "normal" {
+            vec![0; 4 * f.components]
+        } else {
+            f32::NAN.to_le_bytes().to_vec()
+        };
         arrays.push((
-            format!("{name}_propagated"),
-            "Float32",
-            1,
-            nan.clone(),
-            Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
-        ));
-        arrays.push((
-            name,
-            "Float32",
-            1,
-            nan.clone(),
-            Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
+            xml_escape(&f.npz_name),
+            vtk_type(f.dtype),
+            f.components,
+            empty,
+            f.fill,
         ));
     }
     let [nx, ny, nz] = g.dims;

@@ -37,20 +37,16 @@ const CORNERS: [[u64; 3]; 8] = [
 pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
     let g = s.grid();
     let m = s.count();
-    let index: Vec<u32> = (0..m).map(|e| s.index(e)).collect();
     let [nx, ny, _] = g.dims.map(|d| d as u64);
     let (px, py) = (nx + 1, ny + 1);
-    let site = |l: u32| {
-        let l = l as u64;
-        [l % nx, (l / nx) % ny, l / (nx * ny)]
-    };
+    let site = |e: usize| s.ijk(e).map(|c| c as u64);
     let corner =
         |p: [u64; 3], c: [u64; 3]| (p[0] + c[0]) + px * ((p[1] + c[1]) + py * (p[2] + c[2]));
     // every corner of every site, sorted once: a point's index is its rank among them
-    let mut points: Vec<u64> = index
-        .par_iter()
-        .flat_map_iter(|&l| {
-            let p = site(l);
+    let mut points: Vec<u64> = (0..m)
+        .into_par_iter()
+        .flat_map_iter(|e| {
+            let p = site(e);
             CORNERS.map(|c| corner(p, c))
         })
         .collect();
@@ -83,7 +79,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         cells,
         64,
         Box::new(|e, b| {
-            let p = site(index[e]);
+            let p = site(e);
             for c in CORNERS {
                 put(b, &point_of(corner(p, c)).to_le_bytes());
             }
@@ -105,81 +101,38 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         1,
         Box::new(|_, b| b.push(VTK_HEXAHEDRON)),
     ));
+    // cell data: the per-site fields of the other formats, the index as `site_index`,
+    // followed by `ijk`
     let cell_data_from = arrays.len();
-    arrays.push((
-        "site_index".into(),
-        "UInt32",
-        1,
-        cells,
-        4,
-        Box::new(|e, b| put(b, &index[e].to_le_bytes())),
-    ));
-    arrays.push((
-        "ijk".into(),
-        "Int32",
-        3,
-        cells,
-        12,
-        Box::new(|e, b| {
-            for x in site(index[e]) {
-                put(b, &(x as i32).to_le_bytes());
-            }
-        }),
-    ));
-    arrays.push((
-        "distance".into(),
-        "UInt32",
-        1,
-        cells,
-        4,
-        Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
-    ));
-    arrays.push((
-        "normal".into(),
-        "Float32",
-        3,
-        cells,
-        12,
-        Box::new(move |e, b| {
-            for x in s.normal(e) {
-                put(b, &x.to_le_bytes());
-            }
-        }),
-    ));
-    arrays.push((
-        "depth_weight".into(),
-        "Float32",
-        1,
-        cells,
-        4,
-        Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
-    ));
-    arrays.push((
-        "influence".into(),
-        "Float32",
-        1,
-        cells,
-        4,
-        Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
-    ));
-    for c in 0..s.channel_count() {
-        let name = crate::vti::xml_escape(&s.channel(c).name);
-        arrays.push((
-            format!("{name}_propagated"),
-            "Float32",
-            1,
-            cells,
-            4,
-            Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
-        ));
+    for f in crate::sites::fields(s) {
+        let index = f.npz_name == "index";
+        let name = if index {
+            "site_index".to_string()
+        } else {
+            crate::vti::xml_escape(&f.npz_name)
+        };
         arrays.push((
             name,
-            "Float32",
-            1,
+            crate::vti::vtk_type(f.dtype),
+            f.components,
             cells,
-            4,
-            Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
+            4 * f.components,
+            f.fill,
         ));
+        if index {
+            arrays.push((
+                "ijk".into(),
+                "Int32",
+                3,
+                cells,
+                12,
+                Box::new(|e, b| {
+                    for x in site(e) {
+                        put(b, &(x as i32).to_le_bytes());
+                    }
+                }),
+            ));
+        }
     }
     let mut xml = String::new();
     xml.push_str(

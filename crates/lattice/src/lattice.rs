@@ -340,12 +340,14 @@ impl Geometry {
         // each layer's flow goes straight into the CSR arrays (entries in rank order): the
         // build never holds a per-site buffer of six slots or an f64 vector per site.
         let thr = settings.tau - 1e-6;
+        /// A flow entry: source rank, weight.
+        type FlowEntry = (u32, f32);
         let mut normal: Vec<[f32; 3]> = vec![[0.0; 3]; m];
         let mut defined = vec![false; m];
         let mut influence = vec![0.0f32; m];
         let mut flow_start = vec![0u32; m + 1];
         let interior = m - nb;
-        let mut flow: Vec<(u32, f32)> = Vec::with_capacity(interior * 3 + interior / 4);
+        let mut flow: Vec<FlowEntry> = Vec::with_capacity(interior * 3 + interior / 4);
         for r in 0..nb {
             normal[r] = n[r].map(|x| x as f32);
             defined[r] = true;
@@ -355,8 +357,6 @@ impl Geometry {
         let mut below_lo = 0usize;
         let mut n_below: Vec<[f64; 3]> = n;
         let mut m_below: Vec<[f64; 3]> = n_below.clone();
-        /// A flow entry: source rank, weight.
-        type FlowEntry = (u32, f32);
         /// One site's flow entries (source rank, weight), `count` of them (0 where the
         /// carried normal is undefined), before they go into the CSR arrays.
         #[derive(Clone, Copy, Default)]
@@ -490,11 +490,10 @@ impl Geometry {
         drop((n_below, m_below));
         lap(&mut stats, "normals_weights");
         // the flow's reverse (each site's consumers: its neighbours one layer up whose flow
-        // reads it) in six fixed slots, filled in parallel and read in one place by
-        // incremental updates
-        // scattered from the flow (each entry of u names a lower neighbour r: u consumes r),
-        // then each site's slots put in neighbour order (-x, +x, -y, +y, -z, +z), as a scan
-        // of its neighbours would list them
+        // reads it) in six fixed slots, read in one place by incremental updates: scattered
+        // from the flow (each entry of u names a lower neighbour r: u consumes r), then each
+        // site's slots put in neighbour order (-x, +x, -y, +y, -z, +z), as a scan of its
+        // neighbours would list them
         let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
         {
             let mut used = vec![0u8; m];

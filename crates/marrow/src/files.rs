@@ -212,8 +212,8 @@ pub enum Folder {
 /// `$MARROW_CONFIG_DIR` for all of them when that is set (tests, a portable install). None
 /// where the platform gives no home folder.
 pub fn folder(kind: Folder) -> Option<PathBuf> {
-    if let Some(d) = std::env::var_os("MARROW_CONFIG_DIR").filter(|d| !d.is_empty()) {
-        return Some(PathBuf::from(d));
+    if let Some(d) = named_folder() {
+        return Some(d);
     }
     let p = directories::ProjectDirs::from("", "", "Marrow")?;
     Some(match kind {
@@ -222,11 +222,18 @@ pub fn folder(kind: Folder) -> Option<PathBuf> {
     })
 }
 
+/// `$MARROW_CONFIG_DIR`, the one folder of every kind when it is set (and not empty).
+fn named_folder() -> Option<PathBuf> {
+    std::env::var_os("MARROW_CONFIG_DIR")
+        .filter(|d| !d.is_empty())
+        .map(PathBuf::from)
+}
+
 /// Where Marrow kept the recent files and the autosave copies before it used the platform's
 /// data and state folders: `$XDG_CONFIG_HOME/marrow` (`~/.config/marrow`; `%APPDATA%\Marrow`
 /// on Windows). Read once, to carry the recent list over and to offer copies left there.
 pub fn legacy_dir() -> Option<PathBuf> {
-    if std::env::var_os("MARROW_CONFIG_DIR").is_some_and(|d| !d.is_empty()) {
+    if named_folder().is_some() {
         return None;
     }
     if cfg!(windows) {
