@@ -61,10 +61,10 @@ pub fn write_atomic(
     mark_in_flight(Some(&tmp));
     let result = (|| {
         let f = std::fs::File::create(&tmp)?;
-        let mut b = BufWriter::with_capacity(1 << 20, f);
+        let mut b = BufWriter::with_capacity(1 << 20, EarlySync::new(f)?);
         write(&mut b)?;
         b.flush()?;
-        b.get_ref().sync_all()?;
+        b.into_inner().map_err(|e| e.into_error())?.finish()?;
         Ok(())
     })();
     if let Err(e) = result {
@@ -78,4 +78,135 @@ pub fn write_atomic(
         let _ = std::fs::remove_file(&tmp);
         werr(e)
     })
+}
+
+/// A file that starts its own writeback as it grows: after every [`EarlySync::EVERY`]
+/// bytes a helper thread syncs what has been written so far (`fdatasync` on a second
+/// handle), so the disk writes the start of a large export while the rest is still being
+/// made, and the last sync (which makes the file durable before it is renamed into place)
+/// waits only for the tail.
+struct EarlySync {
+    file: std::fs::File,
+    written: u64,
+    next: u64,
+    wake: Option<std::sync::mpsc::Sender<()>>,
+    helper: Option<std::thread::JoinHandle<()>>,
+}
+
+impl EarlySync {
+    /// Bytes between two early syncs.
+    const EVERY: u64 = 16 << 20;
+
+    fn new(file: std::fs::File) -> std::io::Result<EarlySync> {
+        let second = file.try_clone()?;
+        let (wake, woken) = std::sync::mpsc::channel::<()>();
+        let helper = std::thread::Builder::new()
+            .name("marrow-writeback".into())
+            .spawn(move || {
+                while woken.recv().is_ok() {
+                    // one sync covers every wake-up queued meanwhile
+                    while woken.try_recv().is_ok() {}
+                    // an error here shows again in the final sync, which is checked
+                    let _ = second.sync_data();
+                }
+            })?;
+        Ok(EarlySync {
+            file,
+            written: 0,
+            next: Self::EVERY,
+            wake: Some(wake),
+            helper: Some(helper),
+        })
+    }
+
+    /// Stops the helper, then syncs the whole file.
+    fn finish(mut self) -> std::io::Result<()> {
+        self.stop();
+        self.file.sync_all()
+    }
+
+    fn stop(&mut self) {
+        self.wake = None;
+        if let Some(h) = self.helper.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for EarlySync {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl Write for EarlySync {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.written += n as u64;
+        if self.written >= self.next {
+            self.next = self.written + Self::EVERY;
+            if let Some(w) = &self.wake {
+                let _ = w.send(());
+            }
+        }
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file of several early syncs' worth, written in uneven pieces: every byte arrives, in
+    /// order, and no temporary file is left beside it.
+    #[test]
+    fn a_large_write_arrives_whole_through_the_early_syncs() {
+        let dir = std::env::temp_dir().join(format!("marrow-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("large.bin");
+        let len = (EarlySync::EVERY as usize) * 3 + 12_345;
+        let bytes: Vec<u8> = (0..len).map(|i| (i * 7 + i / 4099) as u8).collect();
+        write_atomic(&path, |w| {
+            let mut at = 0;
+            let mut piece = 1;
+            while at < len {
+                let end = (at + piece).min(len);
+                w.write_all(&bytes[at..end])?;
+                at = end;
+                piece = piece * 3 % 5_000_001 + 1;
+            }
+            Ok(())
+        })
+        .unwrap();
+        assert!(std::fs::read(&path).unwrap() == bytes);
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("large.bin")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A write that fails part way leaves the file as it was (the helper thread stopped with it).
+    #[test]
+    fn a_failed_large_write_leaves_the_old_file() {
+        let dir = std::env::temp_dir().join(format!("marrow-atomic-fail-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("kept.bin");
+        std::fs::write(&path, b"old").unwrap();
+        let chunk = vec![1u8; 1 << 20];
+        let r = write_atomic(&path, |w| {
+            for _ in 0..40 {
+                w.write_all(&chunk)?;
+            }
+            Err(std::io::Error::other("stopped"))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

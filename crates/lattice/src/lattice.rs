@@ -249,24 +249,67 @@ impl Geometry {
         }
         let m = layer_start[dmax] as usize;
         check_budget(&grid, Some(m), settings.memory_budget)?;
-        let mut lin: Vec<u32> = Vec::with_capacity(m);
-        let mut dist: Vec<u16> = Vec::with_capacity(m);
-        for d in 1..=dmax {
-            for s in &slabs {
-                lin.extend_from_slice(&s[d - 1]);
+        // where each slab's piece of each layer starts in rank order
+        let mut piece_start = vec![0u32; dmax * slabs.len()];
+        for d in 0..dmax {
+            let mut at = layer_start[d];
+            for (s, slab) in slabs.iter().enumerate() {
+                piece_start[d * slabs.len() + s] = at;
+                at += slab[d].len() as u32;
             }
-            dist.resize(layer_start[d] as usize, d as u16);
         }
-        drop(slabs);
-        let mut cell_rank = vec![EMPTY; grid.len()];
-        for (r, &l) in lin.iter().enumerate() {
-            cell_rank[l as usize] = r as u32;
+        // the rank arrays and the rank index, in parallel: layer by layer for `lin` and
+        // `dist`, slab by slab for `cell_rank` (a slab's sites lie in its own z-range)
+        let mut lin: Vec<u32> = vec![0; m];
+        let mut dist: Vec<u16> = vec![0; m];
+        {
+            let mut lin_layers: Vec<&mut [u32]> = Vec::with_capacity(dmax);
+            let mut dist_layers: Vec<&mut [u16]> = Vec::with_capacity(dmax);
+            let (mut lin_rest, mut dist_rest) = (&mut lin[..], &mut dist[..]);
+            for d in 0..dmax {
+                let len = (layer_start[d + 1] - layer_start[d]) as usize;
+                let (a, b) = lin_rest.split_at_mut(len);
+                lin_layers.push(a);
+                lin_rest = b;
+                let (a, b) = dist_rest.split_at_mut(len);
+                dist_layers.push(a);
+                dist_rest = b;
+            }
+            (lin_layers, dist_layers)
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(d, (lin_d, dist_d))| {
+                    let mut at = 0;
+                    for slab in &slabs {
+                        let piece = &slab[d];
+                        lin_d[at..at + piece.len()].copy_from_slice(piece);
+                        at += piece.len();
+                    }
+                    dist_d.fill(d as u16 + 1);
+                });
         }
+        // zeroed pages come from the system untouched; each slab's thread fills its own
+        let mut cell_rank: Vec<u32> = vec![0; grid.len()];
+        let slab_cells = nx * ny * B;
         let by_linear: Vec<u32> = cell_rank
-            .par_iter()
-            .copied()
-            .filter(|&r| r != EMPTY)
+            .par_chunks_mut(slab_cells)
+            .enumerate()
+            .flat_map_iter(|(s, cells)| {
+                cells.fill(EMPTY);
+                let base = s * slab_cells;
+                for d in 0..dmax {
+                    for (r, &l) in (piece_start[d * slabs.len() + s]..).zip(&slabs[s][d]) {
+                        cells[l as usize - base] = r;
+                    }
+                }
+                cells
+                    .iter()
+                    .copied()
+                    .filter(|&r| r != EMPTY)
+                    .collect::<Vec<_>>()
+            })
             .collect();
+        drop(slabs);
         drop(dense);
         lap(&mut stats, "ranks");
         progress(BUILD_STEPS[2]);
@@ -365,11 +408,13 @@ impl Geometry {
             w: [f32; 6],
             count: u8,
         }
+        let steps = grid.neighbour_steps();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
             let (def_head, def_rest) = defined.split_at_mut(lo);
             let def_below = &def_head[below_lo..];
             let len = hi - lo;
+            let below_len = lo - below_lo;
             let mut n_layer = vec![[0.0f64; 3]; len];
             let mut m_layer = vec![[0.0f64; 3]; len];
             let mut outs = vec![Out::default(); len];
@@ -386,12 +431,16 @@ impl Geometry {
                 .enumerate()
                 .for_each(|(i, (n_out, m_out, out, normal_out, def_out, infl_out))| {
                     let r = lo + i;
-                    // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z
+                    // lower neighbours in SPEC 4's order -x, +x, -y, +y, -z, +z. An interior
+                    // site's six neighbours are all occupied and inside the grid (SPEC 3), and
+                    // ranks go by distance, so a neighbour is lower exactly when its rank lies
+                    // in the layer below: no bounds check, no distance read
                     let mut lower = [0u32; 6];
                     let mut nl = 0;
-                    for nbr in grid.neighbours(lin[r] as usize).into_iter().flatten() {
-                        let k = cell_rank[nbr];
-                        if k != EMPTY && dist[k as usize] as usize == d - 1 {
+                    let at_lin = lin[r] as isize;
+                    for step in steps {
+                        let k = cell_rank[(at_lin + step) as usize];
+                        if (k as usize).wrapping_sub(below_lo) < below_len {
                             lower[nl] = k;
                             nl += 1;
                         }
@@ -494,32 +543,46 @@ impl Geometry {
         // from the flow (each entry of u names a lower neighbour r: u consumes r), then each
         // site's slots put in neighbour order (-x, +x, -y, +y, -z, +z), as a scan of its
         // neighbours would list them
+        // A site's consumers all lie in the layer above it, so each layer's slots are
+        // filled from the next layer's flow on their own, the layers in parallel.
         let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
         {
-            let mut used = vec![0u8; m];
-            for u in nb..m {
-                for e in &flow[flow_start[u] as usize..flow_start[u + 1] as usize] {
-                    let r = e.0 as usize;
-                    down[r][used[r] as usize] = u as u32 + 1;
-                    used[r] += 1;
-                }
+            let mut layers: Vec<(usize, &mut [[u32; 6]])> = Vec::with_capacity(dmax);
+            let mut rest = &mut down[..];
+            for d in 1..=dmax {
+                let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
+                let (a, b) = rest.split_at_mut(hi - lo);
+                layers.push((d, a));
+                rest = b;
             }
-        }
-        let steps = grid.neighbour_steps();
-        down.par_iter_mut()
-            .with_min_len(1024)
-            .enumerate()
-            .for_each(|(r, slots)| {
-                let c = slots.iter().take_while(|&&s| s != 0).count();
-                if c > 1 {
-                    let at = lin[r] as isize;
-                    let direction = |s: &u32| {
-                        let step = lin[*s as usize - 1] as isize - at;
-                        steps.iter().position(|&d| d == step)
-                    };
-                    slots[..c].sort_unstable_by_key(direction);
+            layers.into_par_iter().for_each(|(d, slots)| {
+                // written before it is read: a zeroed page that is read first is mapped to
+                // the shared zero page, and its first write then costs a copy and a TLB
+                // flush on every core
+                slots.fill([0; 6]);
+                let lo = layer_start[d - 1] as usize;
+                if d < dmax {
+                    for u in layer_start[d] as usize..layer_start[d + 1] as usize {
+                        for e in &flow[flow_start[u] as usize..flow_start[u + 1] as usize] {
+                            let s = &mut slots[e.0 as usize - lo];
+                            let free = s.iter().position(|&x| x == 0).expect("six neighbours");
+                            s[free] = u as u32 + 1;
+                        }
+                    }
+                }
+                for (i, s) in slots.iter_mut().enumerate() {
+                    let c = s.iter().take_while(|&&x| x != 0).count();
+                    if c > 1 {
+                        let at = lin[lo + i] as isize;
+                        let direction = |x: &u32| {
+                            let step = lin[*x as usize - 1] as isize - at;
+                            steps.iter().position(|&d| d == step)
+                        };
+                        s[..c].sort_unstable_by_key(direction);
+                    }
                 }
             });
+        }
         lap(&mut stats, "reverse");
         Ok(Geometry {
             grid,

@@ -45,5 +45,8 @@ pub(crate) fn run(args: BakeArgs) -> Result<()> {
         out.display()
     ));
     say(step_summary(&steps, t0));
+    // the process ends here and its memory with it: freeing the lattice's arrays one by one
+    // first would only cost time
+    std::mem::forget(lat);
     Ok(())
 }
