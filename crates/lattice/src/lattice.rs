@@ -397,9 +397,19 @@ impl Geometry {
             influence[r] = dot(n[r], n[r]) as f32;
         }
         // the layer below: its first rank, its normals and carried normals (f64)
+        // the layers' scratch arrays are allocated once, at the largest layer's size, and
+        // reused: a fresh allocation per layer cost page faults on first touch and a TLB
+        // flush on every core when it was given back
+        let widest = (1..=dmax)
+            .map(|d| (layer_start[d] - layer_start[d - 1]) as usize)
+            .max()
+            .unwrap_or(0);
         let mut below_lo = 0usize;
         let mut n_below: Vec<[f64; 3]> = n;
+        n_below.resize(widest, [0.0; 3]);
         let mut m_below: Vec<[f64; 3]> = n_below.clone();
+        let mut n_layer: Vec<[f64; 3]> = vec![[0.0; 3]; widest];
+        let mut m_layer: Vec<[f64; 3]> = vec![[0.0; 3]; widest];
         /// One site's flow entries (source rank, weight), `count` of them (0 where the
         /// carried normal is undefined), before they go into the CSR arrays.
         #[derive(Clone, Copy, Default)]
@@ -408,6 +418,11 @@ impl Geometry {
             w: [f32; 6],
             count: u8,
         }
+        let mut outs_buf = vec![Out::default(); widest];
+        // the flow's entries, written in parallel up to the estimate of its length (by the
+        // layers' pieces, in place), grown past it only if a lattice needs more
+        let mut flow_len = 0usize;
+        flow.par_extend(rayon::iter::repeat_n((0u32, 0.0f32), flow.capacity()));
         let steps = grid.neighbour_steps();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
@@ -415,12 +430,10 @@ impl Geometry {
             let def_below = &def_head[below_lo..];
             let len = hi - lo;
             let below_len = lo - below_lo;
-            let mut n_layer = vec![[0.0f64; 3]; len];
-            let mut m_layer = vec![[0.0f64; 3]; len];
-            let mut outs = vec![Out::default(); len];
+            let outs = &mut outs_buf[..len];
             (
-                &mut n_layer[..],
-                &mut m_layer[..],
+                &mut n_layer[..len],
+                &mut m_layer[..len],
                 &mut outs[..],
                 &mut normal[lo..hi],
                 &mut def_rest[..len],
@@ -500,22 +513,26 @@ impl Geometry {
                         *m_out = mi;
                         *def_out = true;
                         *infl_out = dot(mi, ni) as f32;
+                    } else {
+                        out.count = 0;
                     }
                 });
             // the layer's flow entries: offsets in one sequential pass over the counts, the
             // entries stored in parallel
-            let base = flow.len();
+            let base = flow_len;
             let mut at = base as u32;
-            for (r, o) in (lo..hi).zip(&outs) {
+            for (r, o) in (lo..hi).zip(outs.iter()) {
                 at += o.count as u32;
                 flow_start[r + 1] = at;
             }
-            flow.resize(at as usize, (0, 0.0));
+            if at as usize > flow.len() {
+                flow.resize(at as usize, (0, 0.0));
+            }
             // disjoint pieces of the layer's entries, one per block of sites, filled in
             // parallel
             const BLOCK: usize = 1 << 12;
             let mut pieces: Vec<(&[Out], &mut [FlowEntry])> = Vec::new();
-            let mut rest = &mut flow[base..];
+            let mut rest = &mut flow[base..at as usize];
             for (b, block) in outs.chunks(BLOCK).enumerate() {
                 let (b0, b1) = (lo + b * BLOCK, lo + b * BLOCK + block.len());
                 let len = (flow_start[b1] - flow_start[b0]) as usize;
@@ -532,11 +549,13 @@ impl Geometry {
                     }
                 }
             });
+            flow_len = at as usize;
             below_lo = lo;
-            n_below = n_layer;
-            m_below = m_layer;
+            std::mem::swap(&mut n_below, &mut n_layer);
+            std::mem::swap(&mut m_below, &mut m_layer);
         }
-        drop((n_below, m_below));
+        flow.truncate(flow_len);
+        drop((n_below, m_below, n_layer, m_layer, outs_buf));
         lap(&mut stats, "normals_weights");
         // the flow's reverse (each site's consumers: its neighbours one layer up whose flow
         // reads it) in six fixed slots, read in one place by incremental updates: scattered
