@@ -4,7 +4,8 @@
 //! and their ratio (issue 14's target: at most 2).
 //!
 //! The lattice is spot_dense.glb (`$MARROW_REFERENCE_MESHES`) or the generated sample
-//! character, with one painted channel, at N = 256 (`MARROW_BENCH_N`).
+//! character, with one painted channel, at N = 256 (`MARROW_BENCH_N`). `MARROW_BENCH_FORMATS`
+//! (say `json,vtu`) measures only those formats.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -57,7 +58,11 @@ fn main() {
         rayon::current_num_threads()
     );
     println!("format   bytes        export (median)   one write (median)   ratio");
+    let only = std::env::var("MARROW_BENCH_FORMATS").unwrap_or_default();
     for ext in ["mlat", "npz", "vdb", "vti", "vtu", "json"] {
+        if !only.is_empty() && !only.split(',').any(|f| f == ext) {
+            continue;
+        }
         let path = dir.join(format!("lattice.{ext}"));
         marrow_io::export(&path, &sites).unwrap();
         let bytes = std::fs::read(&path).unwrap();

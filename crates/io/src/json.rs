@@ -15,11 +15,13 @@ fn array(
     item: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     w.write_all(b"[")?;
-    crate::sites::write_field(w, count, &|i, b| {
-        if i > 0 {
-            b.push(b',');
+    crate::sites::write_field(w, count, &|a, end, b| {
+        for i in a..end {
+            if i > 0 {
+                b.push(b',');
+            }
+            item(i, b);
         }
-        item(i, b);
     })?;
     w.write_all(b"]")
 }

@@ -44,6 +44,52 @@ pub trait Sites: Sync {
     fn ijk(&self, e: usize) -> [usize; 3] {
         self.grid().ijk(self.index(e) as usize)
     }
+    /// Appends quantity `q` of sites `a..b` to `out` as the exports store it (little-endian
+    /// `u32` or `f32`, the normal's three components per site): one call per chunk, its
+    /// loop compiled for each implementation, where a call per site through `dyn Sites` was
+    /// most of an export's time.
+    fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
+        put_each(self, q, a, b, out)
+    }
+}
+
+/// A per-site quantity of the exports, as [`Sites::put`] writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Linear index (`u32`).
+    Index,
+    /// Surface distance (`u32`).
+    Distance,
+    /// Unit normal (3 x `f32`).
+    Normal,
+    /// Depth falloff s (`f32`).
+    DepthWeight,
+    /// Influence (`f32`).
+    Influence,
+    /// Channel c's propagated value (`f32`, NaN where undefined).
+    Propagated(usize),
+    /// Channel c's final value (`f32`).
+    Value(usize),
+}
+
+/// [`Sites::put`] from the per-site methods.
+fn put_each<S: Sites + ?Sized>(s: &S, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
+    let mut put = |x: [u8; 4]| out.extend_from_slice(&x);
+    for e in a..b {
+        match q {
+            Quantity::Index => put(s.index(e).to_le_bytes()),
+            Quantity::Distance => put(s.distance(e).to_le_bytes()),
+            Quantity::Normal => {
+                for x in s.normal(e) {
+                    put(x.to_le_bytes());
+                }
+            }
+            Quantity::DepthWeight => put((s.depth_weight(e) as f32).to_le_bytes()),
+            Quantity::Influence => put(s.influence(e).to_le_bytes()),
+            Quantity::Propagated(c) => put((s.propagated(c, e) as f32).to_le_bytes()),
+            Quantity::Value(c) => put((s.value(c, e) as f32).to_le_bytes()),
+        }
+    }
 }
 
 /// A lattice read in place, in export order.
@@ -117,6 +163,44 @@ impl Sites for LatticeSites<'_> {
     }
     fn value(&self, c: usize, e: usize) -> f64 {
         self.lat.value(c, self.rank(e))
+    }
+    /// The channels' values with what is the same for every site worked out once a chunk
+    /// (the default in the working space, the value where nothing is propagated): the same
+    /// numbers as [`Lattice::value`] and [`Lattice::propagated`] give, at a fraction of
+    /// their cost. The rest as [`Sites::put`] does it.
+    fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
+        let geometry = &self.lat.geometry;
+        match q {
+            Quantity::Value(c) => {
+                let ch = &self.lat.channels()[c].channel;
+                let def = ch.default_work();
+                let undefined = ch.from_work(def) as f32;
+                for e in a..b {
+                    let r = self.rank(e);
+                    let p = self.lat.propagated_work(c, r);
+                    let v = if p.is_nan() {
+                        undefined
+                    } else {
+                        let s = marrow_lattice::depth_weight(geometry.distance(r), self.d_max);
+                        ch.from_work(def + s * (p - def)) as f32
+                    };
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+            Quantity::Propagated(c) => {
+                let ch = &self.lat.channels()[c].channel;
+                for e in a..b {
+                    let p = self.lat.propagated_work(c, self.rank(e));
+                    let v = if p.is_nan() {
+                        f32::NAN
+                    } else {
+                        ch.from_work(p) as f32
+                    };
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+            _ => put_each(self, q, a, b, out),
+        }
     }
 }
 
@@ -251,19 +335,17 @@ impl SiteArrays {
 /// Sites a chunk of [`write_field`] holds.
 const CHUNK: usize = 1 << 15;
 
-/// Writes one field of every site as little-endian bytes, `fill(e, out)` appending site e's:
-/// chunk by chunk (a few chunks filled in parallel, then written in order), so no array of
-/// the whole field is ever in memory.
+/// Writes one field of every site as little-endian bytes, `fill(a, b, out)` appending sites
+/// a..b's: chunk by chunk (a few chunks filled in parallel, then written in order), so no
+/// array of the whole field is ever in memory.
 pub(crate) fn write_field(
     w: &mut (dyn std::io::Write + Send),
     count: usize,
-    fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
+    fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     write_chunks(w, count, &|a, b| {
         let mut out = Vec::with_capacity(CHUNK * 12);
-        for e in a..b {
-            fill(e, &mut out);
-        }
+        fill(a, b, &mut out);
         out
     })
 }
@@ -299,8 +381,13 @@ fn write_chunks(
     pending.iter().try_for_each(|b| w.write_all(b))
 }
 
-/// Appends site e's bytes of a field to a buffer.
-pub(crate) type Fill<'a> = Box<dyn Fn(usize, &mut Vec<u8>) + Sync + 'a>;
+/// Appends the bytes of items a..b of an array to a buffer (a call per chunk, not per item).
+pub(crate) type Fill<'a> = Box<dyn Fn(usize, usize, &mut Vec<u8>) + Sync + 'a>;
+
+/// A [`Fill`] from what appends one item's bytes, compiled into the chunk's loop.
+pub(crate) fn each<'a>(item: impl Fn(usize, &mut Vec<u8>) + Sync + 'a) -> Fill<'a> {
+    Box::new(move |a, b, out| (a..b).for_each(|e| item(e, out)))
+}
 
 /// An export's per-site fields in the order of the binary and NumPy formats, each with its
 /// NumPy dtype, its components per site and the bytes of one site.
@@ -313,7 +400,7 @@ pub(crate) struct Field<'a> {
     pub dtype: &'static str,
     /// Components per site (3 for the normal).
     pub components: usize,
-    /// Appends site e's bytes.
+    /// Appends the bytes of sites a..b.
     pub fill: Fill<'a>,
 }
 
@@ -331,75 +418,54 @@ impl Field<'_> {
 /// The per-site fields every array format writes: index, distance, normal, depth_weight,
 /// influence, then per channel its propagated and final values (f32).
 pub(crate) fn fields(s: &dyn Sites) -> Vec<Field<'_>> {
-    let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
+    let field = |name: &str, npz: &str, dtype, components, q: Quantity| Field {
+        binary_name: name.to_string(),
+        npz_name: npz.to_string(),
+        dtype,
+        components,
+        fill: Box::new(move |a, b, out| s.put(q, a, b, out)),
+    };
     let mut out = vec![
-        Field {
-            binary_name: "index".into(),
-            npz_name: "index".into(),
-            dtype: "<u4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &s.index(e).to_le_bytes())),
-        },
-        Field {
-            binary_name: "distance".into(),
-            npz_name: "distance".into(),
-            dtype: "<u4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &s.distance(e).to_le_bytes())),
-        },
-        Field {
-            binary_name: "normal".into(),
-            npz_name: "normal".into(),
-            dtype: "<f4",
-            components: 3,
-            fill: Box::new(move |e, b| {
-                for x in s.normal(e) {
-                    put(b, &x.to_le_bytes());
-                }
-            }),
-        },
-        Field {
-            binary_name: "depth_weight".into(),
-            npz_name: "depth_weight".into(),
-            dtype: "<f4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &(s.depth_weight(e) as f32).to_le_bytes())),
-        },
-        Field {
-            binary_name: "influence".into(),
-            npz_name: "influence".into(),
-            dtype: "<f4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &s.influence(e).to_le_bytes())),
-        },
+        field("index", "index", "<u4", 1, Quantity::Index),
+        field("distance", "distance", "<u4", 1, Quantity::Distance),
+        field("normal", "normal", "<f4", 3, Quantity::Normal),
+        field(
+            "depth_weight",
+            "depth_weight",
+            "<f4",
+            1,
+            Quantity::DepthWeight,
+        ),
+        field("influence", "influence", "<f4", 1, Quantity::Influence),
     ];
     for c in 0..s.channel_count() {
         let name = &s.channel(c).name;
-        out.push(Field {
-            binary_name: format!("channels/{c}/propagated"),
-            npz_name: format!("{name}_propagated"),
-            dtype: "<f4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &(s.propagated(c, e) as f32).to_le_bytes())),
-        });
-        out.push(Field {
-            binary_name: format!("channels/{c}/values"),
-            npz_name: name.clone(),
-            dtype: "<f4",
-            components: 1,
-            fill: Box::new(move |e, b| put(b, &(s.value(c, e) as f32).to_le_bytes())),
-        });
+        out.push(field(
+            &format!("channels/{c}/propagated"),
+            &format!("{name}_propagated"),
+            "<f4",
+            1,
+            Quantity::Propagated(c),
+        ));
+        out.push(field(
+            &format!("channels/{c}/values"),
+            name,
+            "<f4",
+            1,
+            Quantity::Value(c),
+        ));
     }
     out
 }
 
 /// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
-/// the cells outside and `fill(e, out)` for site e's: chunk by chunk as [`write_field`].
+/// the cells outside and `fill(a, b, out)` for each run a..b of sites on consecutive cells:
+/// chunk by chunk as [`write_field`].
 pub(crate) fn write_dense_field(
     w: &mut (dyn std::io::Write + Send),
     s: &dyn Sites,
     empty: &[u8],
-    fill: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
+    fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     let (cells, m) = (s.grid().len(), s.count());
     // the first site at or past linear index l
@@ -418,14 +484,77 @@ pub(crate) fn write_dense_field(
     write_chunks(w, cells, &|a, b_end| {
         let mut b = Vec::with_capacity((b_end - a) * empty.len());
         let mut e = first_from(a);
-        for l in a..b_end {
+        let mut l = a;
+        while l < b_end {
             if e < m && s.index(e) as usize == l {
-                fill(e, &mut b);
-                e += 1;
+                // a run of sites on consecutive cells
+                let run = e;
+                while e < m && (s.index(e) as usize) == l && l < b_end {
+                    e += 1;
+                    l += 1;
+                }
+                fill(run, e, &mut b);
             } else {
                 b.extend_from_slice(empty);
+                l += 1;
             }
         }
         b
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use marrow_lattice::{MapImage, MapSource, Scale, Settings};
+
+    /// What `LatticeSites` writes in bulk is what the per-site methods give, for every
+    /// quantity, over chunks that start and end anywhere: on an ellipsoid with a log and a
+    /// linear channel painted from a map, and a threshold high enough that some sites are
+    /// left undefined (NaN propagated, the default as final value).
+    #[test]
+    fn bulk_values_equal_the_per_site_ones() {
+        let mesh = marrow_lattice::shapes::ellipsoid([0.0; 3], [1.0, 0.7, 0.5], 24, 12);
+        let settings = Settings {
+            resolution: 24,
+            tau: 0.9,
+            ..Default::default()
+        };
+        let mut lat = Lattice::bake(mesh, settings).unwrap();
+        let w = 64;
+        let texels: Vec<f32> = (0..w * w).map(|i| ((i * 37) % 101) as f32 / 100.0).collect();
+        for (name, scale) in [("stiffness", Scale::Log), ("mass", Scale::Linear)] {
+            let channel = Channel::new(name, "u", 10.0, 1.0, 1000.0, scale).unwrap();
+            let map = MapImage::new(w, w, texels.clone()).unwrap();
+            lat.add_channel(channel, MapSource::Image(map)).unwrap();
+        }
+        let maps = [None, None];
+        let s = LatticeSites::new(&lat, &maps);
+        let m = s.count();
+        assert!((0..m).any(|e| s.propagated(0, e).is_nan()));
+        assert!((0..m).any(|e| !s.propagated(0, e).is_nan()));
+        let quantities = [
+            Quantity::Index,
+            Quantity::Distance,
+            Quantity::Normal,
+            Quantity::DepthWeight,
+            Quantity::Influence,
+            Quantity::Propagated(0),
+            Quantity::Value(0),
+            Quantity::Propagated(1),
+            Quantity::Value(1),
+        ];
+        for q in quantities {
+            let mut one = Vec::new();
+            put_each(&s, q, 0, m, &mut one);
+            let mut bulk = Vec::new();
+            let mut a = 0;
+            while a < m {
+                let b = (a + 1 + a % 97).min(m);
+                s.put(q, a, b, &mut bulk);
+                a = b;
+            }
+            assert!(one == bulk, "{q:?} differs");
+        }
+    }
 }

@@ -41,7 +41,7 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
         "UInt8",
         1,
         vec![0],
-        Box::new(|_, b: &mut Vec<u8>| b.push(1)),
+        crate::sites::each(|_, b: &mut Vec<u8>| b.push(1)),
     )];
     for f in crate::sites::fields(s) {
         if f.npz_name == "index" {

@@ -16,7 +16,7 @@ use std::path::Path;
 use crate::error::Result;
 use rayon::prelude::*;
 
-use crate::sites::{Fill, Sites};
+use crate::sites::{each, Fill, Sites};
 
 /// VTK's cell type of a linear hexahedron.
 const VTK_HEXAHEDRON: u8 = 12;
@@ -64,7 +64,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         3,
         points.len(),
         24,
-        Box::new(|e, b| {
+        each(|e, b| {
             let id = points[e];
             let p = [id % px, (id / px) % py, id / (px * py)];
             for a in 0..3 {
@@ -78,7 +78,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         1,
         cells,
         64,
-        Box::new(|e, b| {
+        each(|e, b| {
             let p = site(e);
             for c in CORNERS {
                 put(b, &point_of(corner(p, c)).to_le_bytes());
@@ -91,7 +91,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         1,
         cells,
         8,
-        Box::new(|e, b| put(b, &(8 * (e as i64 + 1)).to_le_bytes())),
+        each(|e, b| put(b, &(8 * (e as i64 + 1)).to_le_bytes())),
     ));
     arrays.push((
         "types".into(),
@@ -99,7 +99,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         1,
         cells,
         1,
-        Box::new(|_, b| b.push(VTK_HEXAHEDRON)),
+        each(|_, b| b.push(VTK_HEXAHEDRON)),
     ));
     // cell data: the per-site fields of the other formats, the index as `site_index`,
     // followed by `ijk`
@@ -126,7 +126,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
                 3,
                 cells,
                 12,
-                Box::new(|e, b| {
+                each(|e, b| {
                     for x in site(e) {
                         put(b, &(x as i32).to_le_bytes());
                     }
