@@ -522,7 +522,9 @@ mod tests {
         };
         let mut lat = Lattice::bake(mesh, settings).unwrap();
         let w = 64;
-        let texels: Vec<f32> = (0..w * w).map(|i| ((i * 37) % 101) as f32 / 100.0).collect();
+        let texels: Vec<f32> = (0..w * w)
+            .map(|i| ((i * 37) % 101) as f32 / 100.0)
+            .collect();
         for (name, scale) in [("stiffness", Scale::Log), ("mass", Scale::Linear)] {
             let channel = Channel::new(name, "u", 10.0, 1.0, 1000.0, scale).unwrap();
             let map = MapImage::new(w, w, texels.clone()).unwrap();

@@ -27,7 +27,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::error::{IoError, Result};
-use crate::sites::Sites;
+use crate::sites::{Quantity, Sites};
 
 /// The format's magic number (`"VDB "` little-endian, as an int64).
 const MAGIC: i64 = 0x5644_4220;
@@ -341,6 +341,38 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         }
     }
     let blocks_at = v.len();
+    // the grid's values in export order, made in bulk (one field of the lattice, the only
+    // copy of it the writer holds), then read in tree order by the leaves
+    let m = s.count();
+    let values: Vec<u8> = match g.values {
+        Values::Distance => {
+            let mut d = Vec::with_capacity(4 * m);
+            s.put(Quantity::Distance, 0, m, &mut d);
+            // the distance grid is float: u32 to f32 in place
+            d.par_chunks_mut(4).for_each(|x| {
+                let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
+                x.copy_from_slice(&v.to_le_bytes());
+            });
+            d
+        }
+        _ => {
+            let q = match g.values {
+                Values::Channel(c) => Quantity::Value(c),
+                Values::Influence => Quantity::Influence,
+                _ => Quantity::Normal,
+            };
+            const CHUNK: usize = 1 << 15;
+            let pieces: Vec<Vec<u8>> = (0..m.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|c| {
+                    let mut b = Vec::with_capacity(CHUNK * value_size);
+                    s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), &mut b);
+                    b
+                })
+                .collect();
+            pieces.concat()
+        }
+    };
     // each leaf's buffer on its own (zlib is most of the time: the leaves go in parallel)
     let leaf_buffer = |z: &mut flate2::Compress, leaf: &Leaf| {
         let mut b = Vec::with_capacity(72 + 512 * value_size);
@@ -349,16 +381,7 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
         for &e in &tree.order[leaf.sites.clone()] {
             let e = e as usize;
-            match g.values {
-                Values::Channel(c) => put(&mut raw, &(s.value(c, e) as f32).to_le_bytes()),
-                Values::Distance => put(&mut raw, &(s.distance(e) as f32).to_le_bytes()),
-                Values::Influence => put(&mut raw, &s.influence(e).to_le_bytes()),
-                Values::Normal => {
-                    for c in s.normal(e) {
-                        put(&mut raw, &c.to_le_bytes());
-                    }
-                }
-            }
+            put(&mut raw, &values[e * value_size..(e + 1) * value_size]);
         }
         if zip {
             put_zipped(&mut b, &raw, z);
@@ -447,6 +470,22 @@ fn key([x, y, z]: [u64; 3]) -> u64 {
     (root << 36) | (upper << 21) | (lower << 9) | voxel
 }
 
+/// The (x, y, z) of a [`key`].
+fn unkey(k: u64) -> [u64; 3] {
+    let (root, upper, lower, voxel) = (k >> 36, (k >> 21) & 0x7fff, (k >> 9) & 0xfff, k & 511);
+    let axis = |r: u64, u: u64, l: u64, v: u64| (r << 12) | (u << 7) | (l << 3) | v;
+    [
+        axis(root >> 8, upper >> 10, lower >> 8, voxel >> 6),
+        axis(
+            (root >> 4) & 15,
+            (upper >> 5) & 31,
+            (lower >> 4) & 15,
+            (voxel >> 3) & 7,
+        ),
+        axis(root & 15, upper & 31, lower & 15, voxel & 7),
+    ]
+}
+
 impl Tree {
     fn build(s: &dyn Sites) -> Tree {
         let ijk = |e: u32| s.ijk(e as usize).map(|c| c as u64);
@@ -455,7 +494,7 @@ impl Tree {
             .map(|e| (key(ijk(e)), e))
             .collect();
         keyed.par_sort_unstable();
-        let order: Vec<u32> = keyed.into_iter().map(|(_, e)| e).collect();
+        let order: Vec<u32> = keyed.par_iter().map(|&(_, e)| e).collect();
         let mut t = Tree {
             order,
             bbox: ([0; 3], [0; 3]),
@@ -464,9 +503,8 @@ impl Tree {
             leaves: Vec::new(),
         };
         let (mut last_upper, mut last_lower, mut last_leaf) = (u64::MAX, u64::MAX, u64::MAX);
-        for n in 0..t.order.len() {
-            let p = ijk(t.order[n]);
-            let k = key(p);
+        for (n, &(k, _)) in keyed.iter().enumerate() {
+            let p = unkey(k);
             let origin = |m: u64| p.map(|c| (c & !m) as i32);
             if k >> 36 != last_upper {
                 last_upper = k >> 36;

@@ -368,3 +368,17 @@ fn sites_past_4096_go_to_a_second_upper_node() {
         .collect();
     assert_eq!(got, vec![([3, 0, 0], 5.0), ([4097, 0, 0], 7.0)]);
 }
+
+/// `unkey` undoes `key` over every bit of each axis's 16.
+#[test]
+fn a_key_gives_back_its_coordinates() {
+    let mut x = 0x2545_F491_4F6C_DD1Du64;
+    for _ in 0..10_000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let p = [x & 0xffff, (x >> 16) & 0xffff, (x >> 32) & 0xffff];
+        assert_eq!(unkey(key(p)), p);
+    }
+    assert_eq!(unkey(key([65535, 0, 4096])), [65535, 0, 4096]);
+}
