@@ -419,10 +419,7 @@ impl Geometry {
             count: u8,
         }
         let mut outs_buf = vec![Out::default(); widest];
-        // the flow's entries, written in parallel up to the estimate of its length (by the
-        // layers' pieces, in place), grown past it only if a lattice needs more
         let mut flow_len = 0usize;
-        flow.par_extend(rayon::iter::repeat_n((0u32, 0.0f32), flow.capacity()));
         let steps = grid.neighbour_steps();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
