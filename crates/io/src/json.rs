@@ -12,7 +12,7 @@ use crate::sites::{ChannelArrays, SiteArrays, Sites};
 fn array(
     w: &mut (dyn Write + Send),
     count: usize,
-    item: &(dyn Fn(usize, &mut Vec<u8>) + Sync),
+    item: impl Fn(usize, &mut Vec<u8>) + Sync,
 ) -> std::io::Result<()> {
     w.write_all(b"[")?;
     crate::sites::write_field(w, count, &|a, end, b| {
@@ -43,6 +43,12 @@ fn float(x: f64, b: &mut Vec<u8>) {
 /// no exponent, no trailing `.0`.
 fn display_like(t: &str, b: &mut Vec<u8>) {
     let t = t.as_bytes();
+    // most numbers are laid out alike already: no exponent, no `.0` to drop (the shortest
+    // digits have no other trailing zero after the point)
+    if !t.ends_with(b".0") && !t.iter().any(|&c| c == b'e' || c == b'E') {
+        b.extend_from_slice(t);
+        return;
+    }
     let (neg, t) = match t.first() {
         Some(b'-') => (true, &t[1..]),
         _ => (false, t),
@@ -100,21 +106,25 @@ fn display_like(t: &str, b: &mut Vec<u8>) {
     }
 }
 
+/// The arrays' helpers take their items as generic closures, so that a chunk's loop calls
+/// them inline (a number costs tens of nanoseconds: a dynamic call or two per number
+/// showed).
 fn floats(
     w: &mut (dyn Write + Send),
     count: usize,
-    f: &(dyn Fn(usize) -> f64 + Sync),
+    f: impl Fn(usize) -> f64 + Sync,
 ) -> std::io::Result<()> {
-    array(w, count, &|i, b| float(f(i), b))
+    array(w, count, |i, b| float(f(i), b))
 }
 
+/// Integers, as `Display` prints them (by `itoa`, without the formatting machinery).
 fn ints(
     w: &mut (dyn Write + Send),
     count: usize,
-    f: &(dyn Fn(usize) -> u64 + Sync),
+    f: impl Fn(usize) -> u64 + Sync,
 ) -> std::io::Result<()> {
-    array(w, count, &|i, b| {
-        let _ = write!(b, "{}", f(i));
+    array(w, count, |i, b| {
+        b.extend_from_slice(itoa::Buffer::new().format(f(i)).as_bytes())
     })
 }
 
@@ -144,15 +154,23 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
         json_str(s.normals())
     )?;
     write!(w, "\"sites\":{{\"count\":{m},\"index\":")?;
-    ints(w, m, &|e| s.index(e) as u64)?;
+    ints(w, m, |e| s.index(e) as u64)?;
     w.write_all(b",\"distance\":")?;
-    ints(w, m, &|e| s.distance(e) as u64)?;
+    ints(w, m, |e| s.distance(e) as u64)?;
     w.write_all(b",\"normal\":")?;
-    floats(w, 3 * m, &|i| s.normal(i / 3)[i % 3] as f64)?;
+    // a site's three components as one item (one call for the normal, not three)
+    array(w, m, |e, b| {
+        let [x, y, z] = s.normal(e);
+        float(x as f64, b);
+        b.push(b',');
+        float(y as f64, b);
+        b.push(b',');
+        float(z as f64, b);
+    })?;
     w.write_all(b",\"depth_weight\":")?;
-    floats(w, m, &|e| s.depth_weight(e))?;
+    floats(w, m, |e| s.depth_weight(e))?;
     w.write_all(b",\"influence\":")?;
-    floats(w, m, &|e| s.influence(e) as f64)?;
+    floats(w, m, |e| s.influence(e) as f64)?;
     w.write_all(b"},\"channels\":[")?;
     for c in 0..s.channel_count() {
         if c > 0 {
@@ -171,9 +189,9 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
             d.scale.name(),
             map
         )?;
-        floats(w, m, &|e| s.propagated(c, e))?;
+        floats(w, m, |e| s.propagated(c, e))?;
         w.write_all(b",\"values\":")?;
-        floats(w, m, &|e| s.value(c, e))?;
+        floats(w, m, |e| s.value(c, e))?;
         w.write_all(b"}")?;
     }
     w.write_all(b"]}")
