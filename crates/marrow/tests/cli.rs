@@ -757,38 +757,50 @@ fn an_interrupted_export_leaves_nothing_behind() {
             .collect()
     };
     for signal in ["INT", "TERM"] {
-        let bin = assert_cmd::cargo::cargo_bin("marrow");
-        let mut child = std::process::Command::new(bin)
-            .args(["bake", "-r", "160", "--quiet", "--out"])
-            .arg(&out)
-            .spawn()
-            .unwrap();
-        // wait for the export's temporary file, then interrupt it
-        let t = std::time::Instant::now();
-        while temps().is_empty() && t.elapsed().as_secs() < 120 {
-            if child.try_wait().unwrap().is_some() {
-                break;
+        // the signal can come too late, when the export has just finished (the poll below
+        // and `kill` take a few milliseconds, longer on a loaded machine): then the attempt
+        // proves nothing, and the next one bakes a larger lattice
+        let mut interrupted = false;
+        for resolution in ["160", "224", "288", "352"] {
+            std::fs::write(&out, b"older output").unwrap();
+            let bin = assert_cmd::cargo::cargo_bin("marrow");
+            let mut child = std::process::Command::new(bin)
+                .args(["bake", "-r", resolution, "--quiet", "--out"])
+                .arg(&out)
+                .spawn()
+                .unwrap();
+            // wait for the export's temporary file, then interrupt it
+            let t = std::time::Instant::now();
+            while temps().is_empty() && t.elapsed().as_secs() < 120 {
+                if child.try_wait().unwrap().is_some() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
             }
-            std::thread::sleep(std::time::Duration::from_millis(5));
+            assert!(
+                !temps().is_empty(),
+                "the export's temporary file never appeared"
+            );
+            let pid = child.id().to_string();
+            assert!(std::process::Command::new("kill")
+                .args([&format!("-{signal}"), &pid])
+                .status()
+                .unwrap()
+                .success());
+            let status = child.wait().unwrap();
+            if status.success() {
+                continue;
+            }
+            assert_eq!(
+                temps(),
+                Vec::<std::path::PathBuf>::new(),
+                "SIG{signal} left a temporary file"
+            );
+            assert_eq!(std::fs::read(&out).unwrap(), b"older output");
+            interrupted = true;
+            break;
         }
-        assert!(
-            !temps().is_empty(),
-            "the export's temporary file never appeared"
-        );
-        let pid = child.id().to_string();
-        assert!(std::process::Command::new("kill")
-            .args([&format!("-{signal}"), &pid])
-            .status()
-            .unwrap()
-            .success());
-        let status = child.wait().unwrap();
-        assert!(!status.success(), "the export was interrupted");
-        assert_eq!(
-            temps(),
-            Vec::<std::path::PathBuf>::new(),
-            "SIG{signal} left a temporary file"
-        );
-        assert_eq!(std::fs::read(&out).unwrap(), b"older output");
+        assert!(interrupted, "every export finished before SIG{signal} came");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
