@@ -508,10 +508,12 @@ mod tests {
     use super::*;
     use marrow_lattice::{MapImage, MapSource, Scale, Settings};
 
-    /// What `LatticeSites` writes in bulk is what the per-site methods give, for every
-    /// quantity, over chunks that start and end anywhere: on an ellipsoid with a log and a
-    /// linear channel painted from a map, and a threshold high enough that some sites are
-    /// left undefined (NaN propagated, the default as final value).
+    /// What `LatticeSites` writes in bulk for the quantities it computes itself (the
+    /// channels' values; the others go through `put_each`, the very code compared against)
+    /// is what the per-site methods give, over chunks that start and end anywhere: on an
+    /// ellipsoid with a log and a linear channel painted from a map, and a threshold high
+    /// enough that some sites are left undefined (NaN propagated, the default as final
+    /// value).
     #[test]
     fn bulk_values_equal_the_per_site_ones() {
         let mesh = marrow_lattice::shapes::ellipsoid([0.0; 3], [1.0, 0.7, 0.5], 24, 12);
@@ -536,11 +538,6 @@ mod tests {
         assert!((0..m).any(|e| s.propagated(0, e).is_nan()));
         assert!((0..m).any(|e| !s.propagated(0, e).is_nan()));
         let quantities = [
-            Quantity::Index,
-            Quantity::Distance,
-            Quantity::Normal,
-            Quantity::DepthWeight,
-            Quantity::Influence,
             Quantity::Propagated(0),
             Quantity::Value(0),
             Quantity::Propagated(1),

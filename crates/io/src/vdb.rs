@@ -344,35 +344,29 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
     // the grid's values in export order, made in bulk (one field of the lattice, the only
     // copy of it the writer holds), then read in tree order by the leaves
     let m = s.count();
-    let values: Vec<u8> = match g.values {
-        Values::Distance => {
-            let mut d = Vec::with_capacity(4 * m);
-            s.put(Quantity::Distance, 0, m, &mut d);
-            // the distance grid is float: u32 to f32 in place
-            d.par_chunks_mut(4).for_each(|x| {
-                let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
-                x.copy_from_slice(&v.to_le_bytes());
-            });
-            d
-        }
-        _ => {
-            let q = match g.values {
-                Values::Channel(c) => Quantity::Value(c),
-                Values::Influence => Quantity::Influence,
-                _ => Quantity::Normal,
-            };
-            const CHUNK: usize = 1 << 15;
-            let pieces: Vec<Vec<u8>> = (0..m.div_ceil(CHUNK))
-                .into_par_iter()
-                .map(|c| {
-                    let mut b = Vec::with_capacity(CHUNK * value_size);
-                    s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), &mut b);
-                    b
-                })
-                .collect();
-            pieces.concat()
-        }
+    let q = match g.values {
+        Values::Channel(c) => Quantity::Value(c),
+        Values::Distance => Quantity::Distance,
+        Values::Influence => Quantity::Influence,
+        Values::Normal => Quantity::Normal,
     };
+    const CHUNK: usize = 1 << 15;
+    let pieces: Vec<Vec<u8>> = (0..m.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut b = Vec::with_capacity(CHUNK * value_size);
+            s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), &mut b);
+            if q == Quantity::Distance {
+                // the distance grid is float: u32 to f32 in place
+                for x in b.chunks_exact_mut(4) {
+                    let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
+                    x.copy_from_slice(&v.to_le_bytes());
+                }
+            }
+            b
+        })
+        .collect();
+    let values = pieces.concat();
     // each leaf's buffer on its own (zlib is most of the time: the leaves go in parallel)
     let leaf_buffer = |z: &mut flate2::Compress, leaf: &Leaf| {
         let mut b = Vec::with_capacity(72 + 512 * value_size);

@@ -8,6 +8,7 @@ use crate::bvh::{Bvh, SurfaceHit};
 use crate::distance::surface_distance;
 use crate::error::{LatticeError, Result};
 use crate::grid::{Grid, AXES};
+use crate::layers::{consumers, ranks, Ranks};
 use crate::mesh::{dot, try_normalize, Mesh, Skin};
 use crate::occupancy::{occupancy, OccupancyStats};
 
@@ -101,7 +102,7 @@ pub struct Geometry {
     /// Per rank (and one past the last): start of its entries in `flow`.
     pub(crate) flow_start: Vec<u32>,
     /// (source rank, normalised weight) of each interior site's average.
-    pub(crate) flow: Vec<(u32, f32)>,
+    pub(crate) flow: Vec<FlowEntry>,
     /// The consumers of each site (the reverse of `flow`) plus one, 0-padded.
     pub(crate) down: Vec<[u32; 6]>,
     pub(crate) registrations: Vec<Registration>,
@@ -112,6 +113,9 @@ pub struct Geometry {
 
 /// No site at this cell.
 pub const EMPTY: u32 = u32::MAX;
+
+/// A flow entry: source rank, weight.
+pub(crate) type FlowEntry = (u32, f32);
 
 /// The steps of [`Geometry::build_with_progress`], in order, as it names them.
 pub const BUILD_STEPS: [&str; 4] = [
@@ -214,102 +218,14 @@ impl Geometry {
                 "the lattice is {dmax} sites deep, more than this version supports (65535); lower the resolution"
             )));
         }
-        // ranks: by distance, then in brick order within each layer (8 x 8 x 8 bricks, each
-        // in linear order), so that sites near each other in space are near each other in
-        // memory, which is what a brush dab's incremental update walks through. Each slab of
-        // bricks (8 z-layers) is sorted into layers on its own, in parallel.
-        const B: usize = 8;
-        let [nx, ny, nz] = grid.dims;
-        let slabs: Vec<Vec<Vec<u32>>> = (0..nz.div_ceil(B))
-            .into_par_iter()
-            .map(|sz| {
-                let mut per_layer: Vec<Vec<u32>> = vec![Vec::new(); dmax];
-                for by in 0..ny.div_ceil(B) {
-                    for bx in 0..nx.div_ceil(B) {
-                        for z in sz * B..((sz + 1) * B).min(nz) {
-                            for y in by * B..((by + 1) * B).min(ny) {
-                                let row = nx * (y + ny * z);
-                                for x in bx * B..((bx + 1) * B).min(nx) {
-                                    let d = dense[row + x];
-                                    if d > 0 {
-                                        per_layer[d as usize - 1].push((row + x) as u32);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-                per_layer
-            })
-            .collect();
-        let mut layer_start = vec![0u32; dmax + 1];
-        for d in 1..=dmax {
-            layer_start[d] =
-                layer_start[d - 1] + slabs.iter().map(|s| s[d - 1].len() as u32).sum::<u32>();
-        }
-        let m = layer_start[dmax] as usize;
-        check_budget(&grid, Some(m), settings.memory_budget)?;
-        // where each slab's piece of each layer starts in rank order
-        let mut piece_start = vec![0u32; dmax * slabs.len()];
-        for d in 0..dmax {
-            let mut at = layer_start[d];
-            for (s, slab) in slabs.iter().enumerate() {
-                piece_start[d * slabs.len() + s] = at;
-                at += slab[d].len() as u32;
-            }
-        }
-        // the rank arrays and the rank index, in parallel: layer by layer for `lin` and
-        // `dist`, slab by slab for `cell_rank` (a slab's sites lie in its own z-range)
-        let mut lin: Vec<u32> = vec![0; m];
-        let mut dist: Vec<u16> = vec![0; m];
-        {
-            let mut lin_layers: Vec<&mut [u32]> = Vec::with_capacity(dmax);
-            let mut dist_layers: Vec<&mut [u16]> = Vec::with_capacity(dmax);
-            let (mut lin_rest, mut dist_rest) = (&mut lin[..], &mut dist[..]);
-            for d in 0..dmax {
-                let len = (layer_start[d + 1] - layer_start[d]) as usize;
-                let (a, b) = lin_rest.split_at_mut(len);
-                lin_layers.push(a);
-                lin_rest = b;
-                let (a, b) = dist_rest.split_at_mut(len);
-                dist_layers.push(a);
-                dist_rest = b;
-            }
-            (lin_layers, dist_layers)
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(d, (lin_d, dist_d))| {
-                    let mut at = 0;
-                    for slab in &slabs {
-                        let piece = &slab[d];
-                        lin_d[at..at + piece.len()].copy_from_slice(piece);
-                        at += piece.len();
-                    }
-                    dist_d.fill(d as u16 + 1);
-                });
-        }
-        // zeroed pages come from the system untouched; each slab's thread fills its own
-        let mut cell_rank: Vec<u32> = vec![0; grid.len()];
-        let slab_cells = nx * ny * B;
-        let by_linear: Vec<u32> = cell_rank
-            .par_chunks_mut(slab_cells)
-            .enumerate()
-            .flat_map_iter(|(s, cells)| {
-                cells.fill(EMPTY);
-                let base = s * slab_cells;
-                for d in 0..dmax {
-                    for (r, &l) in (piece_start[d * slabs.len() + s]..).zip(&slabs[s][d]) {
-                        cells[l as usize - base] = r;
-                    }
-                }
-                cells
-                    .iter()
-                    .copied()
-                    .filter(|&r| r != EMPTY)
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        drop(slabs);
+        let Ranks {
+            layer_start,
+            lin,
+            dist,
+            cell_rank,
+            by_linear,
+        } = ranks(&grid, &dense, dmax, settings.memory_budget)?;
+        let m = lin.len();
         drop(dense);
         lap(&mut stats, "ranks");
         progress(BUILD_STEPS[2]);
@@ -383,8 +299,6 @@ impl Geometry {
         // each layer's flow goes straight into the CSR arrays (entries in rank order): the
         // build never holds a per-site buffer of six slots or an f64 vector per site.
         let thr = settings.tau - 1e-6;
-        /// A flow entry: source rank, weight.
-        type FlowEntry = (u32, f32);
         let mut normal: Vec<[f32; 3]> = vec![[0.0; 3]; m];
         let mut defined = vec![false; m];
         let mut influence = vec![0.0f32; m];
@@ -396,10 +310,10 @@ impl Geometry {
             defined[r] = true;
             influence[r] = dot(n[r], n[r]) as f32;
         }
-        // the layer below: its first rank, its normals and carried normals (f64)
-        // the layers' scratch arrays are allocated once, at the largest layer's size, and
-        // reused: a fresh allocation per layer cost page faults on first touch and a TLB
-        // flush on every core when it was given back
+        // the layer below (its first rank, its normals and carried normals, f64) and the
+        // layer being made: scratch arrays allocated once, at the widest layer's size, and
+        // reused (a fresh allocation per layer cost page faults on first touch and a TLB
+        // flush on every core when it was given back)
         let widest = (1..=dmax)
             .map(|d| (layer_start[d] - layer_start[d - 1]) as usize)
             .max()
@@ -419,7 +333,6 @@ impl Geometry {
             count: u8,
         }
         let mut outs_buf = vec![Out::default(); widest];
-        let mut flow_len = 0usize;
         let steps = grid.neighbour_steps();
         for d in 2..=dmax {
             let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
@@ -516,20 +429,18 @@ impl Geometry {
                 });
             // the layer's flow entries: offsets in one sequential pass over the counts, the
             // entries stored in parallel
-            let base = flow_len;
+            let base = flow.len();
             let mut at = base as u32;
             for (r, o) in (lo..hi).zip(outs.iter()) {
                 at += o.count as u32;
                 flow_start[r + 1] = at;
             }
-            if at as usize > flow.len() {
-                flow.resize(at as usize, (0, 0.0));
-            }
+            flow.resize(at as usize, (0, 0.0));
             // disjoint pieces of the layer's entries, one per block of sites, filled in
             // parallel
             const BLOCK: usize = 1 << 12;
             let mut pieces: Vec<(&[Out], &mut [FlowEntry])> = Vec::new();
-            let mut rest = &mut flow[base..at as usize];
+            let mut rest = &mut flow[base..];
             for (b, block) in outs.chunks(BLOCK).enumerate() {
                 let (b0, b1) = (lo + b * BLOCK, lo + b * BLOCK + block.len());
                 let len = (flow_start[b1] - flow_start[b0]) as usize;
@@ -546,59 +457,13 @@ impl Geometry {
                     }
                 }
             });
-            flow_len = at as usize;
             below_lo = lo;
             std::mem::swap(&mut n_below, &mut n_layer);
             std::mem::swap(&mut m_below, &mut m_layer);
         }
-        flow.truncate(flow_len);
         drop((n_below, m_below, n_layer, m_layer, outs_buf));
         lap(&mut stats, "normals_weights");
-        // the flow's reverse (each site's consumers: its neighbours one layer up whose flow
-        // reads it) in six fixed slots, read in one place by incremental updates: scattered
-        // from the flow (each entry of u names a lower neighbour r: u consumes r), then each
-        // site's slots put in neighbour order (-x, +x, -y, +y, -z, +z), as a scan of its
-        // neighbours would list them
-        // A site's consumers all lie in the layer above it, so each layer's slots are
-        // filled from the next layer's flow on their own, the layers in parallel.
-        let mut down: Vec<[u32; 6]> = vec![[0; 6]; m];
-        {
-            let mut layers: Vec<(usize, &mut [[u32; 6]])> = Vec::with_capacity(dmax);
-            let mut rest = &mut down[..];
-            for d in 1..=dmax {
-                let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);
-                let (a, b) = rest.split_at_mut(hi - lo);
-                layers.push((d, a));
-                rest = b;
-            }
-            layers.into_par_iter().for_each(|(d, slots)| {
-                // written before it is read: a zeroed page that is read first is mapped to
-                // the shared zero page, and its first write then costs a copy and a TLB
-                // flush on every core
-                slots.fill([0; 6]);
-                let lo = layer_start[d - 1] as usize;
-                if d < dmax {
-                    for u in layer_start[d] as usize..layer_start[d + 1] as usize {
-                        for e in &flow[flow_start[u] as usize..flow_start[u + 1] as usize] {
-                            let s = &mut slots[e.0 as usize - lo];
-                            let free = s.iter().position(|&x| x == 0).expect("six neighbours");
-                            s[free] = u as u32 + 1;
-                        }
-                    }
-                }
-                for (i, s) in slots.iter_mut().enumerate() {
-                    let c = s.iter().take_while(|&&x| x != 0).count();
-                    if c > 1 {
-                        let at = lin[lo + i] as isize;
-                        let direction = |x: &u32| {
-                            let step = lin[*x as usize - 1] as isize - at;
-                            steps.iter().position(|&d| d == step)
-                        };
-                        s[..c].sort_unstable_by_key(direction);
-                    }
-                }
-            });
-        }
+        let down = consumers(&layer_start, &flow_start, &flow, &lin, steps);
         lap(&mut stats, "reverse");
         Ok(Geometry {
             grid,

@@ -22,6 +22,7 @@ mod distance;
 mod error;
 mod grid;
 mod lattice;
+mod layers;
 mod maps;
 mod mesh;
 mod occupancy;
