@@ -1,5 +1,6 @@
 //! Benchmarks of the lattice core at N = 256 (budgets from issue 2, on a 2-core machine):
 //! - occupancy of spot_dense.glb: under 1.0 s;
+//! - the closest-point hierarchy's build (`bvh_build`, part of registration);
 //! - distance, normals, registration and full propagation of one channel: under 0.5 s;
 //! - each step of the build alone (`..._steps`: distance, ranks, registration,
 //!   normals_weights, reverse), from the build's own clock;
@@ -14,7 +15,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use marrow_lattice::{
-    occupancy, BakeStats, Channel, Dirty, Geometry, Grid, Lattice, MapImage, MapSource, Mesh,
+    occupancy, BakeStats, Bvh, Channel, Dirty, Geometry, Grid, Lattice, MapImage, MapSource, Mesh,
     Scale, Settings,
 };
 
@@ -66,6 +67,8 @@ fn benches(c: &mut Criterion) {
     g.bench_function("occupancy", |b| {
         b.iter(|| black_box(occupancy(&skin, &grid)))
     });
+    // the closest-point hierarchy registration builds first (part of its step)
+    g.bench_function("bvh_build", |b| b.iter(|| black_box(Bvh::new(&skin))));
     let (occ, _) = occupancy(&skin, &grid);
     let map = test_map(1024);
     g.bench_function("distance_normals_registration_propagation", |b| {

@@ -150,70 +150,123 @@ fn box_distance2(p: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> f64 {
     s
 }
 
+/// Most triangles a leaf holds.
 const LEAF: usize = 4;
 
+/// A kept triangle, its centroid and its corners' bounds (worked out once, not at every
+/// level).
+type Item = (u32, [f64; 3], [f64; 3], [f64; 3]);
+
+/// Nodes of the subtree over `n` triangles (the median split makes it a function of `n`).
+fn subtree_nodes(n: usize) -> usize {
+    if n <= LEAF {
+        1
+    } else {
+        1 + subtree_nodes(n / 2) + subtree_nodes(n - n / 2)
+    }
+}
+
+/// Subtrees over fewer triangles than this are built on one thread.
+const PARALLEL_FROM: usize = 4096;
+
+/// Fills `node` over `items` (triangles `first..` of the leaf order) and its descendants
+/// into `below`, which starts at node index `at`: the two children first, then the left
+/// child's descendants, then the right one's.
+fn build(
+    skin: &Skin,
+    items: &mut [Item],
+    first: usize,
+    node: &mut Node,
+    below: &mut [Node],
+    at: usize,
+) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut clo = [f64::INFINITY; 3];
+    let mut chi = [f64::NEG_INFINITY; 3];
+    for (_, c, tlo, thi) in items.iter() {
+        for a in 0..3 {
+            lo[a] = lo[a].min(tlo[a]);
+            hi[a] = hi[a].max(thi[a]);
+            clo[a] = clo[a].min(c[a]);
+            chi[a] = chi[a].max(c[a]);
+        }
+    }
+    node.lo = lo;
+    node.hi = hi;
+    let n = items.len();
+    if n <= LEAF {
+        node.first = first as u32;
+        node.count = n as u32;
+        return;
+    }
+    let ext = [0, 1, 2].map(|a| chi[a] - clo[a]);
+    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+        0
+    } else if ext[1] >= ext[2] {
+        1
+    } else {
+        2
+    };
+    let mid = n / 2;
+    items.select_nth_unstable_by(mid, |p, q| {
+        p.1[axis].total_cmp(&q.1[axis]).then(p.0.cmp(&q.0))
+    });
+    node.first = at as u32;
+    node.count = 0;
+    let (pair, rest) = below.split_at_mut(2);
+    let (left, right) = pair.split_at_mut(1);
+    let left_below = subtree_nodes(mid) - 1;
+    let (lrest, rrest) = rest.split_at_mut(left_below);
+    let (litems, ritems) = items.split_at_mut(mid);
+    let mut l = || build(skin, litems, first, &mut left[0], lrest, at + 2);
+    let mut r = || {
+        build(
+            skin,
+            ritems,
+            first + mid,
+            &mut right[0],
+            rrest,
+            at + 2 + left_below,
+        )
+    };
+    if n >= PARALLEL_FROM {
+        rayon::join(l, r);
+    } else {
+        l();
+        r();
+    }
+}
+
 impl Bvh {
-    /// Builds the hierarchy over the skin's kept triangles.
+    /// Builds the hierarchy over the skin's kept triangles: each node split at the median
+    /// of its triangles' centroids along the centroids' longest extent, down to leaves of at
+    /// most [`LEAF`]. A node's two halves are disjoint and their sizes known beforehand, so
+    /// the two subtrees are built in parallel into their own parts of the node array (the
+    /// same tree, whatever the threads).
     pub fn new(skin: &Skin) -> Bvh {
-        let mut items: Vec<(u32, [f64; 3])> = skin
+        let mut items: Vec<Item> = skin
             .kept
             .iter()
             .map(|&t| {
                 let c = skin.corners(t);
-                (t, [0, 1, 2].map(|a| (c[0][a] + c[1][a] + c[2][a]) / 3.0))
+                (
+                    t,
+                    [0, 1, 2].map(|a| (c[0][a] + c[1][a] + c[2][a]) / 3.0),
+                    [0, 1, 2].map(|a| c[0][a].min(c[1][a]).min(c[2][a])),
+                    [0, 1, 2].map(|a| c[0][a].max(c[1][a]).max(c[2][a])),
+                )
             })
             .collect();
-        let mut nodes = vec![Node {
+        let empty = Node {
             lo: [0.0; 3],
             hi: [0.0; 3],
             first: 0,
             count: 0,
-        }];
-        let mut stack = vec![(0usize, 0usize, items.len())];
-        while let Some((node, start, end)) = stack.pop() {
-            let mut lo = [f64::INFINITY; 3];
-            let mut hi = [f64::NEG_INFINITY; 3];
-            let mut clo = [f64::INFINITY; 3];
-            let mut chi = [f64::NEG_INFINITY; 3];
-            for (t, c) in &items[start..end] {
-                for p in skin.corners(*t) {
-                    for a in 0..3 {
-                        lo[a] = lo[a].min(p[a]);
-                        hi[a] = hi[a].max(p[a]);
-                    }
-                }
-                for a in 0..3 {
-                    clo[a] = clo[a].min(c[a]);
-                    chi[a] = chi[a].max(c[a]);
-                }
-            }
-            nodes[node].lo = lo;
-            nodes[node].hi = hi;
-            if end - start <= LEAF {
-                nodes[node].first = start as u32;
-                nodes[node].count = (end - start) as u32;
-                continue;
-            }
-            let ext = [0, 1, 2].map(|a| chi[a] - clo[a]);
-            let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
-                0
-            } else if ext[1] >= ext[2] {
-                1
-            } else {
-                2
-            };
-            let mid = (start + end) / 2;
-            items[start..end].select_nth_unstable_by(mid - start, |p, q| {
-                p.1[axis].total_cmp(&q.1[axis]).then(p.0.cmp(&q.0))
-            });
-            let left = nodes.len();
-            nodes.push(nodes[node]);
-            nodes.push(nodes[node]);
-            nodes[node].first = left as u32;
-            nodes[node].count = 0;
-            stack.push((left, start, mid));
-            stack.push((left + 1, mid, end));
-        }
+        };
+        let mut nodes = vec![empty; subtree_nodes(items.len())];
+        let (root, below) = nodes.split_at_mut(1);
+        build(skin, &mut items, 0, &mut root[0], below, 1);
         let ids: Vec<u32> = items.iter().map(|i| i.0).collect();
         let tris = ids.iter().map(|&t| skin.corners(t)).collect();
         Bvh {
