@@ -7,45 +7,168 @@ use crate::atomic::write_atomic;
 use crate::error::Result;
 use crate::sites::{ChannelArrays, SiteArrays, Sites};
 
-/// A JSON array of `count` items, `item(i, out)` appending item i's text: formatted chunk by
-/// chunk in parallel and written in order (as the binary format's fields).
+/// A JSON array of `count` items, `item(i, out, recent)` appending item i's text: formatted
+/// chunk by chunk in parallel (each chunk with its own [`Recent`]) and written in order (as
+/// the binary format's fields).
 fn array(
     w: &mut (dyn Write + Send),
     count: usize,
-    item: impl Fn(usize, &mut Vec<u8>) + Sync,
+    item: impl Fn(usize, &mut Vec<u8>, &mut Recent) + Sync,
 ) -> std::io::Result<()> {
     w.write_all(b"[")?;
     crate::sites::write_field(w, count, &|a, end, b| {
+        let mut recent = Recent::new();
         for i in a..end {
             if i > 0 {
                 b.push(b',');
             }
-            item(i, b);
+            item(i, b, &mut recent);
         }
     })?;
     w.write_all(b"]")
 }
 
+/// Channel c's final (`last`) or propagated values as a JSON array, taken a chunk at a time
+/// ([`Sites::channel_values`]).
+fn channel_array(
+    w: &mut (dyn Write + Send),
+    s: &dyn Sites,
+    c: usize,
+    last: bool,
+) -> std::io::Result<()> {
+    w.write_all(b"[")?;
+    crate::sites::write_field(w, s.count(), &|a, end, b| {
+        let mut values = Vec::with_capacity(end - a);
+        s.channel_values(c, last, a, end, &mut values);
+        let mut recent = Recent::new();
+        for (i, v) in (a..end).zip(values) {
+            if i > 0 {
+                b.push(b',');
+            }
+            recent.float(v, b);
+        }
+    })?;
+    w.write_all(b"]")
+}
+
+/// The texts of numbers printed lately, by their bits (a direct-mapped table): a field that
+/// takes few values (the depth weight, one per surface distance; most normals' components;
+/// a channel painted flat) is printed once a chunk and copied after. Where few numbers come
+/// back (a channel painted with detail), the table is left aside for the rest of the chunk.
+struct Recent {
+    slots: Vec<(u64, u8, [u8; Recent::LONGEST])>,
+    /// Numbers looked up, and found.
+    asked: u32,
+    found: u32,
+}
+
+impl Recent {
+    /// Texts longer than this are not kept (17 digits, a sign, a point and up to 5 zeros
+    /// after it fit).
+    const LONGEST: usize = 30;
+    const SLOTS: usize = 256;
+    /// After this many numbers, a table that found fewer than a quarter of them is no
+    /// longer used (keeping a text costs a copy of its own length).
+    const TRIAL: u32 = 1024;
+
+    fn new() -> Recent {
+        // length 0 marks an empty slot (no number prints as nothing)
+        Recent {
+            slots: vec![(0, 0, [0; Self::LONGEST]); Self::SLOTS],
+            asked: 0,
+            found: 0,
+        }
+    }
+
+    /// Appends x as [`float`] prints it.
+    #[inline]
+    fn float(&mut self, x: f64, b: &mut Vec<u8>) {
+        self.print(x.to_bits(), b, |b| float(x, b))
+    }
+
+    /// Appends x as [`float32`] prints it (a table holds either kind, never both).
+    #[inline]
+    fn float32(&mut self, x: f32, b: &mut Vec<u8>) {
+        self.print(x.to_bits() as u64, b, |b| float32(x, b))
+    }
+
+    #[inline]
+    fn print(&mut self, bits: u64, b: &mut Vec<u8>, print: impl FnOnce(&mut Vec<u8>)) {
+        if self.asked >= Self::TRIAL && self.found < Self::TRIAL / 4 {
+            return print(b);
+        }
+        self.asked += 1;
+        let at = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as usize;
+        let (key, len, text) = &mut self.slots[at];
+        if *len > 0 && *key == bits {
+            self.found += 1;
+            // the whole slot, then cut to the text: a copy of fixed size (inlined), where one
+            // of the text's own length was a call to memmove for a few bytes
+            let at = b.len();
+            b.extend_from_slice(text);
+            b.truncate(at + *len as usize);
+            return;
+        }
+        let start = b.len();
+        print(b);
+        let t = &b[start..];
+        if t.len() <= Self::LONGEST {
+            *key = bits;
+            *len = t.len() as u8;
+            text[..t.len()].copy_from_slice(t);
+        }
+    }
+}
+
 /// A number as Rust's `Display` prints it (the shortest digits that read back the same, never
 /// an exponent), `null` where it is not finite: the digits from zmij (several times faster
 /// than `Display`; they read back to the same number, and differ from `Display`'s only in
-/// the last of 17 digits, where two texts both read back), laid out as `Display` lays them.
+/// the last of 17 digits, where two texts both read back), laid out as `Display` lays them;
+/// whole numbers (many normals' components, the depth weight's ends) by `itoa`.
 fn float(x: f64, b: &mut Vec<u8>) {
     if !x.is_finite() {
         b.extend_from_slice(b"null");
-        return;
+    } else if !whole(x, 1e15, b) {
+        display_like(zmij::Buffer::new().format_finite(x), b);
     }
-    let mut buf = zmij::Buffer::new();
-    display_like(buf.format_finite(x), b);
+}
+
+/// A 32-bit number as `Display` prints an `f32`: the shortest digits that read back to the
+/// same `f32` (the stored value exactly, in about half the characters of its widening to
+/// `f64`), `null` where it is not finite.
+fn float32(x: f32, b: &mut Vec<u8>) {
+    if !x.is_finite() {
+        b.extend_from_slice(b"null");
+    } else if !whole(x as f64, 16_777_216.0, b) {
+        display_like(zmij::Buffer::new().format_finite(x), b);
+    }
+}
+
+/// Appends x as `Display` prints it where it is a whole number below `below` in size (`-0`
+/// for minus zero), and says whether it was. Below 1e15 for an `f64` and 2^24 for an `f32`,
+/// every digit of a whole number is needed to read it back, so its shortest digits are the
+/// number itself.
+#[inline]
+fn whole(x: f64, below: f64, b: &mut Vec<u8>) -> bool {
+    // (the cast, not `trunc`: that is a call into libm without SSE 4.1)
+    if x.abs() >= below || (x as i64) as f64 != x {
+        return false;
+    }
+    if x.is_sign_negative() {
+        b.push(b'-');
+    }
+    b.extend_from_slice(itoa::Buffer::new().format(x.abs() as u64).as_bytes());
+    true
 }
 
 /// Rewrites a number printed as `[-]digits[.digits][e[-]exp]` the way `Display` prints it:
 /// no exponent, no trailing `.0`.
 fn display_like(t: &str, b: &mut Vec<u8>) {
     let t = t.as_bytes();
-    // most numbers are laid out alike already: no exponent, no `.0` to drop (the shortest
-    // digits have no other trailing zero after the point)
-    if !t.ends_with(b".0") && !t.iter().any(|&c| c == b'e' || c == b'E') {
+    // most numbers are laid out alike already: no exponent (at most "e-324", so within the
+    // last five characters), no `.0` to drop (the shortest digits have no other trailing
+    // zero after the point)
+    if !t.ends_with(b".0") && !t[t.len().saturating_sub(5)..].contains(&b'e') {
         b.extend_from_slice(t);
         return;
     }
@@ -114,7 +237,16 @@ fn floats(
     count: usize,
     f: impl Fn(usize) -> f64 + Sync,
 ) -> std::io::Result<()> {
-    array(w, count, |i, b| float(f(i), b))
+    array(w, count, |i, b, recent| recent.float(f(i), b))
+}
+
+/// 32-bit numbers (what the lattice stores as `f32`), by [`float32`].
+fn floats32(
+    w: &mut (dyn Write + Send),
+    count: usize,
+    f: impl Fn(usize) -> f32 + Sync,
+) -> std::io::Result<()> {
+    array(w, count, |i, b, recent| recent.float32(f(i), b))
 }
 
 /// Integers, as `Display` prints them (by `itoa`, without the formatting machinery).
@@ -123,7 +255,7 @@ fn ints(
     count: usize,
     f: impl Fn(usize) -> u64 + Sync,
 ) -> std::io::Result<()> {
-    array(w, count, |i, b| {
+    array(w, count, |i, b, _| {
         b.extend_from_slice(itoa::Buffer::new().format(f(i)).as_bytes())
     })
 }
@@ -159,18 +291,18 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
     ints(w, m, |e| s.distance(e) as u64)?;
     w.write_all(b",\"normal\":")?;
     // a site's three components as one item (one call for the normal, not three)
-    array(w, m, |e, b| {
+    array(w, m, |e, b, recent| {
         let [x, y, z] = s.normal(e);
-        float(x as f64, b);
+        recent.float32(x, b);
         b.push(b',');
-        float(y as f64, b);
+        recent.float32(y, b);
         b.push(b',');
-        float(z as f64, b);
+        recent.float32(z, b);
     })?;
     w.write_all(b",\"depth_weight\":")?;
     floats(w, m, |e| s.depth_weight(e))?;
     w.write_all(b",\"influence\":")?;
-    floats(w, m, |e| s.influence(e) as f64)?;
+    floats32(w, m, |e| s.influence(e))?;
     w.write_all(b"},\"channels\":[")?;
     for c in 0..s.channel_count() {
         if c > 0 {
@@ -189,9 +321,9 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
             d.scale.name(),
             map
         )?;
-        floats(w, m, |e| s.propagated(c, e))?;
+        channel_array(w, s, c, false)?;
         w.write_all(b",\"values\":")?;
-        floats(w, m, |e| s.value(c, e))?;
+        channel_array(w, s, c, true)?;
         w.write_all(b"}")?;
     }
     w.write_all(b"]}")
@@ -265,6 +397,12 @@ mod tests {
             0.30000000000000004,
             1000.0,
             2.5e-5,
+            // whole numbers either side of where `whole` stops
+            -7.0,
+            123456789012345.0,
+            999999999999999.0,
+            1e15,
+            4503599627370496.0,
         ];
         for _ in 0..1_000_000 {
             x ^= x << 13;
@@ -293,5 +431,72 @@ mod tests {
             "{same} of {}",
             finite.len()
         );
+    }
+
+    /// The 32-bit numbers read back to the same `f32` and look as `Display` prints an `f32`,
+    /// over a million random bit patterns and hand-picked values.
+    #[test]
+    fn f32_numbers_print_as_display_prints_them() {
+        let mut x: u32 = 0x9E37_79B9;
+        let mut values: Vec<f32> = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -5.0,
+            0.1,
+            0.70710677,
+            1e-45,
+            f32::MAX,
+            1e10,
+            16777215.0,
+            16777216.0,
+            3.4e14,
+        ];
+        for _ in 0..1_000_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            values.push(f32::from_bits(x));
+        }
+        let finite: Vec<f32> = values.into_iter().filter(|v| v.is_finite()).collect();
+        let mut same = 0;
+        for &v in &finite {
+            let mut b = Vec::new();
+            float32(v, &mut b);
+            let t = String::from_utf8(b).unwrap();
+            assert_eq!(t.parse::<f32>().unwrap().to_bits(), v.to_bits(), "{t}");
+            let d = format!("{v}");
+            assert_eq!(t.len(), d.len(), "{t} against {d}");
+            same += (t == d) as usize;
+        }
+        assert!(
+            same * 100 >= finite.len() * 99,
+            "{same} of {}",
+            finite.len()
+        );
+        let mut b = Vec::new();
+        float32(f32::NAN, &mut b);
+        assert_eq!(b, b"null");
+    }
+
+    /// What [`Recent`] copies is what [`float`] prints, for values that repeat (kept and
+    /// copied), that collide in the table, and that are too long to keep (1e300, 5e-324),
+    /// NaN (null) included.
+    #[test]
+    fn recent_numbers_are_copied_exactly() {
+        let mut values = vec![5e-324, 1e300, f64::NAN, 0.0, -0.0];
+        for k in 0..2000u32 {
+            values.push(1.0 - (k % 57) as f64 / 56.0);
+            values.push(f64::from_bits(0x3FF0_0000_0000_0000 + (k as u64) * 7919));
+        }
+        let mut recent = Recent::new();
+        for round in 0..2 {
+            for &v in &values {
+                let (mut plain, mut copied) = (Vec::new(), Vec::new());
+                float(v, &mut plain);
+                recent.float(v, &mut copied);
+                assert_eq!(plain, copied, "{v} in round {round}");
+            }
+        }
     }
 }

@@ -51,6 +51,18 @@ pub trait Sites: Sync {
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
         put_each(self, q, a, b, out)
     }
+    /// Appends channel c's values of sites `a..b` to `out`, at full precision: the final
+    /// values where `last`, else the propagated ones (NaN where undefined). One call per
+    /// chunk, as [`Sites::put`].
+    fn channel_values(&self, c: usize, last: bool, a: usize, b: usize, out: &mut Vec<f64>) {
+        out.extend((a..b).map(|e| {
+            if last {
+                self.value(c, e)
+            } else {
+                self.propagated(c, e)
+            }
+        }))
+    }
 }
 
 /// A per-site quantity of the exports, as [`Sites::put`] writes it.
@@ -169,37 +181,56 @@ impl Sites for LatticeSites<'_> {
     /// numbers as [`Lattice::value`] and [`Lattice::propagated`] give, at a fraction of
     /// their cost. The rest as [`Sites::put`] does it.
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
-        let geometry = &self.lat.geometry;
         match q {
-            Quantity::Value(c) => {
-                let ch = &self.lat.channels()[c].channel;
-                let def = ch.default_work();
-                let undefined = ch.from_work(def) as f32;
-                for e in a..b {
-                    let r = self.rank(e);
-                    let p = self.lat.propagated_work(c, r);
-                    let v = if p.is_nan() {
-                        undefined
-                    } else {
-                        let s = marrow_lattice::depth_weight(geometry.distance(r), self.d_max);
-                        ch.from_work(def + s * (p - def)) as f32
-                    };
-                    out.extend_from_slice(&v.to_le_bytes());
-                }
-            }
-            Quantity::Propagated(c) => {
-                let ch = &self.lat.channels()[c].channel;
-                for e in a..b {
-                    let p = self.lat.propagated_work(c, self.rank(e));
-                    let v = if p.is_nan() {
-                        f32::NAN
-                    } else {
-                        ch.from_work(p) as f32
-                    };
-                    out.extend_from_slice(&v.to_le_bytes());
-                }
-            }
+            Quantity::Value(c) => self.each_channel_value(c, true, a, b, |v| {
+                out.extend_from_slice(&(v as f32).to_le_bytes())
+            }),
+            Quantity::Propagated(c) => self.each_channel_value(c, false, a, b, |v| {
+                out.extend_from_slice(&(v as f32).to_le_bytes())
+            }),
             _ => put_each(self, q, a, b, out),
+        }
+    }
+    fn channel_values(&self, c: usize, last: bool, a: usize, b: usize, out: &mut Vec<f64>) {
+        self.each_channel_value(c, last, a, b, |v| out.push(v))
+    }
+}
+
+impl LatticeSites<'_> {
+    /// Channel c's final (`last`) or propagated values of sites `a..b`, in order, each given
+    /// to `to`: what is the same for every site worked out once.
+    #[inline]
+    fn each_channel_value(
+        &self,
+        c: usize,
+        last: bool,
+        a: usize,
+        b: usize,
+        mut to: impl FnMut(f64),
+    ) {
+        let ch = &self.lat.channels()[c].channel;
+        if last {
+            let def = ch.default_work();
+            let undefined = ch.from_work(def);
+            for e in a..b {
+                let r = self.rank(e);
+                let p = self.lat.propagated_work(c, r);
+                to(if p.is_nan() {
+                    undefined
+                } else {
+                    let s = marrow_lattice::depth_weight(self.lat.geometry.distance(r), self.d_max);
+                    ch.from_work(def + s * (p - def))
+                });
+            }
+        } else {
+            for e in a..b {
+                let p = self.lat.propagated_work(c, self.rank(e));
+                to(if p.is_nan() {
+                    f64::NAN
+                } else {
+                    ch.from_work(p)
+                });
+            }
         }
     }
 }
@@ -554,6 +585,29 @@ mod tests {
                 a = b;
             }
             assert!(one == bulk, "{q:?} differs");
+        }
+        for c in 0..2 {
+            for last in [false, true] {
+                let one: Vec<u64> = (0..m)
+                    .map(|e| {
+                        if last {
+                            s.value(c, e)
+                        } else {
+                            s.propagated(c, e)
+                        }
+                        .to_bits()
+                    })
+                    .collect();
+                let mut bulk = Vec::new();
+                let mut a = 0;
+                while a < m {
+                    let b = (a + 1 + a % 89).min(m);
+                    s.channel_values(c, last, a, b, &mut bulk);
+                    a = b;
+                }
+                let bulk: Vec<u64> = bulk.iter().map(|v| v.to_bits()).collect();
+                assert!(one == bulk, "channel {c} (final: {last}) differs");
+            }
         }
     }
 }
