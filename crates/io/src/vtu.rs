@@ -37,22 +37,8 @@ const CORNERS: [[u64; 3]; 8] = [
 pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
     let g = s.grid();
     let m = s.count();
-    let [nx, ny, _] = g.dims.map(|d| d as u64);
-    let (px, py) = (nx + 1, ny + 1);
     let site = |e: usize| s.ijk(e).map(|c| c as u64);
-    let corner =
-        |p: [u64; 3], c: [u64; 3]| (p[0] + c[0]) + px * ((p[1] + c[1]) + py * (p[2] + c[2]));
-    // every corner of every site, sorted once: a point's index is its rank among them
-    let mut points: Vec<u64> = (0..m)
-        .into_par_iter()
-        .flat_map_iter(|e| {
-            let p = site(e);
-            CORNERS.map(|c| corner(p, c))
-        })
-        .collect();
-    points.par_sort_unstable();
-    points.dedup();
-    let point_of = |id: u64| points.binary_search(&id).expect("a corner of a site") as i64;
+    let corners = Corners::new(s);
     let put = |b: &mut Vec<u8>, x: &[u8]| b.extend_from_slice(x);
     let cells = m;
     // every array as its length in bytes and how to append item e's bytes; all streamed
@@ -62,14 +48,14 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         "Points".into(),
         "Float64",
         3,
-        points.len(),
+        corners.count,
         24,
-        each(|e, b| {
-            let id = points[e];
-            let p = [id % px, (id / px) % py, id / (px * py)];
-            for a in 0..3 {
-                put(b, &(g.origin[a] + g.cell_size * p[a] as f64).to_le_bytes());
-            }
+        Box::new(|a, end, b| {
+            corners.each_from(a, end - a, |p| {
+                for a in 0..3 {
+                    put(b, &(g.origin[a] + g.cell_size * p[a] as f64).to_le_bytes());
+                }
+            })
         }),
     ));
     arrays.push((
@@ -81,7 +67,8 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         each(|e, b| {
             let p = site(e);
             for c in CORNERS {
-                put(b, &point_of(corner(p, c)).to_le_bytes());
+                let at = [0, 1, 2].map(|a| (p[a] + c[a]) as usize);
+                put(b, &(corners.rank(at) as i64).to_le_bytes());
             }
         }),
     ));
@@ -141,7 +128,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
     );
     xml.push_str(&format!(
         "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{cells}\">\n",
-        points.len()
+        corners.count
     ));
     let mut offset = 0usize;
     for (k, (name, ty, comps, items, size, _)) in arrays.iter().enumerate() {
@@ -171,6 +158,127 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         }
         w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })
+}
+
+/// The lattice corners some site has, one bit a corner in rows of whole words (a corner row
+/// along x at each (j, k)), with the count of corners before each word: a point's index,
+/// its rank among the corners in increasing corner index, is a lookup and a popcount. (The
+/// sort of every site's eight corners it replaces took 150 MB at N = 256 and most of the
+/// export's time.)
+struct Corners {
+    /// Corners a side: the grid's dims plus one.
+    dims: [usize; 3],
+    /// Words a row.
+    row: usize,
+    bits: Vec<u64>,
+    /// Corners set in the words before each word.
+    before: Vec<u64>,
+    /// Corners set.
+    count: usize,
+}
+
+impl Corners {
+    fn new(s: &dyn Sites) -> Corners {
+        let [nx, ny, nz] = s.grid().dims.map(|d| d as usize);
+        let m = s.count();
+        // the sites, one bit a site in rows of whole words, plane by plane in parallel (a
+        // plane's sites are a range of the export order)
+        let srow = nx.div_ceil(64);
+        let first_from = |l: usize| {
+            let (mut lo, mut hi) = (0, m);
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if (s.index(mid) as usize) < l {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let mut sites = vec![0u64; srow * ny * nz];
+        if srow > 0 && ny > 0 {
+            sites
+                .par_chunks_mut(srow * ny)
+                .enumerate()
+                .for_each(|(k, plane)| {
+                    for e in first_from(k * nx * ny)..first_from((k + 1) * nx * ny) {
+                        let [i, j, _] = s.ijk(e);
+                        plane[j * srow + i / 64] |= 1 << (i % 64);
+                    }
+                });
+        }
+        // a corner is set where one of the (up to) eight sites around it is: each corner
+        // row is the sites' rows at j - 1, j and k - 1, k, each spread by one along x
+        let dims = [nx + 1, ny + 1, nz + 1];
+        let row = dims[0].div_ceil(64);
+        let mut bits = vec![0u64; row * dims[1] * dims[2]];
+        bits.par_chunks_mut(row * dims[1])
+            .enumerate()
+            .for_each(|(ck, plane)| {
+                for (cj, out) in plane.chunks_mut(row).enumerate() {
+                    for k in ck.saturating_sub(1)..(ck + 1).min(nz) {
+                        for j in cj.saturating_sub(1)..(cj + 1).min(ny) {
+                            let from = (k * ny + j) * srow;
+                            for (w, &x) in sites[from..from + srow].iter().enumerate() {
+                                out[w] |= x | (x << 1);
+                                if w + 1 < row {
+                                    out[w + 1] |= x >> 63;
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        let mut before = Vec::with_capacity(bits.len());
+        let mut count = 0u64;
+        for w in &bits {
+            before.push(count);
+            count += w.count_ones() as u64;
+        }
+        Corners {
+            dims,
+            row,
+            bits,
+            before,
+            count: count as usize,
+        }
+    }
+
+    /// The index of corner (i, j, k), which must be set.
+    #[inline]
+    fn rank(&self, [i, j, k]: [usize; 3]) -> u64 {
+        let w = (k * self.dims[1] + j) * self.row + i / 64;
+        self.before[w] + (self.bits[w] & ((1u64 << (i % 64)) - 1)).count_ones() as u64
+    }
+
+    /// Gives `to` the (i, j, k) of `n` corners from index `first` on, in order.
+    fn each_from(&self, first: usize, n: usize, mut to: impl FnMut([u64; 3])) {
+        let first = first as u64;
+        // the word holding corner `first`: the last one with fewer corners before it
+        let mut w = self
+            .before
+            .partition_point(|&b| b <= first)
+            .saturating_sub(1);
+        let mut skip = first - self.before.get(w).copied().unwrap_or(0);
+        let mut left = n;
+        while left > 0 && w < self.bits.len() {
+            let mut x = self.bits[w];
+            let (row, at) = (w / self.row, (w % self.row) * 64);
+            let (j, k) = (row % self.dims[1], row / self.dims[1]);
+            while x != 0 && left > 0 {
+                let b = x.trailing_zeros() as usize;
+                x &= x - 1;
+                if skip > 0 {
+                    skip -= 1;
+                    continue;
+                }
+                to([(at + b) as u64, j as u64, k as u64]);
+                left -= 1;
+            }
+            w += 1;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -207,6 +315,68 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// The corners' numbering is the rank among every site's corners sorted (what the writer
+    /// did before): on random sites of a grid 130 sites wide (rows of three words, a corner
+    /// row one bit longer than a site row) and on a full one, each point listed once and in
+    /// order.
+    #[test]
+    fn corners_are_numbered_as_their_sorted_list() {
+        for (dims, fill) in [([130, 5, 4], 3u64), ([64, 3, 2], 1), ([1, 1, 1], 1)] {
+            let grid = Grid {
+                origin: [0.0; 3],
+                cell_size: 1.0,
+                dims,
+            };
+            let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+            let index: Vec<u32> = (0..grid.len() as u32)
+                .filter(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x % fill == 0
+                })
+                .collect();
+            let m = index.len();
+            let s = SiteArrays {
+                grid,
+                resolution: 8,
+                d_max: 2,
+                tau: 0.0,
+                normals: "lattice".into(),
+                index,
+                distance: vec![1; m],
+                normal: vec![[1.0, 0.0, 0.0]; m],
+                depth_weight: vec![1.0; m],
+                influence: vec![1.0; m],
+                channels: vec![],
+            };
+            let [px, py] = [dims[0] + 1, dims[1] + 1];
+            let id = |p: [usize; 3]| p[0] + px * (p[1] + py * p[2]);
+            let mut sorted: Vec<usize> = (0..m)
+                .flat_map(|e| {
+                    let p = s.ijk(e);
+                    CORNERS.map(|c| id([0, 1, 2].map(|a| p[a] + c[a] as usize)))
+                })
+                .collect();
+            sorted.sort_unstable();
+            sorted.dedup();
+            let corners = Corners::new(&s);
+            assert_eq!(corners.count, sorted.len(), "{dims:?}");
+            for (r, &c) in sorted.iter().enumerate() {
+                let p = [c % px, (c / px) % py, c / (px * py)];
+                assert_eq!(corners.rank(p), r as u64, "{dims:?} corner {p:?}");
+            }
+            // listed from anywhere, in order
+            let firsts = [0, 1, 63, 64, 65, sorted.len() / 2, sorted.len() - 1];
+            for first in firsts.into_iter().filter(|&f| f < sorted.len()) {
+                let mut got = Vec::new();
+                corners.each_from(first, 70, |p| got.push(id(p.map(|c| c as usize))));
+                let want = &sorted[first..(first + 70).min(sorted.len())];
+                assert_eq!(got, want, "{dims:?} from {first}");
+            }
+        }
     }
 
     /// Three sites of a 3 x 2 x 2 grid, (0,0,0), (1,0,0) and (1,1,0): cubes sharing a face
