@@ -489,6 +489,20 @@ pub(crate) fn fields(s: &dyn Sites) -> Vec<Field<'_>> {
     out
 }
 
+/// The export rank of the first site at or past linear index `l` (the count where none is).
+pub(crate) fn first_from(s: &dyn Sites, l: usize) -> usize {
+    let (mut lo, mut hi) = (0, s.count());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if (s.index(mid) as usize) < l {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
 /// the cells outside and `fill(a, b, out)` for each run a..b of sites on consecutive cells:
 /// chunk by chunk as [`write_field`].
@@ -499,19 +513,7 @@ pub(crate) fn write_dense_field(
     fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     let (cells, m) = (s.grid().len(), s.count());
-    // the first site at or past linear index l
-    let first_from = |l: usize| {
-        let (mut lo, mut hi) = (0, m);
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            if (s.index(mid) as usize) < l {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    };
+    let first_from = |l: usize| first_from(s, l);
     write_chunks(w, cells, &|a, b_end| {
         let mut b = Vec::with_capacity((b_end - a) * empty.len());
         let mut e = first_from(a);

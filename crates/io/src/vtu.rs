@@ -180,22 +180,10 @@ struct Corners {
 impl Corners {
     fn new(s: &dyn Sites) -> Corners {
         let [nx, ny, nz] = s.grid().dims.map(|d| d as usize);
-        let m = s.count();
         // the sites, one bit a site in rows of whole words, plane by plane in parallel (a
         // plane's sites are a range of the export order)
         let srow = nx.div_ceil(64);
-        let first_from = |l: usize| {
-            let (mut lo, mut hi) = (0, m);
-            while lo < hi {
-                let mid = (lo + hi) / 2;
-                if (s.index(mid) as usize) < l {
-                    lo = mid + 1;
-                } else {
-                    hi = mid;
-                }
-            }
-            lo
-        };
+        let first_from = |l: usize| crate::sites::first_from(s, l);
         let mut sites = vec![0u64; srow * ny * nz];
         if srow > 0 && ny > 0 {
             sites
