@@ -351,11 +351,14 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         Values::Normal => Quantity::Normal,
     };
     const CHUNK: usize = 1 << 15;
-    let pieces: Vec<Vec<u8>> = (0..m.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut b = Vec::with_capacity(CHUNK * value_size);
-            s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), &mut b);
+    // (each chunk into its place, in parallel: no serial concatenation)
+    let mut values = vec![0u8; m * value_size];
+    values
+        .par_chunks_mut(CHUNK * value_size)
+        .enumerate()
+        .for_each_init(Vec::new, |b, (c, out)| {
+            b.clear();
+            s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), b);
             if q == Quantity::Distance {
                 // the distance grid is float: u32 to f32 in place
                 for x in b.chunks_exact_mut(4) {
@@ -363,19 +366,18 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
                     x.copy_from_slice(&v.to_le_bytes());
                 }
             }
-            b
-        })
-        .collect();
-    let values = pieces.concat();
+            out.copy_from_slice(b);
+        });
     // each leaf's buffer on its own (zlib is most of the time: the leaves go in parallel)
     let leaf_buffer = |z: &mut flate2::Compress, leaf: &Leaf| {
         let mut b = Vec::with_capacity(72 + 512 * value_size);
         words(&mut b, &leaf.mask);
         b.push(NO_MASK_OR_INACTIVE_VALS);
         let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
-        for &e in &tree.order[leaf.sites.clone()] {
-            let e = e as usize;
-            put(&mut raw, &values[e * value_size..(e + 1) * value_size]);
+        let sites = &tree.order[leaf.sites.clone()];
+        match value_size {
+            4 => gather::<4>(&values, sites, &mut raw),
+            _ => gather::<12>(&values, sites, &mut raw),
         }
         if zip {
             put_zipped(&mut b, &raw, z);
@@ -399,6 +401,16 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
     Body {
         bytes: v,
         blocks_at,
+    }
+}
+
+/// Appends the `W`-byte values of `sites` (export ranks) in their order: a copy of fixed
+/// size each (one of a run-time size was a call to memmove per value).
+fn gather<const W: usize>(values: &[u8], sites: &[u32], raw: &mut Vec<u8>) {
+    for &e in sites {
+        let at = e as usize * W;
+        let v: &[u8; W] = values[at..at + W].try_into().expect("W bytes");
+        raw.extend_from_slice(v);
     }
 }
 
@@ -481,74 +493,139 @@ fn unkey(k: u64) -> [u64; 3] {
 }
 
 impl Tree {
+    /// The tree over the sites, without sorting them: a leaf's sites lie in one slab of
+    /// eight planes, which is a range of the export order, so the slabs find their leaves
+    /// and set the leaves' voxel bits in parallel; the few thousand occupied leaves are
+    /// sorted by their place in the tree; a site's place in tree order is then its leaf's
+    /// start plus the voxel bits set before its own. (Sorting every site's key took a
+    /// third of the export's time.) The leaves' masks are dense over the grid's blocks of
+    /// 8³: 64 bytes a block, an eighth of a byte a cell, against the 4 bytes a cell the
+    /// lattice's own rank grid holds.
     fn build(s: &dyn Sites) -> Tree {
-        let ijk = |e: u32| s.ijk(e as usize).map(|c| c as u64);
-        let mut keyed: Vec<(u64, u32)> = (0..s.count() as u32)
-            .into_par_iter()
-            .map(|e| (key(ijk(e)), e))
+        let dims = s.grid().dims.map(|d| d as usize);
+        let [bx, by, bz] = dims.map(|d| d.div_ceil(8));
+        let plane = dims[0] * dims[1];
+        let slabs: Vec<Range<usize>> = (0..bz)
+            .map(|z| {
+                let from = |k: usize| crate::sites::first_from(s, k * plane);
+                from(8 * z)..from((8 * z + 8).min(dims[2]))
+            })
             .collect();
-        keyed.par_sort_unstable();
-        let order: Vec<u32> = keyed.par_iter().map(|&(_, e)| e).collect();
+        let block = |[i, j, k]: [usize; 3]| ((k / 8 * by + j / 8) * bx + i / 8, voxel([i, j, k]));
+        // each block's voxel bits, slab by slab, and the sites' bounding box
+        let mut masks = vec![[0u64; 8]; bx * by * bz];
+        let boxes: Vec<Option<([usize; 3], [usize; 3])>> = masks
+            .par_chunks_mut((bx * by).max(1))
+            .zip(&slabs)
+            .map(|(slab, range)| {
+                let mut bounds: Option<([usize; 3], [usize; 3])> = None;
+                for e in range.clone() {
+                    let p = s.ijk(e);
+                    let (b, v) = block(p);
+                    slab[b % (bx * by)][v >> 6] |= 1 << (v & 63);
+                    bounds = Some(match bounds {
+                        None => (p, p),
+                        Some((lo, hi)) => (
+                            [0, 1, 2].map(|a| lo[a].min(p[a])),
+                            [0, 1, 2].map(|a| hi[a].max(p[a])),
+                        ),
+                    });
+                }
+                bounds
+            })
+            .collect();
+        let bbox = boxes
+            .into_iter()
+            .flatten()
+            .reduce(|(lo, hi), (l, h)| {
+                (
+                    [0, 1, 2].map(|a| lo[a].min(l[a])),
+                    [0, 1, 2].map(|a| hi[a].max(h[a])),
+                )
+            })
+            .map_or(([0; 3], [0; 3]), |(lo, hi)| {
+                (lo.map(|c| c as i32), hi.map(|c| c as i32))
+            });
+        // the occupied leaves in tree order, by their key's leaf part
+        let mut leaves: Vec<(u64, usize)> = masks
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.iter().any(|&w| w != 0))
+            .map(|(b, _)| {
+                let p = [b % bx, b / bx % by, b / (bx * by)].map(|c| (c * 8) as u64);
+                (key(p) >> 9, b)
+            })
+            .collect();
+        leaves.sort_unstable();
         let mut t = Tree {
-            order,
-            bbox: ([0; 3], [0; 3]),
+            order: Vec::new(),
+            bbox,
             uppers: Vec::new(),
             lowers: Vec::new(),
             leaves: Vec::new(),
         };
-        let (mut last_upper, mut last_lower, mut last_leaf) = (u64::MAX, u64::MAX, u64::MAX);
-        for (n, &(k, _)) in keyed.iter().enumerate() {
-            let p = unkey(k);
-            let origin = |m: u64| p.map(|c| (c & !m) as i32);
-            if k >> 36 != last_upper {
-                last_upper = k >> 36;
-                let at = t.lowers.len();
+        // where each block's sites start in tree order
+        let mut start = vec![0usize; masks.len()];
+        let (mut last_upper, mut last_lower, mut at) = (u64::MAX, u64::MAX, 0usize);
+        for &(lk, b) in &leaves {
+            if lk >> 27 != last_upper {
+                last_upper = lk >> 27;
+                let lowers = t.lowers.len();
                 t.uppers.push(Upper {
-                    origin: origin(4095),
+                    origin: unkey(lk << 9).map(|c| (c & !4095) as i32),
                     mask: Box::new([0; 512]),
-                    lowers: at..at,
+                    lowers: lowers..lowers,
                 });
             }
-            if k >> 21 != last_lower {
-                last_lower = k >> 21;
-                let bit = ((k >> 21) & 0x7fff) as usize;
+            if lk >> 12 != last_lower {
+                last_lower = lk >> 12;
+                let bit = ((lk >> 12) & 0x7fff) as usize;
                 let u = t.uppers.last_mut().expect("an upper node");
                 u.mask[bit >> 6] |= 1 << (bit & 63);
                 u.lowers.end += 1;
-                let at = t.leaves.len();
+                let first = t.leaves.len();
                 t.lowers.push(Lower {
                     mask: [0; 64],
-                    leaves: at..at,
+                    leaves: first..first,
                 });
             }
-            if k >> 9 != last_leaf {
-                last_leaf = k >> 9;
-                let bit = ((k >> 9) & 0xfff) as usize;
-                let l = t.lowers.last_mut().expect("a lower node");
-                l.mask[bit >> 6] |= 1 << (bit & 63);
-                l.leaves.end += 1;
-                t.leaves.push(Leaf {
-                    mask: [0; 8],
-                    sites: n..n,
-                });
-            }
-            let c = p.map(|c| c as i32);
-            t.bbox = if n == 0 {
-                (c, c)
-            } else {
-                let (lo, hi) = t.bbox;
-                (
-                    [0, 1, 2].map(|a| lo[a].min(c[a])),
-                    [0, 1, 2].map(|a| hi[a].max(c[a])),
-                )
-            };
-            let bit = (k & 511) as usize;
-            let leaf = t.leaves.last_mut().expect("a leaf");
-            leaf.mask[bit >> 6] |= 1 << (bit & 63);
-            leaf.sites.end = n + 1;
+            let bit = (lk & 0xfff) as usize;
+            let l = t.lowers.last_mut().expect("a lower node");
+            l.mask[bit >> 6] |= 1 << (bit & 63);
+            l.leaves.end += 1;
+            let n: usize = masks[b].iter().map(|w| w.count_ones() as usize).sum();
+            start[b] = at;
+            t.leaves.push(Leaf {
+                mask: masks[b],
+                sites: at..at + n,
+            });
+            at += n;
         }
+        // each site to its place: its leaf's start and the voxel bits before its own (the
+        // slabs write disjoint places; relaxed atomic stores are plain stores)
+        let order: Vec<std::sync::atomic::AtomicU32> = (0..at)
+            .map(|_| std::sync::atomic::AtomicU32::new(0))
+            .collect();
+        slabs.par_iter().for_each(|range| {
+            for e in range.clone() {
+                let (b, v) = block(s.ijk(e));
+                let m = &masks[b];
+                let below: usize = m[..v >> 6]
+                    .iter()
+                    .map(|w| w.count_ones() as usize)
+                    .sum::<usize>()
+                    + (m[v >> 6] & ((1u64 << (v & 63)) - 1)).count_ones() as usize;
+                order[start[b] + below].store(e as u32, std::sync::atomic::Ordering::Relaxed);
+            }
+        });
+        t.order = order.into_iter().map(|x| x.into_inner()).collect();
         t
     }
+}
+
+/// A voxel's bit in its leaf (OpenVDB's `coordToOffset`: x slowest, z fastest).
+fn voxel([i, j, k]: [usize; 3]) -> usize {
+    ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
 }
 
 #[cfg(test)]
