@@ -154,7 +154,10 @@ pub fn dab(
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::default();
+    // sized for a typical dab (a few thousand texels): growing from empty rehashed the
+    // table several times a dab
+    let mut weights: HashMap<u32, f64, TexelHash> =
+        HashMap::with_capacity_and_hasher(4096, TexelHash::default());
     collect_weights(skin, bvh, map, brush, centre, &mut weights);
     if let Some(axis) = brush.mirror {
         let mid = 0.5 * (skin.lo[axis] + skin.hi[axis]);
@@ -175,9 +178,14 @@ pub fn dab_texture(
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::default();
     let (w, h) = (map.width as i64, map.height as i64);
     let r = radius.max(0.5);
+    // at most the disc's square of texels (capped: a huge radius is clipped to the map)
+    let side = (2.0 * r + 2.0).min((w * h) as f64).max(1.0) as usize;
+    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::with_capacity_and_hasher(
+        (side * side).min((w * h) as usize),
+        TexelHash::default(),
+    );
     for y in (centre[1] - r).floor() as i64..=(centre[1] + r).ceil() as i64 {
         for x in (centre[0] - r).floor() as i64..=(centre[0] + r).ceil() as i64 {
             let d = ((x as f64 + 0.5 - centre[0]).powi(2) + (y as f64 + 0.5 - centre[1]).powi(2))
