@@ -6,7 +6,7 @@
 //! touches a tile the stroke has not touched yet copies that tile once. Undo swaps the stored
 //! tiles with the map's, so the same record then redoes the stroke.
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 
 use marrow_lattice::{Channel, MapImage, MapSource, Settings};
 
@@ -84,25 +84,25 @@ impl Stroke {
                 ids.push(id);
             }
         }
-        let mut fresh = HashSet::new();
-        for id in ids {
-            if let std::collections::btree_map::Entry::Vacant(e) = self.tiles.entry(id) {
-                e.insert(copy_tile(map, id));
-                fresh.insert(id);
-            }
-        }
+        // the tiles the stroke has not kept yet, copied, then given the dab's old values
+        // (found among these few, not hashed and looked up in the tree once a texel)
+        let mut fresh: Vec<(u32, Tile)> = ids
+            .into_iter()
+            .filter(|id| !self.tiles.contains_key(id))
+            .map(|id| (id, copy_tile(map, id)))
+            .collect();
         if fresh.is_empty() {
             return;
         }
         for (&texel, &v) in before {
             let id = tile_of(map, texel);
-            if fresh.contains(&id) {
+            if let Some((_, tile)) = fresh.iter_mut().find(|f| f.0 == id) {
                 let [x0, y0, x1, _] = tile_rect(map, id);
                 let (x, y) = (texel % map.width, texel / map.width);
-                let tile = self.tiles.get_mut(&id).expect("copied above");
                 tile[((y - y0) * (x1 - x0) + (x - x0)) as usize] = v;
             }
         }
+        self.tiles.extend(fresh);
     }
 
     /// Swaps the kept tiles with the map's (undo, and then redo, of the stroke); returns the
