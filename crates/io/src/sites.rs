@@ -512,25 +512,40 @@ pub(crate) fn write_dense_field(
     empty: &[u8],
     fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
-    let (cells, m) = (s.grid().len(), s.count());
-    let first_from = |l: usize| first_from(s, l);
+    let cells = s.grid().len();
+    // runs of empty cells are copied from a run of empties made once
+    const EMPTIES: usize = 4096;
+    let empties = empty.repeat(EMPTIES);
     write_chunks(w, cells, &|a, b_end| {
         let mut b = Vec::with_capacity((b_end - a) * empty.len());
-        let mut e = first_from(a);
-        let mut l = a;
+        // the chunk's sites and their linear indices, taken in bulk (one call, not two
+        // dynamic calls and a gather a cell)
+        let (e0, e1) = (first_from(s, a), first_from(s, b_end));
+        let mut bytes = Vec::with_capacity((e1 - e0) * 4);
+        s.put(Quantity::Index, e0, e1, &mut bytes);
+        let index: Vec<usize> = bytes
+            .chunks_exact(4)
+            .map(|x| u32::from_le_bytes(x.try_into().expect("four bytes")) as usize)
+            .collect();
+        let (mut e, mut l) = (0, a);
         while l < b_end {
-            if e < m && s.index(e) as usize == l {
-                // a run of sites on consecutive cells
-                let run = e;
-                while e < m && (s.index(e) as usize) == l && l < b_end {
-                    e += 1;
-                    l += 1;
-                }
-                fill(run, e, &mut b);
-            } else {
-                b.extend_from_slice(empty);
+            // the empty cells before the next site (or the chunk's end)
+            let next = index.get(e).copied().unwrap_or(b_end).min(b_end);
+            while l < next {
+                let n = (next - l).min(EMPTIES);
+                b.extend_from_slice(&empties[..n * empty.len()]);
+                l += n;
+            }
+            if l == b_end {
+                break;
+            }
+            // a run of sites on consecutive cells
+            let run = e;
+            while e < index.len() && index[e] == l && l < b_end {
+                e += 1;
                 l += 1;
             }
+            fill(e0 + run, e0 + e, &mut b);
         }
         b
     })
@@ -539,7 +554,59 @@ pub(crate) fn write_dense_field(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use marrow_lattice::{MapImage, MapSource, Scale, Settings};
+    use marrow_lattice::{Grid, MapImage, MapSource, Scale, Settings};
+
+    /// A dense field is every cell in linear order, the site's bytes where there is one and
+    /// `empty` elsewhere: against a cell-by-cell reference on 70 000 cells (three chunks),
+    /// with gaps longer than the run of empties kept, runs across chunk borders, and sites on
+    /// the first and the last cell.
+    #[test]
+    fn a_dense_field_puts_every_site_on_its_cell() {
+        let dims = [100, 70, 10];
+        let cells = dims[0] * dims[1] * dims[2];
+        let mut index: Vec<u32> = vec![0, 1, 2];
+        index.extend((5000..5010).chain(32760..32780).chain(60000..60003));
+        index.extend((10000..30000).step_by(7));
+        index.push(cells as u32 - 1);
+        index.sort_unstable();
+        index.dedup();
+        let m = index.len();
+        let s = SiteArrays {
+            grid: Grid {
+                origin: [0.0; 3],
+                cell_size: 1.0,
+                dims,
+            },
+            resolution: 8,
+            d_max: 2,
+            tau: 0.0,
+            normals: "lattice".into(),
+            distance: (0..m as u32).map(|e| 1000 + e).collect(),
+            index,
+            normal: vec![[0.0; 3]; m],
+            depth_weight: vec![1.0; m],
+            influence: vec![1.0; m],
+            channels: vec![],
+        };
+        let empty = [0xAB, 0xCD, 0xEF, 0x01];
+        let mut got = Vec::new();
+        write_dense_field(&mut got, &s, &empty, &|a, b, out| {
+            s.put(Quantity::Distance, a, b, out)
+        })
+        .unwrap();
+        let mut want = Vec::new();
+        let mut e = 0;
+        for l in 0..cells {
+            if e < m && s.index[e] as usize == l {
+                want.extend_from_slice(&s.distance[e].to_le_bytes());
+                e += 1;
+            } else {
+                want.extend_from_slice(&empty);
+            }
+        }
+        assert_eq!(got.len(), cells * 4);
+        assert!(got == want);
+    }
 
     /// What `LatticeSites` writes in bulk for the quantities it computes itself (the
     /// channels' values; the others go through `put_each`, the very code compared against)
