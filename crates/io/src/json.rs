@@ -5,30 +5,84 @@ use std::path::Path;
 
 use crate::atomic::write_atomic;
 use crate::error::Result;
-use crate::sites::{ChannelArrays, SiteArrays, Sites};
+use crate::sites::{ChannelArrays, Quantity, SiteArrays, Sites};
 
-/// A JSON array of `count` items, `item(i, out, recent)` appending item i's text: formatted
-/// chunk by chunk in parallel (each chunk with its own [`Recent`]) and written in order (as
-/// the binary format's fields).
+/// A JSON array of `count` items, `chunk(a, end, out, recent)` appending the text of items
+/// `a..end` with a comma before each but the first of the array: made chunk by chunk in
+/// parallel (each chunk with its own [`Recent`]) and written in order (as the binary
+/// format's fields).
+fn chunked(
+    w: &mut (dyn Write + Send),
+    count: usize,
+    chunk: impl Fn(usize, usize, &mut Vec<u8>, &mut Recent) + Sync,
+) -> std::io::Result<()> {
+    w.write_all(b"[")?;
+    crate::sites::write_field(w, count, &|a, end, b| chunk(a, end, b, &mut Recent::new()))?;
+    w.write_all(b"]")
+}
+
+/// Appends a comma before every item but the array's first.
+#[inline]
+fn comma(i: usize, b: &mut Vec<u8>) {
+    if i > 0 {
+        b.push(b',');
+    }
+}
+
+/// A JSON array of `count` items, `item(i, out, recent)` appending item i's text.
 fn array(
     w: &mut (dyn Write + Send),
     count: usize,
     item: impl Fn(usize, &mut Vec<u8>, &mut Recent) + Sync,
 ) -> std::io::Result<()> {
-    w.write_all(b"[")?;
-    crate::sites::write_field(w, count, &|a, end, b| {
-        let mut recent = Recent::new();
+    chunked(w, count, |a, end, b, recent| {
         for i in a..end {
-            if i > 0 {
-                b.push(b',');
-            }
-            item(i, b, &mut recent);
+            comma(i, b);
+            item(i, b, recent);
         }
-    })?;
-    w.write_all(b"]")
+    })
 }
 
-/// Channel c's final (`last`) or propagated values as a JSON array, taken a chunk at a time
+/// A JSON array of `count` items whose values are taken a chunk at a time: `take(a, end,
+/// out)` appends items `a..end`'s values, `per` of them an item, and `item` prints one
+/// item's. (One call a chunk, compiled for the lattice, where a dynamic call a site and
+/// value was a tenth of the time.)
+fn taken<T: Send>(
+    w: &mut (dyn Write + Send),
+    count: usize,
+    per: usize,
+    take: impl Fn(usize, usize, &mut Vec<T>) + Sync,
+    item: impl Fn(&[T], &mut Vec<u8>, &mut Recent) + Sync,
+) -> std::io::Result<()> {
+    chunked(w, count, |a, end, b, recent| {
+        let mut values = Vec::with_capacity((end - a) * per);
+        take(a, end, &mut values);
+        for (i, x) in (a..end).zip(values.chunks_exact(per)) {
+            comma(i, b);
+            item(x, b, recent);
+        }
+    })
+}
+
+/// Quantity `q` of every site as a JSON array, from its `size` bytes a site as
+/// [`Sites::put`] lays them.
+fn put_array(
+    w: &mut (dyn Write + Send),
+    s: &dyn Sites,
+    q: Quantity,
+    size: usize,
+    item: impl Fn(&[u8], &mut Vec<u8>, &mut Recent) + Sync,
+) -> std::io::Result<()> {
+    taken(
+        w,
+        s.count(),
+        size,
+        |a, end, out| s.put(q, a, end, out),
+        item,
+    )
+}
+
+/// Channel c's final (`last`) or propagated values as a JSON array
 /// ([`Sites::channel_values`]).
 fn channel_array(
     w: &mut (dyn Write + Send),
@@ -36,19 +90,13 @@ fn channel_array(
     c: usize,
     last: bool,
 ) -> std::io::Result<()> {
-    w.write_all(b"[")?;
-    crate::sites::write_field(w, s.count(), &|a, end, b| {
-        let mut values = Vec::with_capacity(end - a);
-        s.channel_values(c, last, a, end, &mut values);
-        let mut recent = Recent::new();
-        for (i, v) in (a..end).zip(values) {
-            if i > 0 {
-                b.push(b',');
-            }
-            recent.float(v, b);
-        }
-    })?;
-    w.write_all(b"]")
+    let take = |a, end, out: &mut Vec<f64>| s.channel_values(c, last, a, end, out);
+    taken(w, s.count(), 1, take, |v, b, recent| recent.float(v[0], b))
+}
+
+/// The `u32` or `f32` of four little-endian bytes.
+fn u32_at(x: &[u8]) -> u32 {
+    u32::from_le_bytes(x[..4].try_into().expect("four bytes"))
 }
 
 /// The texts of numbers printed lately, by their bits (a direct-mapped table): a field that
@@ -229,37 +277,6 @@ fn display_like(t: &str, b: &mut Vec<u8>) {
     }
 }
 
-/// The arrays' helpers take their items as generic closures, so that a chunk's loop calls
-/// them inline (a number costs tens of nanoseconds: a dynamic call or two per number
-/// showed).
-fn floats(
-    w: &mut (dyn Write + Send),
-    count: usize,
-    f: impl Fn(usize) -> f64 + Sync,
-) -> std::io::Result<()> {
-    array(w, count, |i, b, recent| recent.float(f(i), b))
-}
-
-/// 32-bit numbers (what the lattice stores as `f32`), by [`float32`].
-fn floats32(
-    w: &mut (dyn Write + Send),
-    count: usize,
-    f: impl Fn(usize) -> f32 + Sync,
-) -> std::io::Result<()> {
-    array(w, count, |i, b, recent| recent.float32(f(i), b))
-}
-
-/// Integers, as `Display` prints them (by `itoa`, without the formatting machinery).
-fn ints(
-    w: &mut (dyn Write + Send),
-    count: usize,
-    f: impl Fn(usize) -> u64 + Sync,
-) -> std::io::Result<()> {
-    array(w, count, |i, b, _| {
-        b.extend_from_slice(itoa::Buffer::new().format(f(i)).as_bytes())
-    })
-}
-
 fn json_str(s: &str) -> String {
     serde_json::to_string(s).expect("strings serialize")
 }
@@ -286,23 +303,28 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
         json_str(s.normals())
     )?;
     write!(w, "\"sites\":{{\"count\":{m},\"index\":")?;
-    ints(w, m, |e| s.index(e) as u64)?;
+    let int = |x: &[u8], b: &mut Vec<u8>, _: &mut Recent| {
+        b.extend_from_slice(itoa::Buffer::new().format(u32_at(x)).as_bytes())
+    };
+    put_array(w, s, Quantity::Index, 4, int)?;
     w.write_all(b",\"distance\":")?;
-    ints(w, m, |e| s.distance(e) as u64)?;
+    put_array(w, s, Quantity::Distance, 4, int)?;
     w.write_all(b",\"normal\":")?;
-    // a site's three components as one item (one call for the normal, not three)
-    array(w, m, |e, b, recent| {
-        let [x, y, z] = s.normal(e);
-        recent.float32(x, b);
+    // a site's three components as one item
+    put_array(w, s, Quantity::Normal, 12, |x, b, recent| {
+        recent.float32(f32::from_bits(u32_at(x)), b);
         b.push(b',');
-        recent.float32(y, b);
+        recent.float32(f32::from_bits(u32_at(&x[4..])), b);
         b.push(b',');
-        recent.float32(z, b);
+        recent.float32(f32::from_bits(u32_at(&x[8..])), b);
     })?;
     w.write_all(b",\"depth_weight\":")?;
-    floats(w, m, |e| s.depth_weight(e))?;
+    // at full precision (what `put` gives is the binary formats' f32)
+    array(w, m, |e, b, recent| recent.float(s.depth_weight(e), b))?;
     w.write_all(b",\"influence\":")?;
-    floats32(w, m, |e| s.influence(e))?;
+    put_array(w, s, Quantity::Influence, 4, |x, b, recent| {
+        recent.float32(f32::from_bits(u32_at(x)), b)
+    })?;
     w.write_all(b"},\"channels\":[")?;
     for c in 0..s.channel_count() {
         if c > 0 {
