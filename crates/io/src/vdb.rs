@@ -502,7 +502,7 @@ impl Tree {
     /// 8³: 64 bytes a block, an eighth of a byte a cell, against the 4 bytes a cell the
     /// lattice's own rank grid holds.
     fn build(s: &dyn Sites) -> Tree {
-        let dims = s.grid().dims.map(|d| d as usize);
+        let dims = s.grid().dims;
         let [bx, by, bz] = dims.map(|d| d.div_ceil(8));
         let plane = dims[0] * dims[1];
         let slabs: Vec<Range<usize>> = (0..bz)

@@ -179,7 +179,7 @@ struct Corners {
 
 impl Corners {
     fn new(s: &dyn Sites) -> Corners {
-        let [nx, ny, nz] = s.grid().dims.map(|d| d as usize);
+        let [nx, ny, nz] = s.grid().dims;
         // the sites, one bit a site in rows of whole words, plane by plane in parallel (a
         // plane's sites are a range of the export order)
         let srow = nx.div_ceil(64);
@@ -323,7 +323,7 @@ mod tests {
                     x ^= x << 13;
                     x ^= x >> 7;
                     x ^= x << 17;
-                    x % fill == 0
+                    x.is_multiple_of(fill)
                 })
                 .collect();
             let m = index.len();

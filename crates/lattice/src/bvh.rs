@@ -172,14 +172,7 @@ const PARALLEL_FROM: usize = 4096;
 /// Fills `node` over `items` (triangles `first..` of the leaf order) and its descendants
 /// into `below`, which starts at node index `at`: the two children first, then the left
 /// child's descendants, then the right one's.
-fn build(
-    skin: &Skin,
-    items: &mut [Item],
-    first: usize,
-    node: &mut Node,
-    below: &mut [Node],
-    at: usize,
-) {
+fn build(items: &mut [Item], first: usize, node: &mut Node, below: &mut [Node], at: usize) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut clo = [f64::INFINITY; 3];
@@ -219,10 +212,9 @@ fn build(
     let left_below = subtree_nodes(mid) - 1;
     let (lrest, rrest) = rest.split_at_mut(left_below);
     let (litems, ritems) = items.split_at_mut(mid);
-    let mut l = || build(skin, litems, first, &mut left[0], lrest, at + 2);
+    let mut l = || build(litems, first, &mut left[0], lrest, at + 2);
     let mut r = || {
         build(
-            skin,
             ritems,
             first + mid,
             &mut right[0],
@@ -266,7 +258,7 @@ impl Bvh {
         };
         let mut nodes = vec![empty; subtree_nodes(items.len())];
         let (root, below) = nodes.split_at_mut(1);
-        build(skin, &mut items, 0, &mut root[0], below, 1);
+        build(&mut items, 0, &mut root[0], below, 1);
         let ids: Vec<u32> = items.iter().map(|i| i.0).collect();
         let tris = ids.iter().map(|&t| skin.corners(t)).collect();
         Bvh {
