@@ -23,7 +23,7 @@ run() { # label, bin, threads, N
 for i in $(seq "$rounds"); do
   if [ -n "${ORACLE_PYTHON:-}" ]; then
     /usr/bin/time -f "oracle wall %e s" "$ORACLE_PYTHON" "$tools/oracle.py" "$mesh" 256 \
-      --winding fast --no-save --no-json 2>&1 | grep -o "oracle wall.*"
+      --winding fast --no-save --no-json --out "$out/oracle" 2>&1 | grep -o "oracle wall.*"
   fi
   for b in before after; do
     bin=$1; [ $b = after ] && bin=$2

@@ -94,7 +94,7 @@ fn channel_array(
     taken(w, s.count(), 1, take, |v, b, recent| recent.float(v[0], b))
 }
 
-/// The `u32` or `f32` of four little-endian bytes.
+/// The `u32` of four little-endian bytes (an `f32`'s bits, for the floats).
 fn u32_at(x: &[u8]) -> u32 {
     u32::from_le_bytes(x[..4].try_into().expect("four bytes"))
 }
