@@ -406,25 +406,50 @@ impl Lattice {
                 MapSource::Image(img),
                 Dirty::Texels(set),
             ) => {
-                let mut set = set.clone();
-                set.sort_unstable();
-                set.dedup();
-                let mut tiles: Vec<usize> = set
-                    .iter()
-                    .filter(|&&i| i < img.width * img.height)
-                    .map(|&i| ((i % img.width) / TILE + tiles_x * ((i / img.width) / TILE)) as usize)
-                    .collect();
-                tiles.sort_unstable();
-                tiles.dedup();
-                for t in tiles {
-                    for &r in &tile_sites[tile_start[t] as usize..tile_start[t + 1] as usize] {
-                        if stamp[r as usize] == gen {
-                            continue;
-                        }
-                        let f = foot[r as usize].as_ref().expect("indexed sites have footprints");
-                        if f.texels.iter().any(|i| set.binary_search(i).is_ok()) {
-                            stamp[r as usize] = gen;
-                            touched.push(r);
+                // the changed texels as bits over their bounding rectangle, and the tiles that
+                // hold one (a dab's few thousand texels were sorted, their tiles sorted, and
+                // each footprint texel binary-searched)
+                let (w, n) = (img.width, img.width * img.height);
+                let inside = || set.iter().copied().filter(|&i| i < n);
+                let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+                for i in inside() {
+                    let (x, y) = (i % w, i / w);
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+                }
+                if x0 < x1 {
+                    let bw = (x1 - x0) as usize;
+                    let mut bits = vec![0u64; (bw * (y1 - y0) as usize).div_ceil(64)];
+                    let (tx0, ty0) = (x0 / TILE, y0 / TILE);
+                    let tw = ((x1 - 1) / TILE - tx0 + 1) as usize;
+                    let mut tile_hit = vec![false; tw * ((y1 - 1) / TILE - ty0 + 1) as usize];
+                    for i in inside() {
+                        let (x, y) = (i % w, i / w);
+                        let b = (y - y0) as usize * bw + (x - x0) as usize;
+                        bits[b / 64] |= 1 << (b % 64);
+                        tile_hit[((y / TILE - ty0) as usize) * tw + (x / TILE - tx0) as usize] = true;
+                    }
+                    let changed = |i: u32| {
+                        let (x, y) = (i % w, i / w);
+                        let b = (y.wrapping_sub(y0) as usize) * bw + x.wrapping_sub(x0) as usize;
+                        i < n && x >= x0 && x < x1 && y >= y0 && y < y1 && bits[b / 64] >> (b % 64) & 1 == 1
+                    };
+                    // the tiles in increasing index, as before
+                    for ty in ty0..=(y1 - 1) / TILE {
+                        for tx in tx0..=(x1 - 1) / TILE {
+                            if !tile_hit[((ty - ty0) as usize) * tw + (tx - tx0) as usize] {
+                                continue;
+                            }
+                            let t = (tx + tiles_x * ty) as usize;
+                            for &r in &tile_sites[tile_start[t] as usize..tile_start[t + 1] as usize] {
+                                if stamp[r as usize] == gen {
+                                    continue;
+                                }
+                                let f = foot[r as usize].as_ref().expect("indexed sites have footprints");
+                                if f.texels.iter().any(|&i| changed(i)) {
+                                    stamp[r as usize] = gen;
+                                    touched.push(r);
+                                }
+                            }
                         }
                     }
                 }
