@@ -224,9 +224,8 @@ impl Geometry {
             dist,
             cell_rank,
             by_linear,
-        } = ranks(&grid, &dense, dmax, settings.memory_budget)?;
+        } = ranks(&grid, dense, dmax, settings.memory_budget)?;
         let m = lin.len();
-        drop(dense);
         lap(&mut stats, "ranks");
         progress(BUILD_STEPS[2]);
 

@@ -33,8 +33,10 @@ fn split_by_layer<'a, T>(mut v: &'a mut [T], layer_start: &[u32]) -> Vec<&'a mut
 /// `dmax`): by distance, then in brick order within each layer (8 x 8 x 8 bricks, each in
 /// linear order), so that sites near each other in space are near each other in memory,
 /// which is what a brush dab's incremental update walks through. Refuses a lattice whose
-/// sites the memory budget cannot hold.
-pub(crate) fn ranks(grid: &Grid, dense: &[u32], dmax: usize, budget: u64) -> Result<Ranks> {
+/// sites the memory budget cannot hold. The rank index is written over `dense` once the
+/// layers are listed (both are a `u32` a cell: the build never holds the two at once, and
+/// the index's pages are the distance's, already mapped).
+pub(crate) fn ranks(grid: &Grid, dense: Vec<u32>, dmax: usize, budget: u64) -> Result<Ranks> {
     // each slab of bricks (8 z-layers) is sorted into layers on its own, in parallel
     const B: usize = 8;
     let [nx, ny, nz] = grid.dims;
@@ -95,8 +97,8 @@ pub(crate) fn ranks(grid: &Grid, dense: &[u32], dmax: usize, budget: u64) -> Res
             }
             dist_d.fill(d as u16 + 1);
         });
-    // zeroed pages come from the system untouched; each slab's thread fills its own
-    let mut cell_rank: Vec<u32> = vec![0; grid.len()];
+    // each slab's thread fills its own part of the index
+    let mut cell_rank = dense;
     let slab_cells = nx * ny * B;
     let by_linear: Vec<u32> = cell_rank
         .par_chunks_mut(slab_cells)
