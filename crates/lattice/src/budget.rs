@@ -8,7 +8,9 @@ use crate::occupancy::occupancy;
 /// Default memory budget of a bake: 8 GiB.
 pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
 
-/// Bytes per grid cell while building (occupancy, dense distance, dense site index).
+/// Bytes per grid cell while building, as a bound: the occupancy (1 B) and the dense
+/// distance (4 B), over which the rank index (4 B) is then written; it keeps the 9 B of when
+/// the index was a buffer of its own, 4 B a cell to spare.
 pub const BYTES_PER_CELL: u64 = 9;
 /// Bytes per occupied site while building and exporting (peak, one channel); see
 /// ARCHITECTURE.md (measured: spot_dense at N = 512, 19.0 M sites in 73.9 M cells, peaks at
