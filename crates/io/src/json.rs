@@ -174,20 +174,24 @@ impl Recent {
 /// the last of 17 digits, where two texts both read back), laid out as `Display` lays them;
 /// whole numbers (many normals' components, the depth weight's ends) by `itoa`.
 fn float(x: f64, b: &mut Vec<u8>) {
-    if !x.is_finite() {
-        b.extend_from_slice(b"null");
-    } else if !whole(x, 1e15, b) {
-        display_like(zmij::Buffer::new().format_finite(x), b);
-    }
+    shortest(x, 1e15, b)
 }
 
 /// A 32-bit number as `Display` prints an `f32`: the shortest digits that read back to the
 /// same `f32` (the stored value exactly, in about half the characters of its widening to
 /// `f64`), `null` where it is not finite.
 fn float32(x: f32, b: &mut Vec<u8>) {
-    if !x.is_finite() {
+    shortest(x, 16_777_216.0, b)
+}
+
+/// [`float`] and [`float32`]: `whole_below` is where whole numbers stop being printed by
+/// [`whole`].
+#[inline]
+fn shortest<F: zmij::Float + Into<f64> + Copy>(x: F, whole_below: f64, b: &mut Vec<u8>) {
+    let wide: f64 = x.into();
+    if !wide.is_finite() {
         b.extend_from_slice(b"null");
-    } else if !whole(x as f64, 16_777_216.0, b) {
+    } else if !whole(wide, whole_below, b) {
         display_like(zmij::Buffer::new().format_finite(x), b);
     }
 }
@@ -397,9 +401,45 @@ pub fn read_json(path: &Path) -> Result<SiteArrays> {
 mod tests {
     use super::*;
 
+    /// Each finite value of `values`, printed by `print`, reads back to the same bits, has
+    /// `Display`'s length and layout (no exponent, no trailing `.0`), and is `Display`'s
+    /// text for at least 99% of them (the digits differ only where two shortest texts both
+    /// read back, and `Display` takes the nearer).
+    fn assert_prints_as_display<T>(values: Vec<T>, print: fn(T, &mut Vec<u8>))
+    where
+        T: Copy + std::fmt::Display + std::str::FromStr + Into<f64>,
+        <T as std::str::FromStr>::Err: std::fmt::Debug,
+    {
+        let finite: Vec<T> = values
+            .into_iter()
+            .filter(|&v| v.into().is_finite())
+            .collect();
+        let bits = |v: T| {
+            let w: f64 = v.into();
+            // the widening is exact, so equal bits of it are equal bits of v
+            w.to_bits()
+        };
+        let mut same = 0;
+        for &v in &finite {
+            let mut b = Vec::new();
+            print(v, &mut b);
+            let t = String::from_utf8(b).unwrap();
+            assert_eq!(bits(t.parse::<T>().unwrap()), bits(v), "{t}");
+            let d = format!("{v}");
+            assert_eq!(t.len(), d.len(), "{t} against {d}");
+            assert!(!t.contains('e') && !t.ends_with(".0"), "{t}");
+            same += (t == d) as usize;
+        }
+        assert!(
+            same * 100 >= finite.len() * 99,
+            "{same} of {}",
+            finite.len()
+        );
+    }
+
     /// The export's numbers read back exactly and look as `Display` prints them, for
     /// hand-picked values and two million random bit patterns (every exponent, subnormals
-    /// included, and f32 values widened as the exports widen them).
+    /// included, and f32 values widened to f64).
     #[test]
     fn numbers_print_as_display_prints_them() {
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -433,26 +473,7 @@ mod tests {
             values.push(f64::from_bits(x));
             values.push(f32::from_bits(x as u32) as f64);
         }
-        let mut same = 0;
-        let finite: Vec<f64> = values.into_iter().filter(|v| v.is_finite()).collect();
-        for &v in &finite {
-            let mut b = Vec::new();
-            float(v, &mut b);
-            let t = String::from_utf8(b).unwrap();
-            // reads back to the same number, laid out as Display lays it out
-            assert_eq!(t.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{t}");
-            let d = format!("{v}");
-            assert_eq!(t.len(), d.len(), "{t} against {d}");
-            assert!(!t.contains('e') && !t.ends_with(".0"), "{t}");
-            same += (t == d) as usize;
-        }
-        // the digits differ only where two 17-digit texts both read back (Display takes
-        // the nearer)
-        assert!(
-            same * 100 >= finite.len() * 99,
-            "{same} of {}",
-            finite.len()
-        );
+        assert_prints_as_display(values, float);
     }
 
     /// The 32-bit numbers read back to the same `f32` and look as `Display` prints an `f32`,
@@ -480,22 +501,7 @@ mod tests {
             x ^= x << 5;
             values.push(f32::from_bits(x));
         }
-        let finite: Vec<f32> = values.into_iter().filter(|v| v.is_finite()).collect();
-        let mut same = 0;
-        for &v in &finite {
-            let mut b = Vec::new();
-            float32(v, &mut b);
-            let t = String::from_utf8(b).unwrap();
-            assert_eq!(t.parse::<f32>().unwrap().to_bits(), v.to_bits(), "{t}");
-            let d = format!("{v}");
-            assert_eq!(t.len(), d.len(), "{t} against {d}");
-            same += (t == d) as usize;
-        }
-        assert!(
-            same * 100 >= finite.len() * 99,
-            "{same} of {}",
-            finite.len()
-        );
+        assert_prints_as_display(values, float32);
         let mut b = Vec::new();
         float32(f32::NAN, &mut b);
         assert_eq!(b, b"null");

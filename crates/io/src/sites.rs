@@ -214,12 +214,10 @@ impl LatticeSites<'_> {
             let undefined = ch.from_work(def);
             for e in a..b {
                 let r = self.rank(e);
-                let p = self.lat.propagated_work(c, r);
-                to(if p.is_nan() {
+                to(if self.lat.propagated_work(c, r).is_nan() {
                     undefined
                 } else {
-                    let s = marrow_lattice::depth_weight(self.lat.geometry.distance(r), self.d_max);
-                    ch.from_work(def + s * (p - def))
+                    ch.from_work(self.lat.value_work_given(c, r, def))
                 });
             }
         } else {
@@ -364,7 +362,7 @@ impl SiteArrays {
 }
 
 /// Sites a chunk of [`write_field`] holds.
-const CHUNK: usize = 1 << 15;
+pub(crate) const CHUNK: usize = 1 << 15;
 
 /// Writes one field of every site as little-endian bytes, `fill(a, b, out)` appending sites
 /// a..b's: chunk by chunk (a few chunks filled in parallel, then written in order), so no

@@ -27,7 +27,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::error::{IoError, Result};
-use crate::sites::{Quantity, Sites};
+use crate::sites::{Quantity, Sites, CHUNK};
 
 /// The format's magic number (`"VDB "` little-endian, as an int64).
 const MAGIC: i64 = 0x5644_4220;
@@ -350,7 +350,6 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         Values::Influence => Quantity::Influence,
         Values::Normal => Quantity::Normal,
     };
-    const CHUNK: usize = 1 << 15;
     // (each chunk into its place, in parallel: no serial concatenation)
     let mut values = vec![0u8; m * value_size];
     values

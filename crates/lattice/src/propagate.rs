@@ -325,9 +325,14 @@ impl Lattice {
 
     /// Final channel value at a rank in the working space.
     pub fn value_work(&self, channel: usize, rank: usize) -> f64 {
-        let l = &self.channels[channel];
-        let def = l.channel.default_work();
-        let p = l.p[rank] as f64;
+        let def = self.channels[channel].channel.default_work();
+        self.value_work_given(channel, rank, def)
+    }
+
+    /// [`Lattice::value_work`] with the channel's default in the working space given (`def`,
+    /// `default_work()`), for callers that read many sites and work it out once.
+    pub fn value_work_given(&self, channel: usize, rank: usize, def: f64) -> f64 {
+        let p = self.channels[channel].p[rank] as f64;
         if p.is_nan() {
             def
         } else {

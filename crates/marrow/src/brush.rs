@@ -180,10 +180,10 @@ pub fn dab_texture(
 ) -> Before {
     let (w, h) = (map.width as i64, map.height as i64);
     let r = radius.max(0.5);
-    // at most the disc's square of texels (capped: a huge radius is clipped to the map)
-    let side = (2.0 * r + 2.0).min((w * h) as f64).max(1.0) as usize;
+    // at most the disc's square of texels, and never more than the map
+    let side = (2.0 * r + 2.0) as usize;
     let mut weights: HashMap<u32, f64, TexelHash> = HashMap::with_capacity_and_hasher(
-        (side * side).min((w * h) as usize),
+        side.saturating_mul(side).min((w * h) as usize),
         TexelHash::default(),
     );
     for y in (centre[1] - r).floor() as i64..=(centre[1] + r).ceil() as i64 {
