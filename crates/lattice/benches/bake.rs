@@ -3,7 +3,8 @@
 //! - the closest-point hierarchy's build (`bvh_build`, part of registration);
 //! - distance, normals, registration and full propagation of one channel: under 0.5 s;
 //! - each step of the build alone (`..._steps`: distance, ranks, registration,
-//!   normals_weights, reverse), from the build's own clock;
+//!   normals_weights, and reverse: the index incremental updates walk, made on first use),
+//!   from the build's own clock;
 //! - an incremental update after a brush dab (a disc of radius 3% of the map's width):
 //!   median under 5 ms and at least 50 times faster than `propagate_full` in the same run.
 //!
@@ -109,8 +110,19 @@ fn benches(c: &mut Criterion) {
                         BakeStats::default(),
                     )
                     .unwrap();
-                    let s = geo.stats.seconds.iter().find(|(k, _)| *k == step);
-                    total += Duration::from_secs_f64(s.expect("a timed step").1);
+                    // the reverse index is made on first use, not by the build
+                    let s = match step {
+                        "reverse" => geo.prepare_updates(),
+                        _ => {
+                            geo.stats
+                                .seconds
+                                .iter()
+                                .find(|(k, _)| *k == step)
+                                .expect("a timed step")
+                                .1
+                        }
+                    };
+                    total += Duration::from_secs_f64(s);
                     black_box(geo);
                 }
                 total

@@ -8,87 +8,77 @@ use rayon::prelude::*;
 use crate::grid::Grid;
 
 /// Surface distance per linear index: 0 where unoccupied, 1 on boundary sites.
+///
+/// In place in the one buffer it returns: each slab of constant z (a few hundred KiB, in
+/// the core's cache) is filled from the occupancy and swept along x and then y by one task;
+/// then columns of (i, j), a band of each slab per task, are swept along z. So the grid's
+/// memory is passed over three times and no second buffer of its size is made.
 pub fn surface_distance(grid: &Grid, occ: &[u8]) -> Vec<u32> {
     let [nx, ny, nz] = grid.dims;
-    const INF: u32 = u32::MAX / 2;
-    let mut d: Vec<u32> = occ
-        .par_iter()
-        .map(|&o| if o != 0 { INF } else { 0 })
-        .collect();
-    // x: along each row
-    d.par_chunks_mut(nx).for_each(sweep_line);
-    // y: rows of a slab against the previous row
-    d.par_chunks_mut(nx * ny).for_each(|slab| {
-        for j in 0..ny {
-            let (prev, cur) = slab.split_at_mut(j * nx);
-            let cur = &mut cur[..nx];
-            if j == 0 {
-                cur.iter_mut().for_each(|x| *x = (*x).min(1));
-            } else {
-                let p = &prev[(j - 1) * nx..];
-                for i in 0..nx {
-                    cur[i] = cur[i].min(p[i] + 1);
-                }
-            }
-        }
-        for j in (0..ny).rev() {
-            let (cur, next) = slab.split_at_mut((j + 1) * nx);
-            let cur = &mut cur[j * nx..];
-            if j + 1 == ny {
-                cur.iter_mut().for_each(|x| *x = (*x).min(1));
-            } else {
-                for i in 0..nx {
-                    cur[i] = cur[i].min(next[i] + 1);
-                }
-            }
-        }
-    });
-    // z: slabs against the previous slab, in parallel over columns of (i, j)
     let plane = nx * ny;
-    let chunk = 4096.min(plane).max(1);
-    let starts: Vec<usize> = (0..plane).step_by(chunk).collect();
-    let cols: Vec<Vec<u32>> = starts
-        .par_iter()
-        .map(|&s| {
-            let e = (s + chunk).min(plane);
-            let w = e - s;
-            let mut col = vec![0u32; w * nz];
-            for k in 0..nz {
-                col[k * w..(k + 1) * w].copy_from_slice(&d[k * plane + s..k * plane + e]);
+    const INF: u32 = u32::MAX / 2;
+    let mut d: Vec<u32> = vec![0; grid.len()];
+    // x and y: one slab a task
+    d.par_chunks_mut(plane)
+        .zip(occ.par_chunks(plane))
+        .for_each(|(slab, occ)| {
+            for (x, &o) in slab.iter_mut().zip(occ) {
+                *x = if o != 0 { INF } else { 0 };
             }
-            for k in 0..nz {
-                let (prev, cur) = col.split_at_mut(k * w);
-                let cur = &mut cur[..w];
-                if k == 0 {
+            slab.chunks_mut(nx).for_each(sweep_line);
+            for j in 0..ny {
+                let (prev, cur) = slab.split_at_mut(j * nx);
+                let cur = &mut cur[..nx];
+                if j == 0 {
                     cur.iter_mut().for_each(|x| *x = (*x).min(1));
                 } else {
-                    let p = &prev[(k - 1) * w..];
-                    for i in 0..w {
+                    let p = &prev[(j - 1) * nx..];
+                    for i in 0..nx {
                         cur[i] = cur[i].min(p[i] + 1);
                     }
                 }
             }
-            for k in (0..nz).rev() {
-                let (cur, next) = col.split_at_mut((k + 1) * w);
-                let cur = &mut cur[k * w..];
-                if k + 1 == nz {
+            for j in (0..ny).rev() {
+                let (cur, next) = slab.split_at_mut((j + 1) * nx);
+                let cur = &mut cur[j * nx..];
+                if j + 1 == ny {
                     cur.iter_mut().for_each(|x| *x = (*x).min(1));
                 } else {
-                    for i in 0..w {
+                    for i in 0..nx {
                         cur[i] = cur[i].min(next[i] + 1);
                     }
                 }
             }
-            col
-        })
-        .collect();
-    for (&s, col) in starts.iter().zip(&cols) {
-        let e = (s + chunk).min(plane);
-        let w = e - s;
-        for k in 0..nz {
-            d[k * plane + s..k * plane + e].copy_from_slice(&col[k * w..(k + 1) * w]);
+        });
+    // z: bands of columns, each task given its band's piece of every slab (disjoint
+    // slices), swept down and up
+    let band = 1024.min(plane).max(1);
+    let bands = plane.div_ceil(band);
+    let mut pieces: Vec<Vec<&mut [u32]>> = (0..bands).map(|_| Vec::with_capacity(nz)).collect();
+    for slab in d.chunks_mut(plane) {
+        for (b, piece) in slab.chunks_mut(band).enumerate() {
+            pieces[b].push(piece);
         }
     }
+    pieces.into_par_iter().for_each(|mut col| {
+        let last = col.len() - 1;
+        col[0].iter_mut().for_each(|x| *x = (*x).min(1));
+        for k in 1..=last {
+            let (prev, cur) = col.split_at_mut(k);
+            let p = &prev[k - 1];
+            for (x, &q) in cur[0].iter_mut().zip(p.iter()) {
+                *x = (*x).min(q + 1);
+            }
+        }
+        col[last].iter_mut().for_each(|x| *x = (*x).min(1));
+        for k in (0..last).rev() {
+            let (cur, next) = col.split_at_mut(k + 1);
+            let n = &next[0];
+            for (x, &q) in cur[k].iter_mut().zip(n.iter()) {
+                *x = (*x).min(q + 1);
+            }
+        }
+    });
     d
 }
 
@@ -140,6 +130,17 @@ mod tests {
         d
     }
 
+    fn random_occupancy(grid: &Grid, mut seed: u64, percent_full: u64) -> Vec<u8> {
+        (0..grid.len())
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 33) % 100 < percent_full) as u8
+            })
+            .collect()
+    }
+
     #[test]
     fn equals_breadth_first_on_random_occupancy() {
         let grid = Grid {
@@ -147,16 +148,27 @@ mod tests {
             cell_size: 1.0,
             dims: [13, 9, 11],
         };
-        let mut seed = 12345u64;
-        let occ: Vec<u8> = (0..grid.len())
-            .map(|_| {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((seed >> 33) % 10 < 8) as u8
-            })
-            .collect();
+        let occ = random_occupancy(&grid, 12345, 80);
         assert_eq!(surface_distance(&grid, &occ), bfs(&grid, &occ));
+    }
+
+    /// Slabs of 2 379 cells: the z sweep's bands of 1024 columns are three, the last one
+    /// short, and dense occupancy makes distances that cross the bands' edges.
+    #[test]
+    fn equals_breadth_first_across_bands_of_columns() {
+        let grid = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [61, 39, 23],
+        };
+        for (seed, full) in [(7, 97), (8, 90), (9, 100)] {
+            let occ = random_occupancy(&grid, seed, full);
+            assert_eq!(
+                surface_distance(&grid, &occ),
+                bfs(&grid, &occ),
+                "{full}% full"
+            );
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! (sites, surface distance, normals, registration and the propagation weights).
 
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 use crate::budget::{check_budget, check_expected_sites, DEFAULT_MEMORY_BUDGET};
 use crate::bvh::{Bvh, SurfaceHit};
@@ -103,8 +104,10 @@ pub struct Geometry {
     pub(crate) flow_start: Vec<u32>,
     /// (source rank, normalised weight) of each interior site's average.
     pub(crate) flow: Vec<FlowEntry>,
-    /// The consumers of each site (the reverse of `flow`) plus one, 0-padded.
-    pub(crate) down: Vec<[u32; 6]>,
+    /// The consumers of each site (the reverse of `flow`) plus one, 0-padded: made on
+    /// first use ([`Geometry::prepare_updates`]), since only incremental updates read it
+    /// and a bake that is only exported never needs it.
+    pub(crate) down: OnceLock<Vec<[u32; 6]>>,
     pub(crate) registrations: Vec<Registration>,
     pub(crate) by_linear: Vec<u32>,
     /// What the bake found and how long it took.
@@ -462,8 +465,6 @@ impl Geometry {
         }
         drop((n_below, m_below, n_layer, m_layer, outs_buf));
         lap(&mut stats, "normals_weights");
-        let down = consumers(&layer_start, &flow_start, &flow, &lin, steps);
-        lap(&mut stats, "reverse");
         Ok(Geometry {
             grid,
             settings,
@@ -477,7 +478,7 @@ impl Geometry {
             defined,
             flow_start,
             flow,
-            down,
+            down: OnceLock::new(),
             registrations,
             by_linear,
             stats,
@@ -566,10 +567,39 @@ impl Geometry {
             .map(|&(s, w)| (s as usize, w as f64))
     }
 
-    /// The sites whose average reads this rank (the next layer's consumers).
+    /// Makes the index incremental updates walk (each site's consumers, the flow's
+    /// reverse: 24 B a site) if it is not made yet, and returns the seconds that took (0
+    /// where it was there). A bake does not make it, since an export never reads it; the
+    /// app calls this on its bake's worker so that the first brush stroke does not wait.
+    /// Made in parallel: call it from outside the thread pool's own tasks, since a task
+    /// that waited on it from inside could be the one it waits on.
+    pub fn prepare_updates(&self) -> f64 {
+        let mut seconds = 0.0;
+        self.reverse(&mut seconds);
+        seconds
+    }
+
+    fn reverse(&self, seconds: &mut f64) -> &[[u32; 6]] {
+        self.down.get_or_init(|| {
+            let clock = std::time::Instant::now();
+            let steps = self.grid.neighbour_steps();
+            let down = consumers(
+                &self.layer_start,
+                &self.flow_start,
+                &self.flow,
+                &self.lin,
+                steps,
+            );
+            *seconds = clock.elapsed().as_secs_f64();
+            down
+        })
+    }
+
+    /// The sites whose average reads this rank (the next layer's consumers). The first
+    /// call makes their index ([`Geometry::prepare_updates`]).
     #[inline]
     pub fn consumers(&self, rank: usize) -> impl Iterator<Item = u32> + '_ {
-        self.down[rank]
+        self.reverse(&mut 0.0)[rank]
             .iter()
             .take_while(|&&u| u != 0)
             .map(|&u| u - 1)
@@ -585,7 +615,7 @@ impl Geometry {
         self.cell_rank.len() * 4
             + self.lin.len() * (4 + 2 + 12 + 4 + 1 + 4 + 4 + 4)
             + self.flow_start.len() * 4
-            + self.down.len() * 24
+            + self.down.get().map_or(0, |d| d.len() * 24)
             + self.flow.len() * 8
             + self.registrations.len() * std::mem::size_of::<Registration>()
     }

@@ -61,7 +61,11 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
             return Err(DocumentError::NoChannel(path.to_owned()));
         }
         Ok(Loaded {
-            lattice: Lattice::assemble(Geometry::build(p.mesh, p.settings)?, p.d_max, p.channels)?,
+            lattice: Lattice::assemble(
+                for_painting(Geometry::build(p.mesh, p.settings)?),
+                p.d_max,
+                p.channels,
+            )?,
             rig: p.rig,
             simulation: p.simulation,
         })
@@ -89,7 +93,7 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
         };
         Ok(Loaded {
             lattice: Lattice::assemble(
-                Geometry::build(mesh, settings)?,
+                for_painting(Geometry::build(mesh, settings)?),
                 None,
                 [(default_channel(), source)],
             )?,
@@ -97,6 +101,13 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
             simulation: None,
         })
     }
+}
+
+/// A baked geometry with the index its brush strokes' updates walk made now, on the
+/// loading thread, so that the first stroke does not wait for it.
+pub fn for_painting(geometry: Geometry) -> Geometry {
+    geometry.prepare_updates();
+    geometry
 }
 
 /// What opening a file gives: the lattice, the rig of a mesh with a skeleton or clips, and
@@ -122,7 +133,10 @@ pub fn default_lattice() -> Lattice {
         ..Default::default()
     };
     Lattice::assemble(
-        Geometry::build(crate::character::mesh(), settings).expect("the default character bakes"),
+        for_painting(
+            Geometry::build(crate::character::mesh(), settings)
+                .expect("the default character bakes"),
+        ),
         None,
         [(
             default_channel(),

@@ -41,9 +41,9 @@ impl Rebake {
             settings,
             transaction,
             job: Background::spawn(move |p| {
-                Ok(Geometry::build_with_progress(mesh, settings, &|s| {
-                    p.step(s)
-                })?)
+                Ok(crate::document::for_painting(
+                    Geometry::build_with_progress(mesh, settings, &|s| p.step(s))?,
+                ))
             }),
         }
     }
