@@ -91,24 +91,39 @@ fn build_cap(skin: &Skin) -> (Vec<[[f64; 3]; 3]>, Vec<CapPart>, usize) {
     for (v, &w) in skin.weld.iter().enumerate() {
         pos[w as usize] = skin.mesh.positions[v];
     }
-    let mut net: HashMap<(u32, u32), i32> = HashMap::new();
-    for &t in &skin.kept {
-        let w = skin.mesh.triangles[t as usize].map(|v| skin.weld[v as usize]);
-        for e in 0..3 {
-            let (a, b) = (w[e], w[(e + 1) % 3]);
-            if a < b {
-                *net.entry((a, b)).or_insert(0) += 1;
-            } else {
-                *net.entry((b, a)).or_insert(0) -= 1;
-            }
-        }
-    }
-    // directed boundary edges a -> b with multiplicity
-    let mut edges: Vec<(u32, u32, i32)> = net
-        .into_iter()
-        .filter(|&(_, c)| c != 0)
-        .map(|((a, b), c)| if c > 0 { (a, b, c) } else { (b, a, -c) })
+    // every edge of every triangle as its welded ends in increasing order, +1 where the
+    // triangle runs it that way and -1 where it runs it back; sorted (in parallel), each
+    // edge's sum is its net count: 0 on a closed, consistently oriented skin
+    let mut uses: Vec<(u64, i32)> = skin
+        .kept
+        .par_iter()
+        .flat_map_iter(|&t| {
+            let w = skin.mesh.triangles[t as usize].map(|v| skin.weld[v as usize]);
+            (0..3).map(move |e| {
+                let (a, b) = (w[e] as u64, w[(e + 1) % 3] as u64);
+                if a < b {
+                    (a << 32 | b, 1)
+                } else {
+                    (b << 32 | a, -1)
+                }
+            })
+        })
         .collect();
+    uses.par_sort_unstable_by_key(|u| u.0);
+    // directed boundary edges a -> b with multiplicity
+    let mut edges: Vec<(u32, u32, i32)> = uses
+        .chunk_by(|u, v| u.0 == v.0)
+        .filter_map(|run| {
+            let c: i32 = run.iter().map(|u| u.1).sum();
+            let (a, b) = ((run[0].0 >> 32) as u32, run[0].0 as u32);
+            match c.cmp(&0) {
+                std::cmp::Ordering::Equal => None,
+                std::cmp::Ordering::Greater => Some((a, b, c)),
+                std::cmp::Ordering::Less => Some((b, a, -c)),
+            }
+        })
+        .collect();
+    drop(uses);
     edges.sort_unstable();
     let boundary_edges = edges.iter().map(|e| e.2 as usize).sum();
     if edges.is_empty() {
@@ -291,6 +306,11 @@ pub fn occupancy(skin: &Skin, grid: &Grid) -> (Vec<u8>, OccupancyStats) {
             while next < cs.len() && cs[next].x > x {
                 count += cs[next].sign;
                 next += 1;
+            }
+            if parts.is_empty() && next == cs.len() && count < 1 {
+                // no crossing left and no cap: the rest of the row is outside, as the
+                // buffer already says (a row no crossing reaches is not written at all)
+                break;
             }
             let inside = if parts.is_empty() {
                 count >= 1
