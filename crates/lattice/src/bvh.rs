@@ -288,20 +288,34 @@ impl Bvh {
         let mut nc = 0usize;
         let mut overflow = false;
         let mut best = best2.sqrt();
-        let mut stack: Vec<u32> = Vec::with_capacity(64);
-        stack.push(0);
-        while let Some(n) = stack.pop() {
-            let node = &self.nodes[n as usize];
+        // nodes to visit with their boxes' squared distances, worked out once by the parent
+        // (a median split keeps the depth within 33 levels for any u32 count, so the
+        // stack, one entry a level plus one, fits)
+        let mut stack = [(0u32, 0.0f64); 64];
+        let mut sp = 1;
+        let margin = 1.0 + 1e-12;
+        while sp > 0 {
+            sp -= 1;
+            let (n, box2) = stack[sp];
             let reach = best + self.tie;
-            if box_distance2(p, node.lo, node.hi) > reach * reach * (1.0 + 1e-12) {
+            let reach2 = reach * reach * margin;
+            if box2 > reach2 {
                 continue;
             }
+            let node = &self.nodes[n as usize];
             if node.count > 0 {
                 for e in node.first..node.first + node.count {
                     let t = &self.tris[e as usize];
                     let b = closest_on_triangle(p, t[0], t[1], t[2]);
                     let d = sub(p, point_at(t, b));
-                    let dist = dot(d, d).sqrt();
+                    let d2 = dot(d, d);
+                    // past the reach with room for rounding: the square root is not needed
+                    // to tell, and the comparisons below would reject it
+                    let reach = best + self.tie;
+                    if d2 > reach * reach * margin {
+                        continue;
+                    }
+                    let dist = d2.sqrt();
                     if dist <= best + self.tie {
                         if dist < best {
                             best = dist;
@@ -325,21 +339,25 @@ impl Bvh {
                 }
             } else {
                 let l = node.first;
-                let dl = box_distance2(p, self.nodes[l as usize].lo, self.nodes[l as usize].hi);
-                let dr = box_distance2(
-                    p,
-                    self.nodes[l as usize + 1].lo,
-                    self.nodes[l as usize + 1].hi,
-                );
-                if dl <= dr {
-                    stack.push(l + 1);
-                    stack.push(l);
+                let (left, right) = (&self.nodes[l as usize], &self.nodes[l as usize + 1]);
+                let dl = box_distance2(p, left.lo, left.hi);
+                let dr = box_distance2(p, right.lo, right.hi);
+                // the nearer child on top; a child already out of reach is not pushed
+                let (near, far) = if dl <= dr {
+                    ((l, dl), (l + 1, dr))
                 } else {
-                    stack.push(l);
-                    stack.push(l + 1);
+                    ((l + 1, dr), (l, dl))
+                };
+                for child in [far, near] {
+                    if child.1 <= reach2 {
+                        debug_assert!(sp < stack.len());
+                        stack[sp] = child;
+                        sp += 1;
+                    }
                 }
             }
         }
+        let mut stack: Vec<u32> = Vec::new();
         if !overflow {
             let limit = best + self.tie;
             let w = cand[..nc]

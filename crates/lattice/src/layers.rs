@@ -37,26 +37,22 @@ fn split_by_layer<'a, T>(mut v: &'a mut [T], layer_start: &[u32]) -> Vec<&'a mut
 /// layers are listed (both are a `u32` a cell: the build never holds the two at once, and
 /// the index's pages are the distance's, already mapped).
 pub(crate) fn ranks(grid: &Grid, dense: Vec<u32>, dmax: usize, budget: u64) -> Result<Ranks> {
-    // each slab of bricks (8 z-layers) is sorted into layers on its own, in parallel
+    // slabs of bricks (8 z-layers), each on its own, in parallel: a first pass counts each
+    // slab's sites per layer, which places every (layer, slab) piece of the rank order; the
+    // second visits the slab's cells in brick order again and writes each site's cell into
+    // its piece and its rank over its distance, then lists the slab's ranks in linear order.
+    // No per-layer list is made and moved.
     const B: usize = 8;
     let [nx, ny, nz] = grid.dims;
-    let slabs: Vec<Vec<Vec<u32>>> = (0..nz.div_ceil(B))
-        .into_par_iter()
-        .map(|sz| {
-            let mut per_layer: Vec<Vec<u32>> = vec![Vec::new(); dmax];
-            for by in 0..ny.div_ceil(B) {
-                for bx in 0..nx.div_ceil(B) {
-                    for z in sz * B..((sz + 1) * B).min(nz) {
-                        for y in by * B..((by + 1) * B).min(ny) {
-                            let row = nx * (y + ny * z);
-                            for x in bx * B..((bx + 1) * B).min(nx) {
-                                let d = dense[row + x];
-                                if d > 0 {
-                                    per_layer[d as usize - 1].push((row + x) as u32);
-                                }
-                            }
-                        }
-                    }
+    let slab_cells = nx * ny * B;
+    let slab_count = nz.div_ceil(B);
+    let counts: Vec<Vec<u32>> = dense
+        .par_chunks(slab_cells)
+        .map(|cells| {
+            let mut per_layer = vec![0u32; dmax];
+            for &d in cells {
+                if d > 0 {
+                    per_layer[d as usize - 1] += 1;
                 }
             }
             per_layer
@@ -64,60 +60,85 @@ pub(crate) fn ranks(grid: &Grid, dense: Vec<u32>, dmax: usize, budget: u64) -> R
         .collect();
     let mut layer_start = vec![0u32; dmax + 1];
     for d in 1..=dmax {
-        layer_start[d] =
-            layer_start[d - 1] + slabs.iter().map(|s| s[d - 1].len() as u32).sum::<u32>();
+        layer_start[d] = layer_start[d - 1] + counts.iter().map(|c| c[d - 1]).sum::<u32>();
     }
     let m = layer_start[dmax] as usize;
     check_budget(grid, Some(m), budget)?;
-    // where each slab's piece of each layer starts in rank order
-    let mut piece_start = vec![0u32; dmax * slabs.len()];
-    for d in 0..dmax {
+    // `lin` cut into its layers, and each layer into its slabs' pieces, handed to the slabs
+    let mut lin: Vec<u32> = vec![0; m];
+    let mut pieces: Vec<Vec<&mut [u32]>> =
+        (0..slab_count).map(|_| Vec::with_capacity(dmax)).collect();
+    let mut piece_start = vec![0u32; dmax * slab_count];
+    for (d, mut layer) in split_by_layer(&mut lin, &layer_start)
+        .into_iter()
+        .enumerate()
+    {
         let mut at = layer_start[d];
-        for (s, slab) in slabs.iter().enumerate() {
-            piece_start[d * slabs.len() + s] = at;
-            at += slab[d].len() as u32;
+        for (s, slab) in pieces.iter_mut().enumerate() {
+            let (piece, rest) = layer.split_at_mut(counts[s][d] as usize);
+            slab.push(piece);
+            layer = rest;
+            piece_start[s * dmax + d] = at;
+            at += counts[s][d];
         }
     }
-    // the rank arrays and the rank index, in parallel: layer by layer for `lin` and `dist`,
-    // slab by slab for `cell_rank` (a slab's sites lie in its own z-range)
-    let mut lin: Vec<u32> = vec![0; m];
-    let mut dist: Vec<u16> = vec![0; m];
-    (
-        split_by_layer(&mut lin, &layer_start),
-        split_by_layer(&mut dist, &layer_start),
-    )
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(d, (lin_d, dist_d))| {
-            let mut at = 0;
-            for slab in &slabs {
-                let piece = &slab[d];
-                lin_d[at..at + piece.len()].copy_from_slice(piece);
-                at += piece.len();
-            }
-            dist_d.fill(d as u16 + 1);
-        });
-    // each slab's thread fills its own part of the index
+    // the slabs' runs of `by_linear`
+    let per_slab: Vec<usize> = counts
+        .iter()
+        .map(|c| c.iter().sum::<u32>() as usize)
+        .collect();
+    let mut by_linear: Vec<u32> = vec![0; m];
+    let mut runs: Vec<&mut [u32]> = Vec::with_capacity(slab_count);
+    let mut rest = &mut by_linear[..];
+    for &n in &per_slab {
+        let (run, tail) = rest.split_at_mut(n);
+        runs.push(run);
+        rest = tail;
+    }
     let mut cell_rank = dense;
-    let slab_cells = nx * ny * B;
-    let by_linear: Vec<u32> = cell_rank
+    cell_rank
         .par_chunks_mut(slab_cells)
+        .zip(pieces)
+        .zip(runs)
         .enumerate()
-        .flat_map_iter(|(s, cells)| {
-            cells.fill(EMPTY);
-            let base = s * slab_cells;
-            for d in 0..dmax {
-                for (r, &l) in (piece_start[d * slabs.len() + s]..).zip(&slabs[s][d]) {
-                    cells[l as usize - base] = r;
+        .for_each(|(sz, ((cells, mut pieces), run))| {
+            let base = sz * slab_cells;
+            let mut next = piece_start[sz * dmax..(sz + 1) * dmax].to_vec();
+            let mut filled = vec![0usize; dmax];
+            for by in 0..ny.div_ceil(B) {
+                for bx in 0..nx.div_ceil(B) {
+                    for z in sz * B..((sz + 1) * B).min(nz) {
+                        for y in by * B..((by + 1) * B).min(ny) {
+                            let row = nx * (y + ny * z);
+                            for x in bx * B..((bx + 1) * B).min(nx) {
+                                let c = &mut cells[row + x - base];
+                                if *c > 0 {
+                                    let d = *c as usize - 1;
+                                    pieces[d][filled[d]] = (row + x) as u32;
+                                    filled[d] += 1;
+                                    *c = next[d];
+                                    next[d] += 1;
+                                } else {
+                                    *c = EMPTY;
+                                }
+                            }
+                        }
+                    }
                 }
             }
-            cells
-                .iter()
-                .copied()
-                .filter(|&r| r != EMPTY)
-                .collect::<Vec<_>>()
-        })
-        .collect();
+            let mut k = 0;
+            for &r in cells.iter() {
+                if r != EMPTY {
+                    run[k] = r;
+                    k += 1;
+                }
+            }
+        });
+    let mut dist: Vec<u16> = vec![0; m];
+    split_by_layer(&mut dist, &layer_start)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(d, dist_d)| dist_d.fill(d as u16 + 1));
     Ok(Ranks {
         layer_start,
         lin,
@@ -176,4 +197,58 @@ pub(crate) fn consumers(
             }
         });
     down
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On distances that are random (not a real distance field: any value per cell will
+    /// do for the numbering), on a grid whose dimensions are not multiples of the bricks',
+    /// the ranks equal a sort of the occupied cells by (distance, brick, cell in the brick)
+    /// and the other arrays follow from it.
+    #[test]
+    fn ranks_follow_distance_then_bricks() {
+        let grid = Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims: [19, 13, 21],
+        };
+        let dmax = 5;
+        let mut seed = 4242u64;
+        let dense: Vec<u32> = (0..grid.len())
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 33) % (dmax as u64 + 2)).min(dmax as u64) as u32
+            })
+            .collect();
+        let key = |l: usize| {
+            let [x, y, z] = grid.ijk(l);
+            (dense[l], z / 8, y / 8, x / 8, z, y, x)
+        };
+        let mut expected: Vec<usize> = (0..grid.len()).filter(|&l| dense[l] > 0).collect();
+        expected.sort_by_key(|&l| key(l));
+        let r = ranks(&grid, dense.clone(), dmax, u64::MAX).unwrap();
+        assert_eq!(
+            r.lin,
+            expected.iter().map(|&l| l as u32).collect::<Vec<_>>()
+        );
+        let dist: Vec<u16> = expected.iter().map(|&l| dense[l] as u16).collect();
+        assert_eq!(r.dist, dist);
+        for d in 1..=dmax {
+            let n = dist.iter().filter(|&&x| x as usize == d).count() as u32;
+            assert_eq!(r.layer_start[d] - r.layer_start[d - 1], n, "layer {d}");
+        }
+        for (l, &c) in r.cell_rank.iter().enumerate() {
+            match dense[l] {
+                0 => assert_eq!(c, EMPTY),
+                _ => assert_eq!(r.lin[c as usize] as usize, l),
+            }
+        }
+        let mut by_linear: Vec<u32> = (0..r.lin.len() as u32).collect();
+        by_linear.sort_by_key(|&k| r.lin[k as usize]);
+        assert_eq!(r.by_linear, by_linear);
+    }
 }
