@@ -1,5 +1,9 @@
 //! A bounding-volume hierarchy over the skin's triangles for closest-point queries (SPEC 5).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use rayon::prelude::*;
+
 use crate::mesh::{dot, sub, Skin};
 
 #[derive(Clone, Copy)]
@@ -153,10 +157,6 @@ fn box_distance2(p: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> f64 {
 /// Most triangles a leaf holds.
 const LEAF: usize = 4;
 
-/// A kept triangle, its centroid and its corners' bounds (worked out once, not at every
-/// level).
-type Item = (u32, [f64; 3], [f64; 3], [f64; 3]);
-
 /// Nodes of the subtree over `n` triangles (the median split makes it a function of `n`).
 fn subtree_nodes(n: usize) -> usize {
     if n <= LEAF {
@@ -169,31 +169,54 @@ fn subtree_nodes(n: usize) -> usize {
 /// Subtrees over fewer triangles than this are built on one thread.
 const PARALLEL_FROM: usize = 4096;
 
-/// Fills `node` over `items` (triangles `first..` of the leaf order) and its descendants
-/// into `below`, which starts at node index `at`: the two children first, then the left
-/// child's descendants, then the right one's.
-fn build(items: &mut [Item], first: usize, node: &mut Node, below: &mut [Node], at: usize) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut clo = [f64::INFINITY; 3];
-    let mut chi = [f64::NEG_INFINITY; 3];
-    for (_, c, tlo, thi) in items.iter() {
-        for a in 0..3 {
-            lo[a] = lo[a].min(tlo[a]);
-            hi[a] = hi[a].max(thi[a]);
-            clo[a] = clo[a].min(c[a]);
-            chi[a] = chi[a].max(c[a]);
-        }
-    }
-    node.lo = lo;
-    node.hi = hi;
-    let n = items.len();
+/// What every level of the build reads: the kept triangles' centroids and bounds, and a
+/// flag per triangle saying which half of its node's split it went to.
+struct Build<'a> {
+    centroid: &'a [[f64; 3]],
+    lo: &'a [[f64; 3]],
+    hi: &'a [[f64; 3]],
+    left: &'a [AtomicBool],
+}
+
+/// Fills `node` over the triangles listed in `by_axis` (the same set three times, each in
+/// increasing (centroid along that axis, index); triangles `first..` of the leaf order, which
+/// `order` receives) and its descendants into `below`, which starts at node index `at`:
+/// the two children first, then the left child's descendants, then the right one's. The
+/// split is at the median along the centroids' longest extent, read off the sorted lists;
+/// the two other lists are split by a stable partition, so each half's lists stay sorted
+/// and no level sorts or selects.
+#[allow(clippy::too_many_arguments)]
+fn build(
+    b: &Build,
+    by_axis: [&mut [u32]; 3],
+    scratch: &mut [u32],
+    order: &mut [u32],
+    first: usize,
+    node: &mut Node,
+    below: &mut [Node],
+    at: usize,
+) {
+    let n = by_axis[0].len();
     if n <= LEAF {
-        node.first = first as u32;
-        node.count = n as u32;
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &i in by_axis[0].iter() {
+            for a in 0..3 {
+                lo[a] = lo[a].min(b.lo[i as usize][a]);
+                hi[a] = hi[a].max(b.hi[i as usize][a]);
+            }
+        }
+        order.copy_from_slice(by_axis[0]);
+        *node = Node {
+            lo,
+            hi,
+            first: first as u32,
+            count: n as u32,
+        };
         return;
     }
-    let ext = [0, 1, 2].map(|a| chi[a] - clo[a]);
+    let ext = [0, 1, 2]
+        .map(|a| b.centroid[by_axis[a][n - 1] as usize][a] - b.centroid[by_axis[a][0] as usize][a]);
     let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
         0
     } else if ext[1] >= ext[2] {
@@ -202,20 +225,45 @@ fn build(items: &mut [Item], first: usize, node: &mut Node, below: &mut [Node], 
         2
     };
     let mid = n / 2;
-    items.select_nth_unstable_by(mid, |p, q| {
-        p.1[axis].total_cmp(&q.1[axis]).then(p.0.cmp(&q.0))
-    });
-    node.first = at as u32;
-    node.count = 0;
+    for (k, &i) in by_axis[axis].iter().enumerate() {
+        b.left[i as usize].store(k < mid, Ordering::Relaxed);
+    }
+    let [x, y, z] = by_axis;
+    let mut lists = [x, y, z];
+    for (a, list) in lists.iter_mut().enumerate() {
+        if a == axis {
+            continue;
+        }
+        // without a branch: which half is a coin toss, and a mispredicted branch a
+        // triangle cost more than the rest of the step
+        let (mut l, mut r) = (0, mid);
+        for &i in list.iter() {
+            let goes_left = b.left[i as usize].load(Ordering::Relaxed);
+            scratch[if goes_left { l } else { r }] = i;
+            l += goes_left as usize;
+            r += !goes_left as usize;
+        }
+        list.copy_from_slice(scratch);
+    }
+    let [x, y, z] = lists;
+    let ((xl, xr), (yl, yr), (zl, zr)) = (
+        x.split_at_mut(mid),
+        y.split_at_mut(mid),
+        z.split_at_mut(mid),
+    );
+    let (sl, sr) = scratch.split_at_mut(mid);
+    let (ol, or) = order.split_at_mut(mid);
     let (pair, rest) = below.split_at_mut(2);
     let (left, right) = pair.split_at_mut(1);
     let left_below = subtree_nodes(mid) - 1;
     let (lrest, rrest) = rest.split_at_mut(left_below);
-    let (litems, ritems) = items.split_at_mut(mid);
-    let mut l = || build(litems, first, &mut left[0], lrest, at + 2);
+    let mut l = || build(b, [xl, yl, zl], sl, ol, first, &mut left[0], lrest, at + 2);
     let mut r = || {
         build(
-            ritems,
+            b,
+            [xr, yr, zr],
+            sr,
+            or,
             first + mid,
             &mut right[0],
             rrest,
@@ -228,6 +276,13 @@ fn build(items: &mut [Item], first: usize, node: &mut Node, below: &mut [Node], 
         l();
         r();
     }
+    let (l, r) = (&left[0], &right[0]);
+    *node = Node {
+        lo: [0, 1, 2].map(|a| l.lo[a].min(r.lo[a])),
+        hi: [0, 1, 2].map(|a| l.hi[a].max(r.hi[a])),
+        first: at as u32,
+        count: 0,
+    };
 }
 
 impl Bvh {
@@ -237,30 +292,66 @@ impl Bvh {
     /// the two subtrees are built in parallel into their own parts of the node array (the
     /// same tree, whatever the threads).
     pub fn new(skin: &Skin) -> Bvh {
-        let mut items: Vec<Item> = skin
-            .kept
-            .iter()
-            .map(|&t| {
-                let c = skin.corners(t);
-                (
-                    t,
-                    [0, 1, 2].map(|a| (c[0][a] + c[1][a] + c[2][a]) / 3.0),
-                    [0, 1, 2].map(|a| c[0][a].min(c[1][a]).min(c[2][a])),
-                    [0, 1, 2].map(|a| c[0][a].max(c[1][a]).max(c[2][a])),
-                )
-            })
-            .collect();
+        let kept = &skin.kept;
+        let n = kept.len();
+        let mut centroid = vec![[0.0; 3]; n];
+        let mut lo = vec![[0.0; 3]; n];
+        let mut hi = vec![[0.0; 3]; n];
+        (&mut centroid[..], &mut lo[..], &mut hi[..])
+            .into_par_iter()
+            .zip(kept.par_iter())
+            .for_each(|((c, l, h), &t)| {
+                let p = skin.corners(t);
+                *c = [0, 1, 2].map(|a| (p[0][a] + p[1][a] + p[2][a]) / 3.0);
+                *l = [0, 1, 2].map(|a| p[0][a].min(p[1][a]).min(p[2][a]));
+                *h = [0, 1, 2].map(|a| p[0][a].max(p[1][a]).max(p[2][a]));
+            });
+        // the triangles (by their place in `kept`, which is in mesh order) sorted along each
+        // axis by centroid, ties in mesh order, the three sorts at once
+        let sorted = |a: usize| {
+            // f64::total_cmp's order as an integer's, so the tuples sort by their own order
+            let key = |x: f64| {
+                let bits = x.to_bits() as i64;
+                bits ^ (((bits >> 63) as u64) >> 1) as i64
+            };
+            let mut keyed: Vec<(i64, u32)> = (0..n as u32)
+                .map(|i| (key(centroid[i as usize][a]), i))
+                .collect();
+            keyed.par_sort_unstable();
+            keyed.into_iter().map(|k| k.1).collect::<Vec<u32>>()
+        };
+        let (mut x, (mut y, mut z)) =
+            rayon::join(|| sorted(0), || rayon::join(|| sorted(1), || sorted(2)));
+        let left: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+        let b = Build {
+            centroid: &centroid,
+            lo: &lo,
+            hi: &hi,
+            left: &left,
+        };
         let empty = Node {
             lo: [0.0; 3],
             hi: [0.0; 3],
             first: 0,
             count: 0,
         };
-        let mut nodes = vec![empty; subtree_nodes(items.len())];
+        let mut nodes = vec![empty; subtree_nodes(n)];
+        let mut scratch = vec![0u32; n];
+        let mut order = vec![0u32; n];
         let (root, below) = nodes.split_at_mut(1);
-        build(&mut items, 0, &mut root[0], below, 1);
-        let ids: Vec<u32> = items.iter().map(|i| i.0).collect();
-        let tris = ids.iter().map(|&t| skin.corners(t)).collect();
+        build(
+            &b,
+            [&mut x, &mut y, &mut z],
+            &mut scratch,
+            &mut order,
+            0,
+            &mut root[0],
+            below,
+            1,
+        );
+        // fresh memory, whose first touch is the cost here: in parallel
+        let ids: Vec<u32> = order.par_iter().map(|&i| kept[i as usize]).collect();
+        let tris = ids.par_iter().map(|&t| skin.corners(t)).collect();
         Bvh {
             nodes,
             tris,
