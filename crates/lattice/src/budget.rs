@@ -14,7 +14,9 @@ pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
 pub const BYTES_PER_CELL: u64 = 9;
 /// Bytes per occupied site while building and exporting (peak, one channel); see
 /// ARCHITECTURE.md (measured: spot_dense at N = 512, 19.0 M sites in 73.9 M cells, peaks at
-/// 1.73 GiB, which 9 B a cell and 95 B a site bound by 2.30 GiB).
+/// 1.73 GiB, which 9 B a cell and 95 B a site bound by 2.30 GiB; `marrow bake` now peaks at
+/// 1.18 GiB, since it does not make the 24 B a site of the reverse index, which the app
+/// makes, so the bound stays the app's).
 pub const BYTES_PER_SITE: u64 = 95;
 
 /// Refuses a bake whose estimate (cells, and `sites` where known, else every cell a site)
