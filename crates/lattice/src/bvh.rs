@@ -623,13 +623,8 @@ mod tests {
         shapes::append(&mut m, shapes::cuboid([-0.5; 3], [1.5, 0.5, 0.5]));
         let skin = m.prepare().unwrap();
         let bvh = Bvh::new(&skin);
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 3.0 - 1.5
-        };
+        let mut next = crate::test_random::lcg(99);
+        let mut rnd = || ((next() >> 11) as f64 / (1u64 << 53) as f64) * 3.0 - 1.5;
         let mut queries: Vec<[f64; 3]> = (0..2000).map(|_| [rnd(), rnd(), rnd()]).collect();
         // points equidistant from two faces of the box, and the box's centre
         queries.extend([

@@ -130,14 +130,10 @@ mod tests {
         d
     }
 
-    fn random_occupancy(grid: &Grid, mut seed: u64, percent_full: u64) -> Vec<u8> {
+    fn random_occupancy(grid: &Grid, seed: u64, percent_full: u64) -> Vec<u8> {
+        let mut next = crate::test_random::lcg(seed);
         (0..grid.len())
-            .map(|_| {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((seed >> 33) % 100 < percent_full) as u8
-            })
+            .map(|_| ((next() >> 33) % 100 < percent_full) as u8)
             .collect()
     }
 

@@ -726,13 +726,8 @@ mod tests {
     /// grow several times, blocks straddling the growth) equal a serial CSR build.
     #[test]
     fn flow_layers_equal_a_serial_build() {
-        let mut seed = 99u64;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as u32
-        };
+        let mut state = crate::test_random::lcg(99);
+        let mut next = move || (state() >> 33) as u32;
         let layers = [1usize, 5000, 9000, 0, 12_345, 3];
         let sites: usize = layers.iter().sum();
         let mut flow = FlowBuilder::new(10);

@@ -215,14 +215,9 @@ mod tests {
             dims: [19, 13, 21],
         };
         let dmax = 5;
-        let mut seed = 4242u64;
+        let mut next = crate::test_random::lcg(4242);
         let dense: Vec<u32> = (0..grid.len())
-            .map(|_| {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((seed >> 33) % (dmax as u64 + 2)).min(dmax as u64) as u32
-            })
+            .map(|_| ((next() >> 33) % (dmax as u64 + 2)).min(dmax as u64) as u32)
             .collect();
         let key = |l: usize| {
             let [x, y, z] = grid.ijk(l);

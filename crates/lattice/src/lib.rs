@@ -28,6 +28,8 @@ mod mesh;
 mod occupancy;
 mod propagate;
 pub mod shapes;
+#[cfg(test)]
+mod test_random;
 
 pub use budget::{estimate_bytes, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET};
 pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
