@@ -139,11 +139,7 @@ mod tests {
 
     #[test]
     fn equals_breadth_first_on_random_occupancy() {
-        let grid = Grid {
-            origin: [0.0; 3],
-            cell_size: 1.0,
-            dims: [13, 9, 11],
-        };
+        let grid = Grid::unit([13, 9, 11]);
         let occ = random_occupancy(&grid, 12345, 80);
         assert_eq!(surface_distance(&grid, &occ), bfs(&grid, &occ));
     }
@@ -152,11 +148,7 @@ mod tests {
     /// short, and dense occupancy makes distances that cross the bands' edges.
     #[test]
     fn equals_breadth_first_across_bands_of_columns() {
-        let grid = Grid {
-            origin: [0.0; 3],
-            cell_size: 1.0,
-            dims: [61, 39, 23],
-        };
+        let grid = Grid::unit([61, 39, 23]);
         for (seed, full) in [(7, 97), (8, 90), (9, 100)] {
             let occ = random_occupancy(&grid, seed, full);
             assert_eq!(
@@ -169,11 +161,7 @@ mod tests {
 
     #[test]
     fn block_three_cubed_has_one_centre_at_two() {
-        let grid = Grid {
-            origin: [0.0; 3],
-            cell_size: 1.0,
-            dims: [5, 5, 5],
-        };
+        let grid = Grid::unit([5, 5, 5]);
         let occ: Vec<u8> = (0..grid.len())
             .map(|l| grid.ijk(l).iter().all(|&c| (1..4).contains(&c)) as u8)
             .collect();

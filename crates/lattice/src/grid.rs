@@ -36,6 +36,16 @@ pub fn suggested_resolution(lo: [f64; 3], hi: [f64; 3]) -> u32 {
 }
 
 impl Grid {
+    /// A grid of unit cells from the origin, for tests.
+    #[cfg(test)]
+    pub(crate) fn unit(dims: [usize; 3]) -> Grid {
+        Grid {
+            origin: [0.0; 3],
+            cell_size: 1.0,
+            dims,
+        }
+    }
+
     /// SPEC 1 placement for the bounding box `[lo, hi]` at resolution `n`
     /// (cells along the longest axis), with one empty cell of padding on every side.
     pub fn place(lo: [f64; 3], hi: [f64; 3], n: u32) -> Result<Grid> {

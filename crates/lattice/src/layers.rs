@@ -209,11 +209,7 @@ mod tests {
     /// and the other arrays follow from it.
     #[test]
     fn ranks_follow_distance_then_bricks() {
-        let grid = Grid {
-            origin: [0.0; 3],
-            cell_size: 1.0,
-            dims: [19, 13, 21],
-        };
+        let grid = Grid::unit([19, 13, 21]);
         let dmax = 5;
         let mut next = crate::test_random::lcg(4242);
         let dense: Vec<u32> = (0..grid.len())

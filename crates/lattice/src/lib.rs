@@ -30,6 +30,7 @@ mod propagate;
 pub mod shapes;
 #[cfg(test)]
 mod test_random;
+mod weights;
 
 pub use budget::{estimate_bytes, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET};
 pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};

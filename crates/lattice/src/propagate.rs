@@ -504,12 +504,14 @@ impl Lattice {
         // downstream, layer by layer: the consumers of the sites that changed, once each
         // (a bit set of the lattice's ranks, a few hundred KiB, stays in cache)
         let mark = &mut self.mark;
+        // the consumer slots looked up once, not once a site
+        let down = g.reverse();
         let mut changed = frontier.clone();
         let mut next: Vec<u32> = Vec::new();
         while !frontier.is_empty() {
             next.clear();
             for &s in &frontier {
-                for u in g.consumers(s as usize) {
+                for u in crate::lattice::slot_consumers(&down[s as usize]) {
                     let (word, bit) = (u as usize / 64, 1u64 << (u % 64));
                     if mark[word] & bit == 0 {
                         mark[word] |= bit;
