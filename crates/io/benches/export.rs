@@ -5,7 +5,8 @@
 //!
 //! The lattice is spot_dense.glb (`$MARROW_REFERENCE_MESHES`) or the generated sample
 //! character, with one painted channel, at N = 256 (`MARROW_BENCH_N`). `MARROW_BENCH_FORMATS`
-//! (say `json,vtu`) measures only those formats.
+//! (say `json,vtu`) measures only those formats. `MARROW_BENCH_GATHER=1` first times how
+//! long each per-site quantity takes to gather from the lattice, the disk aside.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -57,6 +58,9 @@ fn main() {
         lat.geometry.site_count(),
         rayon::current_num_threads()
     );
+    if std::env::var("MARROW_BENCH_GATHER").is_ok() {
+        gather(&sites);
+    }
     println!("format   bytes        export (median)   one write (median)   ratio");
     let only = std::env::var("MARROW_BENCH_FORMATS").unwrap_or_default();
     for ext in ["mlat", "npz", "vdb", "vti", "vtu", "json"] {
@@ -88,4 +92,60 @@ fn main() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each quantity's bytes made chunk by chunk, as the array formats make their fields, the
+/// disk aside: on one thread and on all of them (medians of seven).
+fn gather(s: &LatticeSites) {
+    use marrow_io::{Quantity, Sites};
+    use rayon::prelude::*;
+    let m = s.count();
+    let mut qs = vec![
+        ("index", Quantity::Index),
+        ("distance", Quantity::Distance),
+        ("normal", Quantity::Normal),
+        ("depth_weight", Quantity::DepthWeight),
+        ("influence", Quantity::Influence),
+    ];
+    for c in 0..s.channel_count() {
+        qs.push(("propagated", Quantity::Propagated(c)));
+        qs.push(("value", Quantity::Value(c)));
+    }
+    let chunk = 1 << 15;
+    let starts: Vec<usize> = (0..m).step_by(chunk).collect();
+    let fill = |out: &mut Vec<u8>, q, a: usize| {
+        out.clear();
+        s.put(q, a, (a + chunk).min(m), out);
+        std::hint::black_box(&out);
+    };
+    let time = |run: &dyn Fn()| {
+        median(
+            (0..7)
+                .map(|_| {
+                    let t = Instant::now();
+                    run();
+                    t.elapsed()
+                })
+                .collect(),
+        )
+        .as_secs_f64()
+            * 1e3
+    };
+    println!("quantity        one thread   all threads");
+    let (mut one, mut all) = (0.0, 0.0);
+    for (name, q) in qs {
+        let serial = time(&|| {
+            let mut out = Vec::with_capacity(chunk * 12);
+            starts.iter().for_each(|&a| fill(&mut out, q, a));
+        });
+        let parallel = time(&|| {
+            starts
+                .par_iter()
+                .for_each_init(|| Vec::with_capacity(chunk * 12), |out, &a| fill(out, q, a));
+        });
+        println!("{name:<14} {serial:>8.1} ms   {parallel:>8.1} ms");
+        one += serial;
+        all += parallel;
+    }
+    println!("{:<14} {one:>8.1} ms   {all:>8.1} ms", "all");
 }

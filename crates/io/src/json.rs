@@ -29,20 +29,6 @@ fn comma(i: usize, b: &mut Vec<u8>) {
     }
 }
 
-/// A JSON array of `count` items, `item(i, out, recent)` appending item i's text.
-fn array(
-    w: &mut (dyn Write + Send),
-    count: usize,
-    item: impl Fn(usize, &mut Vec<u8>, &mut Recent) + Sync,
-) -> std::io::Result<()> {
-    chunked(w, count, |a, end, b, recent| {
-        for i in a..end {
-            comma(i, b);
-            item(i, b, recent);
-        }
-    })
-}
-
 /// A JSON array of `count` items whose values are taken a chunk at a time: `take(a, end,
 /// out)` appends items `a..end`'s values, `per` of them an item, and `item` prints one
 /// item's. (One call a chunk, compiled for the lattice, where a dynamic call a site and
@@ -324,7 +310,8 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
     })?;
     w.write_all(b",\"depth_weight\":")?;
     // at full precision (what `put` gives is the binary formats' f32)
-    array(w, m, |e, b, recent| recent.float(s.depth_weight(e), b))?;
+    let weights = |a, end, out: &mut Vec<f64>| s.depth_weights(a, end, out);
+    taken(w, m, 1, weights, |v, b, recent| recent.float(v[0], b))?;
     w.write_all(b",\"influence\":")?;
     put_array(w, s, Quantity::Influence, 4, |x, b, recent| {
         recent.float32(f32::from_bits(u32_at(x)), b)

@@ -6,6 +6,7 @@
 mod atomic;
 mod binary;
 mod error;
+mod exp32;
 mod export;
 mod gltf_buffers;
 mod gltf_extensions;
@@ -39,7 +40,7 @@ pub use npz::{read_npz, write_npz, NpyArray, NPZ_LAYOUT};
 pub use obj::load_obj;
 pub use project::{open_project, save_project, Project, PROJECT_VERSION};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
-pub use sites::{ChannelArrays, LatticeSites, SiteArrays, Sites};
+pub use sites::{ChannelArrays, LatticeSites, Quantity, SiteArrays, Sites};
 pub use vdb::{write_vdb, write_vdb_with, VdbCompression};
 pub use vti::write_vti;
 pub use zip::{read_zip, write_zip, write_zip_with, Packing};

@@ -3,7 +3,7 @@
 //! export: no copy of the lattice) or over owned arrays ([`SiteArrays`], what the readers
 //! return).
 
-use marrow_lattice::{Channel, Grid, Lattice};
+use marrow_lattice::{depth_weight, Channel, Grid, Lattice, Scale, SiteFields};
 
 /// An export's sites and fields, read one site at a time by export rank `e` (the sites in
 /// increasing linear index `i + nx * (j + ny * k)`).
@@ -54,6 +54,11 @@ pub trait Sites: Sync {
     /// Appends channel c's values of sites `a..b` to `out`, at full precision: the final
     /// values where `last`, else the propagated ones (NaN where undefined). One call per
     /// chunk, as [`Sites::put`].
+    /// Appends the depth weights of sites `a..b` to `out`, at full precision: one call per
+    /// chunk, as [`Sites::put`].
+    fn depth_weights(&self, a: usize, b: usize, out: &mut Vec<f64>) {
+        out.extend((a..b).map(|e| self.depth_weight(e)))
+    }
     fn channel_values(&self, c: usize, last: bool, a: usize, b: usize, out: &mut Vec<f64>) {
         out.extend((a..b).map(|e| {
             if last {
@@ -110,16 +115,24 @@ pub struct LatticeSites<'a> {
     maps: &'a [Option<String>],
     order: &'a [u32],
     d_max: u32,
+    fields: SiteFields<'a>,
+    /// SPEC 7's s of every surface distance 0..=largest, as [`depth_weight`] gives it.
+    weights: Vec<f64>,
 }
 
 impl<'a> LatticeSites<'a> {
     /// The sites of `lat`; `maps[c]` is channel c's map file as recorded (or `None`).
     pub fn new(lat: &'a Lattice, maps: &'a [Option<String>]) -> LatticeSites<'a> {
+        let d_max = lat.d_max();
         LatticeSites {
             lat,
             maps,
             order: lat.geometry.ranks_by_linear(),
-            d_max: lat.d_max(),
+            d_max,
+            fields: lat.geometry.site_fields(),
+            weights: (0..=lat.geometry.largest_distance())
+                .map(|d| depth_weight(d, d_max))
+                .collect(),
         }
     }
     fn rank(&self, e: usize) -> usize {
@@ -176,60 +189,126 @@ impl Sites for LatticeSites<'_> {
     fn value(&self, c: usize, e: usize) -> f64 {
         self.lat.value(c, self.rank(e))
     }
-    /// The channels' values with what is the same for every site worked out once a chunk
-    /// (the default in the working space, the value where nothing is propagated): the same
-    /// numbers as [`Lattice::value`] and [`Lattice::propagated`] give, at a fraction of
-    /// their cost. The rest as [`Sites::put`] does it.
+    /// Every quantity gathered from the lattice's arrays by rank, a block of sites at a time
+    /// ([`gather`]), with what is the same for every site worked out once a chunk (the
+    /// default in the working space, the value where nothing is propagated, the depth
+    /// weight of each distance): the same numbers as the per-site methods give.
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
+        let f = &self.fields;
+        let ranks = &self.order[a..b];
         match q {
-            Quantity::Value(c) => self.each_channel_value(c, true, a, b, |v| {
-                out.extend_from_slice(&(v as f32).to_le_bytes())
+            Quantity::Index => gather(ranks, out, |r| f.linear[r].to_le_bytes()),
+            Quantity::Distance => gather(ranks, out, |r| u32::from(f.distance[r]).to_le_bytes()),
+            Quantity::Normal => gather(ranks, out, |r| {
+                let [x, y, z] = f.normal[r];
+                let mut v = [0u8; 12];
+                v[..4].copy_from_slice(&x.to_le_bytes());
+                v[4..8].copy_from_slice(&y.to_le_bytes());
+                v[8..].copy_from_slice(&z.to_le_bytes());
+                v
             }),
-            Quantity::Propagated(c) => self.each_channel_value(c, false, a, b, |v| {
-                out.extend_from_slice(&(v as f32).to_le_bytes())
+            Quantity::DepthWeight => gather(ranks, out, |r| {
+                (self.weights[f.distance[r] as usize] as f32).to_le_bytes()
             }),
-            _ => put_each(self, q, a, b, out),
+            Quantity::Influence => gather(ranks, out, |r| f.influence[r].to_le_bytes()),
+            Quantity::Value(c) | Quantity::Propagated(c) => {
+                let (rd, scale) = self.channel_reader(c, matches!(q, Quantity::Value(_)));
+                match scale {
+                    Scale::Linear => gather(ranks, out, |r| {
+                        (rd.value(r, rd.undefined, |x| x) as f32).to_le_bytes()
+                    }),
+                    // the f32 of exp, bit for bit, at a third of its cost
+                    Scale::Log => gather(ranks, out, |r| {
+                        let undefined = rd.undefined as f32;
+                        rd.value(r, undefined, crate::exp32::exp_f32).to_le_bytes()
+                    }),
+                }
+            }
         }
     }
+    fn depth_weights(&self, a: usize, b: usize, out: &mut Vec<f64>) {
+        let d = self.fields.distance;
+        out.extend(
+            self.order[a..b]
+                .iter()
+                .map(|&r| self.weights[d[r as usize] as usize]),
+        )
+    }
     fn channel_values(&self, c: usize, last: bool, a: usize, b: usize, out: &mut Vec<f64>) {
-        self.each_channel_value(c, last, a, b, |v| out.push(v))
+        let ranks = self.order[a..b].iter().map(|&r| r as usize);
+        let (rd, scale) = self.channel_reader(c, last);
+        match scale {
+            Scale::Linear => out.extend(ranks.map(|r| rd.value(r, rd.undefined, |x| x))),
+            Scale::Log => out.extend(ranks.map(|r| rd.value(r, rd.undefined, f64::exp))),
+        }
     }
 }
 
 impl LatticeSites<'_> {
-    /// Channel c's final (`last`) or propagated values of sites `a..b`, in order, each given
-    /// to `to`: what is the same for every site worked out once.
-    #[inline]
-    fn each_channel_value(
-        &self,
-        c: usize,
-        last: bool,
-        a: usize,
-        b: usize,
-        mut to: impl FnMut(f64),
-    ) {
+    /// Channel c's final (`last`) or propagated values, with what is the same for every site
+    /// worked out once, and its scale.
+    fn channel_reader(&self, c: usize, last: bool) -> (ChannelReader<'_>, Scale) {
         let ch = &self.lat.channels()[c].channel;
-        if last {
-            let def = ch.default_work();
-            let undefined = ch.from_work(def);
-            for e in a..b {
-                let r = self.rank(e);
-                to(if self.lat.propagated_work(c, r).is_nan() {
-                    undefined
-                } else {
-                    ch.from_work(self.lat.value_work_given(c, r, def))
-                });
-            }
+        let def = ch.default_work();
+        let reader = ChannelReader {
+            p: self.lat.propagated_work_all(c),
+            distance: self.fields.distance,
+            weights: &self.weights,
+            def,
+            undefined: if last { ch.from_work(def) } else { f64::NAN },
+            last,
+        };
+        (reader, ch.scale)
+    }
+}
+
+/// A channel's final or propagated value of any rank ([`LatticeSites::channel_reader`]).
+#[derive(Clone, Copy)]
+struct ChannelReader<'a> {
+    /// Propagated values in the working space, NaN where undefined.
+    p: &'a [f32],
+    distance: &'a [u16],
+    /// SPEC 7's s by surface distance.
+    weights: &'a [f64],
+    /// The default in the working space.
+    def: f64,
+    /// The value where nothing is propagated.
+    undefined: f64,
+    /// Final values (else the propagated ones).
+    last: bool,
+}
+
+impl ChannelReader<'_> {
+    /// The value of rank `r`: `from_work` (the scale's way back from the working space, to
+    /// an f64 or straight to an f32) of SPEC 7's blend as `Lattice::value_work_given` works
+    /// it out, or `undefined` where nothing is propagated.
+    #[inline(always)]
+    fn value<T>(&self, r: usize, undefined: T, from_work: impl Fn(f64) -> T) -> T {
+        let w = self.p[r] as f64;
+        if w.is_nan() {
+            undefined
+        } else if self.last {
+            let s = self.weights[self.distance[r] as usize];
+            from_work(self.def + s * (w - self.def))
         } else {
-            for e in a..b {
-                let p = self.lat.propagated_work(c, self.rank(e));
-                to(if p.is_nan() {
-                    f64::NAN
-                } else {
-                    ch.from_work(p)
-                });
-            }
+            from_work(w)
         }
+    }
+}
+
+/// Appends `f(rank)` of each of `ranks`, in order, through a block on the stack: the loads
+/// of a block's sites wait neither on each other nor on the vector's length (a push per
+/// site stored the length back each time).
+#[inline(always)]
+fn gather<const W: usize>(ranks: &[u32], out: &mut Vec<u8>, f: impl Fn(usize) -> [u8; W]) {
+    const BLOCK: usize = 64;
+    out.reserve(ranks.len() * W);
+    let mut buf = [[0u8; W]; BLOCK];
+    for block in ranks.chunks(BLOCK) {
+        for (slot, &r) in buf.iter_mut().zip(block) {
+            *slot = f(r as usize);
+        }
+        out.extend_from_slice(buf[..block.len()].as_flattened());
     }
 }
 
@@ -372,42 +451,58 @@ pub(crate) fn write_field(
     count: usize,
     fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
-    write_chunks(w, count, &|a, b| {
-        let mut out = Vec::with_capacity(CHUNK * 12);
-        fill(a, b, &mut out);
-        out
-    })
+    write_chunks(w, count, fill)
 }
 
-/// Writes `count` items chunk by chunk, `chunk(start, end)` making the bytes of items
-/// `start..end`: a group of chunks is made in parallel while the group before is written,
-/// so the disk and the cores work at the same time.
+/// Writes `count` items chunk by chunk, `chunk(start, end, out)` appending the bytes of
+/// items `start..end` to an empty `out`. A thread of its own writes the chunks in order
+/// while the pool makes the next group of them, so the kernel's copy into the page cache
+/// and the making share the cores (a join of the two left the writer's core idle whenever
+/// one finished first); the written buffers come back to be filled again (a fresh one a
+/// chunk was a page fault every 4 KiB).
 fn write_chunks(
     w: &mut (dyn std::io::Write + Send),
     count: usize,
-    chunk: &(dyn Fn(usize, usize) -> Vec<u8> + Sync),
+    chunk: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
-    let group = CHUNK * 2 * rayon::current_num_threads().max(1);
-    let make = |start: usize, end: usize| -> Vec<Vec<u8>> {
-        (start..end)
-            .step_by(CHUNK)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|a| chunk(a, (a + CHUNK).min(end)))
-            .collect()
-    };
-    let mut pending: Vec<Vec<u8>> = Vec::new();
-    for start in (0..count).step_by(group) {
-        let end = (start + group).min(count);
-        let (wrote, next) = rayon::join(
-            || pending.iter().try_for_each(|b| w.write_all(b)),
-            || make(start, end),
-        );
-        wrote?;
-        pending = next;
-    }
-    pending.iter().try_for_each(|b| w.write_all(b))
+    use std::sync::mpsc;
+    let per_group = 2 * rayon::current_num_threads().max(1);
+    let group = CHUNK * per_group;
+    std::thread::scope(|scope| {
+        // two groups in flight: one being written while the next is made
+        let (full, to_write) = mpsc::sync_channel::<Vec<Vec<u8>>>(1);
+        let (give_back, written) = mpsc::channel::<Vec<Vec<u8>>>();
+        let writer = std::thread::Builder::new()
+            .name("marrow-export-writer".into())
+            .spawn_scoped(scope, move || -> std::io::Result<()> {
+                for mut bufs in to_write {
+                    for b in &bufs {
+                        w.write_all(b)?;
+                    }
+                    bufs.iter_mut().for_each(Vec::clear);
+                    // the maker may have stopped taking them back: nothing to do then
+                    let _ = give_back.send(bufs);
+                }
+                Ok(())
+            })?;
+        for start in (0..count).step_by(group) {
+            let end = (start + group).min(count);
+            let mut bufs = written.try_recv().unwrap_or_default();
+            let n = (end - start).div_ceil(CHUNK);
+            bufs.resize_with(n, Vec::new);
+            bufs.par_iter_mut().enumerate().for_each(|(i, out)| {
+                let a = start + i * CHUNK;
+                chunk(a, (a + CHUNK).min(end), out)
+            });
+            if full.send(bufs).is_err() {
+                // the writer stopped on an error, which its join returns
+                break;
+            }
+        }
+        drop(full);
+        writer.join().expect("the export's writer thread panicked")
+    })
 }
 
 /// Appends the bytes of items a..b of an array to a buffer (a call per chunk, not per item).
@@ -514,8 +609,7 @@ pub(crate) fn write_dense_field(
     // runs of empty cells are copied from a run of empties made once
     const EMPTIES: usize = 4096;
     let empties = empty.repeat(EMPTIES);
-    write_chunks(w, cells, &|a, b_end| {
-        let mut b = Vec::with_capacity((b_end - a) * empty.len());
+    write_chunks(w, cells, &|a, b_end, b| {
         // the chunk's sites and their linear indices, taken in bulk (one call, not two
         // dynamic calls and a gather a cell)
         let (e0, e1) = (first_from(s, a), first_from(s, b_end));
@@ -543,9 +637,8 @@ pub(crate) fn write_dense_field(
                 e += 1;
                 l += 1;
             }
-            fill(e0 + run, e0 + e, &mut b);
+            fill(e0 + run, e0 + e, b);
         }
-        b
     })
 }
 
@@ -553,6 +646,51 @@ pub(crate) fn write_dense_field(
 mod tests {
     use super::*;
     use marrow_lattice::{Grid, MapImage, MapSource, Scale, Settings};
+
+    /// Chunks are written in order, whole, from a writer thread: a field of 300 000 items
+    /// (ten chunks, groups of several) reads back as it was made, and a writer that fails
+    /// partway stops the making and returns its error, with nothing past the failure
+    /// written.
+    #[test]
+    fn chunks_are_written_in_order_and_a_failed_write_stops_them() {
+        let count = 300_000;
+        let fill = |a: usize, b: usize, out: &mut Vec<u8>| {
+            (a..b).for_each(|e| out.extend_from_slice(&(e as u32 * 7).to_le_bytes()))
+        };
+        let mut got = Vec::new();
+        write_field(&mut got, count, &fill).unwrap();
+        let want: Vec<u8> = (0..count as u32)
+            .flat_map(|e| (e * 7).to_le_bytes())
+            .collect();
+        assert!(got == want);
+
+        /// Takes `left` bytes, then fails.
+        struct Full {
+            left: usize,
+            taken: usize,
+        }
+        impl std::io::Write for Full {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                if self.left == 0 {
+                    return Err(std::io::Error::other("disk full"));
+                }
+                let n = b.len().min(self.left);
+                self.left -= n;
+                self.taken += n;
+                Ok(n)
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut full = Full {
+            left: 200_000,
+            taken: 0,
+        };
+        let e = write_field(&mut full, count, &fill).unwrap_err();
+        assert_eq!(e.to_string(), "disk full");
+        assert_eq!(full.taken, 200_000);
+    }
 
     /// A dense field is every cell in linear order, the site's bytes where there is one and
     /// `empty` elsewhere: against a cell-by-cell reference on 70 000 cells (three chunks),
@@ -606,12 +744,13 @@ mod tests {
         assert!(got == want);
     }
 
-    /// What `LatticeSites` writes in bulk for the quantities it computes itself (the
-    /// channels' values; the others go through `put_each`, the very code compared against)
-    /// is what the per-site methods give, over chunks that start and end anywhere: on an
-    /// ellipsoid with a log and a linear channel painted from a map, and a threshold high
+    /// What `LatticeSites` writes in bulk (every quantity gathered a block at a time, the
+    /// log channels' f32 through the fast exp, the depth weights from a table) is what the
+    /// per-site methods give, bit for bit, over chunks that start and end anywhere: on an
+    /// ellipsoid with a log and a linear channel painted from a map, a threshold high
     /// enough that some sites are left undefined (NaN propagated, the default as final
-    /// value).
+    /// value), and `d_max` both the default and small enough that the deep sites' weight is
+    /// 0.
     #[test]
     fn bulk_values_equal_the_per_site_ones() {
         let mesh = marrow_lattice::shapes::ellipsoid([0.0; 3], [1.0, 0.7, 0.5], 24, 12);
@@ -631,11 +770,22 @@ mod tests {
             lat.add_channel(channel, MapSource::Image(map)).unwrap();
         }
         let maps = [None, None];
-        let s = LatticeSites::new(&lat, &maps);
+        for d_max in [None, Some(3)] {
+            lat.set_d_max(d_max).unwrap();
+            bulk_equals_per_site(&LatticeSites::new(&lat, &maps));
+        }
+    }
+
+    fn bulk_equals_per_site(s: &LatticeSites) {
         let m = s.count();
         assert!((0..m).any(|e| s.propagated(0, e).is_nan()));
         assert!((0..m).any(|e| !s.propagated(0, e).is_nan()));
         let quantities = [
+            Quantity::Index,
+            Quantity::Distance,
+            Quantity::Normal,
+            Quantity::DepthWeight,
+            Quantity::Influence,
             Quantity::Propagated(0),
             Quantity::Value(0),
             Quantity::Propagated(1),
@@ -643,7 +793,7 @@ mod tests {
         ];
         for q in quantities {
             let mut one = Vec::new();
-            put_each(&s, q, 0, m, &mut one);
+            put_each(s, q, 0, m, &mut one);
             let mut bulk = Vec::new();
             let mut a = 0;
             while a < m {
@@ -675,6 +825,16 @@ mod tests {
                 let bulk: Vec<u64> = bulk.iter().map(|v| v.to_bits()).collect();
                 assert!(one == bulk, "channel {c} (final: {last}) differs");
             }
+        }
+        let one: Vec<u64> = (0..m).map(|e| s.depth_weight(e).to_bits()).collect();
+        let mut bulk = Vec::new();
+        s.depth_weights(0, m / 3, &mut bulk);
+        s.depth_weights(m / 3, m, &mut bulk);
+        let bulk: Vec<u64> = bulk.iter().map(|v| v.to_bits()).collect();
+        assert!(one == bulk, "depth weights differ");
+        if s.d_max() == 3 {
+            // the clamp is exercised: sites deeper than d_max, at weight 0
+            assert!((0..m).any(|e| s.distance(e) > 3));
         }
     }
 }

@@ -398,6 +398,18 @@ impl Geometry {
         &self.by_linear
     }
 
+    /// Every rank's linear index, surface distance, normal and influence, by rank: what
+    /// [`Geometry::linear`], [`Geometry::distance`], [`Geometry::normal`] and
+    /// [`Geometry::influence`] read one rank at a time, for readers of many sites.
+    pub fn site_fields(&self) -> SiteFields<'_> {
+        SiteFields {
+            linear: &self.lin,
+            distance: &self.dist,
+            normal: &self.normal,
+            influence: &self.influence,
+        }
+    }
+
     /// The sites and normalised weights a rank's propagated value is averaged from.
     pub fn sources(&self, rank: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.flow[self.flow_start[rank] as usize..self.flow_start[rank + 1] as usize]
@@ -461,6 +473,19 @@ impl Geometry {
 #[inline]
 pub(crate) fn slot_consumers(slots: &[u32; 6]) -> impl Iterator<Item = u32> + '_ {
     slots.iter().take_while(|&&u| u != 0).map(|&u| u - 1)
+}
+
+/// A geometry's per-rank arrays ([`Geometry::site_fields`]), indexed by rank.
+#[derive(Debug, Clone, Copy)]
+pub struct SiteFields<'a> {
+    /// Linear index `i + nx * (j + ny * k)`.
+    pub linear: &'a [u32],
+    /// Surface distance (SPEC 3).
+    pub distance: &'a [u16],
+    /// Unit normal (SPEC 4).
+    pub normal: &'a [[f32; 3]],
+    /// `dot(m, n)`, 0 outside every influence area.
+    pub influence: &'a [f32],
 }
 
 /// SPEC 7: `s = clamp(1 - (d - 1) / (d_max - 1), 0, 1)`.

@@ -317,6 +317,12 @@ impl Lattice {
         self.channels[channel].p[rank] as f64
     }
 
+    /// Every rank's propagated value in the working space (NaN where undefined), by rank:
+    /// [`Lattice::propagated_work`] for readers of many sites.
+    pub fn propagated_work_all(&self, channel: usize) -> &[f32] {
+        &self.channels[channel].p
+    }
+
     /// Final channel value at a rank (SPEC 7), in the channel's unit.
     pub fn value(&self, channel: usize, rank: usize) -> f64 {
         let l = &self.channels[channel];
