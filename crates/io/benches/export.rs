@@ -63,18 +63,24 @@ fn main() {
     }
     println!("format   bytes        export (median)   one write (median)   ratio");
     let only = std::env::var("MARROW_BENCH_FORMATS").unwrap_or_default();
-    for ext in ["mlat", "npz", "vdb", "vti", "vtu", "json"] {
-        if !only.is_empty() && !only.split(',').any(|f| f == ext) {
+    // "vdb-raw": the .vdb without zlib (VdbCompression::None)
+    for name in ["mlat", "npz", "vdb", "vdb-raw", "vti", "vtu", "json"] {
+        if !only.is_empty() && !only.split(',').any(|f| f == name) {
             continue;
         }
+        let ext = name.trim_end_matches("-raw");
         let path = dir.join(format!("lattice.{ext}"));
-        marrow_io::export(&path, &sites).unwrap();
+        let write_it = |path: &std::path::Path| match name {
+            "vdb-raw" => marrow_io::write_vdb_with(path, &sites, marrow_io::VdbCompression::None),
+            _ => marrow_io::export(path, &sites),
+        };
+        write_it(&path).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let plain = dir.join("plain.bin");
         let (mut export, mut write) = (Vec::new(), Vec::new());
         for _ in 0..7 {
             let t = Instant::now();
-            marrow_io::export(&path, &sites).unwrap();
+            write_it(&path).unwrap();
             export.push(t.elapsed());
             let t = Instant::now();
             let mut f = std::fs::File::create(&plain).unwrap();
@@ -84,7 +90,7 @@ fn main() {
         }
         let (e, o) = (median(export), median(write));
         println!(
-            "{ext:<8} {:>11}  {:>10.1} ms       {:>10.1} ms          {:.2}",
+            "{name:<8} {:>11}  {:>10.1} ms       {:>10.1} ms          {:.2}",
             bytes.len(),
             e.as_secs_f64() * 1e3,
             o.as_secs_f64() * 1e3,

@@ -173,22 +173,28 @@ pub fn raster_triangle(
     if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
         return;
     }
+    // the barycentric coordinates of a centre c, l1 = a1 (c - q1) and l2 = a2 (c - q2), with
+    // the division by the area done once (a division a texel was most of a brush dab); the
+    // point is p2 + l1 (p0 - p2) + l2 (p1 - p2)
+    let a1 = [-(q[2][1] - q[1][1]) / area, (q[2][0] - q[1][0]) / area];
+    let a2 = [-(q[0][1] - q[2][1]) / area, (q[0][0] - q[2][0]) / area];
+    let e0 = [0, 1, 2].map(|a| p[0][a] - p[2][a]);
+    let e1 = [0, 1, 2].map(|a| p[1][a] - p[2][a]);
+    let (w, h) = (width as i64, height as i64);
     for y in y0..=y1 {
+        let cy = y as f64 + 0.5;
+        let (r1, r2) = (a1[1] * (cy - q[1][1]), a2[1] * (cy - q[2][1]));
+        let row = w * y.rem_euclid(h);
         for x in x0..=x1 {
-            let c = [x as f64 + 0.5, y as f64 + 0.5];
-            let l1 = ((q[2][0] - q[1][0]) * (c[1] - q[1][1])
-                - (q[2][1] - q[1][1]) * (c[0] - q[1][0]))
-                / area;
-            let l2 = ((q[0][0] - q[2][0]) * (c[1] - q[2][1])
-                - (q[0][1] - q[2][1]) * (c[0] - q[2][0]))
-                / area;
+            let cx = x as f64 + 0.5;
+            let l1 = a1[0] * (cx - q[1][0]) + r1;
+            let l2 = a2[0] * (cx - q[2][0]) + r2;
             let l3 = 1.0 - l1 - l2;
             if l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9 {
                 continue;
             }
-            let s = [0, 1, 2].map(|a| l1 * p[0][a] + l2 * p[1][a] + l3 * p[2][a]);
-            let idx = x.rem_euclid(width as i64) + width as i64 * y.rem_euclid(height as i64);
-            f(idx as u32, s);
+            let s = [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]);
+            f((x.rem_euclid(w) + row) as u32, s);
         }
     }
 }

@@ -51,7 +51,10 @@ fn setup(n: u32) -> Setup {
     }
 }
 
-fn one(s: &mut Setup, k: usize) {
+/// One dab; the seconds its phases took: the dab on the map, its undo record, the lattice
+/// update, the upload (waited for).
+fn one(s: &mut Setup, k: usize) -> [f64; 4] {
+    let t = Instant::now();
     s.brush.value = (k % 5) as f64 / 4.0;
     // the app's own dab path: the dab, its undo record, the lattice update, the upload
     let dab = dab_skin(
@@ -62,40 +65,55 @@ fn one(s: &mut Setup, k: usize) {
         s.centres[k % s.centres.len()],
         1.0,
     );
+    let dabbed = t.elapsed();
     if k.is_multiple_of(20) {
         s.stroke = Stroke::new(0);
     }
     if let Some(map) = s.doc.map(0) {
         s.stroke.record(map, &dab.before);
     }
+    let recorded = t.elapsed();
     let up = s
         .doc
         .paint(0, dab.before.into_keys().collect(), dab.rect)
         .unwrap();
+    let updated = t.elapsed();
     upload(&s.gpu, &mut s.scene, &s.doc.lattice, &up, 0);
     s.gpu.queue.submit([]);
     s.gpu
         .device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
+    let uploaded = t.elapsed();
+    [
+        dabbed,
+        recorded - dabbed,
+        updated - recorded,
+        uploaded - updated,
+    ]
+    .map(|d| d.as_secs_f64())
 }
 
 fn dabs(c: &mut Criterion) {
     for n in [128, 256] {
         let mut s = setup(n);
-        let mut times: Vec<f64> = (0..300)
-            .map(|k| {
-                let t = Instant::now();
-                one(&mut s, k);
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        times.sort_by(|a, b| a.total_cmp(b));
+        let phases: Vec<[f64; 4]> = (0..300).map(|k| one(&mut s, k)).collect();
+        let median = |f: &dyn Fn(&[f64; 4]) -> f64| {
+            let mut v: Vec<f64> = phases.iter().map(|p| f(p) * 1e3).collect();
+            v.sort_by(|a, b| a.total_cmp(b));
+            (v[150], v[285])
+        };
+        let (total, p95) = median(&|p| p.iter().sum());
+        let part = |i: usize| median(&|p| p[i]).0;
         eprintln!(
-            "humanoid N={n} ({} sites): dab to slice data: median {:.2} ms, p95 {:.2} ms over 300 dabs",
+            "humanoid N={n} ({} sites): dab to slice data: median {total:.2} ms, p95 {p95:.2} ms \
+             over 300 dabs (medians: dab {:.2}, undo record {:.2}, lattice update {:.2}, \
+             upload {:.2} ms)",
             s.doc.lattice.geometry.site_count(),
-            times[150],
-            times[285]
+            part(0),
+            part(1),
+            part(2),
+            part(3)
         );
         let mut g = c.benchmark_group(format!("humanoid_N{n}"));
         g.sample_size(50).measurement_time(Duration::from_secs(5));

@@ -154,18 +154,15 @@ pub fn dab(
     pressure: f64,
     default_t: f64,
 ) -> Before {
-    // sized for a typical dab (a few thousand texels): growing from empty rehashed the
-    // table several times a dab
-    let mut weights: HashMap<u32, f64, TexelHash> =
-        HashMap::with_capacity_and_hasher(4096, TexelHash::default());
-    collect_weights(skin, bvh, map, brush, centre, &mut weights);
+    let mut centres = vec![centre];
     if let Some(axis) = brush.mirror {
         let mid = 0.5 * (skin.lo[axis] + skin.hi[axis]);
         let mut m = centre;
         m[axis] = 2.0 * mid - centre[axis];
-        collect_weights(skin, bvh, map, brush, m, &mut weights);
+        centres.push(m);
     }
-    apply(map, brush, &weights, pressure, default_t)
+    let (weights, _) = collect_weights(skin, bvh, map, brush, &centres, true);
+    apply(map, brush, weights.iter().copied(), pressure, default_t)
 }
 
 /// A dab in texture space: the texels within `radius` texels of `centre` (texel
@@ -195,21 +192,23 @@ pub fn dab_texture(
             }
         }
     }
-    apply(map, brush, &weights, pressure, default_t)
+    let weights: Vec<(u32, f64)> = weights.into_iter().collect();
+    apply(map, brush, weights.iter().copied(), pressure, default_t)
 }
 
-/// Applies weighted changes to the map; returns the texels changed with their old values.
+/// Applies weighted changes to the map (each texel once); returns the texels changed with
+/// their old values.
 fn apply(
     map: &mut MapImage,
     brush: &Brush,
-    weights: &HashMap<u32, f64, TexelHash>,
+    weights: impl ExactSizeIterator<Item = (u32, f64)>,
     pressure: f64,
     default_t: f64,
 ) -> Before {
     let mut before = Before::with_capacity_and_hasher(weights.len(), TexelHash::default());
     let (w, h) = (map.width as i64, map.height as i64);
     let mut updates = Vec::with_capacity(weights.len());
-    for (&i, &wt) in weights {
+    for (i, wt) in weights {
         let wt = (wt * brush.strength * pressure).clamp(0.0, 1.0);
         // every new value is computed from the map before the dab (applied below)
         let t = map.texels[i as usize] as f64;
@@ -241,33 +240,135 @@ fn apply(
     before
 }
 
+/// The weight of every texel whose surface point lies within the brush of one of
+/// `centres` (the largest where several triangles or centres reach it), each texel once.
+///
+/// Where the texels the dab's triangles can reach lie in a rectangle of the map not much
+/// larger than their own boxes (one UV island, or a few close together), the weights are
+/// kept over that rectangle in a buffer kept from dab to dab, and read back in row order;
+/// elsewhere (far-apart islands, a mirrored dab) in a hash map. A dab reaches 5 000 to
+/// 20 000 texels, and the map's lookups were a third of the dab's time. (`dense_allowed`:
+/// false for the map alone, what the tests compare against; the second value says whether
+/// the buffer was used.)
 fn collect_weights(
     skin: &Skin,
     bvh: &Bvh,
     map: &MapImage,
     brush: &Brush,
-    centre: [f64; 3],
-    out: &mut HashMap<u32, f64, TexelHash>,
-) {
+    centres: &[[f64; 3]],
+    dense_allowed: bool,
+) -> (Vec<(u32, f64)>, bool) {
     let Some(tc) = &skin.mesh.texcoords else {
-        return;
+        return (Vec::new(), false);
     };
-    for t in bvh.triangles_within(centre, brush.radius) {
-        let tri = skin.mesh.triangles[t as usize];
-        let uv = tri.map(|v| tc[v as usize]);
-        let p = tri.map(|v| skin.mesh.positions[v as usize]);
-        marrow_lattice::raster_triangle(map.width, map.height, uv, p, |idx, s| {
-            let d = ((s[0] - centre[0]).powi(2)
-                + (s[1] - centre[1]).powi(2)
-                + (s[2] - centre[2]).powi(2))
-            .sqrt();
-            if d <= brush.radius {
-                let wt = brush.falloff.weight(d / brush.radius);
-                let e = out.entry(idx).or_insert(0.0);
-                *e = e.max(wt);
+    let (w, h) = (map.width as i64, map.height as i64);
+    let tris: Vec<(u32, usize)> = centres
+        .iter()
+        .enumerate()
+        .flat_map(|(c, &p)| {
+            bvh.triangles_within(p, brush.radius)
+                .into_iter()
+                .map(move |t| (t, c))
+        })
+        .collect();
+    // each triangle's texel box as raster_triangle walks it (unwrapped texel coordinates),
+    // and the rectangle around them all
+    let mut rect = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+    let mut boxes = 0i64;
+    for &(t, _) in &tris {
+        let q = skin.mesh.triangles[t as usize].map(|v| tc[v as usize]);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for c in q {
+            for (a, size) in [w, h].into_iter().enumerate() {
+                lo[a] = lo[a].min(c[a] * size as f64);
+                hi[a] = hi[a].max(c[a] * size as f64);
             }
-        });
+        }
+        if !(lo[0].is_finite() && lo[1].is_finite() && hi[0].is_finite() && hi[1].is_finite()) {
+            continue;
+        }
+        let b = [
+            lo[0].floor() as i64 - 1,
+            lo[1].floor() as i64 - 1,
+            hi[0].ceil() as i64 + 1,
+            hi[1].ceil() as i64 + 1,
+        ];
+        boxes += (b[2] - b[0] + 1) * (b[3] - b[1] + 1);
+        rect = [
+            rect[0].min(b[0]),
+            rect[1].min(b[1]),
+            rect[2].max(b[2]),
+            rect[3].max(b[3]),
+        ];
     }
+    let (rw, rh) = (rect[2] - rect[0] + 1, rect[3] - rect[1] + 1);
+    // the rectangle in wrapped texels must not meet itself (at most the map's size), and is
+    // worth clearing only where it is not much more than the boxes
+    let dense =
+        dense_allowed && !tris.is_empty() && rw <= w && rh <= h && rw * rh <= 4 * boxes + 4096;
+    let r = brush.radius;
+    // no sqrt where the point is clearly outside: the comparison stays `d <= r` itself
+    let outside = r * r * (1.0 + 1e-9);
+    let weight = |s: [f64; 3], c: [f64; 3]| -> Option<f64> {
+        let d2 = (s[0] - c[0]).powi(2) + (s[1] - c[1]).powi(2) + (s[2] - c[2]).powi(2);
+        if d2 > outside {
+            return None;
+        }
+        let d = d2.sqrt();
+        (d <= r).then(|| brush.falloff.weight(d / r))
+    };
+    let raster = |each: &mut dyn FnMut(u32, f64)| {
+        for &(t, c) in &tris {
+            let tri = skin.mesh.triangles[t as usize];
+            let uv = tri.map(|v| tc[v as usize]);
+            let p = tri.map(|v| skin.mesh.positions[v as usize]);
+            marrow_lattice::raster_triangle(map.width, map.height, uv, p, |idx, s| {
+                if let Some(wt) = weight(s, centres[c]) {
+                    each(idx, wt)
+                }
+            });
+        }
+    };
+    if !dense {
+        let mut out: HashMap<u32, f64, TexelHash> =
+            HashMap::with_capacity_and_hasher(4096, TexelHash::default());
+        raster(&mut |idx, wt| {
+            let e = out.entry(idx).or_insert(0.0);
+            *e = e.max(wt);
+        });
+        return (out.into_iter().collect(), false);
+    }
+    thread_local! {
+        /// Every entry is NONE between dabs.
+        static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    const NONE: f64 = -1.0;
+    SCRATCH.with_borrow_mut(|cells| {
+        let n = (rw * rh) as usize;
+        if cells.len() < n {
+            cells.resize(n, NONE);
+        }
+        let cells = &mut cells[..n];
+        raster(&mut |idx, wt| {
+            let (x, y) = (idx as i64 % w, idx as i64 / w);
+            let at = ((x - rect[0]).rem_euclid(w) + rw * (y - rect[1]).rem_euclid(h)) as usize;
+            let c = &mut cells[at];
+            // (a first weight replaces NONE: every weight is at least 0)
+            *c = c.max(wt);
+        });
+        let mut out = Vec::with_capacity(boxes as usize / 2);
+        for (ry, row) in cells.chunks_exact_mut(rw as usize).enumerate() {
+            let y = (rect[1] + ry as i64).rem_euclid(h);
+            for (rx, c) in row.iter_mut().enumerate() {
+                if *c != NONE {
+                    let x = (rect[0] + rx as i64).rem_euclid(w);
+                    out.push(((x + w * y) as u32, *c));
+                    *c = NONE;
+                }
+            }
+        }
+        (out, true)
+    })
 }
 
 /// The bounding rectangle `[x0, y0, x1, y1)` of a set of texels.
@@ -316,6 +417,52 @@ mod tests {
             }
         }
         assert!(before.values().all(|&v| v == 0.0));
+    }
+
+    /// The weights kept over a rectangle are the hash map's, texel for texel and bit for
+    /// bit: dabs of three sizes on the humanoid (seams and islands) with a 1024² map, with
+    /// and without a mirror, the buffer reused from dab to dab; most take the rectangle.
+    #[test]
+    fn dense_weights_equal_the_hashed_ones() {
+        let skin = marrow_lattice::shapes::humanoid().prepare().unwrap();
+        let bvh = Bvh::new(&skin);
+        let map = MapImage::filled(1024, 1024, 0.0);
+        let n = skin.mesh.positions.len();
+        let (mut dense, mut all) = (0, 0);
+        for (k, radius) in [0.01, 0.04, 0.1].into_iter().enumerate() {
+            for mirror in [None, Some(0)] {
+                let brush = Brush {
+                    radius: radius * skin.diagonal,
+                    mirror,
+                    ..Default::default()
+                };
+                for i in 0..12 {
+                    let centre = skin.mesh.positions[(i * 7919 + k * 31) % n];
+                    let mut centres = vec![centre];
+                    if let Some(axis) = mirror {
+                        let mid = 0.5 * (skin.lo[axis] + skin.hi[axis]);
+                        centres.push(centre);
+                        centres[1][axis] = 2.0 * mid - centre[axis];
+                    }
+                    let (mut a, used) = collect_weights(&skin, &bvh, &map, &brush, &centres, true);
+                    let (mut b, _) = collect_weights(&skin, &bvh, &map, &brush, &centres, false);
+                    a.sort_by_key(|e| e.0);
+                    b.sort_by_key(|e| e.0);
+                    assert!(!b.is_empty());
+                    let bits = |v: &[(u32, f64)]| -> Vec<(u32, u64)> {
+                        v.iter().map(|&(i, w)| (i, w.to_bits())).collect()
+                    };
+                    assert_eq!(
+                        bits(&a),
+                        bits(&b),
+                        "radius {radius}, mirror {mirror:?}, dab {i}"
+                    );
+                    dense += used as usize;
+                    all += 1;
+                }
+            }
+        }
+        assert!(dense * 2 > all, "{dense} of {all} dabs took the rectangle");
     }
 
     #[test]

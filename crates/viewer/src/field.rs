@@ -96,35 +96,78 @@ pub fn legend(lat: &Lattice, field: Field) -> Legend {
 /// The texel of an occupied rank: rgb (or r through the colormap, in [0, 1]) and a = 1, or
 /// a = 0.5 where the field is undefined.
 pub fn texel(lat: &Lattice, field: Field, rank: usize) -> [f32; 4] {
-    let g = &lat.geometry;
-    let t_of = |c: usize, work: f64| {
-        let d = &lat.channels()[c].channel;
-        ((work - d.to_work(d.min)) / d.work_range()) as f32
-    };
-    match field {
-        Field::Value(c) => [t_of(c, lat.value_work(c, rank)), 0.0, 0.0, 1.0],
-        Field::Propagated(c) => {
-            let p = lat.propagated_work(c, rank);
-            if p.is_nan() {
-                [0.0, 0.0, 0.0, 0.5]
-            } else {
-                [t_of(c, p), 0.0, 0.0, 1.0]
+    Texels::new(lat, field).at(rank)
+}
+
+/// [`texel`] for many ranks of one field, with what is the same for every rank worked out
+/// once: a log channel's range and default were four logarithms a texel, most of a dab's
+/// upload.
+struct Texels<'a> {
+    lat: &'a Lattice,
+    field: Field,
+    /// The channel's min and the width of its range in the working space, and its default.
+    min: f64,
+    range: f64,
+    default: f64,
+    /// The largest distance the colormap spans.
+    top: f32,
+}
+
+impl<'a> Texels<'a> {
+    fn new(lat: &'a Lattice, field: Field) -> Texels<'a> {
+        let (min, range, default) = match field {
+            Field::Value(c) | Field::Propagated(c) => {
+                let d = &lat.channels()[c].channel;
+                (d.to_work(d.min), d.work_range(), d.default_work())
             }
+            _ => (0.0, 1.0, 0.0),
+        };
+        Texels {
+            lat,
+            field,
+            min,
+            range,
+            default,
+            top: lat.geometry.largest_distance().max(2) as f32,
         }
-        Field::Distance => {
-            let top = lat.geometry.largest_distance().max(2) as f32;
-            [(g.distance(rank) as f32 - 1.0) / (top - 1.0), 0.0, 0.0, 1.0]
-        }
-        Field::Influence => [g.influence(rank), 0.0, 0.0, 1.0],
-        Field::Normal => {
-            let n = g.normal(rank);
-            [n[0] * 0.5 + 0.5, n[1] * 0.5 + 0.5, n[2] * 0.5 + 0.5, 1.0]
-        }
-        Field::Boundary => {
-            if g.distance(rank) == 1 {
-                [0.93, 0.42, 0.25, 1.0]
-            } else {
-                [0.75, 0.75, 0.72, 1.0]
+    }
+
+    #[inline]
+    fn at(&self, rank: usize) -> [f32; 4] {
+        let (lat, g) = (self.lat, &self.lat.geometry);
+        let t_of = |work: f64| ((work - self.min) / self.range) as f32;
+        match self.field {
+            Field::Value(c) => [
+                t_of(lat.value_work_given(c, rank, self.default)),
+                0.0,
+                0.0,
+                1.0,
+            ],
+            Field::Propagated(c) => {
+                let p = lat.propagated_work(c, rank);
+                if p.is_nan() {
+                    [0.0, 0.0, 0.0, 0.5]
+                } else {
+                    [t_of(p), 0.0, 0.0, 1.0]
+                }
+            }
+            Field::Distance => [
+                (g.distance(rank) as f32 - 1.0) / (self.top - 1.0),
+                0.0,
+                0.0,
+                1.0,
+            ],
+            Field::Influence => [g.influence(rank), 0.0, 0.0, 1.0],
+            Field::Normal => {
+                let n = g.normal(rank);
+                [n[0] * 0.5 + 0.5, n[1] * 0.5 + 0.5, n[2] * 0.5 + 0.5, 1.0]
+            }
+            Field::Boundary => {
+                if g.distance(rank) == 1 {
+                    [0.93, 0.42, 0.25, 1.0]
+                } else {
+                    [0.75, 0.75, 0.72, 1.0]
+                }
             }
         }
     }
@@ -145,6 +188,7 @@ pub fn texels_strided(
     step: usize,
 ) -> Vec<[f32; 4]> {
     let g = &lat.geometry;
+    let texels = Texels::new(lat, field);
     let mut out =
         Vec::with_capacity((hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1));
     for k in lo[2]..=hi[2] {
@@ -152,7 +196,7 @@ pub fn texels_strided(
             let row = g.grid.linear([0, j * step, k * step]);
             for i in lo[0]..=hi[0] {
                 out.push(match g.rank_at(row + i * step) {
-                    Some(r) => texel(lat, field, r),
+                    Some(r) => texels.at(r),
                     None => [0.0; 4],
                 });
             }
