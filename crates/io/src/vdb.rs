@@ -127,8 +127,11 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
         put_meta(&mut head, &file_meta);
         put(&mut head, &(grids.len() as i32).to_le_bytes());
         out.write(&head)?;
+        // the grid's values in export order, one field at a time (the only copy of the
+        // lattice the writer holds), in one buffer every grid fills again
+        let mut values = Vec::with_capacity(s.count() * 12);
         for g in &grids {
-            let body = grid_body(g, &tree, s, flags);
+            let body = grid_body(g, &tree, s, flags, &mut values);
             let mut desc = Vec::new();
             put_string(&mut desc, &g.name);
             put_string(
@@ -143,12 +146,15 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
             for p in [
                 grid_pos,
                 grid_pos + body.blocks_at as u64,
-                grid_pos + body.bytes.len() as u64,
+                grid_pos + body.len() as u64,
             ] {
                 put(&mut desc, &(p as i64).to_le_bytes());
             }
             out.write(&desc)?;
-            out.write(&body.bytes)?;
+            out.write(&body.head)?;
+            for b in &body.leaves {
+                out.write(b)?;
+            }
         }
         Ok(())
     })
@@ -256,13 +262,22 @@ fn put_meta(v: &mut Vec<u8>, meta: &[(String, Meta)]) {
     }
 }
 
-/// A grid's bytes from its compression flags on, and where its leaf buffers start.
+/// A grid's bytes from its compression flags on: its head (down to its topology) and its
+/// leaves' buffers, written one after the other (not copied into one body).
 struct Body {
-    bytes: Vec<u8>,
+    head: Vec<u8>,
+    leaves: Vec<Vec<u8>>,
+    /// Where the leaf buffers start (the head's length).
     blocks_at: usize,
 }
 
-fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
+impl Body {
+    fn len(&self) -> usize {
+        self.head.len() + self.leaves.iter().map(Vec::len).sum::<usize>()
+    }
+}
+
+fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, values: &mut Vec<u8>) -> Body {
     let zip = flags & COMPRESS_ZIP != 0;
     let mut v = Vec::new();
     put(&mut v, &flags.to_le_bytes());
@@ -341,8 +356,8 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         }
     }
     let blocks_at = v.len();
-    // the grid's values in export order, made in bulk (one field of the lattice, the only
-    // copy of it the writer holds), then read in tree order by the leaves
+    // the grid's values in export order, made in bulk, then read in tree order by the
+    // leaves
     let m = s.count();
     let q = match g.values {
         Values::Channel(c) => Quantity::Value(c),
@@ -351,7 +366,7 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         Values::Normal => Quantity::Normal,
     };
     // (each chunk into its place, in parallel: no serial concatenation)
-    let mut values = vec![0u8; m * value_size];
+    values.resize(m * value_size, 0);
     values
         .par_chunks_mut(CHUNK * value_size)
         .enumerate()
@@ -372,16 +387,17 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
         let mut b = Vec::with_capacity(72 + 512 * value_size);
         words(&mut b, &leaf.mask);
         b.push(NO_MASK_OR_INACTIVE_VALS);
-        let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
         let sites = &tree.order[leaf.sites.clone()];
-        match value_size {
-            4 => gather::<4>(&values, sites, &mut raw),
-            _ => gather::<12>(&values, sites, &mut raw),
-        }
+        let gathered = |raw: &mut Vec<u8>| match value_size {
+            4 => gather::<4>(values, sites, raw),
+            _ => gather::<12>(values, sites, raw),
+        };
         if zip {
+            let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
+            gathered(&mut raw);
             put_zipped(&mut b, &raw, z);
         } else {
-            put(&mut b, &raw);
+            gathered(&mut b);
         }
         b
     };
@@ -393,12 +409,9 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32) -> Body {
             leaf_buffer,
         )
         .collect();
-    v.reserve(buffers.iter().map(Vec::len).sum());
-    for b in buffers {
-        put(&mut v, &b);
-    }
     Body {
-        bytes: v,
+        head: v,
+        leaves: buffers,
         blocks_at,
     }
 }
@@ -518,8 +531,7 @@ impl Tree {
             .zip(&slabs)
             .map(|(slab, range)| {
                 let mut bounds: Option<([usize; 3], [usize; 3])> = None;
-                for e in range.clone() {
-                    let p = s.ijk(e);
+                for_each_ijk(s, range.clone(), |_, p| {
                     let (b, v) = block(p);
                     slab[b % (bx * by)][v >> 6] |= 1 << (v & 63);
                     bounds = Some(match bounds {
@@ -529,7 +541,7 @@ impl Tree {
                             [0, 1, 2].map(|a| hi[a].max(p[a])),
                         ),
                     });
-                }
+                });
                 bounds
             })
             .collect();
@@ -606,8 +618,8 @@ impl Tree {
             .map(|_| std::sync::atomic::AtomicU32::new(0))
             .collect();
         slabs.par_iter().for_each(|range| {
-            for e in range.clone() {
-                let (b, v) = block(s.ijk(e));
+            for_each_ijk(s, range.clone(), |e, p| {
+                let (b, v) = block(p);
                 let m = &masks[b];
                 let below: usize = m[..v >> 6]
                     .iter()
@@ -615,10 +627,26 @@ impl Tree {
                     .sum::<usize>()
                     + (m[v >> 6] & ((1u64 << (v & 63)) - 1)).count_ones() as usize;
                 order[start[b] + below].store(e as u32, std::sync::atomic::Ordering::Relaxed);
-            }
+            });
         });
         t.order = order.into_iter().map(|x| x.into_inner()).collect();
         t
+    }
+}
+
+/// `f(e, (i, j, k))` for the sites `range`, their linear indices taken a few thousand at a
+/// time by one `Sites::put` (a site at a time, `Sites::ijk` was two dynamic calls).
+fn for_each_ijk(s: &dyn Sites, range: Range<usize>, mut f: impl FnMut(usize, [usize; 3])) {
+    let grid = s.grid();
+    let mut bytes = Vec::with_capacity(4 * 4096);
+    for a in range.clone().step_by(4096) {
+        let b = (a + 4096).min(range.end);
+        bytes.clear();
+        s.put(Quantity::Index, a, b, &mut bytes);
+        for (e, x) in (a..b).zip(bytes.chunks_exact(4)) {
+            let l = u32::from_le_bytes(x.try_into().expect("four bytes")) as usize;
+            f(e, grid.ijk(l));
+        }
     }
 }
 
