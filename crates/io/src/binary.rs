@@ -17,7 +17,7 @@ pub const VERSION: u32 = 1;
 
 /// Writes the binary format (atomically), streaming each array from `s`.
 pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
-    let fields = crate::sites::fields(s);
+    let fields = crate::chunks::fields(s);
     let m = s.count();
     // every element type is four bytes
     let sizes: Vec<usize> = fields.iter().map(|f| m * f.components * 4).collect();
@@ -51,7 +51,7 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
         for (f, size) in fields.iter().zip(&sizes) {
             let pad = pos.div_ceil(8) * 8 - pos;
             w.write_all(&[0u8; 8][..pad])?;
-            crate::sites::write_field(w, m, &*f.fill)?;
+            crate::chunks::write_field(w, m, &*f.fill)?;
             pos += pad + size;
         }
         Ok(())

@@ -1,6 +1,6 @@
-//! `exp(x) as f32` for an f64 `x`, bit for bit what `(x.exp() as f32)` gives, at a third of
-//! its cost: the exports' channel values on a log scale are stored as f32, and libm's f64
-//! `exp` was half of gathering them.
+//! `exp(x) as f32` for an f64 `x`, bit for bit what `(x.exp() as f32)` gives, without a call
+//! into libm for most values: the exports' channel values on a log scale are stored as f32,
+//! and libm's `exp` was about a quarter of the samples of an `.mlat` export's gather.
 //!
 //! The fast path works `exp(x)` out in f64 to a relative error under 2^-43 (a table of
 //! 2^(j/64) and a degree-4 polynomial on |r| <= ln 2 / 128), then rounds it to f32. Rounding

@@ -17,7 +17,7 @@ fn chunked(
     chunk: impl Fn(usize, usize, &mut Vec<u8>, &mut Recent) + Sync,
 ) -> std::io::Result<()> {
     w.write_all(b"[")?;
-    crate::sites::write_field(w, count, &|a, end, b| chunk(a, end, b, &mut Recent::new()))?;
+    crate::chunks::write_field(w, count, &|a, end, b| chunk(a, end, b, &mut Recent::new()))?;
     w.write_all(b"]")
 }
 

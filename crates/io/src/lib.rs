@@ -5,6 +5,7 @@
 
 mod atomic;
 mod binary;
+mod chunks;
 mod error;
 mod exp32;
 mod export;

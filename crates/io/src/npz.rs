@@ -134,7 +134,7 @@ pub fn write_npz(path: &Path, s: &dyn Sites) -> Result<()> {
     ];
     // keyed by the channel's name: no channel may take a built-in array's name or end in
     // `_propagated` (marrow_lattice::RESERVED_NAMES), so the keys never collide
-    let fields = crate::sites::fields(s);
+    let fields = crate::chunks::fields(s);
     crate::atomic::write_atomic(path, |w| {
         // a stream writer: each member's sizes follow it in a data descriptor
         let mut zip = ZipWriter::new_stream(w);
@@ -149,7 +149,7 @@ pub fn write_npz(path: &Path, s: &dyn Sites) -> Result<()> {
             zip.start_file(format!("{}.npy", f.npz_name), stored(size))
                 .map_err(std::io::Error::other)?;
             zip.write_all(&head)?;
-            crate::sites::write_field(&mut zip, m, &*f.fill)?;
+            crate::chunks::write_field(&mut zip, m, &*f.fill)?;
         }
         for (name, a) in &small {
             let npy = a.npy();

@@ -26,8 +26,9 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
+use crate::chunks::CHUNK;
 use crate::error::{IoError, Result};
-use crate::sites::{Quantity, Sites, CHUNK};
+use crate::sites::{Quantity, Sites};
 
 /// The format's magic number (`"VDB "` little-endian, as an int64).
 const MAGIC: i64 = 0x5644_4220;
@@ -519,7 +520,7 @@ impl Tree {
         let plane = dims[0] * dims[1];
         let slabs: Vec<Range<usize>> = (0..bz)
             .map(|z| {
-                let from = |k: usize| crate::sites::first_from(s, k * plane);
+                let from = |k: usize| crate::chunks::first_from(s, k * plane);
                 from(8 * z)..from((8 * z + 8).min(dims[2]))
             })
             .collect();

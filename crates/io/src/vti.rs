@@ -28,7 +28,13 @@ pub(crate) fn vtk_type(dtype: &str) -> &'static str {
 
 /// One dense array of the image: its VTK type, components, the bytes of a cell outside the
 /// skin, and how to append a site's.
-type Dense<'a> = (String, &'static str, usize, Vec<u8>, crate::sites::Fill<'a>);
+type Dense<'a> = (
+    String,
+    &'static str,
+    usize,
+    Vec<u8>,
+    crate::chunks::Fill<'a>,
+);
 
 /// Writes the `.vti` file (atomic), streaming every array (cells in linear order, sites
 /// merged in): `occupied`, then the per-site fields of the other formats but the index,
@@ -41,9 +47,9 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
         "UInt8",
         1,
         vec![0],
-        crate::sites::each(|_, b: &mut Vec<u8>| b.push(1)),
+        crate::chunks::each(|_, b: &mut Vec<u8>| b.push(1)),
     )];
-    for f in crate::sites::fields(s) {
+    for f in crate::chunks::fields(s) {
         if f.npz_name == "index" {
             continue;
         }
@@ -81,7 +87,7 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
         w.write_all(xml.as_bytes())?;
         for (_, _, _, empty, fill) in &arrays {
             w.write_all(&((cells * empty.len()) as u64).to_le_bytes())?;
-            crate::sites::write_dense_field(w, s, empty, &**fill)?;
+            crate::chunks::write_dense_field(w, s, empty, &**fill)?;
         }
         w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })

@@ -16,7 +16,8 @@ use std::path::Path;
 use crate::error::Result;
 use rayon::prelude::*;
 
-use crate::sites::{each, Fill, Sites};
+use crate::chunks::{each, Fill};
+use crate::sites::Sites;
 
 /// VTK's cell type of a linear hexahedron.
 const VTK_HEXAHEDRON: u8 = 12;
@@ -91,7 +92,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
     // cell data: the per-site fields of the other formats, the index as `site_index`,
     // followed by `ijk`
     let cell_data_from = arrays.len();
-    for f in crate::sites::fields(s) {
+    for f in crate::chunks::fields(s) {
         let index = f.npz_name == "index";
         let name = if index {
             "site_index".to_string()
@@ -154,7 +155,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         w.write_all(xml.as_bytes())?;
         for (_, _, _, items, size, fill) in &arrays {
             w.write_all(&((items * size) as u64).to_le_bytes())?;
-            crate::sites::write_field(w, *items, &**fill)?;
+            crate::chunks::write_field(w, *items, &**fill)?;
         }
         w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })
@@ -183,7 +184,7 @@ impl Corners {
         // the sites, one bit a site in rows of whole words, plane by plane in parallel (a
         // plane's sites are a range of the export order)
         let srow = nx.div_ceil(64);
-        let first_from = |l: usize| crate::sites::first_from(s, l);
+        let first_from = |l: usize| crate::chunks::first_from(s, l);
         let mut sites = vec![0u64; srow * ny * nz];
         if srow > 0 && ny > 0 {
             sites

@@ -138,6 +138,26 @@ impl MapImage {
     }
 }
 
+/// The texels `[x0, y0, x1, y1]` (inclusive, in texel coordinates before they repeat past
+/// the map's edges) that [`raster_triangle`] walks for a triangle with texture coordinates
+/// `uv`: its box in the map, a texel wider on each side. None where a coordinate is not
+/// finite.
+pub fn raster_box(width: u32, height: u32, uv: [[f64; 2]; 3]) -> Option<[i64; 4]> {
+    if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
+        return None;
+    }
+    let q = uv.map(|u| [u[0] * width as f64, u[1] * height as f64]);
+    let lo = |a: usize| q.iter().map(|c| c[a]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
+    let hi = |a: usize| {
+        q.iter()
+            .map(|c| c[a])
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil() as i64
+            + 1
+    };
+    Some([lo(0), lo(1), hi(0), hi(1)])
+}
+
 /// Calls `f(texel, point)` for every texel of a `width` x `height` map whose centre lies in
 /// the triangle with texture coordinates `uv` (glTF's, v down) and corners `p`: `point` is the
 /// place on the triangle under that centre (barycentric). Texel indices repeat past the
@@ -161,21 +181,15 @@ pub fn raster_triangle(
     if area.abs() < 1e-12 {
         return;
     }
-    let lo = |a: usize| q.iter().map(|c| c[a]).fold(f64::INFINITY, f64::min).floor() as i64 - 1;
-    let hi = |a: usize| {
-        q.iter()
-            .map(|c| c[a])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil() as i64
-            + 1
+    let Some([x0, y0, x1, y1]) = raster_box(width, height, uv) else {
+        return;
     };
-    let (x0, x1, y0, y1) = (lo(0), hi(0), lo(1), hi(1));
     if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
         return;
     }
     // the barycentric coordinates of a centre c, l1 = a1 (c - q1) and l2 = a2 (c - q2), with
-    // the division by the area done once (a division a texel was most of a brush dab); the
-    // point is p2 + l1 (p0 - p2) + l2 (p1 - p2)
+    // the division by the area done once (two divisions a texel were the hottest
+    // instructions of a brush dab's profile); the point is p2 + l1 (p0 - p2) + l2 (p1 - p2)
     let a1 = [-(q[2][1] - q[1][1]) / area, (q[2][0] - q[1][0]) / area];
     let a2 = [-(q[0][1] - q[2][1]) / area, (q[0][0] - q[2][0]) / area];
     let e0 = [0, 1, 2].map(|a| p[0][a] - p[2][a]);

@@ -177,22 +177,20 @@ pub fn dab_texture(
 ) -> Before {
     let (w, h) = (map.width as i64, map.height as i64);
     let r = radius.max(0.5);
-    // at most the disc's square of texels, and never more than the map
+    // at most the disc's square of texels, and never more than the map; each texel is
+    // visited once, so no map is needed to keep them apart
     let side = (2.0 * r + 2.0) as usize;
-    let mut weights: HashMap<u32, f64, TexelHash> = HashMap::with_capacity_and_hasher(
-        side.saturating_mul(side).min((w * h) as usize),
-        TexelHash::default(),
-    );
+    let mut weights: Vec<(u32, f64)> =
+        Vec::with_capacity(side.saturating_mul(side).min((w * h) as usize));
     for y in (centre[1] - r).floor() as i64..=(centre[1] + r).ceil() as i64 {
         for x in (centre[0] - r).floor() as i64..=(centre[0] + r).ceil() as i64 {
             let d = ((x as f64 + 0.5 - centre[0]).powi(2) + (y as f64 + 0.5 - centre[1]).powi(2))
                 .sqrt();
             if d <= r && (0..w).contains(&x) && (0..h).contains(&y) {
-                weights.insert((x + w * y) as u32, brush.falloff.weight(d / r));
+                weights.push(((x + w * y) as u32, brush.falloff.weight(d / r)));
             }
         }
     }
-    let weights: Vec<(u32, f64)> = weights.into_iter().collect();
     apply(map, brush, weights.iter().copied(), pressure, default_t)
 }
 
@@ -247,7 +245,7 @@ fn apply(
 /// larger than their own boxes (one UV island, or a few close together), the weights are
 /// kept over that rectangle in a buffer kept from dab to dab, and read back in row order;
 /// elsewhere (far-apart islands, a mirrored dab) in a hash map. A dab reaches 5 000 to
-/// 20 000 texels, and the map's lookups were a third of the dab's time. (`dense_allowed`:
+/// 20 000 texels, a hash lookup each otherwise. (`dense_allowed`:
 /// false for the map alone, what the tests compare against; the second value says whether
 /// the buffer was used.)
 fn collect_weights(
@@ -276,23 +274,10 @@ fn collect_weights(
     let mut rect = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
     let mut boxes = 0i64;
     for &(t, _) in &tris {
-        let q = skin.mesh.triangles[t as usize].map(|v| tc[v as usize]);
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for c in q {
-            for (a, size) in [w, h].into_iter().enumerate() {
-                lo[a] = lo[a].min(c[a] * size as f64);
-                hi[a] = hi[a].max(c[a] * size as f64);
-            }
-        }
-        if !(lo[0].is_finite() && lo[1].is_finite() && hi[0].is_finite() && hi[1].is_finite()) {
+        let uv = skin.mesh.triangles[t as usize].map(|v| tc[v as usize]);
+        let Some(b) = marrow_lattice::raster_box(map.width, map.height, uv) else {
             continue;
-        }
-        let b = [
-            lo[0].floor() as i64 - 1,
-            lo[1].floor() as i64 - 1,
-            hi[0].ceil() as i64 + 1,
-            hi[1].ceil() as i64 + 1,
-        ];
+        };
         boxes += (b[2] - b[0] + 1) * (b[3] - b[1] + 1);
         rect = [
             rect[0].min(b[0]),
@@ -317,8 +302,18 @@ fn collect_weights(
         let d = d2.sqrt();
         (d <= r).then(|| brush.falloff.weight(d / r))
     };
-    let raster = |each: &mut dyn FnMut(u32, f64)| {
-        for &(t, c) in &tris {
+    // every texel the triangles reach with its weight, each triangle's texels to `each`
+    // (generic, so the call a texel is inlined)
+    fn raster(
+        tris: &[(u32, usize)],
+        skin: &Skin,
+        tc: &[[f64; 2]],
+        map: &MapImage,
+        centres: &[[f64; 3]],
+        weight: &impl Fn([f64; 3], [f64; 3]) -> Option<f64>,
+        mut each: impl FnMut(u32, f64),
+    ) {
+        for &(t, c) in tris {
             let tri = skin.mesh.triangles[t as usize];
             let uv = tri.map(|v| tc[v as usize]);
             let p = tri.map(|v| skin.mesh.positions[v as usize]);
@@ -328,11 +323,11 @@ fn collect_weights(
                 }
             });
         }
-    };
+    }
     if !dense {
         let mut out: HashMap<u32, f64, TexelHash> =
             HashMap::with_capacity_and_hasher(4096, TexelHash::default());
-        raster(&mut |idx, wt| {
+        raster(&tris, skin, tc, map, centres, &weight, |idx, wt| {
             let e = out.entry(idx).or_insert(0.0);
             *e = e.max(wt);
         });
@@ -349,7 +344,7 @@ fn collect_weights(
             cells.resize(n, NONE);
         }
         let cells = &mut cells[..n];
-        raster(&mut |idx, wt| {
+        raster(&tris, skin, tc, map, centres, &weight, |idx, wt| {
             let (x, y) = (idx as i64 % w, idx as i64 / w);
             let at = ((x - rect[0]).rem_euclid(w) + rw * (y - rect[1]).rem_euclid(h)) as usize;
             let c = &mut cells[at];
