@@ -30,12 +30,59 @@ fn mark_in_flight(tmp: Option<&Path>) {
     IN_FLIGHT.store(new, Ordering::SeqCst);
 }
 
+/// The buffer in front of an atomic write's file: small pieces (headers, text) gather in
+/// it, and any write at least this long goes to the file directly.
+pub(crate) const BUFFER: usize = 64 << 10;
+
 /// Writes `path` atomically: into a temporary file beside it, then renamed over it, so a
 /// failure leaves no partial file and an existing file untouched.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut (dyn Write + Send)) -> std::io::Result<()>,
 ) -> Result<()> {
+    commit(path, |f| {
+        // a buffer smaller than the exports' chunks (128 KiB and up), so those go to the
+        // file directly: one of 1 MiB took a copy of every chunk first
+        let mut b = BufWriter::with_capacity(BUFFER, EarlySync::new(f)?);
+        write(&mut b)?;
+        b.flush()?;
+        b.into_inner().map_err(|e| e.into_error())?.finish()
+    })
+}
+
+/// [`write_atomic`] for a file whose layout is known beforehand: `write` places its pieces
+/// at their offsets ([`PlacedFile::write_all_at`]), from as many threads as it likes, and
+/// must leave the file exactly `len` bytes long.
+pub(crate) fn write_atomic_placed(
+    path: &Path,
+    len: u64,
+    write: impl FnOnce(&PlacedFile) -> std::io::Result<()>,
+) -> Result<()> {
+    commit(path, |file| {
+        let placed = PlacedFile {
+            syncer: Syncer::new(&file)?,
+            file,
+            written: std::sync::atomic::AtomicU64::new(0),
+        };
+        write(&placed)?;
+        let PlacedFile {
+            file, mut syncer, ..
+        } = placed;
+        syncer.stop();
+        let got = file.metadata()?.len();
+        if got != len {
+            return Err(std::io::Error::other(format!(
+                "the export came to {got} bytes where its layout has {len}: a bug in Marrow, \
+                 please report it"
+            )));
+        }
+        file.sync_all()
+    })
+}
+
+/// The temporary file of `path`, written by `write`, renamed over `path` if it succeeds and
+/// deleted if not.
+fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>) -> Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -59,14 +106,7 @@ pub fn write_atomic(
         error,
     };
     mark_in_flight(Some(&tmp));
-    let result = (|| {
-        let f = std::fs::File::create(&tmp)?;
-        let mut b = BufWriter::with_capacity(1 << 20, EarlySync::new(f)?);
-        write(&mut b)?;
-        b.flush()?;
-        b.into_inner().map_err(|e| e.into_error())?.finish()?;
-        Ok(())
-    })();
+    let result = std::fs::File::create(&tmp).and_then(write);
     if let Err(e) = result {
         mark_in_flight(None);
         let _ = std::fs::remove_file(&tmp);
@@ -80,24 +120,20 @@ pub fn write_atomic(
     })
 }
 
-/// A file that starts its own writeback as it grows: after every [`EarlySync::EVERY`]
-/// bytes a helper thread syncs what has been written so far (`fdatasync` on a second
-/// handle), so the disk writes the start of a large export while the rest is still being
-/// made, and the last sync (which makes the file durable before it is renamed into place)
-/// waits only for the tail.
-struct EarlySync {
-    file: std::fs::File,
-    written: u64,
-    next: u64,
+/// Bytes between two early syncs (see [`Syncer`]).
+const EARLY_SYNC_EVERY: u64 = 16 << 20;
+
+/// A helper thread that syncs a file's data (`fdatasync` on a second handle) whenever woken:
+/// woken after every [`EARLY_SYNC_EVERY`] bytes written, so the disk writes the start of a
+/// large export while the rest is still being made, and the last sync (which makes the file
+/// durable before it is renamed into place) waits only for the tail.
+struct Syncer {
     wake: Option<std::sync::mpsc::Sender<()>>,
     helper: Option<std::thread::JoinHandle<()>>,
 }
 
-impl EarlySync {
-    /// Bytes between two early syncs.
-    const EVERY: u64 = 16 << 20;
-
-    fn new(file: std::fs::File) -> std::io::Result<EarlySync> {
+impl Syncer {
+    fn new(file: &std::fs::File) -> std::io::Result<Syncer> {
         let second = file.try_clone()?;
         let (wake, woken) = std::sync::mpsc::channel::<()>();
         let helper = std::thread::Builder::new()
@@ -110,19 +146,19 @@ impl EarlySync {
                     let _ = second.sync_data();
                 }
             })?;
-        Ok(EarlySync {
-            file,
-            written: 0,
-            next: Self::EVERY,
+        Ok(Syncer {
             wake: Some(wake),
             helper: Some(helper),
         })
     }
 
-    /// Stops the helper, then syncs the whole file.
-    fn finish(mut self) -> std::io::Result<()> {
-        self.stop();
-        self.file.sync_all()
+    /// Tells the helper that the bytes written went from `before` to `after`.
+    fn wrote(&self, before: u64, after: u64) {
+        if before / EARLY_SYNC_EVERY != after / EARLY_SYNC_EVERY {
+            if let Some(w) = &self.wake {
+                let _ = w.send(());
+            }
+        }
     }
 
     fn stop(&mut self) {
@@ -133,26 +169,66 @@ impl EarlySync {
     }
 }
 
-impl Drop for EarlySync {
+impl Drop for Syncer {
     fn drop(&mut self) {
         self.stop();
+    }
+}
+
+/// A file written in sequence that starts its own writeback as it grows ([`Syncer`]).
+struct EarlySync {
+    file: std::fs::File,
+    written: u64,
+    syncer: Syncer,
+}
+
+impl EarlySync {
+    fn new(file: std::fs::File) -> std::io::Result<EarlySync> {
+        Ok(EarlySync {
+            syncer: Syncer::new(&file)?,
+            file,
+            written: 0,
+        })
+    }
+
+    /// Stops the helper, then syncs the whole file.
+    fn finish(mut self) -> std::io::Result<()> {
+        self.syncer.stop();
+        self.file.sync_all()
     }
 }
 
 impl Write for EarlySync {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         let n = self.file.write(buf)?;
+        self.syncer.wrote(self.written, self.written + n as u64);
         self.written += n as u64;
-        if self.written >= self.next {
-            self.next = self.written + Self::EVERY;
-            if let Some(w) = &self.wake {
-                let _ = w.send(());
-            }
-        }
         Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.file.flush()
+    }
+}
+
+/// The file of a [`write_atomic_placed`]: pieces written at their offsets, from any thread
+/// (`pwrite`, so a thread that has made its piece writes it while the others make theirs,
+/// with no thread of its own for the writing and no order to keep). It starts its own
+/// writeback as it grows, as [`write_atomic`]'s does.
+pub(crate) struct PlacedFile {
+    file: std::fs::File,
+    written: std::sync::atomic::AtomicU64,
+    syncer: Syncer,
+}
+
+impl PlacedFile {
+    /// Writes all of `buf` at byte `offset` of the file.
+    pub(crate) fn write_all_at(&self, buf: &[u8], offset: u64) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        self.file.write_all_at(buf, offset)?;
+        let n = buf.len() as u64;
+        let before = self.written.fetch_add(n, Ordering::Relaxed);
+        self.syncer.wrote(before, before + n);
+        Ok(())
     }
 }
 
@@ -167,7 +243,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("marrow-atomic-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("large.bin");
-        let len = (EarlySync::EVERY as usize) * 3 + 12_345;
+        let len = (EARLY_SYNC_EVERY as usize) * 3 + 12_345;
         let bytes: Vec<u8> = (0..len).map(|i| (i * 7 + i / 4099) as u8).collect();
         write_atomic(&path, |w| {
             let mut at = 0;
@@ -206,6 +282,43 @@ mod tests {
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Pieces placed from several threads, in no order, make the file; a layout that does not
+    /// fill its length, or a write that fails, leaves the old file and no temporary one.
+    #[test]
+    fn placed_pieces_make_the_file_and_a_short_or_failed_one_keeps_the_old() {
+        use rayon::prelude::*;
+        let dir = std::env::temp_dir().join(format!("marrow-atomic-placed-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("placed.bin");
+        // a few early syncs' worth, in pieces of uneven length written from the pool
+        let len = (EARLY_SYNC_EVERY as usize) * 2 + 777;
+        let bytes: Vec<u8> = (0..len).map(|i| (i * 13 + i / 5003) as u8).collect();
+        let mut cuts: Vec<usize> = (0..len).step_by(300_007).collect();
+        cuts.push(len);
+        write_atomic_placed(&path, len as u64, |f| {
+            cuts.par_windows(2)
+                .rev()
+                .try_for_each(|w| f.write_all_at(&bytes[w[0]..w[1]], w[0] as u64))
+        })
+        .unwrap();
+        assert!(std::fs::read(&path).unwrap() == bytes);
+
+        let short = write_atomic_placed(&path, 10, |f| f.write_all_at(b"12345", 0));
+        let message = short.unwrap_err().to_string();
+        assert!(
+            message.contains("5 bytes where its layout has 10"),
+            "{message}"
+        );
+        let failed = write_atomic_placed(&path, 5, |f| {
+            f.write_all_at(b"12345", 0)?;
+            Err(std::io::Error::other("stopped"))
+        });
+        assert!(failed.is_err());
+        assert!(std::fs::read(&path).unwrap() == bytes);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -42,18 +42,30 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
         }
         header = again;
     }
-    crate::atomic::write_atomic(path, |w| {
-        w.write_all(MAGIC)?;
-        w.write_all(&VERSION.to_le_bytes())?;
-        w.write_all(&(header.len() as u32).to_le_bytes())?;
-        w.write_all(&header)?;
-        let mut pos = 16 + header.len();
-        for (f, size) in fields.iter().zip(&sizes) {
-            let pad = pos.div_ceil(8) * 8 - pos;
-            w.write_all(&[0u8; 8][..pad])?;
-            crate::chunks::write_field(w, m, &*f.fill)?;
-            pos += pad + size;
-        }
+    // the layout is known, so each chunk is written at its place by the thread that made it
+    let zeros = [0u8; 8];
+    let mut segments = Vec::with_capacity(fields.len());
+    let mut item_bytes = Vec::with_capacity(fields.len());
+    let mut pos = 16 + header.len();
+    for (f, size) in fields.iter().zip(&sizes) {
+        // each array behind its padding to 8 bytes
+        let pad = pos.div_ceil(8) * 8 - pos;
+        segments.push(crate::chunks::Segment {
+            before: &zeros[..pad],
+            count: m,
+            fill: &*f.fill,
+        });
+        item_bytes.push(f.components * 4);
+        pos += pad + size;
+    }
+    crate::atomic::write_atomic_placed(path, pos as u64, |file| {
+        let mut head = Vec::with_capacity(16 + header.len());
+        head.extend_from_slice(MAGIC);
+        head.extend_from_slice(&VERSION.to_le_bytes());
+        head.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        head.extend_from_slice(&header);
+        file.write_all_at(&head, 0)?;
+        crate::chunks::write_segments_placed(file, head.len() as u64, &segments, &item_bytes)?;
         Ok(())
     })
 }

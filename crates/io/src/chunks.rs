@@ -7,6 +7,8 @@ use crate::sites::{Quantity, Sites};
 
 /// Sites a chunk of [`write_field`] holds.
 pub(crate) const CHUNK: usize = 1 << 15;
+// a chunk of four-byte values passes the atomic writer's buffer without a copy
+const _: () = assert!(CHUNK * 4 >= crate::atomic::BUFFER);
 
 /// Writes one field of every site as little-endian bytes, `fill(a, b, out)` appending sites
 /// a..b's: chunk by chunk (a few chunks filled in parallel, then written in order), so no
@@ -14,26 +16,119 @@ pub(crate) const CHUNK: usize = 1 << 15;
 pub(crate) fn write_field(
     w: &mut (dyn std::io::Write + Send),
     count: usize,
-    fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
+    fill: &FillFn<'_>,
 ) -> std::io::Result<()> {
-    write_chunks(w, count, fill)
+    write_segments(
+        w,
+        &[Segment {
+            before: &[],
+            count,
+            fill,
+        }],
+    )
 }
 
-/// Writes `count` items chunk by chunk, `chunk(start, end, out)` appending the bytes of
-/// items `start..end` to an empty `out`. A thread of its own writes the chunks in order
-/// while the pool makes the next group of them, so the kernel's copy into the page cache
-/// and the making share the cores (a join of the two left the writer's core idle whenever
-/// one finished first); the written buffers come back to be filled again (a fresh one a
-/// chunk was a page fault every 4 KiB).
-fn write_chunks(
+/// One array of a [`write_segments`] run: the bytes written before it (padding, a header),
+/// then `count` items, `fill(a, b, out)` appending the bytes of items `a..b`.
+pub(crate) struct Segment<'a> {
+    pub before: &'a [u8],
+    pub count: usize,
+    pub fill: &'a FillFn<'a>,
+}
+
+/// Every chunk of `segments` as (segment, first item, end): a segment of no items is one
+/// chunk (its `before` bytes).
+fn chunk_list(segments: &[Segment]) -> Vec<(usize, usize, usize)> {
+    segments
+        .iter()
+        .enumerate()
+        .flat_map(|(s, seg)| {
+            (0..seg.count.max(1))
+                .step_by(CHUNK)
+                .map(move |a| (s, a, (a + CHUNK).min(seg.count)))
+        })
+        .collect()
+}
+
+/// Writes the arrays of `segments` one after the other from byte `start` of `file`, each
+/// item `item_bytes[s]` long: the file's layout is known, so each chunk is written at its
+/// offset by the thread that made it, while the others make theirs. No thread waits for
+/// another's chunk, and none is kept for the writing (with the pool's two threads on two
+/// cores, a writer thread of its own was a third, and the pipeline stalled whenever it was
+/// not running). Returns the offset past the last array.
+pub(crate) fn write_segments_placed(
+    file: &crate::atomic::PlacedFile,
+    start: u64,
+    segments: &[Segment],
+    item_bytes: &[usize],
+) -> std::io::Result<u64> {
+    use rayon::prelude::*;
+    assert_eq!(segments.len(), item_bytes.len());
+    let mut offsets = Vec::with_capacity(segments.len());
+    let mut at = start;
+    for (seg, &size) in segments.iter().zip(item_bytes) {
+        offsets.push(at);
+        at += (seg.before.len() + seg.count * size) as u64;
+    }
+    chunk_list(segments)
+        .par_iter()
+        .try_for_each_init(Vec::new, |out, &(s, a, b)| {
+            let seg = &segments[s];
+            out.clear();
+            let offset = if a == 0 {
+                out.extend_from_slice(seg.before);
+                offsets[s]
+            } else {
+                offsets[s] + (seg.before.len() + a * item_bytes[s]) as u64
+            };
+            if a < b {
+                (seg.fill)(a, b, out);
+            }
+            debug_assert_eq!(
+                out.len(),
+                (a == 0) as usize * seg.before.len() + (b - a) * item_bytes[s]
+            );
+            file.write_all_at(out, offset)
+        })?;
+    Ok(at)
+}
+
+/// Writes arrays one after the other, each chunk by chunk (its `before` bytes at the head
+/// of its first chunk). A thread of its own writes the chunks in order while the pool makes
+/// the next group of them, so the kernel's copy into the page cache and the making share
+/// the cores (a join of the two left the writer's core idle whenever one finished first).
+/// The groups run on across the arrays, so the writer is not left to finish one array alone
+/// before the next is begun. The written buffers come back to be filled again (a fresh one
+/// a chunk was a page fault every 4 KiB).
+///
+/// With one thread in the pool the chunks are made and written in turn on the calling
+/// thread: one thread asked for is one core used.
+pub(crate) fn write_segments(
     w: &mut (dyn std::io::Write + Send),
-    count: usize,
-    chunk: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
+    segments: &[Segment],
 ) -> std::io::Result<()> {
     use rayon::prelude::*;
     use std::sync::mpsc;
-    let per_group = 2 * rayon::current_num_threads().max(1);
-    let group = CHUNK * per_group;
+    let chunks = chunk_list(segments);
+    let make = |&(s, a, b): &(usize, usize, usize), out: &mut Vec<u8>| {
+        let seg = &segments[s];
+        if a == 0 {
+            out.extend_from_slice(seg.before);
+        }
+        if a < b {
+            (seg.fill)(a, b, out)
+        }
+    };
+    if rayon::current_num_threads() == 1 {
+        let mut out = Vec::new();
+        for c in &chunks {
+            out.clear();
+            make(c, &mut out);
+            w.write_all(&out)?;
+        }
+        return Ok(());
+    }
+    let per_group = 2 * rayon::current_num_threads();
     std::thread::scope(|scope| {
         // two groups in flight: one being written while the next is made
         let (full, to_write) = mpsc::sync_channel::<Vec<Vec<u8>>>(1);
@@ -51,15 +146,12 @@ fn write_chunks(
                 }
                 Ok(())
             })?;
-        for start in (0..count).step_by(group) {
-            let end = (start + group).min(count);
+        for group in chunks.chunks(per_group) {
             let mut bufs = written.try_recv().unwrap_or_default();
-            let n = (end - start).div_ceil(CHUNK);
-            bufs.resize_with(n, Vec::new);
-            bufs.par_iter_mut().enumerate().for_each(|(i, out)| {
-                let a = start + i * CHUNK;
-                chunk(a, (a + CHUNK).min(end), out)
-            });
+            bufs.resize_with(group.len(), Vec::new);
+            bufs.par_iter_mut()
+                .zip(group)
+                .for_each(|(out, c)| make(c, out));
             if full.send(bufs).is_err() {
                 // the writer stopped on an error, which its join returns
                 break;
@@ -70,8 +162,11 @@ fn write_chunks(
     })
 }
 
+/// What appends the bytes of items a..b of an array to a buffer.
+pub(crate) type FillFn<'a> = dyn Fn(usize, usize, &mut Vec<u8>) + Sync + 'a;
+
 /// Appends the bytes of items a..b of an array to a buffer (a call per chunk, not per item).
-pub(crate) type Fill<'a> = Box<dyn Fn(usize, usize, &mut Vec<u8>) + Sync + 'a>;
+pub(crate) type Fill<'a> = Box<FillFn<'a>>;
 
 /// A [`Fill`] from what appends one item's bytes, compiled into the chunk's loop.
 pub(crate) fn each<'a>(item: impl Fn(usize, &mut Vec<u8>) + Sync + 'a) -> Fill<'a> {
@@ -168,13 +263,13 @@ pub(crate) fn write_dense_field(
     w: &mut (dyn std::io::Write + Send),
     s: &dyn Sites,
     empty: &[u8],
-    fill: &(dyn Fn(usize, usize, &mut Vec<u8>) + Sync),
+    fill: &FillFn<'_>,
 ) -> std::io::Result<()> {
     let cells = s.grid().len();
     // runs of empty cells are copied from a run of empties made once
     const EMPTIES: usize = 4096;
     let empties = empty.repeat(EMPTIES);
-    write_chunks(w, cells, &|a, b_end, b| {
+    write_field(w, cells, &|a, b_end, b| {
         // the chunk's sites and their linear indices, taken in bulk (one call, not two
         // dynamic calls and a gather a cell)
         let (e0, e1) = (first_from(s, a), first_from(s, b_end));
@@ -213,22 +308,19 @@ mod tests {
     use crate::sites::SiteArrays;
     use marrow_lattice::Grid;
 
-    /// Chunks are written in order, whole, from a writer thread: a field of 300 000 items
-    /// (ten chunks, groups of several) reads back as it was made, and a writer that fails
-    /// partway stops the making and returns its error, with nothing past the failure
-    /// written.
+    /// Chunks are written in order, whole, from a writer thread or (a pool of one thread)
+    /// in turn on the caller's: a field of 300 000 items (ten chunks, groups of several)
+    /// reads back as it was made, and a writer that fails partway stops the making and
+    /// returns its error, with nothing past the failure written.
     #[test]
     fn chunks_are_written_in_order_and_a_failed_write_stops_them() {
         let count = 300_000;
         let fill = |a: usize, b: usize, out: &mut Vec<u8>| {
             (a..b).for_each(|e| out.extend_from_slice(&(e as u32 * 7).to_le_bytes()))
         };
-        let mut got = Vec::new();
-        write_field(&mut got, count, &fill).unwrap();
         let want: Vec<u8> = (0..count as u32)
             .flat_map(|e| (e * 7).to_le_bytes())
             .collect();
-        assert!(got == want);
 
         /// Takes `left` bytes, then fails.
         struct Full {
@@ -249,13 +341,64 @@ mod tests {
                 Ok(())
             }
         }
-        let mut full = Full {
-            left: 200_000,
-            taken: 0,
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut got = Vec::new();
+                write_field(&mut got, count, &fill).unwrap();
+                assert!(got == want, "{threads} threads");
+                let mut full = Full {
+                    left: 200_000,
+                    taken: 0,
+                };
+                let e = write_field(&mut full, count, &fill).unwrap_err();
+                assert_eq!(e.to_string(), "disk full");
+                assert_eq!(full.taken, 200_000);
+            });
+        }
+    }
+
+    /// Arrays written in one run: each behind its own bytes, in order, an empty one's bytes
+    /// too, and a group of chunks that spans two arrays split where the arrays meet.
+    #[test]
+    fn segments_follow_one_another_each_behind_its_bytes() {
+        let fill = |k: u32| {
+            move |a: usize, b: usize, out: &mut Vec<u8>| {
+                (a..b).for_each(|e| out.extend_from_slice(&(e as u32 * 3 + k).to_le_bytes()))
+            }
         };
-        let e = write_field(&mut full, count, &fill).unwrap_err();
-        assert_eq!(e.to_string(), "disk full");
-        assert_eq!(full.taken, 200_000);
+        let (f0, f1, f2) = (fill(0), fill(1), fill(2));
+        // 40 000 items: two chunks, the second short, so the next array starts mid-group
+        let counts = [40_000, 0, CHUNK * 3 + 5];
+        let befores: [&[u8]; 3] = [b"head", b"", b"pad"];
+        let fills: [&FillFn<'_>; 3] = [&f0, &f1, &f2];
+        let segments: Vec<Segment> = (0..3)
+            .map(|s| Segment {
+                before: befores[s],
+                count: counts[s],
+                fill: fills[s],
+            })
+            .collect();
+        let mut want = Vec::new();
+        for s in 0..3 {
+            want.extend_from_slice(befores[s]);
+            for e in 0..counts[s] as u32 {
+                want.extend_from_slice(&(e * 3 + s as u32).to_le_bytes());
+            }
+        }
+        for threads in [1, 2, 5] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut got = Vec::new();
+            pool.install(|| write_segments(&mut got, &segments))
+                .unwrap();
+            assert!(got == want, "{threads} threads");
+        }
     }
 
     /// A dense field is every cell in linear order, the site's bytes where there is one and

@@ -188,8 +188,12 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
         }
     }
     let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(gerr)?;
-    let doc = &gltf.document;
+    // the binary chunk moves into the buffers (a copy of it was a fresh allocation's page
+    // faults on the load's one core)
+    let gltf::Gltf { document, blob } = gltf;
+    drop(bytes);
+    let buffers = import_buffers(&document, base, blob).map_err(gerr)?;
+    let doc = &document;
     check_bounds(doc, &buffers).map_err(gerr)?;
     for ext in doc.extensions_required() {
         check_required(ext).map_err(gerr)?;
@@ -372,14 +376,51 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 a.map(|a| read_floats::<3>(&a, &buffers).map_err(gerr))
                     .transpose()
             };
-            let Some(mut p) = attr3(prim.get(&gltf::Semantic::Positions))? else {
+            // the part's arrays read at once, in parallel (the load is otherwise the bake's
+            // one core); their errors are taken below in the order they were read before
+            let (positions, (part_normals, (indices, (texcoords, part_colors)))) = rayon::join(
+                || attr3(prim.get(&gltf::Semantic::Positions)),
+                || {
+                    rayon::join(
+                        || attr3(prim.get(&gltf::Semantic::Normals)),
+                        || {
+                            rayon::join(
+                                || {
+                                    reader
+                                        .read_indices()
+                                        .map(|i| i.into_u32().collect::<Vec<u32>>())
+                                },
+                                || {
+                                    rayon::join(
+                                        || {
+                                            prim.get(&gltf::Semantic::TexCoords(0))
+                                                .map(|a| {
+                                                    read_floats::<2>(&a, &buffers).map_err(gerr)
+                                                })
+                                                .transpose()
+                                        },
+                                        || {
+                                            reader.read_colors(0).map(|c| {
+                                                c.into_rgba_f32()
+                                                    .map(|v| v[0])
+                                                    .collect::<Vec<f32>>()
+                                            })
+                                        },
+                                    )
+                                },
+                            )
+                        },
+                    )
+                },
+            );
+            let Some(mut p) = positions? else {
                 return Err(gerr(format!(
                     "mesh {} has a primitive without POSITION",
                     mesh.index()
                 )));
             };
             let nv = p.len();
-            let mut nrm = attr3(prim.get(&gltf::Semantic::Normals))?;
+            let mut nrm = part_normals?;
             for (t, target) in prim.morph_targets().enumerate() {
                 let wt = morph_weights.get(t).copied().unwrap_or(0.0) as f64;
                 if wt == 0.0 {
@@ -401,10 +442,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                     }
                 }
             }
-            let idx: Vec<u32> = match reader.read_indices() {
-                Some(i) => i.into_u32().collect(),
-                None => (0..nv as u32).collect(),
-            };
+            let idx: Vec<u32> = indices.unwrap_or_else(|| (0..nv as u32).collect());
             if let Some(&bad) = idx.iter().find(|&&i| i as usize >= nv) {
                 return Err(gerr(format!(
                     "mesh {} indexes vertex {bad} of {nv}",
@@ -539,10 +577,7 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 }
             }
             let base = out.positions.len() as u32;
-            let tc = prim
-                .get(&gltf::Semantic::TexCoords(0))
-                .map(|a| read_floats::<2>(&a, &buffers).map_err(gerr))
-                .transpose()?;
+            let tc = texcoords?;
             match tc {
                 Some(tc) => {
                     any_uv = true;
@@ -563,10 +598,10 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
                 }
                 None => normals.extend(std::iter::repeat_n([f64::NAN; 3], nv)),
             }
-            match reader.read_colors(0) {
+            match part_colors {
                 Some(c) => {
                     any_color = true;
-                    colors.extend(c.into_rgba_f32().map(|v| v[0]));
+                    colors.extend(c);
                 }
                 None => colors.extend(std::iter::repeat_n(f32::NAN, nv)),
             }
@@ -575,9 +610,15 @@ fn load_gltf_inner(path: &Path) -> Result<(Mesh, ImportReport, rig::Rig)> {
             uvs.resize(end, [f64::NAN; 2]);
             normals.resize(end, [f64::NAN; 3]);
             colors.resize(end, f32::NAN);
-            out.positions.extend(p);
-            out.triangles
-                .extend(tris.into_iter().map(|t| t.map(|v| v + base)));
+            if out.positions.is_empty() && out.triangles.is_empty() {
+                // the first part's arrays become the mesh's (no copy)
+                out.positions = p;
+                out.triangles = tris;
+            } else {
+                out.positions.extend(p);
+                out.triangles
+                    .extend(tris.into_iter().map(|t| t.map(|v| v + base)));
+            }
             report.primitives += 1;
         }
     }

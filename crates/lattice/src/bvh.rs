@@ -335,7 +335,8 @@ impl Bvh {
             first: 0,
             count: 0,
         };
-        let mut nodes = vec![empty; subtree_nodes(n)];
+        // written in parallel (`vec!` of a struct writes it on one core)
+        let mut nodes: Vec<Node> = rayon::iter::repeat_n(empty, subtree_nodes(n)).collect();
         let mut scratch = vec![0u32; n];
         let mut order = vec![0u32; n];
         let (root, below) = nodes.split_at_mut(1);

@@ -234,22 +234,23 @@ impl Geometry {
 
         let nb = layer_start[1] as usize;
         let bvh = Bvh::new(&skin);
-        let registrations: Vec<Registration> = (0..nb)
+        // collected in place (an indexed iterator): a flat map's pieces were concatenated
+        // afterwards on one core. The hint (the last hit of a run of ranks) only speeds the
+        // search up, so where the pool splits the runs changes nothing
+        let mut registrations: Vec<Registration> = Vec::with_capacity(nb);
+        (0..nb)
             .into_par_iter()
-            .chunks(256)
-            .flat_map_iter(|ranks| {
-                let mut hint = None;
-                ranks
-                    .into_iter()
-                    .map(|r| {
-                        let p = grid.site_centre(grid.ijk(lin[r] as usize));
-                        let hit = bvh.closest(p, hint);
-                        hint = Some(hit.slot as usize);
-                        register(&skin, hit)
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+            .with_min_len(256)
+            .map_init(
+                || None,
+                |hint, r| {
+                    let p = grid.site_centre(grid.ijk(lin[r] as usize));
+                    let hit = bvh.closest(p, *hint);
+                    *hint = Some(hit.slot as usize);
+                    register(&skin, hit)
+                },
+            )
+            .collect_into_vec(&mut registrations);
         lap(&mut stats, "registration");
         progress(BUILD_STEPS[3]);
 

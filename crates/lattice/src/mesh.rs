@@ -2,6 +2,8 @@
 
 use std::collections::HashMap;
 
+use rayon::prelude::*;
+
 use crate::error::{LatticeError, Result};
 
 /// A triangle mesh in world space (at rest), in SPEC 1's triangle order.
@@ -106,22 +108,30 @@ impl Mesh {
                 }
             }
         }
-        for (t, tri) in self.triangles.iter().enumerate() {
-            for &v in tri {
-                if v as usize >= nv {
-                    return Err(LatticeError::BadIndex {
-                        triangle: t,
-                        vertex: v,
-                        vertices: nv,
-                    });
-                }
-            }
+        // the checks and each triangle's normal in parallel; an error names the first
+        // offending triangle, as a loop in order would
+        if let Some(t) = self
+            .triangles
+            .par_iter()
+            .position_first(|tri| tri.iter().any(|&v| v as usize >= nv))
+        {
+            let vertex = *self.triangles[t]
+                .iter()
+                .find(|&&v| v as usize >= nv)
+                .expect("the triangle found has an index out of range");
+            return Err(LatticeError::BadIndex {
+                triangle: t,
+                vertex,
+                vertices: nv,
+            });
         }
-        let mut referenced = vec![false; nv];
-        let mut kept = Vec::with_capacity(self.triangles.len());
-        let mut face_normals = vec![[0.0; 3]; self.triangles.len()];
-        for (t, tri) in self.triangles.iter().enumerate() {
-            for &v in tri {
+        let bad_position =
+            |p: [f64; 3]| !p.iter().all(|x| x.is_finite()) || p.iter().any(|x| x.abs() > 1e150);
+        if let Some(t) = self.triangles.par_iter().position_first(|tri| {
+            tri.iter()
+                .any(|&v| bad_position(self.positions[v as usize]))
+        }) {
+            for &v in &self.triangles[t] {
                 let p = self.positions[v as usize];
                 if !p.iter().all(|x| x.is_finite()) {
                     return Err(LatticeError::NonFinitePosition {
@@ -136,18 +146,31 @@ impl Mesh {
                     });
                 }
             }
-            let [a, b, c] = tri.map(|v| self.positions[v as usize]);
-            let cr = cross(sub(b, a), sub(c, a));
-            let e2 = dot(sub(b, a), sub(b, a))
-                .max(dot(sub(c, a), sub(c, a)))
-                .max(dot(sub(c, b), sub(c, b)));
-            // zero area up to rounding: |(B-A) x (C-A)| <= 1e-12 (longest edge)^2
-            if norm(cr) > 1e-12 * e2.max(1e-300) {
-                kept.push(t as u32);
-                face_normals[t] = try_normalize(cr).unwrap_or([0.0; 3]);
-                for &v in tri {
-                    referenced[v as usize] = true;
-                }
+        }
+        // the unit face normal of a triangle of non-zero area, None for a degenerate one
+        let face: Vec<Option<[f64; 3]>> = self
+            .triangles
+            .par_iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|v| self.positions[v as usize]);
+                let cr = cross(sub(b, a), sub(c, a));
+                let e2 = dot(sub(b, a), sub(b, a))
+                    .max(dot(sub(c, a), sub(c, a)))
+                    .max(dot(sub(c, b), sub(c, b)));
+                // zero area up to rounding: |(B-A) x (C-A)| <= 1e-12 (longest edge)^2
+                (norm(cr) > 1e-12 * e2.max(1e-300)).then(|| try_normalize(cr).unwrap_or([0.0; 3]))
+            })
+            .collect();
+        let kept: Vec<u32> = (0..face.len() as u32)
+            .into_par_iter()
+            .filter(|&t| face[t as usize].is_some())
+            .collect();
+        let face_normals: Vec<[f64; 3]> = face.par_iter().map(|f| f.unwrap_or([0.0; 3])).collect();
+        drop(face);
+        let mut referenced = vec![false; nv];
+        for &t in &kept {
+            for &v in &self.triangles[t as usize] {
+                referenced[v as usize] = true;
             }
         }
         if kept.is_empty() {
@@ -165,7 +188,10 @@ impl Mesh {
         }
         let diagonal = norm(sub(hi, lo));
         // weld by exact position: glTF splits vertices at UV seams and hard edges
-        let mut ids: HashMap<[u64; 3], u32> = HashMap::with_capacity(nv);
+        // (a fast hash: the keys are the file's own positions, hashed once each; the
+        // default SipHash was most of this loop's time)
+        let mut ids: rustc_hash::FxHashMap<[u64; 3], u32> =
+            HashMap::with_capacity_and_hasher(nv, Default::default());
         let weld: Vec<u32> = self
             .positions
             .iter()
@@ -189,6 +215,7 @@ impl Mesh {
             }
         }
         let vertex_normals = (0..nv)
+            .into_par_iter()
             .map(|v| {
                 let given = self
                     .normals

@@ -94,19 +94,21 @@ fn build_cap(skin: &Skin) -> (Vec<[[f64; 3]; 3]>, Vec<CapPart>, usize) {
     // every edge of every triangle as its welded ends in increasing order, +1 where the
     // triangle runs it that way and -1 where it runs it back; sorted (in parallel), each
     // edge's sum is its net count: 0 on a closed, consistently oriented skin
-    let mut uses: Vec<(u64, i32)> = skin
-        .kept
-        .par_iter()
-        .flat_map_iter(|&t| {
-            let w = skin.mesh.triangles[t as usize].map(|v| skin.weld[v as usize]);
-            (0..3).map(move |e| {
-                let (a, b) = (w[e] as u64, w[(e + 1) % 3] as u64);
-                if a < b {
-                    (a << 32 | b, 1)
-                } else {
-                    (b << 32 | a, -1)
-                }
-            })
+    // (an indexed iterator, collected in place: a flat map's pieces were joined on one core)
+    let mut uses: Vec<(u64, i32)> = (0..skin.kept.len() * 3)
+        .into_par_iter()
+        .map(|i| {
+            let tri = skin.mesh.triangles[skin.kept[i / 3] as usize];
+            let e = i % 3;
+            let (a, b) = (
+                skin.weld[tri[e] as usize] as u64,
+                skin.weld[tri[(e + 1) % 3] as usize] as u64,
+            );
+            if a < b {
+                (a << 32 | b, 1)
+            } else {
+                (b << 32 | a, -1)
+            }
         })
         .collect();
     uses.par_sort_unstable_by_key(|u| u.0);

@@ -148,7 +148,8 @@ impl Lattice {
             channel,
             source,
             reads,
-            p: vec![f32::NAN; self.geometry.site_count()],
+            // filled in parallel (`vec!` of a NaN writes it on one core)
+            p: rayon::iter::repeat_n(f32::NAN, self.geometry.site_count()).collect(),
         };
         propagate_full(&self.geometry, &mut layer);
         self.channels.insert(index, layer);

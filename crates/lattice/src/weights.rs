@@ -43,11 +43,15 @@ pub(crate) fn interior(
     let mut flow_start = vec![0u32; m + 1];
     let interior = m - nb;
     let mut flow = FlowBuilder::new(interior * 3 + interior / 4);
-    for r in 0..nb {
-        normal[r] = n[r].map(|x| x as f32);
-        defined[r] = true;
-        influence[r] = dot(n[r], n[r]) as f32;
-    }
+    // (in parallel, as every pass here: the first touch of these fresh arrays' pages)
+    (&mut normal[..nb], &mut defined[..nb], &mut influence[..nb])
+        .into_par_iter()
+        .zip(&n[..])
+        .for_each(|((normal, defined, influence), v)| {
+            *normal = v.map(|x| x as f32);
+            *defined = true;
+            *influence = dot(*v, *v) as f32;
+        });
     // the layer below (its first rank, its normals and carried normals, f64) and the
     // layer being made: scratch arrays allocated once, at the widest layer's size, and
     // reused (a fresh allocation per layer cost page faults on first touch and a TLB
@@ -59,10 +63,14 @@ pub(crate) fn interior(
     let mut below_lo = 0usize;
     let mut n_below: Vec<[f64; 3]> = n;
     n_below.resize(widest, [0.0; 3]);
-    let mut m_below: Vec<[f64; 3]> = n_below.clone();
+    let mut m_below: Vec<[f64; 3]> = n_below.par_iter().copied().collect();
     let mut n_layer: Vec<[f64; 3]> = vec![[0.0; 3]; widest];
     let mut m_layer: Vec<[f64; 3]> = vec![[0.0; 3]; widest];
-    let mut outs_buf = vec![Out::default(); widest];
+    // filled in parallel: `vec!` of a type that is not plain zeros writes it on one core
+    let mut outs_buf: Vec<Out> = (0..widest)
+        .into_par_iter()
+        .map(|_| Out::default())
+        .collect();
     let steps = grid.neighbour_steps();
     for d in 2..=dmax {
         let (lo, hi) = (layer_start[d - 1] as usize, layer_start[d] as usize);

@@ -718,8 +718,9 @@ fn grid_of_a_placed_lattice_matches_spec() {
 
 #[test]
 fn lattice_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    // only the crate itself, rayon, robust, thiserror and their own dependencies
-    marrow_testing::assert_depends_only_on("marrow-lattice", &["robust"]);
+    // only the crate itself, rayon, robust, rustc-hash (a hasher, no dependencies of its
+    // own), thiserror and their own dependencies
+    marrow_testing::assert_depends_only_on("marrow-lattice", &["robust", "rustc-hash"]);
 }
 
 /// Each site's consumers are its face neighbours, in SPEC 4's order (-x, +x, -y, +y, -z,

@@ -197,7 +197,10 @@ fn settings_are_refused_naming_the_fix() {
 
 #[test]
 fn sim_crate_depends_on_no_gpu_ui_or_file_format_crate() {
-    marrow_testing::assert_depends_only_on("marrow-sim", &["marrow-lattice", "glam", "robust"]);
+    marrow_testing::assert_depends_only_on(
+        "marrow-sim",
+        &["marrow-lattice", "glam", "robust", "rustc-hash"],
+    );
 }
 
 /// RMS over vertices and frames of the distance between simulated and skinning-only skin.
