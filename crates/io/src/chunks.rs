@@ -259,17 +259,27 @@ pub(crate) fn first_from(s: &dyn Sites, l: usize) -> usize {
 /// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
 /// the cells outside and `fill(a, b, out)` for each run a..b of sites on consecutive cells:
 /// chunk by chunk as [`write_field`].
+#[cfg(test)]
 pub(crate) fn write_dense_field(
     w: &mut (dyn std::io::Write + Send),
     s: &dyn Sites,
     empty: &[u8],
     fill: &FillFn<'_>,
 ) -> std::io::Result<()> {
-    let cells = s.grid().len();
+    write_field(w, s.grid().len(), &dense_fill(s, empty, fill))
+}
+
+/// The [`FillFn`] of a dense field (see [`write_dense_field`]): cells a..b's bytes, each
+/// `empty.len()` long.
+pub(crate) fn dense_fill<'a>(
+    s: &'a dyn Sites,
+    empty: &'a [u8],
+    fill: &'a FillFn<'a>,
+) -> impl Fn(usize, usize, &mut Vec<u8>) + Sync + 'a {
     // runs of empty cells are copied from a run of empties made once
     const EMPTIES: usize = 4096;
     let empties = empty.repeat(EMPTIES);
-    write_field(w, cells, &|a, b_end, b| {
+    move |a, b_end, b| {
         // the chunk's sites and their linear indices, taken in bulk (one call, not two
         // dynamic calls and a gather a cell)
         let (e0, e1) = (first_from(s, a), first_from(s, b_end));
@@ -299,7 +309,7 @@ pub(crate) fn write_dense_field(
             }
             fill(e0 + run, e0 + e, b);
         }
-    })
+    }
 }
 
 #[cfg(test)]

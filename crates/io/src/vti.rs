@@ -83,12 +83,31 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
     xml.push_str(
         "      </CellData>\n    </Piece>\n  </ImageData>\n  <AppendedData encoding=\"raw\">\n   _",
     );
-    crate::atomic::write_atomic(path, |w| {
-        w.write_all(xml.as_bytes())?;
-        for (_, _, _, empty, fill) in &arrays {
-            w.write_all(&((cells * empty.len()) as u64).to_le_bytes())?;
-            crate::chunks::write_dense_field(w, s, empty, &**fill)?;
-        }
-        w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+    // the layout is known: each chunk is written at its place by the thread that made it
+    let sizes: Vec<[u8; 8]> = arrays
+        .iter()
+        .map(|a| ((cells * a.3.len()) as u64).to_le_bytes())
+        .collect();
+    let fills: Vec<_> = arrays
+        .iter()
+        .map(|(_, _, _, empty, fill)| crate::chunks::dense_fill(s, empty, &**fill))
+        .collect();
+    let segments: Vec<crate::chunks::Segment> = sizes
+        .iter()
+        .zip(&fills)
+        .map(|(size, fill)| crate::chunks::Segment {
+            before: size,
+            count: cells,
+            fill,
+        })
+        .collect();
+    let item_bytes: Vec<usize> = arrays.iter().map(|a| a.3.len()).collect();
+    let tail = b"\n  </AppendedData>\n</VTKFile>\n";
+    let len = xml.len() + offset + tail.len();
+    crate::atomic::write_atomic_placed(path, len as u64, |f| {
+        f.write_all_at(xml.as_bytes(), 0)?;
+        let end =
+            crate::chunks::write_segments_placed(f, xml.len() as u64, &segments, &item_bytes)?;
+        f.write_all_at(tail, end)
     })
 }

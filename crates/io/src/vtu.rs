@@ -151,13 +151,28 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         "      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n  \
          <AppendedData encoding=\"raw\">\n   _",
     );
-    crate::atomic::write_atomic(path, |w| {
-        w.write_all(xml.as_bytes())?;
-        for (_, _, _, items, size, fill) in &arrays {
-            w.write_all(&((items * size) as u64).to_le_bytes())?;
-            crate::chunks::write_field(w, *items, &**fill)?;
-        }
-        w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+    // the layout is known: each chunk is written at its place by the thread that made it
+    let sizes: Vec<[u8; 8]> = arrays
+        .iter()
+        .map(|a| ((a.3 * a.4) as u64).to_le_bytes())
+        .collect();
+    let segments: Vec<crate::chunks::Segment> = arrays
+        .iter()
+        .zip(&sizes)
+        .map(|((_, _, _, items, _, fill), size)| crate::chunks::Segment {
+            before: size,
+            count: *items,
+            fill: &**fill,
+        })
+        .collect();
+    let item_bytes: Vec<usize> = arrays.iter().map(|a| a.4).collect();
+    let tail = b"\n  </AppendedData>\n</VTKFile>\n";
+    let len = xml.len() + offset + tail.len();
+    crate::atomic::write_atomic_placed(path, len as u64, |f| {
+        f.write_all_at(xml.as_bytes(), 0)?;
+        let end =
+            crate::chunks::write_segments_placed(f, xml.len() as u64, &segments, &item_bytes)?;
+        f.write_all_at(tail, end)
     })
 }
 
