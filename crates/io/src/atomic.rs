@@ -120,8 +120,9 @@ fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>)
     })
 }
 
-/// Bytes between two early syncs (see [`Syncer`]).
-const EARLY_SYNC_EVERY: u64 = 16 << 20;
+/// Bytes between two early syncs (see [`Syncer`]): the most the last sync may wait for. (At
+/// 16 MiB, spot_dense's N = 256 bake spent its last ten-odd milliseconds waiting on the disk.)
+const EARLY_SYNC_EVERY: u64 = 4 << 20;
 
 /// A helper thread that syncs a file's data (`fdatasync` on a second handle) whenever woken:
 /// woken after every [`EARLY_SYNC_EVERY`] bytes written, so the disk writes the start of a
