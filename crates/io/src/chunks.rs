@@ -94,12 +94,12 @@ pub(crate) fn write_segments_placed(
 }
 
 /// Writes arrays one after the other, each chunk by chunk (its `before` bytes at the head
-/// of its first chunk). A thread of its own writes the chunks in order while the pool makes
-/// the next group of them, so the kernel's copy into the page cache and the making share
-/// the cores (a join of the two left the writer's core idle whenever one finished first).
-/// The groups run on across the arrays, so the writer is not left to finish one array alone
-/// before the next is begun. The written buffers come back to be filled again (a fresh one
-/// a chunk was a page fault every 4 KiB).
+/// of its first chunk), in order, for formats whose layout is not known beforehand (the
+/// JSON's text, the zip members of `.npz`). Each pool thread takes the next chunk, makes
+/// it into a buffer of its own (reused: a fresh one a chunk was a page fault every 4 KiB)
+/// and writes it once the chunks before it are written, so the making shares the cores and
+/// a thread waits only where the disk is slower than the making. The chunks run on across
+/// the arrays, so no array's tail is written with the other cores idle.
 ///
 /// With one thread in the pool the chunks are made and written in turn on the calling
 /// thread: one thread asked for is one core used.
@@ -107,8 +107,6 @@ pub(crate) fn write_segments(
     w: &mut (dyn std::io::Write + Send),
     segments: &[Segment],
 ) -> std::io::Result<()> {
-    use rayon::prelude::*;
-    use std::sync::mpsc;
     let chunks = chunk_list(segments);
     let make = |&(s, a, b): &(usize, usize, usize), out: &mut Vec<u8>| {
         let seg = &segments[s];
@@ -128,38 +126,71 @@ pub(crate) fn write_segments(
         }
         return Ok(());
     }
-    let per_group = 2 * rayon::current_num_threads();
-    std::thread::scope(|scope| {
-        // two groups in flight: one being written while the next is made
-        let (full, to_write) = mpsc::sync_channel::<Vec<Vec<u8>>>(1);
-        let (give_back, written) = mpsc::channel::<Vec<Vec<u8>>>();
-        let writer = std::thread::Builder::new()
-            .name("marrow-export-writer".into())
-            .spawn_scoped(scope, move || -> std::io::Result<()> {
-                for mut bufs in to_write {
-                    for b in &bufs {
-                        w.write_all(b)?;
-                    }
-                    bufs.iter_mut().for_each(Vec::clear);
-                    // the maker may have stopped taking them back: nothing to do then
-                    let _ = give_back.send(bufs);
+    // every pool thread takes the next chunk, makes it, and writes it when the chunks
+    // before it are written: the making shares the cores and the writing goes in order,
+    // with no thread of its own for it (a writer thread was a third thread on two cores,
+    // and the making stalled whenever it was not running)
+    struct Turn<'w> {
+        /// The chunk to be written next.
+        next: usize,
+        /// A write failed (or a maker panicked): the others stop.
+        stopped: bool,
+        error: Option<std::io::Error>,
+        w: &'w mut (dyn std::io::Write + Send),
+    }
+    let turn = std::sync::Mutex::new(Turn {
+        next: 0,
+        stopped: false,
+        error: None,
+        w,
+    });
+    let ready = std::sync::Condvar::new();
+    let claimed = std::sync::atomic::AtomicUsize::new(0);
+    /// Stops the others where a thread unwinds from making its chunk (they would wait for
+    /// it for ever).
+    struct OnPanic<'a, 'w>(&'a std::sync::Mutex<Turn<'w>>, &'a std::sync::Condvar);
+    impl Drop for OnPanic<'_, '_> {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                if let Ok(mut t) = self.0.lock() {
+                    t.stopped = true;
                 }
-                Ok(())
-            })?;
-        for group in chunks.chunks(per_group) {
-            let mut bufs = written.try_recv().unwrap_or_default();
-            bufs.resize_with(group.len(), Vec::new);
-            bufs.par_iter_mut()
-                .zip(group)
-                .for_each(|(out, c)| make(c, out));
-            if full.send(bufs).is_err() {
-                // the writer stopped on an error, which its join returns
-                break;
+                self.1.notify_all();
             }
         }
-        drop(full);
-        writer.join().expect("the export's writer thread panicked")
-    })
+    }
+    rayon::broadcast(|_| {
+        let _guard = OnPanic(&turn, &ready);
+        let mut out = Vec::new();
+        loop {
+            let k = claimed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if k >= chunks.len() {
+                break;
+            }
+            out.clear();
+            make(&chunks[k], &mut out);
+            let mut t = turn.lock().expect("an export thread panicked");
+            while t.next != k && !t.stopped {
+                t = ready.wait(t).expect("an export thread panicked");
+            }
+            if t.stopped {
+                break;
+            }
+            match t.w.write_all(&out) {
+                Ok(()) => t.next += 1,
+                Err(e) => {
+                    t.error = Some(e);
+                    t.stopped = true;
+                }
+            }
+            drop(t);
+            ready.notify_all();
+        }
+    });
+    match turn.into_inner().expect("an export thread panicked").error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 /// What appends the bytes of items a..b of an array to a buffer.
@@ -367,6 +398,16 @@ mod tests {
                 let e = write_field(&mut full, count, &fill).unwrap_err();
                 assert_eq!(e.to_string(), "disk full");
                 assert_eq!(full.taken, 200_000);
+                // a maker that panics: the panic comes through, and no thread is left
+                // waiting for its chunk's turn
+                let panics = |a: usize, b: usize, out: &mut Vec<u8>| {
+                    assert!(a != 2 * CHUNK, "made to fail");
+                    fill(a, b, out)
+                };
+                let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    write_field(&mut Vec::new(), count, &panics)
+                }));
+                assert!(caught.is_err(), "{threads} threads");
             });
         }
     }
