@@ -166,14 +166,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         })
         .collect();
     let item_bytes: Vec<usize> = arrays.iter().map(|a| a.4).collect();
-    let tail = b"\n  </AppendedData>\n</VTKFile>\n";
-    let len = xml.len() + offset + tail.len();
-    crate::atomic::write_atomic_placed(path, len as u64, |f| {
-        f.write_all_at(xml.as_bytes(), 0)?;
-        let end =
-            crate::chunks::write_segments_placed(f, xml.len() as u64, &segments, &item_bytes)?;
-        f.write_all_at(tail, end)
-    })
+    crate::vti::write_appended(path, &xml, offset, &segments, &item_bytes)
 }
 
 /// The lattice corners some site has, one bit a corner in rows of whole words (a corner row
