@@ -95,11 +95,12 @@ pub(crate) fn write_segments_placed(
 
 /// Writes arrays one after the other, each chunk by chunk (its `before` bytes at the head
 /// of its first chunk), in order, for formats whose layout is not known beforehand (the
-/// JSON's text, the zip members of `.npz`). Each pool thread takes the next chunk, makes
-/// it into a buffer of its own (reused: a fresh one a chunk was a page fault every 4 KiB)
-/// and writes it once the chunks before it are written, so the making shares the cores and
-/// a thread waits only where the disk is slower than the making. The chunks run on across
-/// the arrays, so no array's tail is written with the other cores idle.
+/// JSON's text, the zip members of `.npz`). Each pool thread takes the next chunk and makes
+/// it into a buffer (reused: a fresh one a chunk was a page fault every 4 KiB); a made
+/// chunk waits for its turn, and whichever thread finds the next chunk ready writes it, so
+/// the making shares the cores and no thread waits for the writing unless the chunks made
+/// ahead fill their quota. The chunks run on across the arrays, so no array's tail is
+/// written with the other cores idle.
 ///
 /// With one thread in the pool the chunks are made and written in turn on the calling
 /// thread: one thread asked for is one core used.
@@ -126,69 +127,105 @@ pub(crate) fn write_segments(
         }
         return Ok(());
     }
-    // every pool thread takes the next chunk, makes it, and writes it when the chunks
-    // before it are written: the making shares the cores and the writing goes in order,
-    // with no thread of its own for it (a writer thread was a third thread on two cores,
-    // and the making stalled whenever it was not running)
-    struct Turn<'w> {
+    // every pool thread takes the next chunk and makes it; the made chunks wait in order
+    // for their turn, and whichever thread finds the next one ready writes it (and those
+    // after it that are ready too), while the others go on making. No thread waits for
+    // the writing unless the chunks made ahead fill their quota, and none is kept for it
+    // (a writer thread of its own was a third thread on two cores, and the making stalled
+    // whenever it was not running; a turn that each maker waited for left cores idle).
+    struct Order<'w> {
         /// The chunk to be written next.
         next: usize,
-        /// A write failed (or a maker panicked): the others stop.
+        /// Made chunks waiting for their turn.
+        ready: std::collections::BTreeMap<usize, Vec<u8>>,
+        /// Written buffers, to be filled again.
+        spare: Vec<Vec<u8>>,
+        /// The output; None while a thread writes to it.
+        w: Option<&'w mut (dyn std::io::Write + Send)>,
+        /// A write failed (or a thread panicked): the others stop.
         stopped: bool,
         error: Option<std::io::Error>,
-        w: &'w mut (dyn std::io::Write + Send),
     }
-    let turn = std::sync::Mutex::new(Turn {
+    let order = std::sync::Mutex::new(Order {
         next: 0,
+        ready: Default::default(),
+        spare: Vec::new(),
+        w: Some(w),
         stopped: false,
         error: None,
-        w,
     });
-    let ready = std::sync::Condvar::new();
+    let turn = std::sync::Condvar::new();
     let claimed = std::sync::atomic::AtomicUsize::new(0);
-    /// Stops the others where a thread unwinds from making its chunk (they would wait for
-    /// it for ever).
-    struct OnPanic<'a, 'w>(&'a std::sync::Mutex<Turn<'w>>, &'a std::sync::Condvar);
+    // made chunks that may wait for their turn: a few a thread bound the memory
+    let ahead = 2 * rayon::current_num_threads();
+    /// Stops the others where a thread unwinds (they could wait for it for ever).
+    struct OnPanic<'a, 'w>(&'a std::sync::Mutex<Order<'w>>, &'a std::sync::Condvar);
     impl Drop for OnPanic<'_, '_> {
         fn drop(&mut self) {
             if std::thread::panicking() {
-                if let Ok(mut t) = self.0.lock() {
-                    t.stopped = true;
+                if let Ok(mut o) = self.0.lock() {
+                    o.stopped = true;
                 }
                 self.1.notify_all();
             }
         }
     }
+    let lock = || order.lock().expect("an export thread panicked");
     rayon::broadcast(|_| {
-        let _guard = OnPanic(&turn, &ready);
-        let mut out = Vec::new();
+        let _guard = OnPanic(&order, &turn);
         loop {
+            let mut out = {
+                let mut o = lock();
+                while o.ready.len() >= ahead && !o.stopped {
+                    o = turn.wait(o).expect("an export thread panicked");
+                }
+                if o.stopped {
+                    break;
+                }
+                o.spare.pop().unwrap_or_default()
+            };
             let k = claimed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             if k >= chunks.len() {
                 break;
             }
             out.clear();
             make(&chunks[k], &mut out);
-            let mut t = turn.lock().expect("an export thread panicked");
-            while t.next != k && !t.stopped {
-                t = ready.wait(t).expect("an export thread panicked");
-            }
-            if t.stopped {
-                break;
-            }
-            match t.w.write_all(&out) {
-                Ok(()) => t.next += 1,
-                Err(e) => {
-                    t.error = Some(e);
-                    t.stopped = true;
+            let mut o = lock();
+            o.ready.insert(k, out);
+            // write what is in turn, unless another thread is writing (it will find it)
+            while !o.stopped {
+                let Some(w) = o.w.take() else { break };
+                let next = o.next;
+                let Some(b) = o.ready.remove(&next) else {
+                    o.w = Some(w);
+                    break;
+                };
+                drop(o);
+                let written = w.write_all(&b);
+                o = lock();
+                o.w = Some(w);
+                match written {
+                    Ok(()) => {
+                        o.next += 1;
+                        o.spare.push(b);
+                    }
+                    Err(e) => {
+                        o.error = Some(e);
+                        o.stopped = true;
+                    }
                 }
+                turn.notify_all();
             }
-            drop(t);
-            ready.notify_all();
         }
     });
-    match turn.into_inner().expect("an export thread panicked").error {
+    let o = order.into_inner().expect("an export thread panicked");
+    match o.error {
         Some(e) => Err(e),
+        None if o.next != chunks.len() => Err(std::io::Error::other(format!(
+            "the export wrote {} of its {} chunks: a bug in Marrow, please report it",
+            o.next,
+            chunks.len()
+        ))),
         None => Ok(()),
     }
 }
