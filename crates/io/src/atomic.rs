@@ -50,36 +50,6 @@ pub fn write_atomic(
     })
 }
 
-/// [`write_atomic`] for a file whose layout is known beforehand: `write` places its pieces
-/// at their offsets ([`PlacedFile::write_all_at`]), from as many threads as it likes, and
-/// must leave the file exactly `len` bytes long.
-pub(crate) fn write_atomic_placed(
-    path: &Path,
-    len: u64,
-    write: impl FnOnce(&PlacedFile) -> std::io::Result<()>,
-) -> Result<()> {
-    commit(path, |file| {
-        let placed = PlacedFile {
-            syncer: Syncer::new(&file)?,
-            file,
-            written: std::sync::atomic::AtomicU64::new(0),
-        };
-        write(&placed)?;
-        let PlacedFile {
-            file, mut syncer, ..
-        } = placed;
-        syncer.stop();
-        let got = file.metadata()?.len();
-        if got != len {
-            return Err(std::io::Error::other(format!(
-                "the export came to {got} bytes where its layout has {len}: a bug in Marrow, \
-                 please report it"
-            )));
-        }
-        file.sync_all()
-    })
-}
-
 /// The temporary file of `path`, written by `write`, renamed over `path` if it succeeds and
 /// deleted if not.
 fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>) -> Result<()> {
@@ -211,28 +181,6 @@ impl Write for EarlySync {
     }
 }
 
-/// The file of a [`write_atomic_placed`]: pieces written at their offsets, from any thread
-/// (`pwrite`, so a thread that has made its piece writes it while the others make theirs,
-/// with no thread of its own for the writing and no order to keep). It starts its own
-/// writeback as it grows, as [`write_atomic`]'s does.
-pub(crate) struct PlacedFile {
-    file: std::fs::File,
-    written: std::sync::atomic::AtomicU64,
-    syncer: Syncer,
-}
-
-impl PlacedFile {
-    /// Writes all of `buf` at byte `offset` of the file.
-    pub(crate) fn write_all_at(&self, buf: &[u8], offset: u64) -> std::io::Result<()> {
-        use std::os::unix::fs::FileExt;
-        self.file.write_all_at(buf, offset)?;
-        let n = buf.len() as u64;
-        let before = self.written.fetch_add(n, Ordering::Relaxed);
-        self.syncer.wrote(before, before + n);
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -283,43 +231,6 @@ mod tests {
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    /// Pieces placed from several threads, in no order, make the file; a layout that does not
-    /// fill its length, or a write that fails, leaves the old file and no temporary one.
-    #[test]
-    fn placed_pieces_make_the_file_and_a_short_or_failed_one_keeps_the_old() {
-        use rayon::prelude::*;
-        let dir = std::env::temp_dir().join(format!("marrow-atomic-placed-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("placed.bin");
-        // a few early syncs' worth, in pieces of uneven length written from the pool
-        let len = (EARLY_SYNC_EVERY as usize) * 2 + 777;
-        let bytes: Vec<u8> = (0..len).map(|i| (i * 13 + i / 5003) as u8).collect();
-        let mut cuts: Vec<usize> = (0..len).step_by(300_007).collect();
-        cuts.push(len);
-        write_atomic_placed(&path, len as u64, |f| {
-            cuts.par_windows(2)
-                .rev()
-                .try_for_each(|w| f.write_all_at(&bytes[w[0]..w[1]], w[0] as u64))
-        })
-        .unwrap();
-        assert!(std::fs::read(&path).unwrap() == bytes);
-
-        let short = write_atomic_placed(&path, 10, |f| f.write_all_at(b"12345", 0));
-        let message = short.unwrap_err().to_string();
-        assert!(
-            message.contains("5 bytes where its layout has 10"),
-            "{message}"
-        );
-        let failed = write_atomic_placed(&path, 5, |f| {
-            f.write_all_at(b"12345", 0)?;
-            Err(std::io::Error::other("stopped"))
-        });
-        assert!(failed.is_err());
-        assert!(std::fs::read(&path).unwrap() == bytes);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }

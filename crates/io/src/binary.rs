@@ -42,10 +42,9 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
         }
         header = again;
     }
-    // the layout is known, so each chunk is written at its place by the thread that made it
+    // the arrays in one run of chunks (`write_segments`)
     let zeros = [0u8; 8];
     let mut segments = Vec::with_capacity(fields.len());
-    let mut item_bytes = Vec::with_capacity(fields.len());
     let mut pos = 16 + header.len();
     for (f, size) in fields.iter().zip(&sizes) {
         // each array behind its padding to 8 bytes
@@ -55,18 +54,16 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
             count: m,
             fill: &*f.fill,
         });
-        item_bytes.push(f.components * 4);
         pos += pad + size;
     }
-    crate::atomic::write_atomic_placed(path, pos as u64, |file| {
+    crate::atomic::write_atomic(path, |w| {
         let mut head = Vec::with_capacity(16 + header.len());
         head.extend_from_slice(MAGIC);
         head.extend_from_slice(&VERSION.to_le_bytes());
         head.extend_from_slice(&(header.len() as u32).to_le_bytes());
         head.extend_from_slice(&header);
-        file.write_all_at(&head, 0)?;
-        crate::chunks::write_segments_placed(file, head.len() as u64, &segments, &item_bytes)?;
-        Ok(())
+        w.write_all(&head)?;
+        crate::chunks::write_segments(w, &segments)
     })
 }
 

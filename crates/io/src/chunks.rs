@@ -50,49 +50,6 @@ fn chunk_list(segments: &[Segment]) -> Vec<(usize, usize, usize)> {
         .collect()
 }
 
-/// Writes the arrays of `segments` one after the other from byte `start` of `file`, each
-/// item `item_bytes[s]` long: the file's layout is known, so each chunk is written at its
-/// offset by the thread that made it, while the others make theirs. No thread waits for
-/// another's chunk, and none is kept for the writing (with the pool's two threads on two
-/// cores, a writer thread of its own was a third, and the pipeline stalled whenever it was
-/// not running). Returns the offset past the last array.
-pub(crate) fn write_segments_placed(
-    file: &crate::atomic::PlacedFile,
-    start: u64,
-    segments: &[Segment],
-    item_bytes: &[usize],
-) -> std::io::Result<u64> {
-    use rayon::prelude::*;
-    assert_eq!(segments.len(), item_bytes.len());
-    let mut offsets = Vec::with_capacity(segments.len());
-    let mut at = start;
-    for (seg, &size) in segments.iter().zip(item_bytes) {
-        offsets.push(at);
-        at += (seg.before.len() + seg.count * size) as u64;
-    }
-    chunk_list(segments)
-        .par_iter()
-        .try_for_each_init(Vec::new, |out, &(s, a, b)| {
-            let seg = &segments[s];
-            out.clear();
-            let offset = if a == 0 {
-                out.extend_from_slice(seg.before);
-                offsets[s]
-            } else {
-                offsets[s] + (seg.before.len() + a * item_bytes[s]) as u64
-            };
-            if a < b {
-                (seg.fill)(a, b, out);
-            }
-            debug_assert_eq!(
-                out.len(),
-                (a == 0) as usize * seg.before.len() + (b - a) * item_bytes[s]
-            );
-            file.write_all_at(out, offset)
-        })?;
-    Ok(at)
-}
-
 /// Writes arrays one after the other, each chunk by chunk (its `before` bytes at the head
 /// of its first chunk), in order, for formats whose layout is not known beforehand (the
 /// JSON's text, the zip members of `.npz`). Each pool thread takes the next chunk and makes

@@ -83,7 +83,6 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
     xml.push_str(
         "      </CellData>\n    </Piece>\n  </ImageData>\n  <AppendedData encoding=\"raw\">\n   _",
     );
-    // the layout is known: each chunk is written at its place by the thread that made it
     let sizes: Vec<[u8; 8]> = arrays
         .iter()
         .map(|a| ((cells * a.3.len()) as u64).to_le_bytes())
@@ -101,25 +100,21 @@ pub fn write_vti(path: &Path, s: &dyn Sites) -> Result<()> {
             fill,
         })
         .collect();
-    let item_bytes: Vec<usize> = arrays.iter().map(|a| a.3.len()).collect();
-    write_appended(path, &xml, offset, &segments, &item_bytes)
+    write_appended(path, &xml, &segments)
 }
 
 /// Writes a VTK XML file of raw appended data (atomic): `xml` up to the data's `_`, then
-/// each array (its byte count, then its items) at its place, `data_len` bytes in all, then
-/// the closing tags.
+/// each array (its byte count, then its items; the arrays in one run of chunks), then the
+/// closing tags.
 pub(crate) fn write_appended(
     path: &Path,
     xml: &str,
-    data_len: usize,
     segments: &[crate::chunks::Segment],
-    item_bytes: &[usize],
 ) -> Result<()> {
     let tail = b"\n  </AppendedData>\n</VTKFile>\n";
-    let len = xml.len() + data_len + tail.len();
-    crate::atomic::write_atomic_placed(path, len as u64, |f| {
-        f.write_all_at(xml.as_bytes(), 0)?;
-        let end = crate::chunks::write_segments_placed(f, xml.len() as u64, segments, item_bytes)?;
-        f.write_all_at(tail, end)
+    crate::atomic::write_atomic(path, |w| {
+        w.write_all(xml.as_bytes())?;
+        crate::chunks::write_segments(w, segments)?;
+        w.write_all(tail)
     })
 }

@@ -151,7 +151,6 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
         "      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n  \
          <AppendedData encoding=\"raw\">\n   _",
     );
-    // the layout is known: each chunk is written at its place by the thread that made it
     let sizes: Vec<[u8; 8]> = arrays
         .iter()
         .map(|a| ((a.3 * a.4) as u64).to_le_bytes())
@@ -165,8 +164,7 @@ pub fn write_vtu(path: &Path, s: &dyn Sites) -> Result<()> {
             fill: &**fill,
         })
         .collect();
-    let item_bytes: Vec<usize> = arrays.iter().map(|a| a.4).collect();
-    crate::vti::write_appended(path, &xml, offset, &segments, &item_bytes)
+    crate::vti::write_appended(path, &xml, &segments)
 }
 
 /// The lattice corners some site has, one bit a corner in rows of whole words (a corner row
