@@ -61,6 +61,11 @@ fn chunk_list(segments: &[Segment]) -> Vec<(usize, usize, usize)> {
 ///
 /// With one thread in the pool the chunks are made and written in turn on the calling
 /// thread: one thread asked for is one core used.
+///
+/// The fills run inside a `rayon::broadcast` whose threads wait for one another's chunks,
+/// so a fill must not itself use the pool (none does: each is a loop over its sites). A
+/// thread waiting in a nested join could otherwise start its broadcast share on top of a
+/// chunk that the others wait for.
 pub(crate) fn write_segments(
     w: &mut (dyn std::io::Write + Send),
     segments: &[Segment],
