@@ -147,8 +147,9 @@ impl Mesh {
                 }
             }
         }
-        // the unit face normal of a triangle of non-zero area, None for a degenerate one
-        let face: Vec<Option<[f64; 3]>> = self
+        // each triangle's unit face normal, and whether it has non-zero area (a degenerate
+        // one keeps a zero normal)
+        let (face_normals, keep): (Vec<[f64; 3]>, Vec<bool>) = self
             .triangles
             .par_iter()
             .map(|tri| {
@@ -158,15 +159,18 @@ impl Mesh {
                     .max(dot(sub(c, a), sub(c, a)))
                     .max(dot(sub(c, b), sub(c, b)));
                 // zero area up to rounding: |(B-A) x (C-A)| <= 1e-12 (longest edge)^2
-                (norm(cr) > 1e-12 * e2.max(1e-300)).then(|| try_normalize(cr).unwrap_or([0.0; 3]))
+                if norm(cr) > 1e-12 * e2.max(1e-300) {
+                    (try_normalize(cr).unwrap_or([0.0; 3]), true)
+                } else {
+                    ([0.0; 3], false)
+                }
             })
-            .collect();
-        let kept: Vec<u32> = (0..face.len() as u32)
+            .unzip();
+        let kept: Vec<u32> = (0..keep.len() as u32)
             .into_par_iter()
-            .filter(|&t| face[t as usize].is_some())
+            .filter(|&t| keep[t as usize])
             .collect();
-        let face_normals: Vec<[f64; 3]> = face.par_iter().map(|f| f.unwrap_or([0.0; 3])).collect();
-        drop(face);
+        drop(keep);
         let mut referenced = vec![false; nv];
         for &t in &kept {
             for &v in &self.triangles[t as usize] {
