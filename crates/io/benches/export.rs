@@ -117,6 +117,7 @@ fn gather(s: &LatticeSites) {
         qs.push(("propagated", Quantity::Propagated(c)));
         qs.push(("value", Quantity::Value(c)));
     }
+    // the sites of a chunk, as the writers' (`CHUNK` in marrow-io's chunks.rs)
     let chunk = 1 << 15;
     let starts: Vec<usize> = (0..m).step_by(chunk).collect();
     let fill = |out: &mut Vec<u8>, q, a: usize| {

@@ -40,19 +40,6 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut (dyn Write + Send)) -> std::io::Result<()>,
 ) -> Result<()> {
-    commit(path, |f| {
-        // a buffer smaller than the exports' chunks (128 KiB and up), so those go to the
-        // file directly: one of 1 MiB took a copy of every chunk first
-        let mut b = BufWriter::with_capacity(BUFFER, EarlySync::new(f)?);
-        write(&mut b)?;
-        b.flush()?;
-        b.into_inner().map_err(|e| e.into_error())?.finish()
-    })
-}
-
-/// The temporary file of `path`, written by `write`, renamed over `path` if it succeeds and
-/// deleted if not.
-fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>) -> Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -76,7 +63,16 @@ fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>)
         error,
     };
     mark_in_flight(Some(&tmp));
-    let result = std::fs::File::create(&tmp).and_then(write);
+    let result = (|| {
+        let f = std::fs::File::create(&tmp)?;
+        // a buffer smaller than the exports' chunks (128 KiB and up), so those go to the
+        // file directly: one of 1 MiB took a copy of every chunk first
+        let mut b = BufWriter::with_capacity(BUFFER, EarlySync::new(f)?);
+        write(&mut b)?;
+        b.flush()?;
+        b.into_inner().map_err(|e| e.into_error())?.finish()?;
+        Ok(())
+    })();
     if let Err(e) = result {
         mark_in_flight(None);
         let _ = std::fs::remove_file(&tmp);
@@ -90,21 +86,26 @@ fn commit(path: &Path, write: impl FnOnce(std::fs::File) -> std::io::Result<()>)
     })
 }
 
-/// Bytes between two early syncs (see [`Syncer`]): the most the last sync may wait for. (At
-/// 16 MiB, spot_dense's N = 256 bake spent its last ten-odd milliseconds waiting on the disk.)
-const EARLY_SYNC_EVERY: u64 = 4 << 20;
-
-/// A helper thread that syncs a file's data (`fdatasync` on a second handle) whenever woken:
-/// woken after every [`EARLY_SYNC_EVERY`] bytes written, so the disk writes the start of a
-/// large export while the rest is still being made, and the last sync (which makes the file
-/// durable before it is renamed into place) waits only for the tail.
-struct Syncer {
+/// A file that starts its own writeback as it grows: after every [`EarlySync::EVERY`]
+/// bytes a helper thread syncs what has been written so far (`fdatasync` on a second
+/// handle), so the disk writes the start of a large export while the rest is still being
+/// made, and the last sync (which makes the file durable before it is renamed into place)
+/// waits only for the tail.
+struct EarlySync {
+    file: std::fs::File,
+    written: u64,
+    next: u64,
     wake: Option<std::sync::mpsc::Sender<()>>,
     helper: Option<std::thread::JoinHandle<()>>,
 }
 
-impl Syncer {
-    fn new(file: &std::fs::File) -> std::io::Result<Syncer> {
+impl EarlySync {
+    /// Bytes between two early syncs: the most the last sync may wait for. (16 MiB before
+    /// 2026-12-20: in 8 interleaved rounds of spot_dense's N = 256 bake, one thread against
+    /// two went from 1.73 to 1.79 with 4.)
+    const EVERY: u64 = 4 << 20;
+
+    fn new(file: std::fs::File) -> std::io::Result<EarlySync> {
         let second = file.try_clone()?;
         let (wake, woken) = std::sync::mpsc::channel::<()>();
         let helper = std::thread::Builder::new()
@@ -117,19 +118,19 @@ impl Syncer {
                     let _ = second.sync_data();
                 }
             })?;
-        Ok(Syncer {
+        Ok(EarlySync {
+            file,
+            written: 0,
+            next: Self::EVERY,
             wake: Some(wake),
             helper: Some(helper),
         })
     }
 
-    /// Tells the helper that the bytes written went from `before` to `after`.
-    fn wrote(&self, before: u64, after: u64) {
-        if before / EARLY_SYNC_EVERY != after / EARLY_SYNC_EVERY {
-            if let Some(w) = &self.wake {
-                let _ = w.send(());
-            }
-        }
+    /// Stops the helper, then syncs the whole file.
+    fn finish(mut self) -> std::io::Result<()> {
+        self.stop();
+        self.file.sync_all()
     }
 
     fn stop(&mut self) {
@@ -140,40 +141,22 @@ impl Syncer {
     }
 }
 
-impl Drop for Syncer {
+impl Drop for EarlySync {
     fn drop(&mut self) {
         self.stop();
-    }
-}
-
-/// A file written in sequence that starts its own writeback as it grows ([`Syncer`]).
-struct EarlySync {
-    file: std::fs::File,
-    written: u64,
-    syncer: Syncer,
-}
-
-impl EarlySync {
-    fn new(file: std::fs::File) -> std::io::Result<EarlySync> {
-        Ok(EarlySync {
-            syncer: Syncer::new(&file)?,
-            file,
-            written: 0,
-        })
-    }
-
-    /// Stops the helper, then syncs the whole file.
-    fn finish(mut self) -> std::io::Result<()> {
-        self.syncer.stop();
-        self.file.sync_all()
     }
 }
 
 impl Write for EarlySync {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         let n = self.file.write(buf)?;
-        self.syncer.wrote(self.written, self.written + n as u64);
         self.written += n as u64;
+        if self.written >= self.next {
+            self.next = self.written + Self::EVERY;
+            if let Some(w) = &self.wake {
+                let _ = w.send(());
+            }
+        }
         Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
@@ -192,7 +175,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("marrow-atomic-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("large.bin");
-        let len = (EARLY_SYNC_EVERY as usize) * 3 + 12_345;
+        let len = (EarlySync::EVERY as usize) * 3 + 12_345;
         let bytes: Vec<u8> = (0..len).map(|i| (i * 7 + i / 4099) as u8).collect();
         write_atomic(&path, |w| {
             let mut at = 0;

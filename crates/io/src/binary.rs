@@ -57,12 +57,10 @@ pub fn write_binary(path: &Path, s: &dyn Sites) -> Result<()> {
         pos += pad + size;
     }
     crate::atomic::write_atomic(path, |w| {
-        let mut head = Vec::with_capacity(16 + header.len());
-        head.extend_from_slice(MAGIC);
-        head.extend_from_slice(&VERSION.to_le_bytes());
-        head.extend_from_slice(&(header.len() as u32).to_le_bytes());
-        head.extend_from_slice(&header);
-        w.write_all(&head)?;
+        w.write_all(MAGIC)?;
+        w.write_all(&VERSION.to_le_bytes())?;
+        w.write_all(&(header.len() as u32).to_le_bytes())?;
+        w.write_all(&header)?;
         crate::chunks::write_segments(w, &segments)
     })
 }

@@ -1,7 +1,7 @@
-//! Writing an export's arrays chunk by chunk: a few chunks made in parallel while a thread
-//! of its own writes the ones before, so no array of a whole field is ever in memory; the
+//! Writing an export's arrays chunk by chunk ([`write_segments`]: the pool's threads make
+//! the chunks and write them in order), so no array of a whole field is ever in memory; the
 //! per-site fields every array format writes ([`fields`]), and the dense per-cell form of
-//! one ([`write_dense_field`]).
+//! one ([`dense_fill`]).
 
 use crate::sites::{Quantity, Sites};
 
@@ -11,8 +11,7 @@ pub(crate) const CHUNK: usize = 1 << 15;
 const _: () = assert!(CHUNK * 4 >= crate::atomic::BUFFER);
 
 /// Writes one field of every site as little-endian bytes, `fill(a, b, out)` appending sites
-/// a..b's: chunk by chunk (a few chunks filled in parallel, then written in order), so no
-/// array of the whole field is ever in memory.
+/// a..b's: chunk by chunk, as [`write_segments`].
 pub(crate) fn write_field(
     w: &mut (dyn std::io::Write + Send),
     count: usize,
@@ -51,8 +50,7 @@ fn chunk_list(segments: &[Segment]) -> Vec<(usize, usize, usize)> {
 }
 
 /// Writes arrays one after the other, each chunk by chunk (its `before` bytes at the head
-/// of its first chunk), in order, for formats whose layout is not known beforehand (the
-/// JSON's text, the zip members of `.npz`). Each pool thread takes the next chunk and makes
+/// of its first chunk), in order. Each pool thread takes the next chunk and makes
 /// it into a buffer (reused: a fresh one a chunk was a page fault every 4 KiB); a made
 /// chunk waits for its turn, and whichever thread finds the next chunk ready writes it, so
 /// the making shares the cores and no thread waits for the writing unless the chunks made
@@ -286,21 +284,9 @@ pub(crate) fn first_from(s: &dyn Sites, l: usize) -> usize {
     lo
 }
 
-/// Writes one field over every cell of the grid in linear order (a dense array), `empty` for
-/// the cells outside and `fill(a, b, out)` for each run a..b of sites on consecutive cells:
-/// chunk by chunk as [`write_field`].
-#[cfg(test)]
-pub(crate) fn write_dense_field(
-    w: &mut (dyn std::io::Write + Send),
-    s: &dyn Sites,
-    empty: &[u8],
-    fill: &FillFn<'_>,
-) -> std::io::Result<()> {
-    write_field(w, s.grid().len(), &dense_fill(s, empty, fill))
-}
-
-/// The [`FillFn`] of a dense field (see [`write_dense_field`]): cells a..b's bytes, each
-/// `empty.len()` long.
+/// The [`FillFn`] of one field over every cell of the grid in linear order (a dense array):
+/// cells a..b's bytes, `empty` for the cells outside and `fill(a, b, out)` for each run a..b
+/// of sites on consecutive cells, each cell `empty.len()` bytes.
 pub(crate) fn dense_fill<'a>(
     s: &'a dyn Sites,
     empty: &'a [u8],
@@ -348,10 +334,10 @@ mod tests {
     use crate::sites::SiteArrays;
     use marrow_lattice::Grid;
 
-    /// Chunks are written in order, whole, from a writer thread or (a pool of one thread)
-    /// in turn on the caller's: a field of 300 000 items (ten chunks, groups of several)
-    /// reads back as it was made, and a writer that fails partway stops the making and
-    /// returns its error, with nothing past the failure written.
+    /// Chunks are written in order, whole, by the pool's threads or (a pool of one thread)
+    /// in turn on the caller's: a field of 300 000 items (ten chunks) reads back as it was
+    /// made, a writer that fails partway stops the making and returns its error, with
+    /// nothing past the failure written, and a fill that panics stops the others.
     #[test]
     fn chunks_are_written_in_order_and_a_failed_write_stops_them() {
         let count = 300_000;
@@ -412,7 +398,7 @@ mod tests {
     }
 
     /// Arrays written in one run: each behind its own bytes, in order, an empty one's bytes
-    /// too, and a group of chunks that spans two arrays split where the arrays meet.
+    /// too, and arrays whose last chunk is short.
     #[test]
     fn segments_follow_one_another_each_behind_its_bytes() {
         let fill = |k: u32| {
@@ -421,7 +407,7 @@ mod tests {
             }
         };
         let (f0, f1, f2) = (fill(0), fill(1), fill(2));
-        // 40 000 items: two chunks, the second short, so the next array starts mid-group
+        // 40 000 items: two chunks, the second short
         let counts = [40_000, 0, CHUNK * 3 + 5];
         let befores: [&[u8]; 3] = [b"head", b"", b"pad"];
         let fills: [&FillFn<'_>; 3] = [&f0, &f1, &f2];
@@ -485,10 +471,8 @@ mod tests {
         };
         let empty = [0xAB, 0xCD, 0xEF, 0x01];
         let mut got = Vec::new();
-        write_dense_field(&mut got, &s, &empty, &|a, b, out| {
-            s.put(Quantity::Distance, a, b, out)
-        })
-        .unwrap();
+        let distance = |a, b, out: &mut Vec<u8>| s.put(Quantity::Distance, a, b, out);
+        write_field(&mut got, cells, &dense_fill(&s, &empty, &distance)).unwrap();
         let mut want = Vec::new();
         let mut e = 0;
         for l in 0..cells {

@@ -280,8 +280,8 @@ struct ChannelReader<'a> {
 
 impl ChannelReader<'_> {
     /// The value of rank `r`: `from_work` (the scale's way back from the working space, to
-    /// an f64 or straight to an f32) of SPEC 7's blend as `Lattice::value_work_given` works
-    /// it out, or `undefined` where nothing is propagated.
+    /// an f64 or straight to an f32) of SPEC 7's [`marrow_lattice::blend`], as
+    /// `Lattice::value_work_given` works it out, or `undefined` where nothing is propagated.
     #[inline(always)]
     fn value<T>(&self, r: usize, undefined: T, from_work: impl Fn(f64) -> T) -> T {
         let w = self.p[r] as f64;
@@ -289,7 +289,7 @@ impl ChannelReader<'_> {
             undefined
         } else if self.last {
             let s = self.weights[self.distance[r] as usize];
-            from_work(self.def + s * (w - self.def))
+            from_work(marrow_lattice::blend(self.def, s, w))
         } else {
             from_work(w)
         }

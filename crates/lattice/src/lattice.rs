@@ -495,6 +495,13 @@ pub fn depth_weight(d: u32, d_max: u32) -> f64 {
     (1.0 - (d as f64 - 1.0) / (d_max as f64 - 1.0)).clamp(0.0, 1.0)
 }
 
+/// SPEC 7's final value in the working space of a site with propagated value `p` and depth
+/// weight `s` ([`depth_weight`]): the channel's default `def` blended toward `p`.
+#[inline(always)]
+pub fn blend(def: f64, s: f64, p: f64) -> f64 {
+    def + s * (p - def)
+}
+
 fn register(skin: &Skin, hit: SurfaceHit) -> Registration {
     let tri = skin.mesh.triangles[hit.triangle as usize];
     let uv = match &skin.mesh.texcoords {

@@ -39,8 +39,8 @@ pub use distance::surface_distance;
 pub use error::{LatticeError, Result};
 pub use grid::{suggested_resolution, Grid, AXES, CEIL_EPS};
 pub use lattice::{
-    depth_weight, BakeStats, Geometry, NormalMode, Registration, Settings, SiteFields, BUILD_STEPS,
-    EMPTY,
+    blend, depth_weight, BakeStats, Geometry, NormalMode, Registration, Settings, SiteFields,
+    BUILD_STEPS, EMPTY,
 };
 pub use maps::{raster_box, raster_triangle, Dirty, Footprint, MapImage, MapSource, Wrap};
 pub use mesh::{Mesh, Skin};

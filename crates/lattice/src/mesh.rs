@@ -192,8 +192,8 @@ impl Mesh {
         }
         let diagonal = norm(sub(hi, lo));
         // weld by exact position: glTF splits vertices at UV seams and hard edges
-        // (a fast hash: the keys are the file's own positions, hashed once each; the
-        // default SipHash was most of this loop's time)
+        // (a fast hash: the keys are the file's own positions, hashed once each; with the
+        // default SipHash, the map's hashing and probing were this loop's samples in `perf`)
         let mut ids: rustc_hash::FxHashMap<[u64; 3], u32> =
             HashMap::with_capacity_and_hasher(nv, Default::default());
         let weld: Vec<u32> = self

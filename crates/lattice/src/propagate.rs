@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use crate::channel::Channel;
 use crate::error::{LatticeError, Result};
-use crate::lattice::{depth_weight, Geometry, Settings};
+use crate::lattice::{blend, depth_weight, Geometry, Settings};
 use crate::maps::{Dirty, Footprint, MapSource};
 use crate::mesh::Mesh;
 
@@ -343,8 +343,11 @@ impl Lattice {
         if p.is_nan() {
             def
         } else {
-            let s = depth_weight(self.geometry.distance(rank), self.d_max());
-            def + s * (p - def)
+            blend(
+                def,
+                depth_weight(self.geometry.distance(rank), self.d_max()),
+                p,
+            )
         }
     }
 

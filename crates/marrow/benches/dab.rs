@@ -98,13 +98,14 @@ fn dabs(c: &mut Criterion) {
     for n in [128, 256] {
         let mut s = setup(n);
         let phases: Vec<[f64; 4]> = (0..300).map(|k| one(&mut s, k)).collect();
-        let median = |f: &dyn Fn(&[f64; 4]) -> f64| {
+        // the median and the 95th percentile of a phase (or of their sum), in ms
+        let quantiles = |f: &dyn Fn(&[f64; 4]) -> f64| {
             let mut v: Vec<f64> = phases.iter().map(|p| f(p) * 1e3).collect();
             v.sort_by(|a, b| a.total_cmp(b));
             (v[150], v[285])
         };
-        let (total, p95) = median(&|p| p.iter().sum());
-        let part = |i: usize| median(&|p| p[i]).0;
+        let (total, p95) = quantiles(&|p| p.iter().sum());
+        let part = |i: usize| quantiles(&|p| p[i]).0;
         eprintln!(
             "humanoid N={n} ({} sites): dab to slice data: median {total:.2} ms, p95 {p95:.2} ms \
              over 300 dabs (medians: dab {:.2}, undo record {:.2}, lattice update {:.2}, \

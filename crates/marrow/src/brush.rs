@@ -244,8 +244,7 @@ fn apply(
 /// Where the texels the dab's triangles can reach lie in a rectangle of the map not much
 /// larger than their own boxes (one UV island, or a few close together), the weights are
 /// kept over that rectangle in a buffer kept from dab to dab, and read back in row order;
-/// elsewhere (far-apart islands, a mirrored dab) in a hash map. A dab reaches 5 000 to
-/// 20 000 texels, a hash lookup each otherwise. (`dense_allowed`:
+/// elsewhere (far-apart islands, a mirrored dab) in a hash map, a lookup a texel. (`dense_allowed`:
 /// false for the map alone, what the tests compare against; the second value says whether
 /// the buffer was used.)
 fn collect_weights(

@@ -328,7 +328,7 @@ impl Simulation {
     fn step_with(&mut self, dt: f64, hold: bool) -> StepStats {
         // a small body is stepped on one thread of its own: its loops are too short to
         // share, and the pool's threads spent a quarter of their time handing them out and
-        // waiting (sched_yield; the 5 000-node cantilever of the physics tests)
+        // waiting (sched_yield; the physics tests' cantilever, 6 561 nodes)
         if self.body.node_count() < SERIAL_NODES {
             static ONE: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
             let one = ONE.get_or_init(|| {
