@@ -33,9 +33,6 @@ pub struct StepStats {
     pub residual: f64,
 }
 
-/// Bodies of fewer nodes than this step on one thread ([`Simulation::step`]).
-const SERIAL_NODES: usize = 8192;
-
 /// A running simulation.
 pub struct Simulation {
     /// The body.
@@ -326,26 +323,6 @@ impl Simulation {
     }
 
     fn step_with(&mut self, dt: f64, hold: bool) -> StepStats {
-        // a small body is stepped on one thread of its own: its loops are too short to
-        // share, and the pool's threads spent a quarter of their time handing them out and
-        // waiting (sched_yield; the physics tests' cantilever, 6 561 nodes)
-        if self.body.node_count() < SERIAL_NODES {
-            static ONE: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
-            let one = ONE.get_or_init(|| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .thread_name(|_| "marrow-sim-small".into())
-                    .build()
-                    .ok()
-            });
-            if let Some(pool) = one {
-                return pool.install(|| self.step_on_pool(dt, hold));
-            }
-        }
-        self.step_on_pool(dt, hold)
-    }
-
-    fn step_on_pool(&mut self, dt: f64, hold: bool) -> StepStats {
         let n = self.body.node_count();
         let t1 = if hold { self.time } else { self.time + dt };
         let target1 = self.drive.node_targets(&self.body, t1);
