@@ -4,22 +4,9 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::atomic::write_atomic;
+use crate::chunks::{Fill, Segment};
 use crate::error::Result;
 use crate::sites::{ChannelArrays, Quantity, SiteArrays, Sites};
-
-/// A JSON array of `count` items, `chunk(a, end, out, recent)` appending the text of items
-/// `a..end` with a comma before each but the first of the array: made chunk by chunk in
-/// parallel (each chunk with its own [`Recent`]) and written in order (as the binary
-/// format's fields).
-fn chunked(
-    w: &mut (dyn Write + Send),
-    count: usize,
-    chunk: impl Fn(usize, usize, &mut Vec<u8>, &mut Recent) + Sync,
-) -> std::io::Result<()> {
-    w.write_all(b"[")?;
-    crate::chunks::write_field(w, count, &|a, end, b| chunk(a, end, b, &mut Recent::new()))?;
-    w.write_all(b"]")
-}
 
 /// Appends a comma before every item but the array's first.
 #[inline]
@@ -29,55 +16,43 @@ fn comma(i: usize, b: &mut Vec<u8>) {
     }
 }
 
-/// A JSON array of `count` items whose values are taken a chunk at a time: `take(a, end,
-/// out)` appends items `a..end`'s values, `per` of them an item, and `item` prints one
-/// item's. (One call a chunk, compiled for the lattice, where a dynamic call a site and
-/// value was a tenth of the time.)
-fn taken<T: Send>(
-    w: &mut (dyn Write + Send),
-    count: usize,
+/// The items of a JSON array (without its brackets) whose values are taken a chunk at a
+/// time: `take(a, end, out)` appends items `a..end`'s values, `per` of them an item, and
+/// `item` prints one item's, a comma before each but the array's first. Each chunk has its
+/// own [`Recent`]. (One call a chunk, compiled for the lattice, where a dynamic call a site
+/// and value was a tenth of the time.)
+fn taken<'a, T: Send + 'a>(
     per: usize,
-    take: impl Fn(usize, usize, &mut Vec<T>) + Sync,
-    item: impl Fn(&[T], &mut Vec<u8>, &mut Recent) + Sync,
-) -> std::io::Result<()> {
-    chunked(w, count, |a, end, b, recent| {
+    take: impl Fn(usize, usize, &mut Vec<T>) + Sync + 'a,
+    item: impl Fn(&[T], &mut Vec<u8>, &mut Recent) + Sync + 'a,
+) -> Fill<'a> {
+    Box::new(move |a, end, b| {
+        let mut recent = Recent::new();
         let mut values = Vec::with_capacity((end - a) * per);
         take(a, end, &mut values);
         for (i, x) in (a..end).zip(values.chunks_exact(per)) {
             comma(i, b);
-            item(x, b, recent);
+            item(x, b, &mut recent);
         }
     })
 }
 
-/// Quantity `q` of every site as a JSON array, from its `size` bytes a site as
+/// Quantity `q` of every site as JSON array items, from its `size` bytes a site as
 /// [`Sites::put`] lays them.
-fn put_array(
-    w: &mut (dyn Write + Send),
-    s: &dyn Sites,
+fn put_items<'a>(
+    s: &'a dyn Sites,
     q: Quantity,
     size: usize,
-    item: impl Fn(&[u8], &mut Vec<u8>, &mut Recent) + Sync,
-) -> std::io::Result<()> {
-    taken(
-        w,
-        s.count(),
-        size,
-        |a, end, out| s.put(q, a, end, out),
-        item,
-    )
+    item: impl Fn(&[u8], &mut Vec<u8>, &mut Recent) + Sync + 'a,
+) -> Fill<'a> {
+    taken(size, move |a, end, out| s.put(q, a, end, out), item)
 }
 
-/// Channel c's final (`last`) or propagated values as a JSON array
+/// Channel c's final (`last`) or propagated values as JSON array items
 /// ([`Sites::channel_values`]).
-fn channel_array(
-    w: &mut (dyn Write + Send),
-    s: &dyn Sites,
-    c: usize,
-    last: bool,
-) -> std::io::Result<()> {
-    let take = |a, end, out: &mut Vec<f64>| s.channel_values(c, last, a, end, out);
-    taken(w, s.count(), 1, take, |v, b, recent| recent.float(v[0], b))
+fn channel_items(s: &dyn Sites, c: usize, last: bool) -> Fill<'_> {
+    let take = move |a, end, out: &mut Vec<f64>| s.channel_values(c, last, a, end, out);
+    taken(1, take, |v, b, recent| recent.float(v[0], b))
 }
 
 /// The `u32` of four little-endian bytes (an `f32`'s bits, for the floats).
@@ -279,53 +254,63 @@ pub fn write_json(path: &Path, s: &dyn Sites) -> Result<()> {
 fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
     let g = s.grid();
     let m = s.count();
+    // every array in one run of chunks (`write_segments`), the text between two arrays at
+    // the head of the second, so that no array's tail is written with the other cores idle
+    let mut before = Vec::new();
     write!(
-        w,
+        before,
         "{{\"format\":\"marrow-lattice\",\"version\":1,\"grid\":{{\"origin\":[{},{},{}],\"cell_size\":{},\"dims\":[{},{},{}]}},",
         g.origin[0], g.origin[1], g.origin[2], g.cell_size, g.dims[0], g.dims[1], g.dims[2]
     )?;
     write!(
-        w,
+        before,
         "\"params\":{{\"resolution\":{},\"d_max\":{},\"tau\":{},\"normals\":{}}},",
         s.resolution(),
         s.d_max(),
         s.tau(),
         json_str(s.normals())
     )?;
-    write!(w, "\"sites\":{{\"count\":{m},\"index\":")?;
+    write!(before, "\"sites\":{{\"count\":{m},\"index\":[")?;
+    let mut arrays: Vec<(Vec<u8>, Fill)> = Vec::new();
+    let mut push = |before: &mut Vec<u8>, fill| arrays.push((std::mem::take(before), fill));
     let int = |x: &[u8], b: &mut Vec<u8>, _: &mut Recent| {
         b.extend_from_slice(itoa::Buffer::new().format(u32_at(x)).as_bytes())
     };
-    put_array(w, s, Quantity::Index, 4, int)?;
-    w.write_all(b",\"distance\":")?;
-    put_array(w, s, Quantity::Distance, 4, int)?;
-    w.write_all(b",\"normal\":")?;
+    push(&mut before, put_items(s, Quantity::Index, 4, int));
+    before.extend_from_slice(b"],\"distance\":[");
+    push(&mut before, put_items(s, Quantity::Distance, 4, int));
+    before.extend_from_slice(b"],\"normal\":[");
     // a site's three components as one item
-    put_array(w, s, Quantity::Normal, 12, |x, b, recent| {
+    let normal = |x: &[u8], b: &mut Vec<u8>, recent: &mut Recent| {
         recent.float32(f32::from_bits(u32_at(x)), b);
         b.push(b',');
         recent.float32(f32::from_bits(u32_at(&x[4..])), b);
         b.push(b',');
         recent.float32(f32::from_bits(u32_at(&x[8..])), b);
-    })?;
-    w.write_all(b",\"depth_weight\":")?;
+    };
+    push(&mut before, put_items(s, Quantity::Normal, 12, normal));
+    before.extend_from_slice(b"],\"depth_weight\":[");
     // at full precision (what `put` gives is the binary formats' f32)
-    let weights = |a, end, out: &mut Vec<f64>| s.depth_weights(a, end, out);
-    taken(w, m, 1, weights, |v, b, recent| recent.float(v[0], b))?;
-    w.write_all(b",\"influence\":")?;
-    put_array(w, s, Quantity::Influence, 4, |x, b, recent| {
+    let weights = move |a, end, out: &mut Vec<f64>| s.depth_weights(a, end, out);
+    push(
+        &mut before,
+        taken(1, weights, |v, b, recent| recent.float(v[0], b)),
+    );
+    before.extend_from_slice(b"],\"influence\":[");
+    let influence = |x: &[u8], b: &mut Vec<u8>, recent: &mut Recent| {
         recent.float32(f32::from_bits(u32_at(x)), b)
-    })?;
-    w.write_all(b"},\"channels\":[")?;
+    };
+    push(&mut before, put_items(s, Quantity::Influence, 4, influence));
+    before.extend_from_slice(b"]},\"channels\":[");
     for c in 0..s.channel_count() {
         if c > 0 {
-            w.write_all(b",")?;
+            before.push(b',');
         }
         let d = s.channel(c);
         let map = s.map(c).map_or("null".to_string(), json_str);
         write!(
-            w,
-            "{{\"name\":{},\"unit\":{},\"default\":{},\"range\":[{},{}],\"scale\":\"{}\",\"map\":{},\"propagated\":",
+            before,
+            "{{\"name\":{},\"unit\":{},\"default\":{},\"range\":[{},{}],\"scale\":\"{}\",\"map\":{},\"propagated\":[",
             json_str(&d.name),
             json_str(&d.unit),
             d.default,
@@ -334,11 +319,23 @@ fn json_body(w: &mut (dyn Write + Send), s: &dyn Sites) -> std::io::Result<()> {
             d.scale.name(),
             map
         )?;
-        channel_array(w, s, c, false)?;
-        w.write_all(b",\"values\":")?;
-        channel_array(w, s, c, true)?;
-        w.write_all(b"}")?;
+        push(&mut before, channel_items(s, c, false));
+        before.extend_from_slice(b"],\"values\":[");
+        push(&mut before, channel_items(s, c, true));
+        before.extend_from_slice(b"]}");
     }
+    let segments: Vec<Segment> = arrays
+        .iter()
+        .map(|(before, fill)| Segment {
+            before,
+            count: m,
+            fill,
+        })
+        .collect();
+    crate::chunks::write_segments(w, &segments)?;
+    // what follows the last array (the end of the last channel, or the empty channel list's
+    // head), then the channel list's end and the document's
+    w.write_all(&before)?;
     w.write_all(b"]}")
 }
 
