@@ -511,4 +511,90 @@ mod tests {
             }
         }
     }
+
+    /// Arrays of more than one chunk read back as written, with no channel, one or two (the
+    /// text between two arrays, and after the last, in its place) and with no sites; every
+    /// document is valid JSON.
+    #[test]
+    fn an_export_reads_back_with_any_number_of_channels() {
+        use marrow_lattice::{Channel, Grid, Scale};
+        let dir = std::env::temp_dir().join(format!("marrow-json-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.json");
+        // NaN (undefined, written null) compares unequal to itself: compare bits, any NaN alike
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        };
+        for (m, channel_count) in [(40_000usize, 0usize), (40_000, 1), (40_000, 2), (0, 2)] {
+            let e = 0..m as u32;
+            let channels: Vec<ChannelArrays> = (0..channel_count)
+                .map(|c| ChannelArrays {
+                    channel: Channel::new(format!("c{c}"), "kPa", 10.0, 1.0, 1000.0, Scale::Log)
+                        .unwrap(),
+                    map: (c == 0).then(|| "paint.png".to_string()),
+                    propagated: e
+                        .clone()
+                        .map(|e| if e % 5 == 0 { f64::NAN } else { e as f64 / 7.0 })
+                        .collect(),
+                    values: e.clone().map(|e| 1.0 + e as f64 / 3.0 + c as f64).collect(),
+                })
+                .collect();
+            let s = SiteArrays {
+                grid: Grid {
+                    origin: [0.5, -1.0, 2.0],
+                    cell_size: 0.25,
+                    dims: [100, 100, 10],
+                },
+                resolution: 100,
+                d_max: 9,
+                tau: 0.5,
+                normals: "lattice".into(),
+                index: e.clone().map(|e| 2 * e).collect(),
+                distance: e.clone().map(|e| 1 + e % 9).collect(),
+                normal: e
+                    .clone()
+                    .map(|e| [e as f32 / 3e4, -1.0, (e % 3) as f32 * 0.1])
+                    .collect(),
+                depth_weight: e.clone().map(|e| 1.0 / (1 + e % 9) as f64).collect(),
+                influence: e.clone().map(|e| (e % 11) as f32 / 11.0).collect(),
+                channels,
+            };
+            write_json(&path, &s).unwrap();
+            let text = std::fs::read(&path).unwrap();
+            let doc: serde_json::Value = serde_json::from_slice(&text).unwrap();
+            assert_eq!(doc["channels"].as_array().unwrap().len(), channel_count);
+            let back = read_json(&path).unwrap();
+            let what = format!("{m} sites, {channel_count} channels");
+            assert_eq!(
+                (
+                    back.grid,
+                    back.resolution,
+                    back.d_max,
+                    back.tau,
+                    &back.normals
+                ),
+                (s.grid, s.resolution, s.d_max, s.tau, &s.normals),
+                "{what}"
+            );
+            assert!(
+                back.index == s.index && back.distance == s.distance,
+                "{what}"
+            );
+            assert!(
+                back.normal == s.normal && back.influence == s.influence,
+                "{what}"
+            );
+            assert!(same(&back.depth_weight, &s.depth_weight), "{what}");
+            assert_eq!(back.channels.len(), channel_count, "{what}");
+            for (b, c) in back.channels.iter().zip(&s.channels) {
+                assert_eq!((&b.channel, &b.map), (&c.channel, &c.map), "{what}");
+                assert!(same(&b.propagated, &c.propagated), "{what}");
+                assert!(same(&b.values, &c.values), "{what}");
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -8,7 +8,8 @@
 //!   spot_dense's lattice at N = 256: 48 bytes a site), the shape of the bake's per-site
 //!   passes;
 //! - `fresh`: the same pass into a new array each time (its pages faulted in as it is
-//!   written, as the bake's outputs are);
+//!   written, as the bake's outputs are; the array is freed after the clock stops, since
+//!   freeing it is serial);
 //! - `gather`: a pass reading one array at random places (as registration and the
 //!   exports' reorderings do).
 //!
@@ -46,13 +47,11 @@ fn stream(a: &[f64], b: &[[f64; 3]], out: &mut [[f64; 2]]) {
         .for_each(|(o, (x, v))| *o = [x * v[0] + v[1], x * v[2]]);
 }
 
-fn fresh(a: &[f64], b: &[[f64; 3]]) {
-    let out: Vec<[f64; 2]> = a
-        .par_iter()
+fn fresh(a: &[f64], b: &[[f64; 3]]) -> Vec<[f64; 2]> {
+    a.par_iter()
         .zip(b.par_iter())
         .map(|(x, v)| [x * v[0] + v[1], x * v[2]])
-        .collect();
-    black_box(out);
+        .collect()
 }
 
 fn gather(a: &[f64], at: &[u32]) {
@@ -60,8 +59,8 @@ fn gather(a: &[f64], at: &[u32]) {
     black_box(s);
 }
 
-/// One kernel, run on a pool.
-type Kernel<'a> = Box<dyn FnMut() + Send + 'a>;
+/// One kernel, run on a pool: what it returns is dropped after the clock stops.
+type Kernel<'a> = Box<dyn FnMut() -> Vec<[f64; 2]> + Send + 'a>;
 
 fn main() {
     if std::env::args().any(|a| a == "--list") {
@@ -93,18 +92,37 @@ fn main() {
         all.current_num_threads()
     );
     let mut kernels: Vec<(&str, Kernel)> = vec![
-        ("arithmetic", Box::new(arithmetic)),
-        ("stream", Box::new(|| stream(&a, &b, &mut out))),
+        (
+            "arithmetic",
+            Box::new(|| {
+                arithmetic();
+                Vec::new()
+            }),
+        ),
+        (
+            "stream",
+            Box::new(|| {
+                stream(&a, &b, &mut out);
+                Vec::new()
+            }),
+        ),
         ("fresh", Box::new(|| fresh(&a, &b))),
-        ("gather", Box::new(|| gather(&a, &at))),
+        (
+            "gather",
+            Box::new(|| {
+                gather(&a, &at);
+                Vec::new()
+            }),
+        ),
     ];
     for (name, k) in kernels.iter_mut() {
         let (mut t1, mut tn) = (Vec::new(), Vec::new());
         for _ in 0..rounds {
             for (pool, times) in [(&one, &mut t1), (&all, &mut tn)] {
                 let t = Instant::now();
-                pool.install(&mut *k);
+                let made = pool.install(&mut *k);
                 times.push(t.elapsed());
+                drop(black_box(made));
             }
         }
         let (m1, mn) = (median(t1), median(tn));
