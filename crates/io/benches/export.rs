@@ -7,6 +7,8 @@
 //! character, with one painted channel, at N = 256 (`MARROW_BENCH_N`). `MARROW_BENCH_FORMATS`
 //! (say `json,vtu`) measures only those formats. `MARROW_BENCH_GATHER=1` first times how
 //! long each per-site quantity takes to gather from the lattice, the disk aside.
+//! `MARROW_BENCH_FRESH=1` removes each file before it is written again (untimed): by
+//! default both sides write over the file of the round before.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -63,6 +65,10 @@ fn main() {
     }
     println!("format   bytes        export (median)   one write (median)   ratio");
     let only = std::env::var("MARROW_BENCH_FORMATS").unwrap_or_default();
+    // each file removed before it is written again (untimed), so neither side's time holds
+    // the file system freeing the previous file (a rename over it, or `File::create`'s
+    // truncation: 15 ms for the 60 MB of an uncompressed .vdb)
+    let fresh = std::env::var("MARROW_BENCH_FRESH").is_ok_and(|v| v == "1");
     // "vdb-raw": the .vdb without zlib (VdbCompression::None)
     for name in ["mlat", "npz", "vdb", "vdb-raw", "vti", "vtu", "json"] {
         if !only.is_empty() && !only.split(',').any(|f| f == name) {
@@ -79,6 +85,10 @@ fn main() {
         let plain = dir.join("plain.bin");
         let (mut export, mut write) = (Vec::new(), Vec::new());
         for _ in 0..7 {
+            if fresh {
+                std::fs::remove_file(&path).unwrap();
+                let _ = std::fs::remove_file(&plain);
+            }
             let t = Instant::now();
             write_it(&path).unwrap();
             export.push(t.elapsed());

@@ -51,6 +51,14 @@ pub trait Sites: Sync {
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
         put_each(self, q, a, b, out)
     }
+    /// Appends quantity `q` of the sites `sites` (export ranks, in any order) to `out`, as
+    /// [`Sites::put`] stores it: what a format that lays the sites out in an order of its own
+    /// (the `.vdb`'s leaves) reads, with no copy of the field in export order.
+    fn put_sites(&self, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
+        for &e in sites {
+            self.put(q, e as usize, e as usize + 1, out)
+        }
+    }
     /// Appends the depth weights of sites `a..b` to `out`, at full precision: one call per
     /// chunk, as [`Sites::put`].
     fn depth_weights(&self, a: usize, b: usize, out: &mut Vec<f64>) {
@@ -140,6 +148,42 @@ impl<'a> LatticeSites<'a> {
     }
 }
 
+impl LatticeSites<'_> {
+    /// [`Sites::put`] of the sites at lattice ranks `ranks`.
+    fn put_ranks(&self, q: Quantity, ranks: &[u32], out: &mut Vec<u8>) {
+        let f = &self.fields;
+        match q {
+            Quantity::Index => gather(ranks, out, |r| f.linear[r].to_le_bytes()),
+            Quantity::Distance => gather(ranks, out, |r| u32::from(f.distance[r]).to_le_bytes()),
+            Quantity::Normal => gather(ranks, out, |r| {
+                let [x, y, z] = f.normal[r];
+                let mut v = [0u8; 12];
+                v[..4].copy_from_slice(&x.to_le_bytes());
+                v[4..8].copy_from_slice(&y.to_le_bytes());
+                v[8..].copy_from_slice(&z.to_le_bytes());
+                v
+            }),
+            Quantity::DepthWeight => gather(ranks, out, |r| {
+                (self.weights[f.distance[r] as usize] as f32).to_le_bytes()
+            }),
+            Quantity::Influence => gather(ranks, out, |r| f.influence[r].to_le_bytes()),
+            Quantity::Value(c) | Quantity::Propagated(c) => {
+                let (rd, scale) = self.channel_reader(c, matches!(q, Quantity::Value(_)));
+                match scale {
+                    Scale::Linear => gather(ranks, out, |r| {
+                        (rd.value(r, rd.undefined, |x| x) as f32).to_le_bytes()
+                    }),
+                    // libm's f32 of exp, bit for bit, without libm's call for most values
+                    Scale::Log => gather(ranks, out, |r| {
+                        let undefined = rd.undefined as f32;
+                        rd.value(r, undefined, crate::exp32::exp_f32).to_le_bytes()
+                    }),
+                }
+            }
+        }
+    }
+}
+
 impl Sites for LatticeSites<'_> {
     fn grid(&self) -> Grid {
         self.lat.geometry.grid
@@ -194,36 +238,16 @@ impl Sites for LatticeSites<'_> {
     /// default in the working space, the value where nothing is propagated, the depth
     /// weight of each distance): the same numbers as the per-site methods give.
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
-        let f = &self.fields;
-        let ranks = &self.order[a..b];
-        match q {
-            Quantity::Index => gather(ranks, out, |r| f.linear[r].to_le_bytes()),
-            Quantity::Distance => gather(ranks, out, |r| u32::from(f.distance[r]).to_le_bytes()),
-            Quantity::Normal => gather(ranks, out, |r| {
-                let [x, y, z] = f.normal[r];
-                let mut v = [0u8; 12];
-                v[..4].copy_from_slice(&x.to_le_bytes());
-                v[4..8].copy_from_slice(&y.to_le_bytes());
-                v[8..].copy_from_slice(&z.to_le_bytes());
-                v
-            }),
-            Quantity::DepthWeight => gather(ranks, out, |r| {
-                (self.weights[f.distance[r] as usize] as f32).to_le_bytes()
-            }),
-            Quantity::Influence => gather(ranks, out, |r| f.influence[r].to_le_bytes()),
-            Quantity::Value(c) | Quantity::Propagated(c) => {
-                let (rd, scale) = self.channel_reader(c, matches!(q, Quantity::Value(_)));
-                match scale {
-                    Scale::Linear => gather(ranks, out, |r| {
-                        (rd.value(r, rd.undefined, |x| x) as f32).to_le_bytes()
-                    }),
-                    // libm's f32 of exp, bit for bit, without libm's call for most values
-                    Scale::Log => gather(ranks, out, |r| {
-                        let undefined = rd.undefined as f32;
-                        rd.value(r, undefined, crate::exp32::exp_f32).to_le_bytes()
-                    }),
-                }
+        self.put_ranks(q, &self.order[a..b], out)
+    }
+    fn put_sites(&self, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
+        // their ranks a block at a time, each block gathered as `put` gathers a chunk
+        let mut ranks = [0u32; 256];
+        for block in sites.chunks(ranks.len()) {
+            for (r, &e) in ranks.iter_mut().zip(block) {
+                *r = self.order[e as usize];
             }
+            self.put_ranks(q, &ranks[..block.len()], out);
         }
     }
     fn depth_weights(&self, a: usize, b: usize, out: &mut Vec<f64>) {
@@ -503,6 +527,20 @@ mod tests {
                 a = b;
             }
             assert!(one == bulk, "{q:?} differs");
+            // any sites in any order, in blocks that straddle put_sites' own (256), as
+            // the per-site values of those sites
+            let width = one.len() / m;
+            let sites: Vec<u32> = (0..m as u32).rev().step_by(3).chain(0..m as u32).collect();
+            let mut picked = Vec::new();
+            for block in sites.chunks(300) {
+                s.put_sites(q, block, &mut picked);
+            }
+            let want: Vec<u8> = sites
+                .iter()
+                .flat_map(|&e| &one[e as usize * width..(e as usize + 1) * width])
+                .copied()
+                .collect();
+            assert!(picked == want, "{q:?} of chosen sites differs");
         }
         for c in 0..2 {
             for last in [false, true] {

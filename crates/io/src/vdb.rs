@@ -26,7 +26,6 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::chunks::CHUNK;
 use crate::error::{IoError, Result};
 use crate::sites::{Quantity, Sites};
 
@@ -128,11 +127,24 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
         put_meta(&mut head, &file_meta);
         put(&mut head, &(grids.len() as i32).to_le_bytes());
         out.write(&head)?;
-        // the grid's values in export order, one field at a time (the only copy of the
-        // lattice the writer holds), in one buffer every grid fills again
-        let mut values = Vec::with_capacity(s.count() * 12);
+        // the leaves read each site's value from the lattice in tree order
+        // (`Sites::put_sites`): no field is copied in export order first
         for g in &grids {
-            let body = grid_body(g, &tree, s, flags, &mut values);
+            let (q, value_size) = match g.values {
+                Values::Channel(c) => (Quantity::Value(c), 4),
+                Values::Distance => (Quantity::Distance, 4),
+                Values::Influence => (Quantity::Influence, 4),
+                Values::Normal => (Quantity::Normal, 12),
+            };
+            let head = grid_head(g, &tree, s, flags, value_size);
+            // zlib's leaves are made first (their lengths go into the descriptor); the
+            // others' lengths are known, so they are made as they are written
+            let zipped =
+                (flags & COMPRESS_ZIP != 0).then(|| zipped_leaves(&tree, s, q, value_size));
+            let leaves_len = match &zipped {
+                Some(b) => b.iter().map(Vec::len).sum::<usize>(),
+                None => tree.leaves.len() * LEAF_HEAD + tree.order.len() * value_size,
+            };
             let mut desc = Vec::new();
             put_string(&mut desc, &g.name);
             put_string(
@@ -146,15 +158,34 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
             let grid_pos = out.at + desc.len() as u64 + 24;
             for p in [
                 grid_pos,
-                grid_pos + body.blocks_at as u64,
-                grid_pos + body.len() as u64,
+                grid_pos + head.len() as u64,
+                grid_pos + (head.len() + leaves_len) as u64,
             ] {
                 put(&mut desc, &(p as i64).to_le_bytes());
             }
-            out.write(&desc)?;
-            out.write(&body.head)?;
-            for b in &body.leaves {
-                out.write(b)?;
+            desc.extend_from_slice(&head);
+            match zipped {
+                Some(buffers) => {
+                    out.write(&desc)?;
+                    for b in &buffers {
+                        out.write(b)?;
+                    }
+                }
+                None => {
+                    // the leaves in chunks of sites, each made by the pool and written in
+                    // turn while the next are made (the writes beside the making)
+                    let fill =
+                        |a: usize, b: usize, o: &mut Vec<u8>| raw_leaves(&tree, s, q, a, b, o);
+                    crate::chunks::write_segments(
+                        out.w,
+                        &[crate::chunks::Segment {
+                            before: &desc,
+                            count: tree.order.len(),
+                            fill: &fill,
+                        }],
+                    )?;
+                    out.at += (desc.len() + leaves_len) as u64;
+                }
             }
         }
         Ok(())
@@ -163,7 +194,7 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
 
 /// A writer that counts what it wrote: the grid offsets are absolute file positions.
 struct Counted<'a> {
-    w: &'a mut dyn Write,
+    w: &'a mut (dyn Write + Send),
     at: u64,
 }
 
@@ -263,22 +294,9 @@ fn put_meta(v: &mut Vec<u8>, meta: &[(String, Meta)]) {
     }
 }
 
-/// A grid's bytes from its compression flags on: its head (down to its topology) and its
-/// leaves' buffers, written one after the other (not copied into one body).
-struct Body {
-    head: Vec<u8>,
-    leaves: Vec<Vec<u8>>,
-    /// Where the leaf buffers start (the head's length).
-    blocks_at: usize,
-}
-
-impl Body {
-    fn len(&self) -> usize {
-        self.head.len() + self.leaves.iter().map(Vec::len).sum::<usize>()
-    }
-}
-
-fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, values: &mut Vec<u8>) -> Body {
+/// A grid's bytes from its compression flags down to its topology: what comes before its
+/// leaves' buffers.
+fn grid_head(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, value_size: usize) -> Vec<u8> {
     let zip = flags & COMPRESS_ZIP != 0;
     let mut v = Vec::new();
     put(&mut v, &flags.to_le_bytes());
@@ -321,10 +339,6 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, values: &mut 
         }
     }
     // topology
-    let value_size = match g.values {
-        Values::Normal => 12,
-        _ => 4,
-    };
     put(&mut v, &1u32.to_le_bytes()); // buffer count
     put(&mut v, &vec![0u8; value_size]); // background
     put(&mut v, &0u32.to_le_bytes()); // root tiles
@@ -356,75 +370,69 @@ fn grid_body(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, values: &mut 
             }
         }
     }
-    let blocks_at = v.len();
-    // the grid's values in export order, made in bulk, then read in tree order by the
-    // leaves
-    let m = s.count();
-    let q = match g.values {
-        Values::Channel(c) => Quantity::Value(c),
-        Values::Distance => Quantity::Distance,
-        Values::Influence => Quantity::Influence,
-        Values::Normal => Quantity::Normal,
-    };
-    // (each chunk into its place, in parallel: no serial concatenation)
-    values.resize(m * value_size, 0);
-    values
-        .par_chunks_mut(CHUNK * value_size)
-        .enumerate()
-        .for_each_init(Vec::new, |b, (c, out)| {
-            b.clear();
-            s.put(q, c * CHUNK, ((c + 1) * CHUNK).min(m), b);
-            if q == Quantity::Distance {
-                // the distance grid is float: u32 to f32 in place
-                for x in b.chunks_exact_mut(4) {
-                    let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
-                    x.copy_from_slice(&v.to_le_bytes());
-                }
-            }
-            out.copy_from_slice(b);
-        });
-    // each leaf's buffer on its own (zlib is most of the time: the leaves go in parallel)
-    let leaf_buffer = |z: &mut flate2::Compress, leaf: &Leaf| {
-        let mut b = Vec::with_capacity(72 + 512 * value_size);
-        words(&mut b, &leaf.mask);
-        b.push(NO_MASK_OR_INACTIVE_VALS);
-        let sites = &tree.order[leaf.sites.clone()];
-        let gathered = |raw: &mut Vec<u8>| match value_size {
-            4 => gather::<4>(values, sites, raw),
-            _ => gather::<12>(values, sites, raw),
-        };
-        if zip {
-            let mut raw = Vec::with_capacity(leaf.sites.len() * value_size);
-            gathered(&mut raw);
-            put_zipped(&mut b, &raw, z);
-        } else {
-            gathered(&mut b);
+    v
+}
+
+/// Appends quantity `q` of `sites` (export ranks) as a grid stores it: the distance as a
+/// float.
+fn put_values(s: &dyn Sites, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
+    let at = out.len();
+    s.put_sites(q, sites, out);
+    if q == Quantity::Distance {
+        for x in out[at..].chunks_exact_mut(4) {
+            let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
+            x.copy_from_slice(&v.to_le_bytes());
         }
-        b
-    };
-    let buffers: Vec<Vec<u8>> = tree
-        .leaves
-        .par_iter()
-        .map_init(
-            || flate2::Compress::new(flate2::Compression::fast(), true),
-            leaf_buffer,
-        )
-        .collect();
-    Body {
-        head: v,
-        leaves: buffers,
-        blocks_at,
     }
 }
 
-/// Appends the `W`-byte values of `sites` (export ranks) in their order: a copy of fixed
-/// size each (one of a run-time size was a call to memmove per value).
-fn gather<const W: usize>(values: &[u8], sites: &[u32], raw: &mut Vec<u8>) {
-    for &e in sites {
-        let at = e as usize * W;
-        let v: &[u8; W] = values[at..at + W].try_into().expect("W bytes");
-        raw.extend_from_slice(v);
+/// The bytes before a leaf's values: its value mask and the values' packing.
+const LEAF_HEAD: usize = 64 + 1;
+
+fn put_leaf_head(v: &mut Vec<u8>, leaf: &Leaf) {
+    for x in leaf.mask {
+        put(v, &x.to_le_bytes());
     }
+    v.push(NO_MASK_OR_INACTIVE_VALS);
+}
+
+/// The uncompressed leaves' bytes for sites `a..b` in tree order: a leaf's head where its
+/// first site falls, then its sites' values of quantity `q`.
+fn raw_leaves(tree: &Tree, s: &dyn Sites, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
+    let mut l = tree.leaves.partition_point(|leaf| leaf.sites.start < a);
+    let mut e = a;
+    while e < b {
+        if let Some(leaf) = tree.leaves.get(l).filter(|leaf| leaf.sites.start == e) {
+            put_leaf_head(out, leaf);
+            l += 1;
+        }
+        let end = tree.leaves.get(l).map_or(b, |leaf| leaf.sites.start.min(b));
+        put_values(s, q, &tree.order[e..end], out);
+        e = end;
+    }
+}
+
+/// Every leaf's buffer, zlib-compressed (zlib is most of the time: the leaves go in
+/// parallel).
+fn zipped_leaves(tree: &Tree, s: &dyn Sites, q: Quantity, value_size: usize) -> Vec<Vec<u8>> {
+    let leaf_buffer = |(z, raw): &mut (flate2::Compress, Vec<u8>), leaf: &Leaf| {
+        let mut b = Vec::with_capacity(72 + 512 * value_size);
+        put_leaf_head(&mut b, leaf);
+        raw.clear();
+        put_values(s, q, &tree.order[leaf.sites.clone()], raw);
+        put_zipped(&mut b, raw, z);
+        b
+    };
+    tree.leaves
+        .par_iter()
+        .map_init(
+            || {
+                let z = flate2::Compress::new(flate2::Compression::fast(), true);
+                (z, Vec::with_capacity(512 * value_size))
+            },
+            leaf_buffer,
+        )
+        .collect()
 }
 
 /// OpenVDB's `zipToStream`: the zlib stream's length and the stream, or, where zlib does not
@@ -618,16 +626,27 @@ impl Tree {
         let order: Vec<std::sync::atomic::AtomicU32> = (0..at)
             .map(|_| std::sync::atomic::AtomicU32::new(0))
             .collect();
+        // (per block and word of its mask, where the word's sites start in tree order: a
+        // site's place is then one look-up and one count of bits)
+        let word_start: Vec<[u32; 8]> = masks
+            .par_iter()
+            .zip(&start)
+            .map(|(m, &at)| {
+                let mut w = [0u32; 8];
+                let mut at = at as u32;
+                for (w, x) in w.iter_mut().zip(m) {
+                    *w = at;
+                    at += x.count_ones();
+                }
+                w
+            })
+            .collect();
         slabs.par_iter().for_each(|range| {
             for_each_ijk(s, range.clone(), |e, p| {
                 let (b, v) = block(p);
-                let m = &masks[b];
-                let below: usize = m[..v >> 6]
-                    .iter()
-                    .map(|w| w.count_ones() as usize)
-                    .sum::<usize>()
-                    + (m[v >> 6] & ((1u64 << (v & 63)) - 1)).count_ones() as usize;
-                order[start[b] + below].store(e as u32, std::sync::atomic::Ordering::Relaxed);
+                let below = (masks[b][v >> 6] & ((1u64 << (v & 63)) - 1)).count_ones();
+                order[(word_start[b][v >> 6] + below) as usize]
+                    .store(e as u32, std::sync::atomic::Ordering::Relaxed);
             });
         });
         t.order = order.into_iter().map(|x| x.into_inner()).collect();
@@ -636,17 +655,29 @@ impl Tree {
 }
 
 /// `f(e, (i, j, k))` for the sites `range`, their linear indices taken a few thousand at a
-/// time by one `Sites::put` (a site at a time, `Sites::ijk` was two dynamic calls).
+/// time by one `Sites::put` (a site at a time, `Sites::ijk` was two dynamic calls). Sites go
+/// in linear order, so a site further along the same row as the one before it has the
+/// same j and k: three divisions are made only where a row changes.
 fn for_each_ijk(s: &dyn Sites, range: Range<usize>, mut f: impl FnMut(usize, [usize; 3])) {
     let grid = s.grid();
+    let nx = grid.dims[0];
     let mut bytes = Vec::with_capacity(4 * 4096);
+    // the last site's linear index and (i, j, k), and where its row ends
+    let (mut last, mut p, mut row_end) = (0usize, [0usize; 3], 0usize);
     for a in range.clone().step_by(4096) {
         let b = (a + 4096).min(range.end);
         bytes.clear();
         s.put(Quantity::Index, a, b, &mut bytes);
         for (e, x) in (a..b).zip(bytes.chunks_exact(4)) {
             let l = u32::from_le_bytes(x.try_into().expect("four bytes")) as usize;
-            f(e, grid.ijk(l));
+            if l >= last && l < row_end {
+                p[0] += l - last;
+            } else {
+                p = grid.ijk(l);
+                row_end = l - p[0] + nx;
+            }
+            last = l;
+            f(e, p);
         }
     }
 }

@@ -373,6 +373,15 @@ fn usage_errors_exit_2() {
         (vec!["--dmax", "1"], "dmax"),
         (vec!["--memory-budget", "0"], "above 0"),
         (vec!["--map", "nofile"], "NAME=FILE"),
+        // (the output here is .json)
+        (
+            vec!["--vdb-compression", "none"],
+            "applies to .vdb exports only",
+        ),
+        (
+            vec!["--vdb-compression", "lz4"],
+            "[possible values: zip, none]",
+        ),
     ] {
         let e = stderr_of(
             marrow()
@@ -1113,21 +1122,42 @@ fn a_vdb_export_reads_back_in_openvdb_as_the_json_export() {
     image::GrayImage::from_fn(32, 32, |x, y| image::Luma([(x * 8 + y) as u8]))
         .save(&map)
         .unwrap();
-    for f in ["s.json", "s.vdb"] {
+    // the default packing (zip) and `--vdb-compression none`
+    let packings: [(&str, &[&str]); 3] = [
+        ("s.json", &[]),
+        ("s.vdb", &[]),
+        ("s-none.vdb", &["--vdb-compression", "none"]),
+    ];
+    for (f, packing) in packings {
         marrow()
             .args(["bake", "-r", "32", "-q", "--channel"])
             .args(["stiffness:kPa:10:1:1000:log", "--channel"])
             .args(["density:kg/m3:1000:900:1100:linear", "--map"])
             .arg(format!("stiffness={}", map.display()))
+            .args(packing)
             .arg("--out")
             .arg(d.join(f))
             .assert()
             .success();
     }
     let j = read_json(&d.join("s.json")).unwrap();
+    let size = |f: &str| std::fs::metadata(d.join(f)).unwrap().len();
+    assert!(
+        size("s-none.vdb") > size("s.vdb"),
+        "unpacked {} bytes, zipped {}",
+        size("s-none.vdb"),
+        size("s.vdb")
+    );
+    for vdb in ["s.vdb", "s-none.vdb"] {
+        check_vdb_against_json(&python, &d.join(vdb), &j);
+    }
+}
+
+/// The checks of [`a_vdb_export_reads_back_in_openvdb_as_the_json_export`] on one `.vdb`.
+fn check_vdb_against_json(python: &std::ffi::OsStr, vdb: &Path, j: &SiteArrays) {
     let listing = std::process::Command::new("vdb_print")
         .args(["-l", "-m"])
-        .arg(d.join("s.vdb"))
+        .arg(vdb)
         .output()
         .expect("vdb_print (Debian's libopenvdb-tools) runs");
     let listing_text = String::from_utf8_lossy(&listing.stdout).to_string()
@@ -1137,9 +1167,9 @@ fn a_vdb_export_reads_back_in_openvdb_as_the_json_export() {
         "vdb_print: {listing_text}"
     );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/read_vdb.py");
-    let out = std::process::Command::new(&python)
+    let out = std::process::Command::new(python)
         .arg(&script)
-        .arg(d.join("s.vdb"))
+        .arg(vdb)
         .output()
         .unwrap_or_else(|e| panic!("{}: {e}", Path::new(&python).display()));
     assert!(

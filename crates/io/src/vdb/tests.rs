@@ -382,3 +382,56 @@ fn a_key_gives_back_its_coordinates() {
     }
     assert_eq!(unkey(key([65535, 0, 4096])), [65535, 0, 4096]);
 }
+
+/// A ball of more sites than a chunk of the unpacked writer holds (so leaves straddle the
+/// chunks' ends), each with values of its own: both packings read back with every site's
+/// values at its (i, j, k), and the same grids.
+#[test]
+fn a_ball_of_many_chunks_reads_back_site_for_site_in_both_packings() {
+    let n = 64u32;
+    let mut index = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let d = [i, j, k].map(|c| c as f64 - 31.5);
+                if d.iter().map(|x| x * x).sum::<f64>() < 30.0 * 30.0 {
+                    index.push(i + n * (j + n * k));
+                }
+            }
+        }
+    }
+    let m = index.len();
+    assert!(m > 2 * crate::chunks::CHUNK, "{m} sites");
+    let mut s = four_sites();
+    s.grid.dims = [n as usize; 3];
+    s.distance = (0..m as u32).map(|e| e % 23).collect();
+    s.normal = (0..m)
+        .map(|e| [e as f32, -(e as f32), 0.5 * e as f32])
+        .collect();
+    s.depth_weight = vec![1.0; m];
+    s.influence = (0..m).map(|e| 1.0 / (1 + e) as f32).collect();
+    s.channels[0].values = (0..m).map(|e| 1.0 + e as f64).collect();
+    s.channels[0].propagated = s.channels[0].values.clone();
+    s.index = index;
+    let dir = std::env::temp_dir().join(format!("marrow-vdb-ball-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut read_back = Vec::new();
+    for compression in [VdbCompression::None, VdbCompression::Zip] {
+        let path = dir.join(format!("ball-{compression:?}.vdb"));
+        write_vdb_with(&path, &s, compression).unwrap();
+        let (_, grids) = read(&std::fs::read(&path).unwrap());
+        for e in 0..m {
+            let p = s.ijk(e).map(|c| c as i32);
+            let f = |name: &str| grids[name].voxels[&p].clone();
+            let f32s = |x: &[f32]| x.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>();
+            assert_eq!(f("distance"), f32s(&[s.distance[e] as f32]), "{e}");
+            assert_eq!(f("influence"), f32s(&[s.influence[e]]), "{e}");
+            assert_eq!(f("normal"), f32s(&s.normal[e]), "{e}");
+            assert_eq!(f("stiffness"), f32s(&[(1 + e) as f32]), "{e}");
+        }
+        assert!(grids.values().all(|g| g.voxels.len() == m));
+        read_back.push(grids.into_values().map(|g| g.voxels).collect::<Vec<_>>());
+    }
+    assert!(read_back[0] == read_back[1]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

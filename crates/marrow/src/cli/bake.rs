@@ -16,12 +16,30 @@ pub(crate) struct BakeArgs {
     /// finite elements), .vdb (OpenVDB, for Houdini, Blender and Maya) or .npz (NumPy).
     #[arg(long, short = 'o')]
     pub(crate) out: PathBuf,
+    /// How a .vdb packs its leaves: zip (zlib, what OpenVDB built without Blosc writes,
+    /// about a third of the bytes) or none (about twice as fast to write).
+    #[arg(long, value_enum, value_name = "PACKING")]
+    pub(crate) vdb_compression: Option<VdbPacking>,
+}
+
+/// `--vdb-compression`'s values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum VdbPacking {
+    Zip,
+    None,
 }
 
 pub(crate) fn run(args: BakeArgs) -> Result<()> {
     let t0 = Instant::now();
     let out = args.out;
-    marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
+    let format = marrow_io::Format::of(&out).map_err(|e| usage(format!("--out: {e}")))?;
+    if args.vdb_compression.is_some() && format != marrow_io::Format::Vdb {
+        return Err(usage(format!(
+            "--vdb-compression applies to .vdb exports only, and --out is {}; name the \
+             output .vdb or leave the option out",
+            out.display()
+        )));
+    }
     refuse_overwriting_inputs(&out, &args.lattice)?;
     let Baked {
         lattice: lat,
@@ -37,7 +55,13 @@ pub(crate) fn run(args: BakeArgs) -> Result<()> {
     };
     let t = Instant::now();
     // the writers read the lattice in place: no copy of it is made
-    marrow_io::export(&out, &LatticeSites::new(&lat, &maps))?;
+    let sites = LatticeSites::new(&lat, &maps);
+    match args.vdb_compression {
+        Some(VdbPacking::None) => {
+            marrow_io::write_vdb_with(&out, &sites, marrow_io::VdbCompression::None)?
+        }
+        _ => marrow_io::export(&out, &sites)?,
+    }
     steps.push(("export".into(), t.elapsed().as_secs_f64()));
     say(format!(
         "baked a {} into {}",
