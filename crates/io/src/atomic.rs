@@ -64,6 +64,17 @@ pub fn write_atomic(
     };
     mark_in_flight(Some(&tmp));
     let result = (|| {
+        // past the page cache where the file system allows it (see `direct`)
+        match crate::direct::DirectFile::create(&tmp) {
+            Ok(mut d) => {
+                write(&mut d)?;
+                return d.finish();
+            }
+            Err(e) if crate::direct::refused(&e) => {}
+            Err(e) => return Err(e),
+        }
+        // where no file opens for direct I/O: through the page cache, its writeback
+        // started as the file grows
         let f = std::fs::File::create(&tmp)?;
         // a buffer smaller than the exports' chunks (128 KiB and up), so those go to the
         // file directly: one of 1 MiB took a copy of every chunk first

@@ -6,6 +6,7 @@
 mod atomic;
 mod binary;
 mod chunks;
+mod direct;
 mod error;
 mod exp32;
 mod export;
