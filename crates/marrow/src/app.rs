@@ -124,6 +124,7 @@ impl MarrowApp {
                 autosave_error: None,
                 recent: Recent::user(),
                 native_dialogs: crate::files::native_available(),
+                vdb_zip: true,
                 motion_note: None,
             },
             playback: {

@@ -407,10 +407,17 @@ impl Document {
     }
 
     /// Writes the lattice export the file name's extension names (the writers of `marrow
-    /// bake`).
-    pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
+    /// bake`), a `.vdb`'s leaves packed as `vdb` says.
+    pub fn export_lattice(
+        &self,
+        path: &Path,
+        vdb: marrow_io::VdbCompression,
+    ) -> Result<(), DocumentError> {
         let sites = marrow_io::LatticeSites::new(&self.lattice, &[]);
-        Ok(marrow_io::export(path, &sites)?)
+        match marrow_io::Format::of(path)? {
+            marrow_io::Format::Vdb => Ok(marrow_io::write_vdb_with(path, &sites, vdb)?),
+            _ => Ok(marrow_io::export(path, &sites)?),
+        }
     }
 
     /// Writes channel `channel`'s map as a 16-bit grey PNG (atomically).

@@ -1,6 +1,6 @@
 //! What the window remembers between runs, beside the window's own size and place (which
 //! eframe keeps): the brush (its radius as a fraction of the skin's size, so it suits the
-//! next mesh too), the colormap, the layout and the file-dialog choice. Stored as one JSON
+//! next mesh too), the colormap, the layout, the file-dialog choice and the `.vdb` packing. Stored as one JSON
 //! string under [`KEY`] in eframe's storage (`~/.local/share/marrow/app.ron` on Linux);
 //! anything unreadable in it is ignored, field by field, and the defaults stand.
 
@@ -34,6 +34,7 @@ impl MarrowApp {
                 Layout::Map => "map",
             },
             "native_dialogs": self.panels.native_dialogs,
+            "vdb_zip": self.panels.vdb_zip,
         })
         .to_string()
     }
@@ -84,6 +85,9 @@ impl MarrowApp {
         // the system's dialogs only where they can open
         if let Some(n) = v["native_dialogs"].as_bool() {
             self.panels.native_dialogs = n && crate::files::native_available();
+        }
+        if let Some(z) = v["vdb_zip"].as_bool() {
+            self.panels.vdb_zip = z;
         }
     }
 }

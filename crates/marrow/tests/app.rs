@@ -375,6 +375,23 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     );
     let name = &h.state().doc.lattice.channels()[0].channel.name;
     assert!(bytes.windows(name.len()).any(|w| w == name.as_bytes()));
+    let has = |b: &[u8], text: &str| b.windows(text.len()).any(|w| w == text.as_bytes());
+    assert!(has(&bytes, "zip + active values"), "zipped by default");
+    // File > Zip .vdb exports, off: the same grids unpacked
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Zip .vdb exports").click();
+    h.run();
+    assert!(!h.state().panels.vdb_zip);
+    h.state().export_lattice(&vdb).unwrap();
+    let unpacked = std::fs::read(&vdb).unwrap();
+    assert!(!has(&unpacked, "zip + active values") && has(&unpacked, "active values"));
+    assert!(
+        unpacked.len() > bytes.len(),
+        "{} unpacked against {} zipped",
+        unpacked.len(),
+        bytes.len()
+    );
     let e = h
         .state()
         .export_lattice(&dir.join("lattice.xyz"))
@@ -1030,9 +1047,9 @@ impl eframe::Storage for MemoryStorage {
     fn flush(&mut self) {}
 }
 
-/// The brush (its radius as a fraction of the skin's size), the colormap and the layout
-/// come back in the next run through eframe's storage; unreadable fields are skipped one
-/// by one, and garbage changes nothing.
+/// The brush (its radius as a fraction of the skin's size), the colormap, the layout and the
+/// `.vdb` packing come back in the next run through eframe's storage; unreadable fields are
+/// skipped one by one, and garbage changes nothing.
 #[test]
 fn the_brush_colormap_and_layout_are_remembered_between_runs() {
     use marrow::brush::{Falloff, Mode};
@@ -1050,6 +1067,7 @@ fn the_brush_colormap_and_layout_are_remembered_between_runs() {
         app.tools.brush.mirror = Some(0);
         app.view.diverging = true;
         app.view.layout = marrow::view::Layout::Split;
+        app.panels.vdb_zip = false;
     }
     let mut storage = MemoryStorage::default();
     eframe::App::save(h.state_mut(), &mut storage);
@@ -1077,13 +1095,14 @@ fn the_brush_colormap_and_layout_are_remembered_between_runs() {
     );
     assert!(app.view.diverging);
     assert_eq!(app.view.layout, marrow::view::Layout::Split);
+    assert!(!app.panels.vdb_zip);
     // a broken or hostile store: ignored, field by field
     let mut third = harness_on(|cc| MarrowApp::default_character(cc));
     third.step();
     third.state_mut().apply_preferences("not json");
     third
         .state_mut()
-        .apply_preferences(r#"{"brush":{"strength":7,"falloff":"spiky","mode":"set","mirror":5,"radius_of_size":-1},"layout":"nowhere","diverging":"yes"}"#);
+        .apply_preferences(r#"{"brush":{"strength":7,"falloff":"spiky","mode":"set","mirror":5,"radius_of_size":-1},"layout":"nowhere","diverging":"yes","vdb_zip":"no"}"#);
     let b = third.state().tools.brush;
     assert_eq!(
         (b.strength, b.falloff, b.mirror, b.radius),
@@ -1096,5 +1115,6 @@ fn the_brush_colormap_and_layout_are_remembered_between_runs() {
     );
     assert_eq!(b.mode, Mode::Set);
     assert!(!third.state().view.diverging);
+    assert!(third.state().panels.vdb_zip);
     assert_eq!(third.state().view.layout, marrow::view::Layout::Model);
 }

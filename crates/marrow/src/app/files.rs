@@ -150,7 +150,12 @@ impl MarrowApp {
 
     /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
     pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
-        self.doc.export_lattice(path)
+        let packing = if self.panels.vdb_zip {
+            marrow_io::VdbCompression::Zip
+        } else {
+            marrow_io::VdbCompression::None
+        };
+        self.doc.export_lattice(path, packing)
     }
 
     /// Writes the current channel's map as a 16-bit grey PNG (atomically).

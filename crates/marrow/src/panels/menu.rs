@@ -57,6 +57,8 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
             ui.separator();
             ui.checkbox(&mut r.state.native_dialogs, "System file dialogs")
                 .on_hover_text("Use the desktop's own file dialog (the XDG portal or zenity on Linux); off: Marrow's built-in browser.");
+            ui.checkbox(&mut r.state.vdb_zip, "Zip .vdb exports")
+                .on_hover_text("Compress each leaf of an OpenVDB export with zlib, as OpenVDB writes it without Blosc: about a third of the bytes. Off: unpacked, about twice as fast to write.");
         });
         ui.menu_button("Edit", |ui| {
             let h = r.history;

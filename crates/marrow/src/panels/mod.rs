@@ -149,6 +149,9 @@ pub struct PanelState {
     pub recent: Recent,
     /// Use the platform's file dialog (else the built-in browser).
     pub native_dialogs: bool,
+    /// Zip the leaves of `.vdb` exports (else unpacked: three times the bytes, written about
+    /// twice as fast).
+    pub vdb_zip: bool,
     /// What the last motion export wrote.
     pub motion_note: Option<String>,
 }
