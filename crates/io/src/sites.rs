@@ -149,7 +149,11 @@ impl<'a> LatticeSites<'a> {
 }
 
 impl LatticeSites<'_> {
-    /// [`Sites::put`] of the sites at lattice ranks `ranks`.
+    /// [`Sites::put`] of the sites at lattice ranks `ranks`: every quantity gathered from the
+    /// lattice's arrays by rank, a block of sites at a time ([`gather`]), with what is the
+    /// same for every site worked out once a call (the default in the working space, the
+    /// value where nothing is propagated, the depth weight of each distance): the same
+    /// numbers as the per-site methods give.
     fn put_ranks(&self, q: Quantity, ranks: &[u32], out: &mut Vec<u8>) {
         let f = &self.fields;
         match q {
@@ -233,10 +237,7 @@ impl Sites for LatticeSites<'_> {
     fn value(&self, c: usize, e: usize) -> f64 {
         self.lat.value(c, self.rank(e))
     }
-    /// Every quantity gathered from the lattice's arrays by rank, a block of sites at a time
-    /// ([`gather`]), with what is the same for every site worked out once a chunk (the
-    /// default in the working space, the value where nothing is propagated, the depth
-    /// weight of each distance): the same numbers as the per-site methods give.
+    /// The sites' ranks, gathered by [`LatticeSites::put_ranks`].
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
         self.put_ranks(q, &self.order[a..b], out)
     }
