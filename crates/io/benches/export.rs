@@ -92,6 +92,9 @@ fn main() {
             let t = Instant::now();
             write_it(&path).unwrap();
             export.push(t.elapsed());
+            // the file it replaced is freed by a thread of the writer's own: not in the
+            // next timing
+            std::thread::sleep(Duration::from_millis(100));
             let t = Instant::now();
             let mut f = std::fs::File::create(&plain).unwrap();
             f.write_all(&bytes).unwrap();

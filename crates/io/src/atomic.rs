@@ -89,7 +89,19 @@ pub fn write_atomic(
         let _ = std::fs::remove_file(&tmp);
         return Err(werr(e));
     }
+    // the file being replaced, held open across the rename (on Unix a name can be given to
+    // another file while its own is open) and closed on a thread of its own: the file
+    // system frees its blocks when it is closed, 23-25 ms for 85 MB here, and the rename
+    // itself then returns at once
+    #[cfg(unix)]
+    let replaced = std::fs::File::open(path).ok();
     let renamed = std::fs::rename(&tmp, path);
+    #[cfg(unix)]
+    if let Some(f) = replaced {
+        let _ = std::thread::Builder::new()
+            .name("marrow-close-replaced".into())
+            .spawn(move || drop(f));
+    }
     mark_in_flight(None);
     renamed.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
