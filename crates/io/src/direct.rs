@@ -227,6 +227,7 @@ mod tests {
 
     /// Files of no bytes, a few, exactly a block and a block and a few come out at their
     /// length with their bytes (the last block's padding cut).
+    #[cfg(target_os = "linux")]
     #[test]
     fn every_length_comes_out_exact() {
         let dir = std::env::temp_dir().join(format!("marrow-direct-{}", std::process::id()));
