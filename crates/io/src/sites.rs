@@ -51,11 +51,14 @@ pub trait Sites: Sync {
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
         put_each(self, q, a, b, out)
     }
-    /// Appends quantity `q` of the sites `sites` (export ranks, in any order) to `out`, as
-    /// [`Sites::put`] stores it: what a format that lays the sites out in an order of its own
-    /// (the `.vdb`'s leaves) reads, with no copy of the field in export order.
-    fn put_sites(&self, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
-        for &e in sites {
+    /// Turns export ranks into this implementation's own places of their sites ("slots",
+    /// read by [`Sites::put_slots`]), in place. By default the export ranks themselves.
+    fn slots(&self, _sites: &mut [u32]) {}
+    /// Appends quantity `q` of the sites at `slots` ([`Sites::slots`], in any order) to
+    /// `out`, as [`Sites::put`] stores it: what a format that lays the sites out in an order
+    /// of its own (the `.vdb`'s leaves) reads, with no copy of the field in export order.
+    fn put_slots(&self, q: Quantity, slots: &[u32], out: &mut Vec<u8>) {
+        for &e in slots {
             self.put(q, e as usize, e as usize + 1, out)
         }
     }
@@ -241,15 +244,15 @@ impl Sites for LatticeSites<'_> {
     fn put(&self, q: Quantity, a: usize, b: usize, out: &mut Vec<u8>) {
         self.put_ranks(q, &self.order[a..b], out)
     }
-    fn put_sites(&self, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
-        // their ranks a block at a time, each block gathered as `put` gathers a chunk
-        let mut ranks = [0u32; 256];
-        for block in sites.chunks(ranks.len()) {
-            for (r, &e) in ranks.iter_mut().zip(block) {
-                *r = self.order[e as usize];
-            }
-            self.put_ranks(q, &ranks[..block.len()], out);
+    /// A site's slot is its rank in the lattice: the look-up `put` makes for every site,
+    /// made once for a format that reads the sites in an order of its own.
+    fn slots(&self, sites: &mut [u32]) {
+        for e in sites {
+            *e = self.order[*e as usize];
         }
+    }
+    fn put_slots(&self, q: Quantity, slots: &[u32], out: &mut Vec<u8>) {
+        self.put_ranks(q, slots, out)
     }
     fn depth_weights(&self, a: usize, b: usize, out: &mut Vec<f64>) {
         let d = self.fields.distance;
@@ -528,13 +531,15 @@ mod tests {
                 a = b;
             }
             assert!(one == bulk, "{q:?} differs");
-            // any sites in any order, in blocks that straddle put_sites' own (256), as
-            // the per-site values of those sites
+            // any sites in any order, by their slots, as the per-site values of those
+            // sites
             let width = one.len() / m;
             let sites: Vec<u32> = (0..m as u32).rev().step_by(3).chain(0..m as u32).collect();
+            let mut slots = sites.clone();
+            s.slots(&mut slots);
             let mut picked = Vec::new();
-            for block in sites.chunks(300) {
-                s.put_sites(q, block, &mut picked);
+            for block in slots.chunks(300) {
+                s.put_slots(q, block, &mut picked);
             }
             let want: Vec<u8> = sites
                 .iter()

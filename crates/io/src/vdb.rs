@@ -67,7 +67,9 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
             ),
         });
     }
-    let tree = Tree::build(s);
+    let mut tree = Tree::build(s);
+    // the sites' slots, looked up once for the four grids or more that read them
+    tree.order.par_chunks_mut(1 << 15).for_each(|c| s.slots(c));
     let mut grids: Vec<GridSpec> = Vec::new();
     for k in 0..s.channel_count() {
         let c = s.channel(k);
@@ -128,7 +130,7 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
         put(&mut head, &(grids.len() as i32).to_le_bytes());
         out.write(&head)?;
         // the leaves read each site's value from the lattice in tree order
-        // (`Sites::put_sites`): no field is copied in export order first
+        // (`Sites::put_slots`): no field is copied in export order first
         for g in &grids {
             let (q, value_size) = match g.values {
                 Values::Channel(c) => (Quantity::Value(c), 4),
@@ -373,11 +375,11 @@ fn grid_head(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, value_size: u
     v
 }
 
-/// Appends quantity `q` of `sites` (export ranks) as a grid stores it: the distance as a
-/// float.
+/// Appends quantity `q` of `sites` (their slots, [`Sites::slots`]) as a grid stores it: the
+/// distance as a float.
 fn put_values(s: &dyn Sites, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
     let at = out.len();
-    s.put_sites(q, sites, out);
+    s.put_slots(q, sites, out);
     if q == Quantity::Distance {
         for x in out[at..].chunks_exact_mut(4) {
             let v = u32::from_le_bytes(x.try_into().expect("four bytes")) as f32;
@@ -458,7 +460,8 @@ fn put_zipped(v: &mut Vec<u8>, raw: &[u8], z: &mut flate2::Compress) {
 /// voxels, lower internal nodes of 128³, leaves of 8³, each listed depth first in OpenVDB's
 /// order (x slowest, z fastest).
 struct Tree {
-    /// Export ranks of the sites, in tree order.
+    /// The sites in tree order: their export ranks, which `write_vdb_with` then turns into
+    /// their slots ([`Sites::slots`]), what the leaves read.
     order: Vec<u32>,
     /// The active voxels' bounding box, inclusive (the origin alone when empty).
     bbox: ([i32; 3], [i32; 3]),
