@@ -92,9 +92,13 @@ pub fn write_atomic(
     // the file being replaced, held open across the rename (on Unix a name can be given to
     // another file while its own is open) and closed on a thread of its own: the file
     // system frees its blocks when it is closed, 23-25 ms for 85 MB here, and the rename
-    // itself then returns at once
+    // itself then returns at once. Only a regular file: opening a named pipe to read
+    // would wait for a writer, and a link's target is not what the rename frees
     #[cfg(unix)]
-    let replaced = std::fs::File::open(path).ok();
+    let replaced = std::fs::symlink_metadata(path)
+        .is_ok_and(|m| m.is_file())
+        .then(|| std::fs::File::open(path).ok())
+        .flatten();
     let renamed = std::fs::rename(&tmp, path);
     #[cfg(unix)]
     if let Some(f) = replaced {
@@ -218,6 +222,32 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(left, vec![std::ffi::OsString::from("large.bin")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Writing over a named pipe replaces it, as a rename does, without waiting for a writer
+    /// of the pipe (the file being replaced is held open only where it is a regular file).
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_is_replaced_without_waiting() {
+        let dir = std::env::temp_dir().join(format!("marrow-atomic-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("pipe.mlat");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&path)
+            .status()
+            .unwrap();
+        assert!(made.success(), "mkfifo");
+        let (done, wait) = std::sync::mpsc::channel();
+        let p = path.clone();
+        std::thread::spawn(move || {
+            let _ = done.send(write_atomic(&p, |w| w.write_all(b"lattice")).is_ok());
+        });
+        let ok = wait
+            .recv_timeout(std::time::Duration::from_secs(30))
+            .expect("the write waited on the pipe");
+        assert!(ok);
+        assert_eq!(std::fs::read(&path).unwrap(), b"lattice");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

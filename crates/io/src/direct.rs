@@ -21,12 +21,14 @@ use std::sync::mpsc;
 /// size of common disks).
 const ALIGN: usize = 4096;
 /// Bytes of a block handed to the disk at once.
-pub(crate) const BLOCK: usize = 1 << 20;
+const BLOCK: usize = 1 << 20;
 /// Blocks the helper may hold (being written or waiting) before a writer waits for one:
 /// with the one being filled, 3 MiB at most.
 const IN_FLIGHT: usize = 2;
 
-/// A buffer of [`BLOCK`] bytes at an [`ALIGN`]ed address, `len` of them used.
+/// A buffer of [`BLOCK`] bytes at an [`ALIGN`]ed address, `len` of them used (none at all
+/// where made by `Default`: the place of a block handed over).
+#[derive(Default)]
 struct Block {
     mem: Vec<u8>,
     at: usize,
@@ -41,15 +43,11 @@ impl Block {
     }
 }
 
-/// What the helper thread is given: a block to write, its first `len` bytes padded to
-/// [`ALIGN`].
-type Job = Block;
-
 /// A file being written direct: filled a block at a time, each full block written by a
 /// helper thread while the next fills.
 pub(crate) struct DirectFile {
     block: Block,
-    jobs: Option<mpsc::SyncSender<Job>>,
+    jobs: Option<mpsc::SyncSender<Block>>,
     /// Blocks the helper has written, to be filled again.
     done: mpsc::Receiver<Block>,
     /// The helper: it gives back the file when the jobs end, or the first error.
@@ -64,7 +62,7 @@ impl DirectFile {
     /// (or the system's `EINVAL`) means this file system does not take direct I/O.
     pub(crate) fn create(path: &Path) -> std::io::Result<DirectFile> {
         let file = open_direct(path)?;
-        let (jobs, todo) = mpsc::sync_channel::<Job>(IN_FLIGHT - 1);
+        let (jobs, todo) = mpsc::sync_channel::<Block>(IN_FLIGHT - 1);
         let (give_back, done) = mpsc::channel::<Block>();
         let path = path.to_owned();
         let helper = std::thread::Builder::new()
@@ -114,14 +112,7 @@ impl DirectFile {
     /// Writes the last block, cuts the file to its length and syncs it.
     pub(crate) fn finish(mut self) -> std::io::Result<()> {
         if self.block.len > 0 {
-            let last = std::mem::replace(
-                &mut self.block,
-                Block {
-                    mem: Vec::new(),
-                    at: 0,
-                    len: 0,
-                },
-            );
+            let last = std::mem::take(&mut self.block);
             if self
                 .jobs
                 .as_ref()
@@ -175,25 +166,23 @@ impl Drop for DirectFile {
 fn write_blocks(
     mut file: File,
     path: &Path,
-    todo: mpsc::Receiver<Job>,
+    todo: mpsc::Receiver<Block>,
     give_back: mpsc::Sender<Block>,
 ) -> std::io::Result<File> {
-    let mut direct = true;
-    let mut at = 0u64;
+    let mut first = true;
     for mut b in todo {
         let padded = b.len.next_multiple_of(ALIGN);
         b.mem[b.at + b.len..b.at + padded].fill(0);
         let bytes = &b.mem[b.at..b.at + padded];
         match file.write_all(bytes) {
             Ok(()) => {}
-            Err(e) if direct && at == 0 && refused(&e) => {
-                direct = false;
+            Err(e) if first && refused(&e) => {
                 file = std::fs::OpenOptions::new().write(true).open(path)?;
                 file.write_all(bytes)?;
             }
             Err(e) => return Err(e),
         }
-        at += padded as u64;
+        first = false;
         b.len = 0;
         let _ = give_back.send(b);
     }

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use crate::error::{IoError, Result};
 use crate::sites::Sites;
+use crate::vdb::VdbCompression;
 
 /// Export formats, chosen by the file's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,14 +44,19 @@ impl Format {
     }
 }
 
-/// Writes an export in the format its extension names (atomically).
+/// Writes an export in the format its extension names (atomically), a `.vdb` zipped.
 pub fn export(path: &Path, s: &dyn Sites) -> Result<()> {
+    export_with(path, s, VdbCompression::Zip)
+}
+
+/// [`export`], a `.vdb`'s leaves packed as `vdb` says (the other formats have no choice).
+pub fn export_with(path: &Path, s: &dyn Sites, vdb: VdbCompression) -> Result<()> {
     match Format::of(path)? {
         Format::Json => crate::json::write_json(path, s),
         Format::Binary => crate::binary::write_binary(path, s),
         Format::Vti => crate::vti::write_vti(path, s),
         Format::Npz => crate::npz::write_npz(path, s),
         Format::Vtu => crate::vtu::write_vtu(path, s),
-        Format::Vdb => crate::vdb::write_vdb(path, s),
+        Format::Vdb => crate::vdb::write_vdb_with(path, s, vdb),
     }
 }

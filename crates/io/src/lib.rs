@@ -30,7 +30,7 @@ mod zip;
 pub use atomic::{in_flight_temp, write_atomic};
 pub use binary::{read_binary, write_binary, MAGIC};
 pub use error::{IoError, Result};
-pub use export::{export, Format};
+pub use export::{export, export_with, Format};
 pub use gltf_import::{load_gltf, load_gltf_rig, ImportReport};
 pub use header::header_json;
 pub use json::{read_json, write_json};

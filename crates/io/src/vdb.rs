@@ -67,9 +67,7 @@ pub fn write_vdb_with(path: &Path, s: &dyn Sites, compression: VdbCompression) -
             ),
         });
     }
-    let mut tree = Tree::build(s);
-    // the sites' slots, looked up once for the four grids or more that read them
-    tree.order.par_chunks_mut(1 << 15).for_each(|c| s.slots(c));
+    let tree = Tree::build(s);
     let mut grids: Vec<GridSpec> = Vec::new();
     for k in 0..s.channel_count() {
         let c = s.channel(k);
@@ -460,8 +458,7 @@ fn put_zipped(v: &mut Vec<u8>, raw: &[u8], z: &mut flate2::Compress) {
 /// voxels, lower internal nodes of 128³, leaves of 8³, each listed depth first in OpenVDB's
 /// order (x slowest, z fastest).
 struct Tree {
-    /// The sites in tree order: their export ranks, which `write_vdb_with` then turns into
-    /// their slots ([`Sites::slots`]), what the leaves read.
+    /// The sites' slots ([`Sites::slots`], what the leaves read) in tree order.
     order: Vec<u32>,
     /// The active voxels' bounding box, inclusive (the origin alone when empty).
     bbox: ([i32; 3], [i32; 3]),
@@ -653,6 +650,8 @@ impl Tree {
             });
         });
         t.order = order.into_iter().map(|x| x.into_inner()).collect();
+        // export ranks to slots, looked up once for the four grids or more that read them
+        t.order.par_chunks_mut(1 << 15).for_each(|c| s.slots(c));
         t
     }
 }

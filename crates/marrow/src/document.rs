@@ -414,10 +414,7 @@ impl Document {
         vdb: marrow_io::VdbCompression,
     ) -> Result<(), DocumentError> {
         let sites = marrow_io::LatticeSites::new(&self.lattice, &[]);
-        match marrow_io::Format::of(path)? {
-            marrow_io::Format::Vdb => Ok(marrow_io::write_vdb_with(path, &sites, vdb)?),
-            _ => Ok(marrow_io::export(path, &sites)?),
-        }
+        Ok(marrow_io::export_with(path, &sites, vdb)?)
     }
 
     /// Writes channel `channel`'s map as a 16-bit grey PNG (atomically).

@@ -55,13 +55,11 @@ pub(crate) fn run(args: BakeArgs) -> Result<()> {
     };
     let t = Instant::now();
     // the writers read the lattice in place: no copy of it is made
-    let sites = LatticeSites::new(&lat, &maps);
-    match args.vdb_compression {
-        Some(VdbPacking::None) => {
-            marrow_io::write_vdb_with(&out, &sites, marrow_io::VdbCompression::None)?
-        }
-        _ => marrow_io::export(&out, &sites)?,
-    }
+    let vdb = match args.vdb_compression {
+        Some(VdbPacking::None) => marrow_io::VdbCompression::None,
+        _ => marrow_io::VdbCompression::Zip,
+    };
+    marrow_io::export_with(&out, &LatticeSites::new(&lat, &maps), vdb)?;
     steps.push(("export".into(), t.elapsed().as_secs_f64()));
     say(format!(
         "baked a {} into {}",
