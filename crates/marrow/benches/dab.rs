@@ -58,7 +58,7 @@ fn one(s: &mut Setup, k: usize) -> [f64; 4] {
     s.brush.value = (k % 5) as f64 / 4.0;
     // the app's own dab path: the dab, its undo record, the lattice update, the upload
     let dab = dab_skin(
-        &mut s.doc.lattice,
+        s.doc.lattice_mut(),
         &s.picker,
         0,
         &s.brush,

@@ -148,6 +148,7 @@ impl MarrowApp {
                 rebake: None,
                 autosave: Autosave::new(crate::autosave::folder()),
                 motion: None,
+                export: None,
             },
             gpu,
             dialogs: Dialogs::default(),
@@ -225,6 +226,11 @@ impl MarrowApp {
     /// Takes a finished rebake's geometry, if any, and lays the channels on it (as they are
     /// then, so painting during a rebake is kept).
     pub fn poll_rebake(&mut self) {
+        // (a lattice export reads the lattice: the new one comes in once it ends, so the
+        // two are not in memory together)
+        if self.exporting_lattice() {
+            return;
+        }
         let Some(r) = &mut self.jobs.rebake else {
             return;
         };
@@ -239,7 +245,7 @@ impl MarrowApp {
                 if let Some(t) = r.transaction {
                     self.history.commit(t);
                 }
-                self.doc.lattice = lat;
+                self.doc.set_lattice(lat);
                 self.view.follow(&self.doc.lattice);
                 self.new_scene();
             }
@@ -333,7 +339,7 @@ impl MarrowApp {
     pub fn dab_at(&mut self, centre: [f64; 3], pressure: f64) {
         let brush = self.tools.effective_brush();
         let dab = crate::tools::dab_skin(
-            &mut self.doc.lattice,
+            self.doc.lattice_mut(),
             &self.view.picker,
             self.view.channel,
             &brush,
@@ -350,7 +356,7 @@ impl MarrowApp {
             .tools
             .texture_radius(&self.doc.lattice, self.doc.map(self.view.channel));
         let dab =
-            crate::tools::dab_map(&mut self.doc.lattice, self.view.channel, &brush, c, radius);
+            crate::tools::dab_map(self.doc.lattice_mut(), self.view.channel, &brush, c, radius);
         self.record_dab(dab);
     }
 
@@ -365,7 +371,7 @@ impl MarrowApp {
     pub fn flood_fill(&mut self) {
         self.end_stroke();
         let value = self.tools.brush.value as f32;
-        let dab = crate::tools::fill(&mut self.doc.lattice, self.view.channel, |_| value);
+        let dab = crate::tools::fill(self.doc.lattice_mut(), self.view.channel, |_| value);
         self.record_dab(dab);
     }
 
@@ -485,7 +491,7 @@ impl MarrowApp {
         if !(merge && self.history.last_is(|a| matches!(a, Action::DMax(_)))) {
             self.history.push(Action::DMax(before));
         }
-        if let Err(e) = self.doc.lattice.set_d_max(d_max) {
+        if let Err(e) = self.doc.lattice_mut().set_d_max(d_max) {
             self.panels.rebake_error = Some(e.to_string());
         }
         self.set_field(self.view.field);
@@ -526,8 +532,14 @@ impl MarrowApp {
         }
     }
 
-    /// Applies what a panel or dialog asked for.
+    /// Applies what a panel, a dialog or a shortcut asked for; while a lattice export reads
+    /// the lattice, the request waits for it to end ([`MarrowApp::poll_export`] applies
+    /// the waiting ones then, in order).
     fn apply(&mut self, r: Request, ctx: &egui::Context) {
+        if let Some(e) = &mut self.jobs.export {
+            e.waiting.push(r);
+            return;
+        }
         match r {
             Request::Run(c) => self.run(c),
             Request::OpenRecent(p) => self.open_recent(&p),
@@ -563,6 +575,7 @@ impl MarrowApp {
                 }
             }
             Request::OpenNow(p) => self.open_in_background(&p),
+            Request::Open(p) => self.request_open(&p),
             Request::SaveThenOpen(p) => {
                 let saved = match self.doc.project_path.clone() {
                     Some(at) => self.save_to(&at),
@@ -611,6 +624,7 @@ impl MarrowApp {
         if let Some([w, h]) = self.resize_to.take() {
             ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(egui::vec2(w, h)));
         }
+        self.poll_export(ctx);
         self.poll_rebake();
         self.poll_opening(ctx);
         self.tick_playback(ctx);
@@ -651,7 +665,15 @@ impl MarrowApp {
                 .find(|p| !p.as_os_str().is_empty())
         });
         if let Some(path) = dropped {
-            self.request_open(&path);
+            self.apply(Request::Open(path), ctx);
+        }
+        // quitting while a lattice export writes waits for it (its file would be left
+        // half made), then asks again
+        if let Some(e) = &mut self.jobs.export {
+            if ctx.input(|i| i.viewport().close_requested()) {
+                ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+                e.close_after = true;
+            }
         }
         // quitting with unsaved changes asks first
         if ctx.input(|i| i.viewport().close_requested())
@@ -662,7 +684,7 @@ impl MarrowApp {
             self.dialogs.confirm_close = true;
         }
         for c in Command::pressed_now(ctx) {
-            self.run(c);
+            self.apply(Request::Run(c), ctx);
         }
         // F held: horizontal mouse motion changes the radius (as Blender's F)
         if !ctx.egui_wants_keyboard_input() {

@@ -2,6 +2,7 @@
 //! to; opening, saving and the exports. Nothing here knows about the window.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use marrow_lattice::{Channel, Geometry, Lattice, MapImage, MapSource, Scale, Settings};
 
@@ -187,8 +188,9 @@ pub enum Effect {
 
 /// The open document.
 pub struct Document {
-    /// The lattice and its channels.
-    pub lattice: Lattice,
+    /// The lattice and its channels, shared with a lattice export that reads it on a thread
+    /// while it runs (the window's edits wait for it: [`Document::lattice_mut`]).
+    pub lattice: Arc<Lattice>,
     /// The name shown in the title bar.
     pub name: String,
     /// Where it was last saved or opened as a project.
@@ -204,7 +206,7 @@ impl Document {
     /// A document of `lattice` with no file yet.
     pub fn new(lattice: Lattice, name: String) -> Document {
         Document {
-            lattice,
+            lattice: Arc::new(lattice),
             name,
             project_path: None,
             rig: None,
@@ -216,12 +218,31 @@ impl Document {
     /// a project.
     pub fn opened(path: &Path, loaded: Loaded) -> Document {
         Document {
-            lattice: loaded.lattice,
+            lattice: Arc::new(loaded.lattice),
             name: file_name(path, "document"),
             project_path: is_project_path(path).then(|| path.to_owned()),
             rig: loaded.rig,
             simulation: loaded.simulation,
         }
+    }
+
+    /// The lattice, to change. A lattice export reading it on a thread holds it while it
+    /// runs: the window holds its edits back until the export ends, and a change that
+    /// comes meanwhile all the same waits here for the export to let go of it (the
+    /// lattice is never copied for an export).
+    pub fn lattice_mut(&mut self) -> &mut Lattice {
+        // only the window's thread makes the exports' handles, so none appears once they
+        // are all gone
+        while Arc::strong_count(&self.lattice) > 1 {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        Arc::get_mut(&mut self.lattice).expect("no export holds the lattice")
+    }
+
+    /// Replaces the lattice (a rebake's result); an export reading the old one goes on
+    /// with it.
+    pub fn set_lattice(&mut self, lattice: Lattice) {
+        self.lattice = Arc::new(lattice);
     }
 
     /// The document as a project.
@@ -275,7 +296,7 @@ impl Document {
                 .and_then(|map| crate::brush::bounds(map, texels.iter().copied()))
         });
         let report = self
-            .lattice
+            .lattice_mut()
             .update(channel, &marrow_lattice::Dirty::Texels(texels))?;
         Ok(Upload {
             channel,
@@ -289,7 +310,7 @@ impl Document {
     /// lattice settings the document has now (a rebake's under way). Returns the change that
     /// takes it back and what the window must refresh; None where it no longer applies.
     pub fn apply(&mut self, a: Action, settings: Settings) -> Option<(Action, Effect)> {
-        let lat = &mut self.lattice;
+        let lat = self.lattice_mut();
         Some(match a {
             Action::Paint(mut s) => {
                 let Ok(MapSource::Image(map)) = lat.source_mut(s.channel) else {
@@ -361,11 +382,11 @@ impl Document {
                 Some(m) => MapSource::Image(MapImage::filled(m.width, m.height, 0.0)),
                 None => MapSource::None,
             };
-            let added = self.lattice.add_channel(channel, source)?;
+            let added = self.lattice_mut().add_channel(channel, source)?;
             Ok((Action::Remove { index: added }, added))
         } else {
             let old = self.lattice.channels()[index].channel.clone();
-            self.lattice.set_channel(index, channel)?;
+            self.lattice_mut().set_channel(index, channel)?;
             Ok((
                 Action::Channel {
                     index,
@@ -390,7 +411,8 @@ impl Document {
             img.wrap = m.wrap;
         }
         let old = self.lattice.source(channel)?.clone();
-        self.lattice.set_source(channel, MapSource::Image(img))?;
+        self.lattice_mut()
+            .set_source(channel, MapSource::Image(img))?;
         Ok(Action::Source {
             index: channel,
             source: old,
@@ -404,17 +426,6 @@ impl Document {
             self.lattice.d_max_setting(),
             self.channels(),
         )?)
-    }
-
-    /// Writes the lattice export the file name's extension names (the writers of `marrow
-    /// bake`), a `.vdb`'s leaves packed as `vdb` says.
-    pub fn export_lattice(
-        &self,
-        path: &Path,
-        vdb: marrow_io::VdbCompression,
-    ) -> Result<(), DocumentError> {
-        let sites = marrow_io::LatticeSites::new(&self.lattice, &[]);
-        Ok(marrow_io::export_with(path, &sites, vdb)?)
     }
 
     /// Writes channel `channel`'s map as a 16-bit grey PNG (atomically).
@@ -435,6 +446,17 @@ impl Document {
     }
 }
 
+/// Writes the export of `lattice` the file name's extension names (the writers of `marrow
+/// bake`), a `.vdb`'s leaves packed as `vdb` says.
+pub fn export_lattice(
+    lattice: &Lattice,
+    path: &Path,
+    vdb: marrow_io::VdbCompression,
+) -> Result<(), DocumentError> {
+    let sites = marrow_io::LatticeSites::new(lattice, &[]);
+    Ok(marrow_io::export_with(path, &sites, vdb)?)
+}
+
 /// The file name of `path` for display (`fallback` when it has none).
 pub fn file_name(path: &Path, fallback: &str) -> String {
     path.file_name()
@@ -444,6 +466,45 @@ pub fn file_name(path: &Path, fallback: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A change of the lattice waits for an export that reads it to let go of it: the
+    /// export's thread marks that it is done before it drops its handle, and the change
+    /// finds the mark.
+    #[test]
+    fn a_change_waits_for_the_export_reading_the_lattice() {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let mut doc = Document::new(
+            Lattice::assemble(
+                Geometry::build(
+                    marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 16, 8),
+                    Settings {
+                        resolution: 12,
+                        ..Default::default()
+                    },
+                )
+                .unwrap(),
+                None,
+                [(default_channel(), MapSource::None)],
+            )
+            .unwrap(),
+            "sphere".into(),
+        );
+        let held = Arc::clone(&doc.lattice);
+        let done = Arc::new(AtomicBool::new(false));
+        let mark = Arc::clone(&done);
+        let reader = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            mark.store(true, Ordering::SeqCst);
+            drop(held);
+        });
+        doc.lattice_mut().set_d_max(Some(2)).unwrap();
+        assert!(
+            done.load(Ordering::SeqCst),
+            "the change came before the export ended"
+        );
+        reader.join().unwrap();
+        assert_eq!(doc.lattice.d_max_setting(), Some(2));
+    }
 
     /// A mesh opens at the suggested resolution (`marrow info`'s), or at the one asked for
     /// (`marrow MESH --resolution N`); a project keeps its own.

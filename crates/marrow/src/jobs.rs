@@ -77,4 +77,19 @@ pub struct Jobs {
     pub autosave: Autosave,
     /// A motion export under way: the file it writes, and the job (the frames it wrote).
     pub motion: Option<(PathBuf, Background<Result<usize, String>>)>,
+    /// A lattice export under way.
+    pub export: Option<Exporting>,
+}
+
+/// A lattice export on a thread: it reads the document's lattice in place (a handle on it,
+/// never a copy), so what would change the lattice waits for it to end.
+pub struct Exporting {
+    /// The file it writes.
+    pub path: PathBuf,
+    /// The job.
+    pub job: Background<Result<(), DocumentError>>,
+    /// What the window was asked to do meanwhile, in order: done when the export ends.
+    pub waiting: Vec<crate::panels::Request>,
+    /// The window was asked to close meanwhile: it is asked again when the export ends.
+    pub close_after: bool,
 }

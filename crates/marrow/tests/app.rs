@@ -34,6 +34,13 @@ fn harness() -> Harness<'static, MarrowApp> {
     harness_on(|cc| MarrowApp::new(cc, painting_lattice(), "humanoid".into()))
 }
 
+/// File > Export lattice to `path`, waited for (it is written on a thread): no error shown.
+fn export(h: &mut Harness<'static, MarrowApp>, path: &std::path::Path) {
+    h.state_mut().export_lattice(path).unwrap();
+    step_while(h, MarrowApp::exporting_lattice, "the lattice export");
+    assert_eq!(h.state().dialogs.error, None);
+}
+
 /// A left-button stroke through `path` (screen points), one frame per point.
 fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
     h.hover_at(path[0]);
@@ -358,7 +365,7 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     let dir = std::env::temp_dir().join(format!("marrow-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("lattice.mlat");
-    h.state().export_lattice(&out).unwrap();
+    export(&mut h, &out);
     let back = marrow_io::read_binary(&out).unwrap();
     assert_eq!(
         back.index,
@@ -366,7 +373,7 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     );
     // and the OpenVDB volume for Houdini and Blender (read back by OpenVDB in tests/cli.rs)
     let vdb = dir.join("lattice.vdb");
-    h.state().export_lattice(&vdb).unwrap();
+    export(&mut h, &vdb);
     let bytes = std::fs::read(&vdb).unwrap();
     assert_eq!(
         &bytes[..12],
@@ -383,7 +390,7 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     h.get_by_label("Zip .vdb exports").click();
     h.run();
     assert!(!h.state().panels.vdb_zip);
-    h.state().export_lattice(&vdb).unwrap();
+    export(&mut h, &vdb);
     let unpacked = std::fs::read(&vdb).unwrap();
     assert!(!has(&unpacked, "zip + active values") && has(&unpacked, "active values"));
     assert!(
@@ -393,12 +400,59 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
         bytes.len()
     );
     let e = h
-        .state()
+        .state_mut()
         .export_lattice(&dir.join("lattice.xyz"))
         .unwrap_err()
         .to_string();
     assert!(e.contains(".mlat") && e.contains(".vdb"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A lattice export reads the lattice on a thread while the window goes on drawing: its
+/// note shows, and what would change the lattice (here an undo by its shortcut) waits for
+/// it and comes after it, in order.
+#[test]
+fn edits_wait_for_a_lattice_export_and_follow_it() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    h.run_steps(2);
+    let map0 = map_of(h.state());
+    h.state_mut().tools.brush.value = 0.9;
+    h.state_mut().flood_fill();
+    h.run();
+    let filled = map_of(h.state());
+    assert_ne!(filled, map0);
+    // an export that holds the lattice until the test lets it go, as a slow disk would (at
+    // most 30 s: a change that did not wait would wait for it in `lattice_mut`)
+    let (go, gate) = std::sync::mpsc::channel::<()>();
+    let lattice = std::sync::Arc::clone(&h.state().doc.lattice);
+    let job = marrow::background::Background::spawn(move |_| {
+        let _ = gate.recv_timeout(std::time::Duration::from_secs(30));
+        drop(lattice);
+        Ok(())
+    });
+    h.state_mut().jobs.export = Some(marrow::jobs::Exporting {
+        path: "slow.mlat".into(),
+        job,
+        waiting: Vec::new(),
+        close_after: false,
+    });
+    // (the note's spinner draws every frame: steps, not `run`)
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("Exporting slow.mlat").is_some());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(3);
+    assert!(map_of(h.state()) == filled, "the undo waits for the export");
+    let waiting = h.state().jobs.export.as_ref().map(|e| e.waiting.len());
+    assert_eq!(waiting, Some(1));
+    go.send(()).unwrap();
+    step_while(&mut h, MarrowApp::exporting_lattice, "the lattice export");
+    h.run();
+    assert!(
+        map_of(h.state()) == map0,
+        "the undo came once the export ended"
+    );
+    assert!(h.query_by_label_contains("Exporting").is_none());
 }
 
 #[test]

@@ -78,15 +78,7 @@ impl MarrowApp {
         };
         let result = match o.job.poll() {
             Poll::Running => {
-                let name = crate::document::file_name(&o.path, &o.path.display().to_string());
-                let secs = o.job.seconds();
-                egui::Modal::new(egui::Id::unique("opening")).show(ctx, |ui| {
-                    ui.horizontal(|ui| {
-                        ui.spinner();
-                        ui.label(format!("Opening {name} ({secs:.1} s)"));
-                    });
-                });
-                ctx.request_repaint_after(std::time::Duration::from_millis(50));
+                busy_note(ctx, "opening", "Opening", &o.path, o.job.seconds());
                 return;
             }
             Poll::Done(r) => r,
@@ -148,14 +140,60 @@ impl MarrowApp {
 
     // ---- maps and exports ----
 
-    /// Writes the lattice export the file name's extension names (the writers of `marrow bake`).
-    pub fn export_lattice(&self, path: &Path) -> Result<(), DocumentError> {
+    /// Starts writing the lattice export the file name's extension names (the writers of
+    /// `marrow bake`) on a thread: the window goes on drawing, with a note that holds edits
+    /// back until the file is written ([`MarrowApp::poll_export`]). A name no format has is
+    /// refused at once.
+    pub fn export_lattice(&mut self, path: &Path) -> Result<(), DocumentError> {
+        marrow_io::Format::of(path)?;
         let packing = if self.panels.vdb_zip {
             marrow_io::VdbCompression::Zip
         } else {
             marrow_io::VdbCompression::None
         };
-        self.doc.export_lattice(path, packing)
+        let lattice = std::sync::Arc::clone(&self.doc.lattice);
+        let out = path.to_owned();
+        let job = crate::background::Background::spawn(move |_| {
+            crate::document::export_lattice(&lattice, &out, packing)
+        });
+        self.jobs.export = Some(crate::jobs::Exporting {
+            path: path.to_owned(),
+            job,
+            waiting: Vec::new(),
+            close_after: false,
+        });
+        Ok(())
+    }
+
+    /// Whether a lattice export is being written.
+    pub fn exporting_lattice(&self) -> bool {
+        self.jobs.export.is_some()
+    }
+
+    /// Shows the lattice export under way, and when it ends shows its error, if any, then
+    /// does what was asked for meanwhile.
+    pub(super) fn poll_export(&mut self, ctx: &egui::Context) {
+        let Some(e) = &mut self.jobs.export else {
+            return;
+        };
+        let result = match e.job.poll() {
+            Poll::Running => {
+                busy_note(ctx, "exporting", "Exporting", &e.path, e.job.seconds());
+                return;
+            }
+            Poll::Done(r) => r,
+            Poll::Lost => Err(DocumentError::Lost("the lattice export")),
+        };
+        let e = self.jobs.export.take().expect("polled above");
+        if let Err(err) = result {
+            self.dialogs.error = Some(err.to_string());
+        }
+        for r in e.waiting {
+            self.apply(r, ctx);
+        }
+        if e.close_after {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
     }
 
     /// Writes the current channel's map as a 16-bit grey PNG (atomically).
@@ -171,7 +209,7 @@ impl MarrowApp {
         match self.doc.map(channel) {
             Some(m) if m.width == img.width && m.height == img.height => {
                 let texels = img.texels;
-                let dab = crate::tools::fill(&mut self.doc.lattice, channel, |i| texels[i]);
+                let dab = crate::tools::fill(self.doc.lattice_mut(), channel, |i| texels[i]);
                 self.record_dab(dab);
             }
             _ => {
@@ -291,4 +329,17 @@ impl MarrowApp {
             self.open_in_background(path);
         }
     }
+}
+
+/// The note over the window while a job on file `path` runs (`doing`: "Opening", say), with
+/// the seconds it has taken; it blocks the window's controls, and comes back every 50 ms.
+fn busy_note(ctx: &egui::Context, id: &str, doing: &str, path: &Path, secs: f64) {
+    let name = crate::document::file_name(path, &path.display().to_string());
+    egui::Modal::new(egui::Id::unique(id)).show(ctx, |ui| {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("{doing} {name} ({secs:.1} s)"));
+        });
+    });
+    ctx.request_repaint_after(std::time::Duration::from_millis(50));
 }

@@ -213,7 +213,7 @@ impl MarrowApp {
                 .expect("a valid channel");
         match self
             .doc
-            .lattice
+            .lattice_mut()
             .add_channel(channel, marrow_lattice::MapSource::Image(map))
         {
             Ok(index) => {

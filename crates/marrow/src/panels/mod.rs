@@ -73,6 +73,8 @@ pub enum Request {
     FileChosen(Purpose, PathBuf),
     /// Open this file now (the unsaved changes are dropped).
     OpenNow(PathBuf),
+    /// Open this file as File > Open does (asking first where there are unsaved changes).
+    Open(PathBuf),
     /// Save where the project was saved last, then open this file.
     SaveThenOpen(PathBuf),
     /// Open the work offered for recovery.

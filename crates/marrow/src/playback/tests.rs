@@ -82,7 +82,7 @@ fn a_dab_while_playing_changes_exactly_its_elements_as_a_fresh_build() {
         })
         .map(|(x, y)| y * w + x)
         .collect();
-    if let Ok(marrow_lattice::MapSource::Image(m)) = doc.lattice.source_mut(0) {
+    if let Ok(marrow_lattice::MapSource::Image(m)) = doc.lattice_mut().source_mut(0) {
         for &t in &texels {
             m.texels[t as usize] = 0.95;
         }
@@ -187,22 +187,24 @@ fn centimetre_meshes_are_guessed() {
             .for_each(|p| *p = p.map(|x| 100.0 * x));
         m
     };
-    doc.lattice = marrow_lattice::Lattice::assemble(
-        marrow_lattice::Geometry::build(
-            mesh,
-            marrow_lattice::Settings {
-                resolution: 24,
-                ..Default::default()
-            },
+    doc.lattice = std::sync::Arc::new(
+        marrow_lattice::Lattice::assemble(
+            marrow_lattice::Geometry::build(
+                mesh,
+                marrow_lattice::Settings {
+                    resolution: 24,
+                    ..Default::default()
+                },
+            )
+            .unwrap(),
+            None,
+            [(
+                crate::document::default_channel(),
+                marrow_lattice::MapSource::None,
+            )],
         )
         .unwrap(),
-        None,
-        [(
-            crate::document::default_channel(),
-            marrow_lattice::MapSource::None,
-        )],
-    )
-    .unwrap();
+    );
     let s = interactive_settings(&doc);
     assert_eq!(s.meters_per_unit, 0.01);
     assert_eq!(s.youngs, "stiffness");
