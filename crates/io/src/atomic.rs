@@ -63,6 +63,11 @@ pub fn write_atomic(
         error,
     };
     mark_in_flight(Some(&tmp));
+    // from here on, an error or a panic (a bug in a writer) leaves no temporary file
+    let mut temp = Temp {
+        path: &tmp,
+        armed: true,
+    };
     let result = (|| {
         // past the page cache where the file system allows it (see `direct`)
         match crate::direct::DirectFile::create(&tmp) {
@@ -84,11 +89,7 @@ pub fn write_atomic(
         b.into_inner().map_err(|e| e.into_error())?.finish()?;
         Ok(())
     })();
-    if let Err(e) = result {
-        mark_in_flight(None);
-        let _ = std::fs::remove_file(&tmp);
-        return Err(werr(e));
-    }
+    result.map_err(werr)?;
     // the file being replaced, held open across the rename (on Unix a name can be given to
     // another file while its own is open) and closed on a thread of its own: the file
     // system frees its blocks when it is closed, 23-25 ms for 85 MB here, and the rename
@@ -106,11 +107,26 @@ pub fn write_atomic(
             .name("marrow-close-replaced".into())
             .spawn(move || drop(f));
     }
+    renamed.map_err(werr)?;
+    temp.armed = false;
     mark_in_flight(None);
-    renamed.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        werr(e)
-    })
+    Ok(())
+}
+
+/// An atomic write's temporary file: removed when dropped armed (the write failed or
+/// panicked), and no longer marked for the signal handler.
+struct Temp<'a> {
+    path: &'a Path,
+    armed: bool,
+}
+
+impl Drop for Temp<'_> {
+    fn drop(&mut self) {
+        if self.armed {
+            mark_in_flight(None);
+            let _ = std::fs::remove_file(self.path);
+        }
+    }
 }
 
 /// A file that starts its own writeback as it grows: after every [`EarlySync::EVERY`]
@@ -248,6 +264,30 @@ mod tests {
             .expect("the write waited on the pipe");
         assert!(ok);
         assert_eq!(std::fs::read(&path).unwrap(), b"lattice");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A writer that panics part way (a bug) leaves the file as it was and no temporary
+    /// file beside it: the app's exports write on a thread of their own, and the window
+    /// goes on after one dies.
+    #[test]
+    fn a_writer_that_panics_leaves_the_old_file_and_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("marrow-atomic-panic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("kept.bin");
+        std::fs::write(&path, b"old").unwrap();
+        let chunk = vec![1u8; 1 << 20];
+        let caught = std::panic::catch_unwind(|| {
+            write_atomic(&path, |w| {
+                for _ in 0..5 {
+                    w.write_all(&chunk)?;
+                }
+                panic!("a bug in a writer")
+            })
+        });
+        assert!(caught.is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
