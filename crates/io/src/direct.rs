@@ -99,13 +99,21 @@ impl DirectFile {
         }
     }
 
-    /// The helper's error, once it has stopped.
-    fn failure(&mut self) -> std::io::Error {
+    /// Ends the helper's queue and waits for it: the file, or the helper's error.
+    fn stop(&mut self) -> std::io::Result<File> {
         self.jobs = None;
         match self.helper.take().map(|h| h.join()) {
-            Some(Ok(Err(e))) => e,
-            Some(Err(_)) => std::io::Error::other("the direct write thread panicked"),
-            _ => std::io::Error::other("the direct write thread stopped"),
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(std::io::Error::other("the direct write thread panicked")),
+            None => Err(std::io::Error::other("the direct write thread stopped")),
+        }
+    }
+
+    /// The helper's error, once it has stopped (a send to it or a block from it failed).
+    fn failure(&mut self) -> std::io::Error {
+        match self.stop() {
+            Err(e) => e,
+            Ok(_) => std::io::Error::other("the direct write thread stopped"),
         }
     }
 
@@ -122,11 +130,7 @@ impl DirectFile {
                 return Err(self.failure());
             }
         }
-        self.jobs = None;
-        let file = match self.helper.take().map(|h| h.join()) {
-            Some(Ok(r)) => r?,
-            _ => return Err(std::io::Error::other("the direct write thread panicked")),
-        };
+        let file = self.stop()?;
         file.set_len(self.len)?;
         file.sync_all()
     }
@@ -152,9 +156,8 @@ impl Write for DirectFile {
 impl Drop for DirectFile {
     fn drop(&mut self) {
         // a write given up part way: the helper stops with its queue
-        self.jobs = None;
-        if let Some(h) = self.helper.take() {
-            let _ = h.join();
+        if self.helper.is_some() {
+            let _ = self.stop();
         }
     }
 }

@@ -349,24 +349,19 @@ fn grid_head(g: &GridSpec, tree: &Tree, s: &dyn Sites, flags: u32, value_size: u
             put(v, &0i64.to_le_bytes()); // an empty chunk, stored
         }
     };
-    let words = |v: &mut Vec<u8>, w: &[u64]| {
-        for x in w {
-            put(v, &x.to_le_bytes());
-        }
-    };
     for u in &tree.uppers {
         for c in u.origin {
             put(&mut v, &c.to_le_bytes());
         }
-        words(&mut v, &u.mask[..]);
+        put_words(&mut v, &u.mask[..]);
         put(&mut v, &[0u8; 4096]); // no active tiles
         no_values(&mut v);
         for l in &tree.lowers[u.lowers.clone()] {
-            words(&mut v, &l.mask);
+            put_words(&mut v, &l.mask);
             put(&mut v, &[0u8; 512]);
             no_values(&mut v);
             for leaf in &tree.leaves[l.leaves.clone()] {
-                words(&mut v, &leaf.mask);
+                put_words(&mut v, &leaf.mask);
             }
         }
     }
@@ -390,10 +385,15 @@ fn put_values(s: &dyn Sites, q: Quantity, sites: &[u32], out: &mut Vec<u8>) {
 const LEAF_HEAD: usize = 64 + 1;
 
 fn put_leaf_head(v: &mut Vec<u8>, leaf: &Leaf) {
-    for x in leaf.mask {
+    put_words(v, &leaf.mask);
+    v.push(NO_MASK_OR_INACTIVE_VALS);
+}
+
+/// A node's mask: its 64-bit words, little-endian.
+fn put_words(v: &mut Vec<u8>, w: &[u64]) {
+    for x in w {
         put(v, &x.to_le_bytes());
     }
-    v.push(NO_MASK_OR_INACTIVE_VALS);
 }
 
 /// The uncompressed leaves' bytes for sites `a..b` in tree order: a leaf's head where its

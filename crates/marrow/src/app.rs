@@ -3,31 +3,31 @@
 //! panels' and dialogs' state), polls the jobs, autosaves and applies what the panels asked
 //! for. Beside it: `app/layout.rs` lays the panels out each frame (and reads what lies
 //! under the pointer), `app/files.rs` opens, saves, recovers and exports, `app/play.rs`
-//! glues the timeline, `app/probe.rs` is `marrow --screenshot`. Where a thing lives:
+//! glues the timeline, `app/rebake.rs` rebakes on new lattice settings, `app/probe.rs` is
+//! `marrow --screenshot`. Where a thing lives:
 //!
 //! - `document.rs`: the lattice and its file; opening, saving, exports, the lattice update.
 //! - `history.rs`: undo and redo, transactions for changes whose effect comes later.
 //! - `tools.rs`: the brush, its stroke state and the dab path.
 //! - `view.rs`: camera, cross-section, field, slices, layout, what lies under the pointer.
-//! - `jobs.rs`, `background.rs`: work on threads (open, rebake, autosave).
+//! - `jobs.rs`, `background.rs`: work on threads (open, rebake, autosave, exports).
 //! - `gpu.rs`: renderers and offscreen targets.
 //! - `commands.rs`: the commands, their shortcuts and help; `panels/`: the panels;
 //!   `dialogs.rs`: the windows over the main one; `files.rs`: file dialogs and recent files.
 
 use std::time::Instant;
 
-use marrow_lattice::{Channel, Scale, Settings};
+use marrow_lattice::{Channel, Scale};
 use marrow_viewer::Field;
 
 use crate::autosave::Autosave;
-use crate::background::Poll;
 use crate::commands::Command;
 use crate::dialogs::Dialogs;
 use crate::document::{Document, DocumentError, Effect, Upload};
 use crate::files::{Purpose, Recent};
 use crate::gpu::GpuBridge;
 use crate::history::{Action, History};
-use crate::jobs::{Jobs, Rebake};
+use crate::jobs::Jobs;
 use crate::panels::{PanelState, Request};
 use crate::playback::Playback;
 use crate::tools::{Dab, Tools};
@@ -37,6 +37,7 @@ mod files;
 mod layout;
 mod play;
 mod probe;
+mod rebake;
 
 pub use crate::document::{default_document, default_lattice};
 pub use crate::panels::side::ChannelEdit;
@@ -165,99 +166,6 @@ impl MarrowApp {
         // a new lattice: the simulation is built again from it, at the same time
         self.playback.invalidate();
         self.drawn_pose = u64::MAX;
-    }
-
-    // ---- rebakes ----
-
-    /// Whether a rebake is running (the old lattice stays shown until it is ready).
-    pub fn rebaking(&self) -> bool {
-        self.jobs.rebake.is_some()
-    }
-
-    /// The lattice settings of the document: those of a rebake under way, else the lattice's.
-    pub fn document_settings(&self) -> Settings {
-        self.jobs
-            .rebake
-            .as_ref()
-            .map_or(self.doc.lattice.geometry.settings, |r| r.settings)
-    }
-
-    /// Changes the lattice settings (undoable): rebakes in the background. The history
-    /// entry is kept only if the rebake succeeds.
-    pub fn change_settings(&mut self, settings: Settings) {
-        let before = self.document_settings();
-        if settings != before {
-            self.cancel_rebake();
-            let t = self.history.begin(Action::Settings(before));
-            self.start_rebake(settings, Some(t));
-        }
-    }
-
-    /// Starts rebaking with `settings` (an undo's or redo's rebake: no history entry of its
-    /// own).
-    pub fn request_rebake(&mut self, settings: Settings) {
-        self.cancel_rebake();
-        self.start_rebake(settings, None);
-    }
-
-    fn start_rebake(&mut self, settings: Settings, t: Option<crate::history::Transaction>) {
-        self.panels.pending_settings = settings;
-        self.panels.rebake_error = None;
-        if settings == self.doc.lattice.geometry.settings {
-            if let Some(t) = t {
-                self.history.abort(t);
-            }
-            return;
-        }
-        let mesh = self.doc.lattice.geometry.skin.mesh.clone();
-        self.jobs.rebake = Some(Rebake::start(mesh, settings, t));
-    }
-
-    /// Stops the rebake under way, its history entry dropped.
-    fn cancel_rebake(&mut self) {
-        if let Some(r) = self.jobs.rebake.take() {
-            if let Some(t) = r.transaction {
-                self.history.abort(t);
-            }
-            self.panels.pending_settings = self.doc.lattice.geometry.settings;
-        }
-    }
-
-    /// Takes a finished rebake's geometry, if any, and lays the channels on it (as they are
-    /// then, so painting during a rebake is kept).
-    pub fn poll_rebake(&mut self) {
-        // (a lattice export reads the lattice: the new one comes in once it ends, so the
-        // two are not in memory together)
-        if self.exporting_lattice() {
-            return;
-        }
-        let Some(r) = &mut self.jobs.rebake else {
-            return;
-        };
-        let result = match r.job.poll() {
-            Poll::Running => return,
-            Poll::Done(g) => g,
-            Poll::Lost => Err(DocumentError::Lost("the rebake")),
-        };
-        let r = self.jobs.rebake.take().expect("polled above");
-        match result.and_then(|g| self.doc.relaid(g)) {
-            Ok(lat) => {
-                if let Some(t) = r.transaction {
-                    self.history.commit(t);
-                }
-                self.doc.set_lattice(lat);
-                self.view.follow(&self.doc.lattice);
-                self.new_scene();
-            }
-            Err(e) => {
-                // the settings stay as they were: the change leaves the history
-                if let Some(t) = r.transaction {
-                    self.history.abort(t);
-                }
-                self.panels.pending_settings = self.doc.lattice.geometry.settings;
-                self.panels.rebake_error = Some(e.to_string());
-            }
-        }
     }
 
     // ---- painting ----

@@ -1,8 +1,9 @@
 //! What the window remembers between runs, beside the window's own size and place (which
 //! eframe keeps): the brush (its radius as a fraction of the skin's size, so it suits the
-//! next mesh too), the colormap, the layout, the file-dialog choice and the `.vdb` packing. Stored as one JSON
-//! string under [`KEY`] in eframe's storage (`~/.local/share/marrow/app.ron` on Linux);
-//! anything unreadable in it is ignored, field by field, and the defaults stand.
+//! next mesh too), the colormap, the layout, the file-dialog choice and the `.vdb` packing.
+//! Stored as one JSON string under [`KEY`] in eframe's storage
+//! (`~/.local/share/marrow/app.ron` on Linux); anything unreadable in it is ignored, field
+//! by field, and the defaults stand.
 
 use serde_json::{json, Value};
 
