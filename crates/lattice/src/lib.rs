@@ -15,6 +15,7 @@
 //!
 //! The crate depends on no GPU, window, UI or file-format crate (a test checks it).
 
+pub mod atlas;
 mod budget;
 mod bvh;
 mod channel;
@@ -32,6 +33,7 @@ pub mod shapes;
 mod test_random;
 mod weights;
 
+pub use atlas::Atlas;
 pub use budget::{estimate_bytes, BYTES_PER_CELL, BYTES_PER_SITE, DEFAULT_MEMORY_BUDGET};
 pub use bvh::{closest_on_triangle, Bvh, RayHit, SurfaceHit};
 pub use channel::{Channel, Scale, RESERVED_NAMES};

@@ -4,6 +4,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
+use crate::atlas::Atlas;
 use crate::error::{LatticeError, Result};
 
 /// A triangle mesh in world space (at rest), in SPEC 1's triangle order.
@@ -22,6 +23,10 @@ pub struct Mesh {
     pub normals: Option<Vec<[f64; 3]>>,
     /// Per-vertex values `t` in [0, 1] (for example COLOR_0's first channel), for vertex painting.
     pub vertex_values: Option<Vec<f32>>,
+    /// A texture space generated for painting ([`Atlas`]): where present, image maps are
+    /// painted, registered and drawn through it rather than through `texcoords` (which the
+    /// mesh keeps for its own textures).
+    pub atlas: Option<Atlas>,
 }
 
 /// The mesh checked and prepared for the lattice: degenerate triangles skipped (SPEC 1).
@@ -81,6 +86,23 @@ pub(crate) fn try_normalize(a: [f64; 3]) -> Option<[f64; 3]> {
 }
 
 impl Mesh {
+    /// The texture coordinates image maps are painted in at triangle `t`'s corners: the
+    /// generated atlas's where there is one, else TEXCOORD_0's; `None` where neither lays
+    /// the triangle out.
+    #[inline]
+    pub fn paint_uv(&self, t: usize) -> Option<[[f64; 2]; 3]> {
+        match (&self.atlas, &self.texcoords) {
+            (Some(a), _) => a.triangle_uv(t),
+            (None, Some(tc)) => Some(self.triangles[t].map(|v| tc[v as usize])),
+            (None, None) => None,
+        }
+    }
+
+    /// Whether image maps can be laid on the mesh (it has texture coordinates or an atlas).
+    pub fn has_paint_uv(&self) -> bool {
+        self.atlas.is_some() || self.texcoords.is_some()
+    }
+
     /// Checks the mesh and prepares it (SPEC 1: zero-area triangles are skipped everywhere).
     pub fn prepare(self) -> Result<Skin> {
         let nv = self.positions.len();
@@ -107,6 +129,9 @@ impl Mesh {
                     });
                 }
             }
+        }
+        if let Some(a) = &self.atlas {
+            a.check(&self.triangles, nv)?;
         }
         // the checks and each triangle's normal in parallel; an error names the first
         // offending triangle, as a loop in order would

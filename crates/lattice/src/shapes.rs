@@ -59,6 +59,7 @@ pub fn ellipsoid(centre: [f64; 3], radii: [f64; 3], segments: u32, rings: u32) -
         texcoords: Some(texcoords),
         normals: None,
         vertex_values: None,
+        atlas: None,
     }
 }
 
