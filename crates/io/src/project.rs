@@ -28,8 +28,10 @@ pub struct Project {
     pub simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
 }
 
-/// The version [`save_project`] writes (2: the rig and the simulation's settings).
-pub const PROJECT_VERSION: u64 = 2;
+/// The newest version [`save_project`] writes (2: the rig and the simulation's settings;
+/// 3: a generated texture atlas in `mesh.bin`, written only for a mesh that has one, so
+/// projects without stay readable by Marrow versions that read 2).
+pub const PROJECT_VERSION: u64 = 3;
 
 fn bad(path: &Path, m: impl Into<String>) -> IoError {
     IoError::Export {
@@ -44,7 +46,8 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
     b.extend((m.triangles.len() as u64).to_le_bytes());
     let flags = (m.texcoords.is_some() as u8)
         | (m.normals.is_some() as u8) << 1
-        | (m.vertex_values.is_some() as u8) << 2;
+        | (m.vertex_values.is_some() as u8) << 2
+        | (m.atlas.is_some() as u8) << 3;
     b.push(flags);
     m.positions
         .iter()
@@ -62,6 +65,17 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
     }
     if let Some(v) = &m.vertex_values {
         v.iter().for_each(|x| b.extend(x.to_le_bytes()));
+    }
+    if let Some(a) = &m.atlas {
+        b.extend((a.uv.len() as u64).to_le_bytes());
+        b.extend((a.charts as u64).to_le_bytes());
+        a.size.iter().for_each(|x| b.extend(x.to_le_bytes()));
+        a.uv.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+        a.vertex.iter().for_each(|x| b.extend(x.to_le_bytes()));
+        a.triangles
+            .iter()
+            .flatten()
+            .for_each(|x| b.extend(x.to_le_bytes()));
     }
     b
 }
@@ -118,6 +132,34 @@ fn mesh_from(path: &Path, b: &[u8]) -> Result<Mesh> {
                 .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
                 .collect(),
         );
+    }
+    if flags & 8 != 0 {
+        let u64_at = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
+        let u32s = |s: &[u8]| -> Vec<u32> {
+            s.chunks_exact(4)
+                .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+                .collect()
+        };
+        let na = u64_at(take(8)?) as usize;
+        let charts = u64_at(take(8)?) as usize;
+        if na > (1 << 32) {
+            return Err(short());
+        }
+        let size = u32s(take(8)?);
+        let uv = f64s(take(na * 16)?)
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect();
+        let vertex = u32s(take(na * 4)?);
+        let triangles = u32s(take(nt * 12)?)
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let atlas = marrow_lattice::Atlas::from_parts(uv, vertex, triangles, [size[0], size[1]], charts);
+        atlas
+            .check(&m.triangles, m.positions.len())
+            .map_err(|e| bad(path, format!("mesh.bin: {e}")))?;
+        m.atlas = Some(atlas);
     }
     Ok(m)
 }
@@ -186,8 +228,15 @@ pub fn save_project(path: &Path, p: &Project) -> Result<()> {
         ));
         "rig.json"
     });
+    // version 3 only where it holds what 2 cannot
+    let version = if p.mesh.atlas.is_some() {
+        PROJECT_VERSION
+    } else {
+        2
+    };
     let j = serde_json::json!({
-        "format": "marrow-project", "version": PROJECT_VERSION, "mesh": "mesh.bin",
+        "format": "marrow-project", "version": version, "mesh": "mesh.bin",
+        "texture_space": if p.mesh.atlas.is_some() { "generated atlas" } else { "mesh" },
         "settings": { "resolution": p.settings.resolution, "tau": p.settings.tau,
                       "normals": p.settings.normals.name(), "d_max": p.d_max },
         "channels": channels,

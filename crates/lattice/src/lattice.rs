@@ -394,6 +394,22 @@ impl Geometry {
         &self.registrations[rank]
     }
 
+    /// Lays the skin's image maps out in `atlas` (a generated texture space), or back in the
+    /// mesh's own texture coordinates with `None`: the mesh and every registration's `uv`
+    /// change, nothing else. A lattice built on this geometry must lay its channels again
+    /// ([`crate::Lattice::assemble`]).
+    pub fn set_atlas(&mut self, atlas: Option<crate::Atlas>) -> Result<()> {
+        if let Some(a) = &atlas {
+            a.check(&self.skin.mesh.triangles, self.skin.mesh.positions.len())?;
+        }
+        self.skin.mesh.atlas = atlas;
+        let skin = &self.skin;
+        self.registrations
+            .par_iter_mut()
+            .for_each(|r| r.uv = paint_uv_at(skin, &r.hit));
+        Ok(())
+    }
+
     /// Ranks in increasing linear index (the export order).
     pub fn ranks_by_linear(&self) -> &[u32] {
         &self.by_linear
@@ -503,23 +519,27 @@ pub fn blend(def: f64, s: f64, p: f64) -> f64 {
 }
 
 fn register(skin: &Skin, hit: SurfaceHit) -> Registration {
-    let tri = skin.mesh.triangles[hit.triangle as usize];
-    let uv = match &skin.mesh.texcoords {
+    Registration {
+        hit,
+        uv: paint_uv_at(skin, &hit),
+        face_normal: skin.face_normals[hit.triangle as usize],
+    }
+}
+
+/// The texture coordinates image maps are painted in at a hit (SPEC 5's `uv`: TEXCOORD_0,
+/// or the generated atlas's), NaN where the triangle has none.
+fn paint_uv_at(skin: &Skin, hit: &SurfaceHit) -> [f64; 2] {
+    match skin.mesh.paint_uv(hit.triangle as usize) {
         Some(tc) => {
             let mut uv = [0.0; 2];
             for c in 0..3 {
                 for a in 0..2 {
-                    uv[a] += hit.bary[c] * tc[tri[c] as usize][a];
+                    uv[a] += hit.bary[c] * tc[c][a];
                 }
             }
             uv
         }
         None => [f64::NAN; 2],
-    };
-    Registration {
-        hit,
-        uv,
-        face_normal: skin.face_normals[hit.triangle as usize],
     }
 }
 

@@ -44,7 +44,8 @@ pub use lattice::{
     blend, depth_weight, BakeStats, Geometry, NormalMode, Registration, Settings, SiteFields,
     BUILD_STEPS, EMPTY,
 };
-pub use maps::{raster_box, raster_triangle, Dirty, Footprint, MapImage, MapSource, Wrap};
+pub use maps::{
+    raster_box, raster_triangle, raster_triangle_margin, Dirty, Footprint, MapImage, MapSource, Wrap};
 pub use mesh::{Mesh, Skin};
 pub use occupancy::{occupancy, winding_number_direct, OccupancyStats};
 pub use propagate::{ChannelLayer, Lattice, UpdateReport};

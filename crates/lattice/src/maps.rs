@@ -213,6 +213,90 @@ pub fn raster_triangle(
     }
 }
 
+/// [`raster_triangle`], and also the texels whose centre lies outside the triangle, within
+/// `margin` texels of one of its edges flagged in `border` (bit k: the edge from corner k to
+/// corner k + 1) and beyond no other edge: `point` is then the closest place on those
+/// border edges. A generated atlas's charts are dilated so: a bilinear sample anywhere on a
+/// chart reads only texels painted from the chart.
+pub fn raster_triangle_margin(
+    width: u32,
+    height: u32,
+    uv: [[f64; 2]; 3],
+    p: [[f64; 3]; 3],
+    border: u8,
+    margin: f64,
+    mut f: impl FnMut(u32, [f64; 3]),
+) {
+    if border == 0 || !(margin > 0.0) {
+        return raster_triangle(width, height, uv, p, f);
+    }
+    if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
+        return;
+    }
+    let (w, h) = (width as f64, height as f64);
+    let q = uv.map(|u| [u[0] * w, u[1] * h]);
+    let area =
+        (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+    if area.abs() < 1e-12 {
+        return;
+    }
+    let Some([x0, y0, x1, y1]) = raster_box(width, height, uv) else {
+        return;
+    };
+    let extra = margin.ceil() as i64;
+    let [x0, y0, x1, y1] = [x0 - extra, y0 - extra, x1 + extra, y1 + extra];
+    if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
+        return;
+    }
+    // the same arithmetic as raster_triangle inside the triangle
+    let a1 = [-(q[2][1] - q[1][1]) / area, (q[2][0] - q[1][0]) / area];
+    let a2 = [-(q[0][1] - q[2][1]) / area, (q[0][0] - q[2][0]) / area];
+    let e0 = [0, 1, 2].map(|a| p[0][a] - p[2][a]);
+    let e1 = [0, 1, 2].map(|a| p[1][a] - p[2][a]);
+    let (wi, hi) = (width as i64, height as i64);
+    let m2 = margin * margin;
+    for y in y0..=y1 {
+        let cy = y as f64 + 0.5;
+        let (r1, r2) = (a1[1] * (cy - q[1][1]), a2[1] * (cy - q[2][1]));
+        let row = wi * y.rem_euclid(hi);
+        for x in x0..=x1 {
+            let cx = x as f64 + 0.5;
+            let l1 = a1[0] * (cx - q[1][0]) + r1;
+            let l2 = a2[0] * (cx - q[2][0]) + r2;
+            let l3 = 1.0 - l1 - l2;
+            let idx = (x.rem_euclid(wi) + row) as u32;
+            let l = [l1, l2, l3];
+            if l.iter().all(|&v| v >= -1e-9) {
+                f(idx, [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]));
+                continue;
+            }
+            // outside: only across border edges (corner i's coordinate is negative beyond
+            // the edge opposite it, edge i + 1)
+            if (0..3).any(|i| l[i] < -1e-9 && border & (1 << ((i + 1) % 3)) == 0) {
+                continue;
+            }
+            let mut best: Option<(f64, usize, f64)> = None;
+            for k in 0..3 {
+                if border & (1 << k) == 0 {
+                    continue;
+                }
+                let (a, b) = (q[k], q[(k + 1) % 3]);
+                let d = [b[0] - a[0], b[1] - a[1]];
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                let s = (((cx - a[0]) * d[0] + (cy - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
+                let dist2 = (a[0] + s * d[0] - cx).powi(2) + (a[1] + s * d[1] - cy).powi(2);
+                if dist2 <= m2 && best.is_none_or(|b| dist2 < b.0) {
+                    best = Some((dist2, k, s));
+                }
+            }
+            if let Some((_, k, s)) = best {
+                let (a, b) = (p[k], p[(k + 1) % 3]);
+                f(idx, [0, 1, 2].map(|i| a[i] + s * (b[i] - a[i])));
+            }
+        }
+    }
+}
+
 /// Where a channel's surface values come from.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum MapSource {

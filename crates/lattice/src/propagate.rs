@@ -220,7 +220,7 @@ impl Lattice {
         match source {
             MapSource::None => Ok(Reads::None),
             MapSource::Image(img) => {
-                if g.skin.mesh.texcoords.is_none() {
+                if !g.skin.mesh.has_paint_uv() {
                     return Err(LatticeError::Map(format!(
                         "channel {name}: the mesh has no texture coordinates (TEXCOORD_0), so an image map cannot be placed on it; paint per-vertex values instead, or unwrap the mesh"
                     )));

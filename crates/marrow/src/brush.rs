@@ -255,8 +255,15 @@ fn collect_weights(
     centres: &[[f64; 3]],
     dense_allowed: bool,
 ) -> (Vec<(u32, f64)>, bool) {
-    let Some(tc) = &skin.mesh.texcoords else {
+    if !skin.mesh.has_paint_uv() {
         return (Vec::new(), false);
+    }
+    // a generated atlas's charts are painted past their borders (its gutters)
+    let border = skin.mesh.atlas.as_ref().map(|a| &a.border[..]);
+    let extra = if border.is_some() {
+        marrow_lattice::atlas::MARGIN.ceil() as i64
+    } else {
+        0
     };
     let (w, h) = (map.width as i64, map.height as i64);
     let tris: Vec<(u32, usize)> = centres
@@ -273,10 +280,13 @@ fn collect_weights(
     let mut rect = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
     let mut boxes = 0i64;
     for &(t, _) in &tris {
-        let uv = skin.mesh.triangles[t as usize].map(|v| tc[v as usize]);
+        let Some(uv) = skin.mesh.paint_uv(t as usize) else {
+            continue;
+        };
         let Some(b) = marrow_lattice::raster_box(map.width, map.height, uv) else {
             continue;
         };
+        let b = [b[0] - extra, b[1] - extra, b[2] + extra, b[3] + extra];
         boxes += (b[2] - b[0] + 1) * (b[3] - b[1] + 1);
         rect = [
             rect[0].min(b[0]),
@@ -306,27 +316,40 @@ fn collect_weights(
     fn raster(
         tris: &[(u32, usize)],
         skin: &Skin,
-        tc: &[[f64; 2]],
+        border: Option<&[u8]>,
         map: &MapImage,
         centres: &[[f64; 3]],
         weight: &impl Fn([f64; 3], [f64; 3]) -> Option<f64>,
         mut each: impl FnMut(u32, f64),
     ) {
         for &(t, c) in tris {
-            let tri = skin.mesh.triangles[t as usize];
-            let uv = tri.map(|v| tc[v as usize]);
-            let p = tri.map(|v| skin.mesh.positions[v as usize]);
-            marrow_lattice::raster_triangle(map.width, map.height, uv, p, |idx, s| {
+            let Some(uv) = skin.mesh.paint_uv(t as usize) else {
+                continue;
+            };
+            let p = skin.mesh.triangles[t as usize].map(|v| skin.mesh.positions[v as usize]);
+            let mut visit = |idx, s| {
                 if let Some(wt) = weight(s, centres[c]) {
                     each(idx, wt)
                 }
-            });
+            };
+            match border {
+                Some(b) => marrow_lattice::raster_triangle_margin(
+                    map.width,
+                    map.height,
+                    uv,
+                    p,
+                    b[t as usize],
+                    marrow_lattice::atlas::MARGIN,
+                    visit,
+                ),
+                None => marrow_lattice::raster_triangle(map.width, map.height, uv, p, &mut visit),
+            }
         }
     }
     if !dense {
         let mut out: HashMap<u32, f64, TexelHash> =
             HashMap::with_capacity_and_hasher(4096, TexelHash::default());
-        raster(&tris, skin, tc, map, centres, &weight, |idx, wt| {
+        raster(&tris, skin, border, map, centres, &weight, |idx, wt| {
             let e = out.entry(idx).or_insert(0.0);
             *e = e.max(wt);
         });
@@ -343,7 +366,7 @@ fn collect_weights(
             cells.resize(n, NONE);
         }
         let cells = &mut cells[..n];
-        raster(&tris, skin, tc, map, centres, &weight, |idx, wt| {
+        raster(&tris, skin, border, map, centres, &weight, |idx, wt| {
             let (x, y) = (idx as i64 % w, idx as i64 / w);
             let at = ((x - rect[0]).rem_euclid(w) + rw * (y - rect[1]).rem_euclid(h)) as usize;
             let c = &mut cells[at];

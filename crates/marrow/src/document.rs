@@ -47,8 +47,9 @@ pub fn is_project_path(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("marrow"))
 }
 
-/// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh at N = 64 with an
-/// unpainted stiffness channel, a 1024 x 1024 map where it has texture coordinates).
+/// Reads a project (.marrow) or a mesh and bakes its lattice (a mesh with an unpainted
+/// stiffness channel: a 1024 x 1024 map on its own texture coordinates, or a map on a
+/// texture atlas generated for it where it has none).
 pub fn load(path: &Path) -> Result<Loaded, DocumentError> {
     load_at(path, None)
 }
@@ -72,11 +73,6 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
         })
     } else {
         let (mesh, _, rig) = marrow_io::load_mesh_rig(path)?;
-        let source = if mesh.texcoords.is_some() {
-            MapSource::Image(MapImage::filled(1024, 1024, 0.5))
-        } else {
-            MapSource::None
-        };
         // the resolution `marrow info` suggests: limbs a few sites deep
         let (lo, hi) = mesh.positions.iter().fold(
             ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
@@ -92,15 +88,31 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
             resolution,
             ..Default::default()
         };
+        let mut geometry = Geometry::build(mesh, settings)?;
+        // a mesh without texture coordinates is painted in an atlas generated for it
+        if geometry.skin.mesh.texcoords.is_none() {
+            let atlas = marrow_lattice::atlas::for_painting(&geometry.skin, resolution);
+            geometry.set_atlas(Some(atlas))?;
+        }
+        let source = match paint_map_size(&geometry.skin.mesh) {
+            Some([w, h]) => MapSource::Image(MapImage::filled(w, h, 0.5)),
+            None => MapSource::None,
+        };
         Ok(Loaded {
-            lattice: Lattice::assemble(
-                for_painting(Geometry::build(mesh, settings)?),
-                None,
-                [(default_channel(), source)],
-            )?,
+            lattice: Lattice::assemble(for_painting(geometry), None, [(default_channel(), source)])?,
             rig: rig.filter(|r| r.has_skeleton() || r.is_animated()),
             simulation: None,
         })
+    }
+}
+
+/// The size of a new image map on `mesh`: its generated atlas's, 1024 x 1024 on its own
+/// texture coordinates, None where it has neither.
+pub fn paint_map_size(mesh: &marrow_lattice::Mesh) -> Option<[u32; 2]> {
+    match (&mesh.atlas, &mesh.texcoords) {
+        (Some(a), _) => Some(a.size),
+        (None, Some(_)) => Some([1024, 1024]),
+        (None, None) => None,
     }
 }
 
@@ -378,8 +390,12 @@ impl Document {
         add: bool,
     ) -> Result<(Action, usize), DocumentError> {
         if add {
-            let source = match self.map(index) {
-                Some(m) => MapSource::Image(MapImage::filled(m.width, m.height, 0.0)),
+            let size = match self.map(index) {
+                Some(m) => Some([m.width, m.height]),
+                None => paint_map_size(&self.lattice.geometry.skin.mesh),
+            };
+            let source = match size {
+                Some([w, h]) => MapSource::Image(MapImage::filled(w, h, 0.0)),
                 None => MapSource::None,
             };
             let added = self.lattice_mut().add_channel(channel, source)?;
@@ -404,7 +420,7 @@ impl Document {
         channel: usize,
         mut img: MapImage,
     ) -> Result<Action, DocumentError> {
-        if self.lattice.geometry.skin.mesh.texcoords.is_none() {
+        if !self.lattice.geometry.skin.mesh.has_paint_uv() {
             return Err(DocumentError::NoTexcoords);
         }
         if let Some(m) = self.map(channel) {

@@ -37,8 +37,7 @@ pub fn attach_map_from_skeleton(
     width: u32,
     height: u32,
 ) -> Option<MapImage> {
-    let tc = mesh.texcoords.as_ref()?;
-    if !rig.has_skeleton() || width == 0 || height == 0 {
+    if !mesh.has_paint_uv() || !rig.has_skeleton() || width == 0 || height == 0 {
         return None;
     }
     let segments = rig.bone_segments();
@@ -49,8 +48,10 @@ pub fn attach_map_from_skeleton(
     }
     let size = (hi - lo).max_element();
     let mut points: Vec<(u32, [f64; 3])> = Vec::new();
-    for tri in &mesh.triangles {
-        let uv = tri.map(|v| tc[v as usize]);
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let Some(uv) = mesh.paint_uv(t) else {
+            continue;
+        };
         let p = tri.map(|v| mesh.positions[v as usize]);
         raster_triangle(width, height, uv, p, |i, s| points.push((i, s)));
     }
@@ -139,6 +140,7 @@ mod tests {
             texcoords: Some(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]),
             normals: None,
             vertex_values: None,
+            atlas: None,
         };
         let rig = Rig {
             nodes: vec![

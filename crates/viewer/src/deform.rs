@@ -4,7 +4,6 @@
 //! where they are drawn.
 
 use crate::gpu::Gpu;
-use crate::gpu_data::Vertex;
 
 pub(crate) const DEFORM: &str = include_str!("../../../shaders/deform.wgsl");
 pub(crate) const NORMALS: &str = include_str!("../../../shaders/normals.wgsl");
@@ -171,22 +170,25 @@ fn entry(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
 }
 
 impl Deformer {
-    /// Uploads `binding`, the rest vertices and the triangles (`indices`, three a
-    /// triangle), to deform into `skin` and `ghost` (vertex buffers with storage usage, as
-    /// large as `rest`).
+    /// Uploads `binding` (in mesh vertex order), the drawn skin's rest vertices and
+    /// triangles, to deform into `skin` and `ghost` (vertex buffers with storage usage, as
+    /// large as the drawn skin).
     pub(crate) fn new(
         gpu: &Gpu,
         binding: &SkinBinding,
-        rest: &[Vertex],
-        indices: &[u32],
+        drawn: &crate::scene::DrawnSkin,
         skin: &wgpu::Buffer,
         ghost: &wgpu::Buffer,
     ) -> Deformer {
         use wgpu::BufferUsages as U;
+        let (rest, indices) = (&drawn.vertices[..], &drawn.indices[..]);
         let n = rest.len();
+        // a drawn vertex's mesh vertex: its binding, and the triangles its normal sums
+        let mesh_of = |v: usize| drawn.source.as_ref().map_or(v, |s| s[v] as usize);
         let binds: Vec<Bind> = (0..n)
-            .map(|v| {
-                let l = binding.local.get(v).copied().unwrap_or(rest[v].position);
+            .map(|r| {
+                let v = mesh_of(r);
+                let l = binding.local.get(v).copied().unwrap_or(rest[r].position);
                 let inf = binding.influences.get(v).copied().unwrap_or([
                     (0, 1.0),
                     (0, 0.0),
@@ -207,20 +209,37 @@ impl Deformer {
                 }
             })
             .collect();
-        // the triangles around each vertex, as a compressed row list
-        let mut start = vec![0u32; n + 1];
+        // the triangles around each drawn vertex's mesh vertex (so normals stay smooth
+        // where charts meet), as a compressed row list
+        let nm = drawn.mesh_vertices.len();
+        let mut mesh_start = vec![0u32; nm + 1];
         for &i in indices {
-            start[i as usize + 1] += 1;
+            mesh_start[mesh_of(i as usize) + 1] += 1;
         }
-        for v in 0..n {
-            start[v + 1] += start[v];
+        for v in 0..nm {
+            mesh_start[v + 1] += mesh_start[v];
         }
-        let mut fill = start.clone();
-        let mut around = vec![0u32; indices.len()];
+        let mut fill = mesh_start.clone();
+        let mut mesh_around = vec![0u32; indices.len()];
         for (k, &i) in indices.iter().enumerate() {
-            around[fill[i as usize] as usize] = (k / 3) as u32;
-            fill[i as usize] += 1;
+            let v = mesh_of(i as usize);
+            mesh_around[fill[v] as usize] = (k / 3) as u32;
+            fill[v] += 1;
         }
+        let (start, around) = if drawn.source.is_none() {
+            (mesh_start, mesh_around)
+        } else {
+            let mut start = vec![0u32; n + 1];
+            let mut around = Vec::with_capacity(indices.len());
+            for r in 0..n {
+                let v = mesh_of(r);
+                around.extend_from_slice(
+                    &mesh_around[mesh_start[v] as usize..mesh_start[v + 1] as usize],
+                );
+                start[r + 1] = around.len() as u32;
+            }
+            (start, around)
+        };
         let params_buf = buffer(gpu, "deform params", &[0; 16], U::UNIFORM | U::COPY_DST);
         let binds_buf = buffer(
             gpu,

@@ -116,14 +116,15 @@ impl Picker {
 /// interpolated there (the face normal where the vertex normals cancel).
 fn pick_at(skin: &Skin, world: [f64; 3], triangle: u32, bary: [f64; 3]) -> Pick {
     let tri = skin.mesh.triangles[triangle as usize];
+    let corners = skin.mesh.paint_uv(triangle as usize);
     let mut uv = [0.0; 2];
     let mut n = [0.0; 3];
     for c in 0..3 {
         let v = tri[c] as usize;
-        match &skin.mesh.texcoords {
+        match &corners {
             Some(t) => {
                 for a in 0..2 {
-                    uv[a] += bary[c] * t[v][a];
+                    uv[a] += bary[c] * t[c][a];
                 }
             }
             None => uv = [f64::NAN; 2],

@@ -16,6 +16,8 @@ use crate::view::View;
 
 mod skin;
 
+pub(crate) use skin::DrawnSkin;
+
 /// The map's drawn size, texels and stride within the adapter's 2D limit.
 fn map_texels(map: Option<&MapImage>, max_2d: u32) -> (u32, u32, Vec<f32>, u32) {
     match map {
@@ -45,10 +47,9 @@ pub struct SceneRenderer {
     field_bg: wgpu::BindGroup,
     lines_bg: wgpu::BindGroup,
     vertex_buf: wgpu::Buffer,
-    /// The skin at rest (what [`SceneRenderer::set_pose`] moves).
-    rest_vertices: Vec<Vertex>,
-    /// Triangle indices (kept triangles), for the moved normals.
-    indices: Vec<u32>,
+    /// The skin as drawn at rest (what [`SceneRenderer::set_pose`] moves), its vertices
+    /// split where a generated atlas's charts meet.
+    drawn: skin::DrawnSkin,
     /// The skinning-only pose drawn as a ghost wireframe (made on first use), and whether
     /// the pose set last has one.
     ghost_buf: Option<wgpu::Buffer>,
@@ -104,27 +105,12 @@ impl SceneRenderer {
     ) -> SceneRenderer {
         let limits = gpu.device.limits();
         let skin = &lat.geometry.skin;
-        let mesh = &skin.mesh;
-        let vertices: Vec<Vertex> = (0..mesh.positions.len())
-            .map(|v| Vertex {
-                position: mesh.positions[v].map(|x| x as f32),
-                normal: skin.vertex_normals[v].map(|x| x as f32),
-                uv: mesh
-                    .texcoords
-                    .as_ref()
-                    .map_or([f32::NAN; 2], |t| t[v].map(|x| x as f32)),
-            })
-            .collect();
-        let indices: Vec<u32> = skin
-            .kept
-            .iter()
-            .flat_map(|&t| mesh.triangles[t as usize])
-            .collect();
-        let mut edges: Vec<[u32; 2]> = skin
-            .kept
-            .iter()
-            .flat_map(|&t| {
-                let [a, b, c] = mesh.triangles[t as usize];
+        let drawn = skin::DrawnSkin::new(skin);
+        let (vertices, indices) = (drawn.vertices.clone(), drawn.indices.clone());
+        let mut edges: Vec<[u32; 2]> = indices
+            .chunks_exact(3)
+            .flat_map(|t| {
+                let [a, b, c] = [t[0], t[1], t[2]];
                 [
                     [a.min(b), a.max(b)],
                     [b.min(c), b.max(c)],
@@ -301,9 +287,8 @@ impl SceneRenderer {
             field_bg,
             lines_bg,
             vertex_buf,
-            rest_vertices: vertices,
+            drawn,
             index_count: indices.len() as u32,
-            indices,
             ghost_buf: None,
             ghost_shown: false,
             deformer: None,

@@ -55,17 +55,40 @@ pub struct Atlas {
     pub size: [u32; 2],
     /// Number of charts.
     pub charts: usize,
+    /// Per triangle, its edges on its chart's border ([`Atlas::border_edges`]), which a
+    /// brush paints past by [`MARGIN`].
+    pub border: Vec<u8>,
 }
 
 /// The corners of a triangle the atlas does not lay out (skipped as degenerate).
 pub const NONE: u32 = u32::MAX;
 
 impl Atlas {
+    /// An atlas from its parts (as a project stores them), its border edges found.
+    pub fn from_parts(
+        uv: Vec<[f64; 2]>,
+        vertex: Vec<u32>,
+        triangles: Vec<[u32; 3]>,
+        size: [u32; 2],
+        charts: usize,
+    ) -> Atlas {
+        let mut a = Atlas {
+            uv,
+            vertex,
+            triangles,
+            size,
+            charts,
+            border: Vec::new(),
+        };
+        a.border = a.border_edges();
+        a
+    }
+
     /// Triangle `t`'s three texture coordinates, or `None` for a skipped triangle.
     #[inline]
     pub fn triangle_uv(&self, t: usize) -> Option<[[f64; 2]; 3]> {
         let c = self.triangles[t];
-        if c[0] == NONE {
+        if c.iter().any(|&i| i as usize >= self.uv.len()) {
             return None;
         }
         Some(c.map(|i| self.uv[i as usize]))
@@ -107,6 +130,9 @@ impl Atlas {
         {
             return bad(format!("atlas vertex {i} has no finite coordinates"));
         }
+        if self.border.len() != self.triangles.len() {
+            return bad(format!("{} border entries", self.border.len()));
+        }
         for (t, (c, m)) in self.triangles.iter().zip(triangles).enumerate() {
             if c[0] == NONE && c[1] == NONE && c[2] == NONE {
                 continue;
@@ -126,7 +152,7 @@ impl Atlas {
     pub fn border_edges(&self) -> Vec<u8> {
         let mut edges: Vec<(u64, u32)> = Vec::with_capacity(3 * self.triangles.len());
         for (t, c) in self.triangles.iter().enumerate() {
-            if c[0] == NONE {
+            if c.iter().any(|&i| i as usize >= self.uv.len()) {
                 continue;
             }
             for k in 0..3 {
@@ -165,6 +191,13 @@ impl Atlas {
                 .map(|c| flatten(skin, c, texel))
                 .collect();
             let placed = pack::pack(&flat);
+            if std::env::var("ATLAS_DEBUG").is_ok() {
+                for (i, c) in flat.iter().enumerate() {
+                    eprintln!("chart {i}: {} tris, box {:?}, area {:.0}, at {:?} turn {}", c.triangles.len(), c.shapes[0].size, c.area, placed.origin[i], placed.turn[i]);
+                }
+                eprintln!("size {:?}", placed.size);
+                if flat.len() > 1 { for t in &flat[1].corners { eprintln!("  {:?}", t.map(|p| [p[0].round(), p[1].round()])); } }
+            }
             let side = placed.size[0].max(placed.size[1]);
             if side > MAX_SIDE {
                 // wider than the largest map: the same charts at coarser texels
@@ -256,6 +289,36 @@ pub fn texel_size(skin: &Skin, resolution: u32) -> f64 {
     } else {
         longest.max(1.0) / MIN_SIDE as f64
     }
+}
+
+/// The atlas Marrow paints a mesh in where it has no texture coordinates of its own:
+/// [`Atlas::generate`] at [`texel_size`] for the finer of `resolution` and the resolution
+/// [`crate::suggested_resolution`] gives the skin.
+pub fn for_painting(skin: &Skin, resolution: u32) -> Atlas {
+    let suggested = crate::suggested_resolution(skin.lo, skin.hi);
+    Atlas::generate(skin, texel_size(skin, resolution.max(suggested)))
+}
+
+/// Overlap shares from which Marrow reports a mesh's own texture coordinates as
+/// overlapping (below it, the slivers of a careless unwrap).
+pub const OVERLAP_REPORTED: f64 = 0.01;
+
+/// The share of the skin's painted texels (at 1024 x 1024, the maps of meshes with their
+/// own coordinates) that another triangle paints too, through its own texture coordinates
+/// (TEXCOORD_0, not an atlas): [`Coverage::overlap`]. `None` without them.
+pub fn uv_overlap(skin: &Skin) -> Option<f64> {
+    let tc = skin.mesh.texcoords.as_ref()?;
+    let tris = &skin.mesh.triangles;
+    Some(
+        coverage(
+            1024,
+            1024,
+            skin.kept
+                .iter()
+                .map(|&t| tris[t as usize].map(|v| tc[v as usize])),
+        )
+        .overlap(),
+    )
 }
 
 /// The kept triangles' total area.
@@ -507,6 +570,26 @@ fn local_neighbours(skin: &Skin, tris: &[u32]) -> Vec<[usize; 3]> {
     nb
 }
 
+/// A chart's shape for packing in one orientation.
+pub(crate) struct Shape {
+    /// Width and height in texels, gutters included.
+    pub(crate) size: [u32; 2],
+    /// Per column of `size[0]`: the first row taken and one past the last (gutters
+    /// included).
+    pub(crate) rows: Vec<[u32; 2]>,
+}
+
+/// Point `p` of a chart whose box is `size` after `k` quarter turns (0 to 3).
+pub(crate) fn turn(p: [f64; 2], size: [u32; 2], k: u8) -> [f64; 2] {
+    let [w, h] = size.map(|s| s as f64);
+    match k {
+        0 => p,
+        1 => [h - p[1], p[0]],
+        2 => [w - p[0], h - p[1]],
+        _ => [p[1], w - p[0]],
+    }
+}
+
 /// A chart laid flat in texels: its triangles' corners with the chart's lowest corner at
 /// (GUTTER, GUTTER), and its shape for packing.
 pub(crate) struct FlatChart {
@@ -514,11 +597,8 @@ pub(crate) struct FlatChart {
     triangles: Vec<u32>,
     /// Their corners, in texels from the chart's origin.
     corners: Vec<[[f64; 2]; 3]>,
-    /// Width and height in texels, gutters included.
-    pub(crate) size: [u32; 2],
-    /// Per column of `size[0]`: the first row taken and one past the last (gutters
-    /// included).
-    pub(crate) rows: Vec<[u32; 2]>,
+    /// Its shape in each of the four quarter turns ([`turn`]) the packing may lay it in.
+    pub(crate) shapes: [Shape; 4],
     /// Area in texels (for the packing's order).
     pub(crate) area: f64,
 }
@@ -573,11 +653,19 @@ fn flatten(skin: &Skin, c: &Chart, texel: f64) -> FlatChart {
             hi = [hi[0].max(p[0]), hi[1].max(p[1])];
         }
     }
+    // room for the gutter on both sides in every quarter turn
     let size = [
-        (hi[0] + g).ceil() as u32 + 1,
-        (hi[1] + g).ceil() as u32 + 1,
+        (hi[0] + g).ceil() as u32 + GUTTER + 1,
+        (hi[1] + g).ceil() as u32 + GUTTER + 1,
     ];
-    let rows = coverage::column_rows(&q, size);
+    let shapes = [0u8, 1, 2, 3].map(|k| {
+        let sz = if k % 2 == 0 { size } else { [size[1], size[0]] };
+        let turned: Vec<[[f64; 2]; 3]> = q.iter().map(|t| t.map(|p| turn(p, size, k))).collect();
+        Shape {
+            size: sz,
+            rows: coverage::column_rows(&turned, sz),
+        }
+    });
     let area = q
         .iter()
         .map(|t| {
@@ -589,8 +677,7 @@ fn flatten(skin: &Skin, c: &Chart, texel: f64) -> FlatChart {
     FlatChart {
         triangles: c.triangles.clone(),
         corners: q,
-        size,
-        rows,
+        shapes,
         area,
     }
 }
@@ -637,6 +724,7 @@ fn assemble(skin: &Skin, flat: &[FlatChart], placed: &pack::Placed) -> Atlas {
     let mut slot = vec![0u32; nv];
     for (ci, c) in flat.iter().enumerate() {
         let [ox, oy] = placed.origin[ci].map(|o| o as f64);
+        let (kk, box_size) = (placed.turn[ci], c.shapes[0].size);
         for (k, &t) in c.triangles.iter().enumerate() {
             let tri = skin.mesh.triangles[t as usize];
             for j in 0..3 {
@@ -644,7 +732,7 @@ fn assemble(skin: &Skin, flat: &[FlatChart], placed: &pack::Placed) -> Atlas {
                 if stamp[v] != ci as u32 {
                     stamp[v] = ci as u32;
                     slot[v] = uv.len() as u32;
-                    let p = c.corners[k][j];
+                    let p = turn(c.corners[k][j], box_size, kk);
                     uv.push([
                         (ox + p[0]) / w as f64,
                         (oy + p[1]) / h as f64,
@@ -655,13 +743,7 @@ fn assemble(skin: &Skin, flat: &[FlatChart], placed: &pack::Placed) -> Atlas {
             }
         }
     }
-    Atlas {
-        uv,
-        vertex,
-        triangles,
-        size: placed.size,
-        charts: flat.len(),
-    }
+    Atlas::from_parts(uv, vertex, triangles, placed.size, flat.len())
 }
 
 #[cfg(test)]

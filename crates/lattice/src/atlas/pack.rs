@@ -10,43 +10,61 @@ use super::FlatChart;
 pub(crate) struct Placed {
     /// Each chart's origin (texels), in the charts' order.
     pub(crate) origin: Vec<[u32; 2]>,
+    /// Each chart's quarter turns ([`super::turn`]).
+    pub(crate) turn: Vec<u8>,
     /// The map's size in texels.
     pub(crate) size: [u32; 2],
 }
 
-/// The share of the layout's width times height the charts are expected to fill, for the
-/// width the packing aims at.
-const EXPECTED_FILL: f64 = 0.75;
-
 pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
     let total: f64 = charts
         .iter()
-        .map(|c| c.area.max((c.size[0] * c.size[1]) as f64 * 0.25))
+        .map(|c| c.area.max((c.shapes[0].size[0] * c.shapes[0].size[1]) as f64 * 0.25))
         .sum();
-    let widest = charts.iter().map(|c| c.size[0]).max().unwrap_or(1);
+    // every chart fits in its narrower orientation
+    let widest = charts
+        .iter()
+        .map(|c| c.shapes[0].size[0].min(c.shapes[1].size[0]))
+        .max()
+        .unwrap_or(1);
     let mut order: Vec<usize> = (0..charts.len()).collect();
     order.sort_by(|&a, &b| {
         let (ca, cb) = (&charts[a], &charts[b]);
-        cb.size[1]
-            .cmp(&ca.size[1])
+        cb.shapes[0].size[1]
+            .cmp(&ca.shapes[0].size[1])
             .then(cb.area.total_cmp(&ca.area))
             .then(a.cmp(&b))
     });
     // a few widths, the one giving the smallest map kept: with few charts, the last row's
     // emptiness depends on the width more than on anything else
-    let fills: &[f64] = if charts.len() > 4000 {
-        &[0.65, 0.75, 0.85]
+    // (more of them for fewer charts: each layout costs less and the width matters more)
+    let tries = if charts.len() > 4000 {
+        4
+    } else if charts.len() > 500 {
+        12
     } else {
-        &[0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
+        40
     };
-    fills
+    let fills: Vec<f64> = (0..tries)
+        .map(|i| 0.45 + 0.5 * i as f64 / (tries - 1) as f64)
+        .collect();
+    // and widths where the longest chart lies flat
+    let longest = charts
+        .iter()
+        .map(|c| c.shapes[0].size[0].max(c.shapes[1].size[0]))
+        .max()
+        .unwrap_or(1);
+    let mut widths: Vec<u32> = fills
+        .iter()
+        .map(|&fill| (total / fill).sqrt().ceil() as u32)
+        .chain([4, 5, 6, 8].map(|k| longest * k / 4))
+        .map(|w| w.max(widest).next_multiple_of(8))
+        .collect();
+    widths.sort_unstable();
+    widths.dedup();
+    widths
         .par_iter()
-        .map(|&fill| {
-            let width = ((total / fill).sqrt().ceil() as u32)
-                .max(widest)
-                .next_multiple_of(8);
-            skyline(charts, &order, width)
-        })
+        .map(|&width| skyline(charts, &order, width))
         .min_by_key(|p| {
             (
                 p.size[0] as u64 * p.size[1] as u64,
@@ -62,27 +80,35 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
 fn skyline(charts: &[FlatChart], order: &[usize], width: u32) -> Placed {
     let mut taken: Vec<Vec<[u32; 2]>> = vec![Vec::new(); width as usize];
     let mut origin = vec![[0u32; 2]; charts.len()];
+    let mut turn = vec![0u8; charts.len()];
     for &i in order {
-        let c = &charts[i];
-        let w = c.size[0] as usize;
-        let (mut best_y, mut best_x) = (u32::MAX, 0usize);
-        for x in 0..=(width as usize - w) {
-            if let Some(y) = lowest_fit(&taken[x..x + w], &c.rows, best_y) {
-                if y < best_y {
-                    best_y = y;
-                    best_x = x;
-                    if y == 0 {
-                        break;
+        // the place with the lowest top over every quarter turn (then the lowest, the leftmost)
+        let mut best: Option<((u32, u32), usize, u8)> = None;
+        for k in 0..4u8 {
+            let shape = &charts[i].shapes[k as usize];
+            let w = shape.size[0] as usize;
+            if w > width as usize {
+                continue;
+            }
+            let top = |y: u32| y + shape.size[1];
+            for x in 0..=(width as usize - w) {
+                // a place whose top is above the best's cannot win
+                let limit = best.map_or(u32::MAX, |b| (b.0 .0 + 1).saturating_sub(shape.size[1]));
+                if let Some(y) = lowest_fit(&taken[x..x + w], &shape.rows, limit) {
+                    if best.is_none_or(|b| (top(y), y) < b.0) {
+                        best = Some(((top(y), y), x, k));
                     }
                 }
             }
         }
-        for (col, r) in c.rows.iter().enumerate() {
+        let ((_, y), x, k) = best.expect("the width fits every chart");
+        for (col, r) in charts[i].shapes[k as usize].rows.iter().enumerate() {
             if r[1] > r[0] {
-                insert(&mut taken[best_x + col], [best_y + r[0], best_y + r[1]]);
+                insert(&mut taken[x + col], [y + r[0], y + r[1]]);
             }
         }
-        origin[i] = [best_x as u32, best_y];
+        origin[i] = [x as u32, y];
+        turn[i] = k;
     }
     let height = taken
         .iter()
@@ -93,6 +119,7 @@ fn skyline(charts: &[FlatChart], order: &[usize], width: u32) -> Placed {
         .next_multiple_of(8);
     Placed {
         origin,
+        turn,
         size: [width, height],
     }
 }

@@ -185,10 +185,13 @@ impl MarrowApp {
         let Some(rig) = &self.doc.rig else {
             return;
         };
-        let (w, h) = self
-            .doc
-            .map(self.view.channel)
-            .map_or((1024, 1024), |m| (m.width, m.height));
+        let [w, h] = self.doc.map(self.view.channel).map_or_else(
+            || {
+                crate::document::paint_map_size(&self.doc.lattice.geometry.skin.mesh)
+                    .unwrap_or([1024, 1024])
+            },
+            |m| [m.width, m.height],
+        );
         let mesh = &self.doc.lattice.geometry.skin.mesh;
         let Some(map) = marrow_sim::attach_map_from_skeleton(rig, mesh, w, h) else {
             self.dialogs.error = Some(

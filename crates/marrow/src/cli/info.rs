@@ -59,6 +59,7 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
     let ext = [0, 1, 2].map(|i| skin.hi[i] - skin.lo[i]);
     let suggested = marrow_lattice::suggested_resolution(skin.lo, skin.hi);
     let grid = marrow_lattice::Grid::place(skin.lo, skin.hi, suggested)?;
+    let overlap = marrow_lattice::atlas::uv_overlap(&skin);
     if a.json {
         let facts = serde_json::json!({
             "mesh": a.mesh.display().to_string(),
@@ -67,6 +68,8 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
             "vertices": nv,
             "primitives": report.primitives,
             "texcoord_vertices": uv,
+            "texcoord_overlap": overlap,
+            "generated_atlas": uv == 0,
             "skinned_instances": report.skinned_instances,
             "closed": open == 0 && nonmanifold == 0,
             "boundary_edges": open,
@@ -89,12 +92,25 @@ pub(crate) fn run(a: InfoArgs) -> Result<()> {
     println!("parts (primitives): {}", report.primitives);
     println!(
         "texture coordinates: {}",
-        if uv == nv {
-            "yes".to_string()
-        } else if uv == 0 {
-            "no".to_string()
+        if uv == 0 {
+            "no: the window generates a texture atlas to paint in (an image map given with \
+             --map needs the mesh's own)"
+                .to_string()
         } else {
-            format!("on {uv} of {nv} vertices")
+            let on = if uv == nv {
+                "yes".to_string()
+            } else {
+                format!("on {uv} of {nv} vertices")
+            };
+            match overlap {
+                Some(o) if o >= marrow_lattice::atlas::OVERLAP_REPORTED => format!(
+                    "{on}, {:.0}% of the painted surface shares its texels with another part \
+                     (mirrored or stacked UVs: a stroke on one lands on both; the window \
+                     offers a generated atlas to paint in)",
+                    100.0 * o
+                ),
+                _ => on,
+            }
         }
     );
     println!(

@@ -30,9 +30,9 @@ pub fn uv_layout_image(
 ) -> egui::ColorImage {
     let (w, h) = (size[0], size[1]);
     let mut pixels = vec![egui::Color32::TRANSPARENT; w * h];
-    let Some(tc) = &skin.mesh.texcoords else {
+    if !skin.mesh.has_paint_uv() {
         return egui::ColorImage::new(size, pixels);
-    };
+    }
     let line = egui::Color32::from_rgba_unmultiplied(255, 255, 255, 70);
     let to_px = |uv: [f64; 2]| {
         [
@@ -41,8 +41,10 @@ pub fn uv_layout_image(
         ]
     };
     for &t in &skin.kept {
-        let tri = skin.mesh.triangles[t as usize];
-        let p = tri.map(|v| to_px(tc[v as usize]));
+        let Some(uv) = skin.mesh.paint_uv(t as usize) else {
+            continue;
+        };
+        let p = uv.map(to_px);
         if p.iter().any(|q| !q[0].is_finite() || !q[1].is_finite()) {
             continue;
         }
@@ -236,6 +238,7 @@ mod tests {
             texcoords: Some(vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
             normals: None,
             vertex_values: None,
+            atlas: None,
         }
         .prepare()
         .unwrap();

@@ -76,7 +76,7 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
          the bones follow them in any case; the channel adds to them",
     );
     let skeleton = r.doc.rig.as_ref().is_some_and(|g| g.has_skeleton());
-    let uv = r.doc.lattice.geometry.skin.mesh.texcoords.is_some();
+    let uv = r.doc.lattice.geometry.skin.mesh.has_paint_uv();
     if skeleton
         && ui
             .add_enabled(uv, egui::Button::new("Attach from skeleton"))

@@ -6,6 +6,96 @@ use super::SceneRenderer;
 use crate::gpu::Gpu;
 use crate::gpu_data::Vertex;
 
+/// The skin's vertices as the 3D view draws them: the mesh's own, or, where a generated
+/// atlas lays the maps out, the atlas's (a mesh vertex on a chart border is drawn once in
+/// each chart, with that chart's texture coordinates).
+pub(crate) struct DrawnSkin {
+    /// The drawn vertices at rest.
+    pub(crate) vertices: Vec<Vertex>,
+    /// Their kept triangles, three indices each.
+    pub(crate) indices: Vec<u32>,
+    /// The mesh vertex of each drawn vertex (None: the mesh's own, one for one).
+    pub(crate) source: Option<Vec<u32>>,
+    /// The mesh's own vertices at rest and kept triangles (the same as the above without an
+    /// atlas): moved normals are summed over these, so they stay smooth across charts.
+    pub(crate) mesh_vertices: Vec<Vertex>,
+    pub(crate) mesh_indices: Vec<u32>,
+}
+
+impl DrawnSkin {
+    pub(crate) fn new(skin: &marrow_lattice::Skin) -> DrawnSkin {
+        let mesh = &skin.mesh;
+        let mesh_vertices: Vec<Vertex> = (0..mesh.positions.len())
+            .map(|v| Vertex {
+                position: mesh.positions[v].map(|x| x as f32),
+                normal: skin.vertex_normals[v].map(|x| x as f32),
+                uv: mesh
+                    .texcoords
+                    .as_ref()
+                    .map_or([f32::NAN; 2], |t| t[v].map(|x| x as f32)),
+            })
+            .collect();
+        let mesh_indices: Vec<u32> = skin
+            .kept
+            .iter()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .collect();
+        match &mesh.atlas {
+            None => DrawnSkin {
+                vertices: mesh_vertices.clone(),
+                indices: mesh_indices.clone(),
+                source: None,
+                mesh_vertices,
+                mesh_indices,
+            },
+            Some(a) => DrawnSkin {
+                vertices: a
+                    .vertex
+                    .iter()
+                    .zip(&a.uv)
+                    .map(|(&v, uv)| Vertex {
+                        uv: uv.map(|x| x as f32),
+                        ..mesh_vertices[v as usize]
+                    })
+                    .collect(),
+                indices: skin
+                    .kept
+                    .iter()
+                    .flat_map(|&t| a.triangles[t as usize])
+                    .collect(),
+                source: Some(a.vertex.clone()),
+                mesh_vertices,
+                mesh_indices,
+            },
+        }
+    }
+
+    /// Per-mesh-vertex items in drawn vertex order.
+    pub(crate) fn expand<T: Copy>(&self, per_mesh_vertex: &[T]) -> Vec<T> {
+        match &self.source {
+            None => per_mesh_vertex.to_vec(),
+            Some(s) => s.iter().map(|&v| per_mesh_vertex[v as usize]).collect(),
+        }
+    }
+
+    /// The drawn vertices moved to `positions` (mesh vertex order), normals from the mesh's
+    /// moved triangles.
+    fn moved(&self, positions: &[[f32; 3]]) -> Vec<Vertex> {
+        let moved = crate::pose::moved_vertices(&self.mesh_vertices, &self.mesh_indices, positions);
+        match &self.source {
+            None => moved,
+            Some(s) => s
+                .iter()
+                .zip(&self.vertices)
+                .map(|(&v, d)| Vertex {
+                    uv: d.uv,
+                    ..moved[v as usize]
+                })
+                .collect(),
+        }
+    }
+}
+
 impl SceneRenderer {
     /// Moves the skin to `positions` (mesh vertex order, world), normals recomputed, or
     /// back to rest (None); `ghost`, where given, is drawn as a wireframe when the view asks
@@ -19,12 +109,12 @@ impl SceneRenderer {
         ghost: Option<&[[f32; 3]]>,
         values: Option<&[f32]>,
     ) {
-        let moved =
-            |p: &[[f32; 3]]| crate::pose::moved_vertices(&self.rest_vertices, &self.indices, p);
-        let mut skin = positions.map_or_else(|| self.rest_vertices.clone(), moved);
+        let moved = |p: &[[f32; 3]]| self.drawn.moved(p);
+        let mut skin = positions.map_or_else(|| self.drawn.vertices.clone(), moved);
         if let Some(v) = values {
+            let v = self.drawn.expand(v);
             // a value per vertex rides in u (see `View::skin_values`)
-            for (x, t) in skin.iter_mut().zip(v) {
+            for (x, t) in skin.iter_mut().zip(&v) {
                 x.uv = [*t, 0.0];
             }
         }
@@ -42,7 +132,7 @@ impl SceneRenderer {
     }
 
     fn ghost_buffer(&mut self, gpu: &Gpu) -> &wgpu::Buffer {
-        let size = (self.rest_vertices.len().max(1) * std::mem::size_of::<Vertex>()) as u64;
+        let size = (self.drawn.vertices.len().max(1) * std::mem::size_of::<Vertex>()) as u64;
         self.ghost_buf.get_or_insert_with(|| {
             gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("ghost skin"),
@@ -64,8 +154,7 @@ impl SceneRenderer {
         let d = crate::deform::Deformer::new(
             gpu,
             binding,
-            &self.rest_vertices,
-            &self.indices,
+            &self.drawn,
             &self.vertex_buf,
             ghost,
         );
@@ -90,7 +179,7 @@ impl SceneRenderer {
 
     /// The skin's vertices as drawn now, read back from the GPU (for tests: it waits).
     pub fn read_skin(&self, gpu: &Gpu) -> Vec<Vertex> {
-        let size = (self.rest_vertices.len() * std::mem::size_of::<Vertex>()) as u64;
+        let size = (self.drawn.vertices.len() * std::mem::size_of::<Vertex>()) as u64;
         let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("skin readback"),
             size,
