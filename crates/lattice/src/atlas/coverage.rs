@@ -3,7 +3,7 @@
 //! coverage of a whole texture space (an atlas's fill, or how much of a mesh's own UVs
 //! overlap).
 
-use super::GUTTER;
+use super::{Atlas, FlatChart, GUTTER};
 
 /// Whether texel centre `c` lies strictly inside the triangle `q` (either orientation),
 /// decided exactly: two triangles that share an edge never both hold a centre on it.
@@ -184,4 +184,34 @@ pub fn coverage(
         total,
         texels: (w * h) as u64,
     }
+}
+
+/// The charts (indices into `charts`, increasing) with a texel centre of the atlas's map
+/// strictly inside two triangles.
+pub(crate) fn charts_sharing_texels(atlas: &Atlas, charts: &[FlatChart]) -> Vec<usize> {
+    let [w, h] = atlas.size.map(|s| s as i64);
+    let mut owner = vec![u32::MAX; (w * h) as usize];
+    let mut bad = Vec::new();
+    for (ci, c) in charts.iter().enumerate() {
+        for &t in &c.triangles {
+            let Some(q) = atlas.triangle_uv(t as usize) else {
+                continue;
+            };
+            let q = q.map(|p| [p[0] * w as f64, p[1] * h as f64]);
+            centres_in(&q, |x, y| {
+                if !(0..w).contains(&x) || !(0..h).contains(&y) {
+                    return;
+                }
+                let o = &mut owner[(x + w * y) as usize];
+                if *o != u32::MAX {
+                    bad.push(ci);
+                    bad.push(*o as usize);
+                }
+                *o = ci as u32;
+            });
+        }
+    }
+    bad.sort_unstable();
+    bad.dedup();
+    bad
 }

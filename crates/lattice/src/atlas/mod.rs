@@ -181,23 +181,16 @@ impl Atlas {
     /// Generates an atlas for `skin` with texels of `texel` world units (see
     /// [`texel_size`]), its side clamped to [`MAX_SIDE`] (the texels grow instead).
     pub fn generate(skin: &Skin, texel: f64) -> Atlas {
-        let charts = grow_charts(skin);
+        let mut charts = grow_charts(skin);
         let mut texel = texel;
         let mut enlarged = false;
         loop {
-            let charts = split_overlapping(skin, &charts, texel);
+            charts = split_overlapping(skin, charts, texel);
             let flat: Vec<FlatChart> = charts
                 .par_iter()
                 .map(|c| flatten(skin, c, texel))
                 .collect();
             let placed = pack::pack(&flat);
-            if std::env::var("ATLAS_DEBUG").is_ok() {
-                for (i, c) in flat.iter().enumerate() {
-                    eprintln!("chart {i}: {} tris, box {:?}, area {:.0}, at {:?} turn {}", c.triangles.len(), c.shapes[0].size, c.area, placed.origin[i], placed.turn[i]);
-                }
-                eprintln!("size {:?}", placed.size);
-                if flat.len() > 1 { for t in &flat[1].corners { eprintln!("  {:?}", t.map(|p| [p[0].round(), p[1].round()])); } }
-            }
             let side = placed.size[0].max(placed.size[1]);
             if side > MAX_SIDE {
                 // wider than the largest map: the same charts at coarser texels
@@ -211,7 +204,24 @@ impl Atlas {
                 enlarged = true;
                 continue;
             }
-            return assemble(skin, &flat, &placed);
+            let atlas = assemble(skin, &flat, &placed);
+            // a chart whose texel centres fell between its overlapping slivers in its own
+            // grid may cover one twice in the map's: split, and laid out again
+            let bad = coverage::charts_sharing_texels(&atlas, &flat);
+            if bad.is_empty() {
+                return atlas;
+            }
+            charts = charts
+                .into_iter()
+                .enumerate()
+                .flat_map(|(i, c)| {
+                    if bad.binary_search(&i).is_ok() && c.triangles.len() > 1 {
+                        split(skin, c, texel)
+                    } else {
+                        vec![c]
+                    }
+                })
+                .collect();
         }
     }
 }
@@ -462,15 +472,9 @@ fn project(skin: &Skin, c: &Chart, texel: f64) -> Vec<[[f64; 2]; 3]> {
 /// Charts whose projection covers a texel centre twice split in two (across the median of
 /// their triangles' centres along the wider axis, each half's connected parts a chart of
 /// its own), until none does: a single triangle never overlaps itself.
-fn split_overlapping(skin: &Skin, charts: &[Chart], texel: f64) -> Vec<Chart> {
+fn split_overlapping(skin: &Skin, charts: Vec<Chart>, texel: f64) -> Vec<Chart> {
     let mut done = Vec::with_capacity(charts.len());
-    let mut todo: Vec<Chart> = charts
-        .iter()
-        .map(|c| Chart {
-            triangles: c.triangles.clone(),
-            axis: c.axis,
-        })
-        .collect();
+    let mut todo = charts;
     while !todo.is_empty() {
         let checked: Vec<(Chart, bool)> = todo
             .into_par_iter()
@@ -594,7 +598,7 @@ pub(crate) fn turn(p: [f64; 2], size: [u32; 2], k: u8) -> [f64; 2] {
 /// (GUTTER, GUTTER), and its shape for packing.
 pub(crate) struct FlatChart {
     /// The mesh triangles.
-    triangles: Vec<u32>,
+    pub(crate) triangles: Vec<u32>,
     /// Their corners, in texels from the chart's origin.
     corners: Vec<[[f64; 2]; 3]>,
     /// Its shape in each of the four quarter turns ([`turn`]) the packing may lay it in.
