@@ -73,37 +73,58 @@ pub fn load_at(path: &Path, resolution: Option<u32>) -> Result<Loaded, DocumentE
         })
     } else {
         let (mesh, _, rig) = marrow_io::load_mesh_rig(path)?;
-        // the resolution `marrow info` suggests: limbs a few sites deep
-        let (lo, hi) = mesh.positions.iter().fold(
-            ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-            |(lo, hi), p| {
-                (
-                    [0, 1, 2].map(|k| lo[k].min(p[k])),
-                    [0, 1, 2].map(|k| hi[k].max(p[k])),
-                )
-            },
-        );
-        let resolution = resolution.unwrap_or_else(|| marrow_lattice::suggested_resolution(lo, hi));
-        let settings = Settings {
-            resolution,
-            ..Default::default()
-        };
-        let mut geometry = Geometry::build(mesh, settings)?;
-        // a mesh without texture coordinates is painted in an atlas generated for it
-        if geometry.skin.mesh.texcoords.is_none() {
-            let atlas = marrow_lattice::atlas::for_painting(&geometry.skin, resolution);
-            geometry.set_atlas(Some(atlas))?;
-        }
-        let source = match paint_map_size(&geometry.skin.mesh) {
-            Some([w, h]) => MapSource::Image(MapImage::filled(w, h, 0.5)),
-            None => MapSource::None,
-        };
-        Ok(Loaded {
-            lattice: Lattice::assemble(for_painting(geometry), None, [(default_channel(), source)])?,
-            rig: rig.filter(|r| r.has_skeleton() || r.is_animated()),
-            simulation: None,
-        })
+        from_mesh(mesh, rig, resolution)
     }
+}
+
+/// A mesh as opening it gives it: baked at `resolution` (or the one `marrow info`
+/// suggests), with an unpainted stiffness channel on its own texture coordinates, or on a
+/// texture atlas generated for painting where they do not lay out every triangle.
+pub fn from_mesh(
+    mesh: marrow_lattice::Mesh,
+    rig: Option<marrow_sim::Rig>,
+    resolution: Option<u32>,
+) -> Result<Loaded, DocumentError> {
+    // the resolution `marrow info` suggests: limbs a few sites deep
+    let (lo, hi) = mesh.positions.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [0, 1, 2].map(|k| lo[k].min(p[k])),
+                [0, 1, 2].map(|k| hi[k].max(p[k])),
+            )
+        },
+    );
+    let resolution = resolution.unwrap_or_else(|| marrow_lattice::suggested_resolution(lo, hi));
+    let settings = Settings {
+        resolution,
+        ..Default::default()
+    };
+    let mut geometry = Geometry::build(mesh, settings)?;
+    if needs_atlas(&geometry.skin) {
+        let atlas = marrow_lattice::atlas::for_painting(&geometry.skin, resolution);
+        geometry.set_atlas(Some(atlas))?;
+    }
+    let source = match paint_map_size(&geometry.skin.mesh) {
+        Some([w, h]) => MapSource::Image(MapImage::filled(w, h, 0.5)),
+        None => MapSource::None,
+    };
+    Ok(Loaded {
+        lattice: Lattice::assemble(for_painting(geometry), None, [(default_channel(), source)])?,
+        rig: rig.filter(|r| r.has_skeleton() || r.is_animated()),
+        simulation: None,
+    })
+}
+
+/// Whether a skin is painted in a generated atlas: it has no texture coordinates, or some
+/// of its triangles lack them (a part without TEXCOORD_0).
+pub fn needs_atlas(skin: &marrow_lattice::Skin) -> bool {
+    skin.mesh.atlas.is_none()
+        && skin.kept.iter().any(|&t| {
+            skin.mesh
+                .paint_uv(t as usize)
+                .is_none_or(|q| q.iter().flatten().any(|x| !x.is_finite()))
+        })
 }
 
 /// The size of a new image map on `mesh`: its generated atlas's, 1024 x 1024 on its own

@@ -1,0 +1,142 @@
+//! Painting a mesh without texture coordinates: the window generates an atlas, a stroke
+//! driven through egui_kittest paints it and the sites under it, and a project keeps it.
+
+use egui::pos2;
+use egui_kittest::Harness;
+use marrow::app::MarrowApp;
+use marrow_lattice::{Geometry, Lattice, MapSource};
+
+mod common;
+use common::harness_on;
+
+/// The generated humanoid with its texture coordinates removed, opened as a mesh is
+/// opened (N = 64): an unpainted stiffness channel on a generated atlas.
+fn atlas_lattice() -> Lattice {
+    let mut m = marrow_lattice::shapes::humanoid();
+    m.texcoords = None;
+    marrow::document::from_mesh(m, None, Some(64))
+        .unwrap()
+        .lattice
+}
+
+fn map_of(app: &MarrowApp) -> Vec<f32> {
+    match app.doc.lattice.source(0).unwrap() {
+        MapSource::Image(m) => m.texels.clone(),
+        _ => panic!("the default channel has an image map"),
+    }
+}
+
+fn values_of(lat: &Lattice) -> Vec<u64> {
+    (0..lat.geometry.site_count())
+        .map(|r| lat.value(0, r).to_bits())
+        .collect()
+}
+
+fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
+    h.hover_at(path[0]);
+    h.run();
+    h.drag_at(path[0]);
+    h.run();
+    for p in &path[1..] {
+        h.hover_at(*p);
+        h.run();
+    }
+    h.drop_at(*path.last().unwrap());
+    h.run();
+}
+
+/// The same lattice built from scratch: the mesh (with its atlas) baked again, the
+/// channels laid on it.
+fn recomputed(app: &MarrowApp) -> Lattice {
+    let g = &app.doc.lattice.geometry;
+    Lattice::assemble(
+        Geometry::build(g.skin.mesh.clone(), g.settings).unwrap(),
+        app.doc.lattice.d_max_setting(),
+        app.doc.channels(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_stroke_paints_a_mesh_without_texture_coordinates() {
+    let mut h = harness_on(|cc| MarrowApp::new(cc, atlas_lattice(), "humanoid".into()));
+    h.run_steps(2);
+    let atlas = h.state().doc.lattice.geometry.skin.mesh.atlas.clone();
+    let atlas = atlas.expect("a mesh without texture coordinates gets an atlas");
+    {
+        let m = h.state().doc.map(0).expect("the channel has an image map");
+        assert_eq!([m.width, m.height], atlas.size);
+    }
+    let map0 = map_of(h.state());
+    let values0 = values_of(&h.state().doc.lattice);
+    // across the chest, as the stroke test on the mesh's own coordinates
+    let path: Vec<egui::Pos2> = (0..8)
+        .map(|i| pos2(600.0 + 8.0 * i as f32, 280.0))
+        .collect();
+    stroke(&mut h, &path);
+    let app = h.state();
+    let map1 = map_of(app);
+    let changed = (0..map0.len()).filter(|&i| map0[i] != map1[i]).count();
+    assert!(changed > 100, "the stroke painted {changed} texels");
+    let values1 = values_of(&app.doc.lattice);
+    let g = &app.doc.lattice.geometry;
+    let changed_sites: Vec<usize> = (0..values0.len())
+        .filter(|&r| values0[r] != values1[r])
+        .collect();
+    assert!(!changed_sites.is_empty(), "no site changed");
+    let chest = [0.0, 1.28, 0.0];
+    for &r in &changed_sites {
+        let c = g.grid.site_centre(g.grid.ijk(g.linear(r)));
+        let d = ((c[0] - chest[0]).powi(2) + (c[1] - chest[1]).powi(2)).sqrt();
+        assert!(d < 0.35, "site {r} at {c:?} changed, {d} from the chest");
+    }
+    // the incremental update equals a full recompute, bit for bit
+    assert_eq!(values_of(&recomputed(app)), values1);
+    // the skin drawn with the field's colours (looked at: a lighter band across the chest)
+    h.snapshot("atlas_stroke");
+    // undo restores the map and the lattice
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(map_of(h.state()), map0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
+}
+
+#[test]
+fn a_project_on_a_generated_atlas_reopens_identical() {
+    let mut h = harness_on(|cc| MarrowApp::new(cc, atlas_lattice(), "humanoid".into()));
+    h.run_steps(2);
+    stroke(
+        &mut h,
+        &[pos2(600.0, 300.0), pos2(630.0, 300.0), pos2(660.0, 300.0)],
+    );
+    let dir = tempfile_dir("atlas-project");
+    let path = dir.join("painted.marrow");
+    h.state_mut().save_to(&path).unwrap();
+    let loaded = marrow::document::load(&path).unwrap();
+    let app = h.state();
+    assert_eq!(
+        loaded.lattice.geometry.skin.mesh.atlas,
+        app.doc.lattice.geometry.skin.mesh.atlas
+    );
+    assert_eq!(values_of(&loaded.lattice), values_of(&app.doc.lattice));
+    // and it says its texture space was generated
+    let json = marrow_io_json(&path);
+    assert_eq!(json["texture_space"], "generated atlas");
+    assert_eq!(json["version"], 3);
+}
+
+fn tempfile_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("marrow-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// project.json of a saved project.
+fn marrow_io_json(path: &std::path::Path) -> serde_json::Value {
+    let members = marrow_io::read_zip(path).unwrap();
+    let (_, bytes) = members
+        .iter()
+        .find(|m| m.0 == "project.json")
+        .expect("project.json");
+    serde_json::from_slice(bytes).unwrap()
+}
