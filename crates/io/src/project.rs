@@ -70,7 +70,9 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
         b.extend((a.uv.len() as u64).to_le_bytes());
         b.extend((a.charts as u64).to_le_bytes());
         a.size.iter().for_each(|x| b.extend(x.to_le_bytes()));
-        a.uv.iter().flatten().for_each(|x| b.extend(x.to_le_bytes()));
+        a.uv.iter()
+            .flatten()
+            .for_each(|x| b.extend(x.to_le_bytes()));
         a.vertex.iter().for_each(|x| b.extend(x.to_le_bytes()));
         a.triangles
             .iter()
@@ -155,7 +157,8 @@ fn mesh_from(path: &Path, b: &[u8]) -> Result<Mesh> {
             .chunks_exact(3)
             .map(|c| [c[0], c[1], c[2]])
             .collect();
-        let atlas = marrow_lattice::Atlas::from_parts(uv, vertex, triangles, [size[0], size[1]], charts);
+        let atlas =
+            marrow_lattice::Atlas::from_parts(uv, vertex, triangles, [size[0], size[1]], charts);
         atlas
             .check(&m.triangles, m.positions.len())
             .map_err(|e| bad(path, format!("mesh.bin: {e}")))?;

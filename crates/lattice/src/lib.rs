@@ -45,7 +45,9 @@ pub use lattice::{
     BUILD_STEPS, EMPTY,
 };
 pub use maps::{
-    raster_box, raster_triangle, raster_triangle_margin, Dirty, Footprint, MapImage, MapSource, Wrap};
+    raster_box, raster_triangle, raster_triangle_margin, Dirty, Footprint, MapImage, MapSource,
+    Wrap,
+};
 pub use mesh::{Mesh, Skin};
 pub use occupancy::{occupancy, winding_number_direct, OccupancyStats};
 pub use propagate::{ChannelLayer, Lattice, UpdateReport};

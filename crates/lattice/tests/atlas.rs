@@ -41,7 +41,10 @@ fn reference_meshes_without_texture_coordinates() {
         let longest = (0..3).map(|k| skin.hi[k] - skin.lo[k]).fold(0.0, f64::max);
         let site = longest / suggested as f64;
         let t = atlas::texel_size(&skin, suggested);
-        assert!(t / atlas::CONE_COS <= site, "{name}: texel {t} for sites of {site}");
+        assert!(
+            t / atlas::CONE_COS <= site,
+            "{name}: texel {t} for sites of {site}"
+        );
     }
 }
 

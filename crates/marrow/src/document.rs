@@ -233,12 +233,28 @@ pub struct Document {
     /// The simulation's settings and clip as last saved or opened (the timeline keeps the
     /// live ones and hands them over before a save).
     pub simulation: Option<(marrow_sim::SimSettings, Option<usize>)>,
+    /// The share of the painted texels another part of the skin paints too, through the
+    /// mesh's own texture coordinates (mirrored or stacked islands), where it is at least
+    /// [`marrow_lattice::atlas::OVERLAP_REPORTED`]: the status line says so.
+    pub uv_overlap: Option<f64>,
+}
+
+/// [`marrow_lattice::atlas::uv_overlap`] of a lattice painted on its mesh's own texture
+/// coordinates, where it is worth reporting.
+fn reported_overlap(lattice: &Lattice) -> Option<f64> {
+    let skin = &lattice.geometry.skin;
+    if skin.mesh.atlas.is_some() {
+        return None;
+    }
+    marrow_lattice::atlas::uv_overlap(skin)
+        .filter(|&o| o >= marrow_lattice::atlas::OVERLAP_REPORTED)
 }
 
 impl Document {
     /// A document of `lattice` with no file yet.
     pub fn new(lattice: Lattice, name: String) -> Document {
         Document {
+            uv_overlap: reported_overlap(&lattice),
             lattice: Arc::new(lattice),
             name,
             project_path: None,
@@ -251,6 +267,7 @@ impl Document {
     /// a project.
     pub fn opened(path: &Path, loaded: Loaded) -> Document {
         Document {
+            uv_overlap: reported_overlap(&loaded.lattice),
             lattice: Arc::new(loaded.lattice),
             name: file_name(path, "document"),
             project_path: is_project_path(path).then(|| path.to_owned()),

@@ -140,3 +140,34 @@ fn marrow_io_json(path: &std::path::Path) -> serde_json::Value {
         .expect("project.json");
     serde_json::from_slice(bytes).unwrap()
 }
+
+/// A mesh whose left and right halves share their texels opens with the share said in
+/// the status line; one with separate halves says nothing.
+#[test]
+fn overlapping_texture_coordinates_are_reported_on_open() {
+    let folded = || {
+        let mut m = marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24);
+        for t in m.texcoords.as_mut().unwrap() {
+            t[0] = 0.5 - (t[0] - 0.5).abs();
+        }
+        marrow::document::from_mesh(m, None, Some(32))
+            .unwrap()
+            .lattice
+    };
+    let mut h = harness_on(move |cc| MarrowApp::new(cc, folded(), "mirrored".into()));
+    h.run_steps(2);
+    let o = h.state().doc.uv_overlap.expect("reported");
+    assert!((o - 0.5).abs() < 0.02, "{o}");
+    // painted on its own coordinates, as the user made them
+    assert!(h.state().doc.lattice.geometry.skin.mesh.atlas.is_none());
+    h.get_by_label_contains("50% of the skin's painted texels overlap");
+    let plain = marrow::document::from_mesh(
+        marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24),
+        None,
+        Some(32),
+    )
+    .unwrap()
+    .lattice;
+    let h = harness_on(move |cc| MarrowApp::new(cc, plain, "sphere".into()));
+    assert_eq!(h.state().doc.uv_overlap, None);
+}

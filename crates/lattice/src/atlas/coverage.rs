@@ -152,11 +152,7 @@ impl Coverage {
 }
 
 /// The coverage of the triangles `uv` (texture coordinates) at `width` x `height` texels.
-pub fn coverage(
-    width: u32,
-    height: u32,
-    uv: impl Iterator<Item = [[f64; 2]; 3]>,
-) -> Coverage {
+pub fn coverage(width: u32, height: u32, uv: impl Iterator<Item = [[f64; 2]; 3]>) -> Coverage {
     let (w, h) = (width as i64, height as i64);
     let mut count = vec![0u8; (w * h) as usize];
     let mut total = 0u64;

@@ -121,7 +121,10 @@ impl Atlas {
             return bad(format!("a map of {}x{} texels", self.size[0], self.size[1]));
         }
         if let Some(i) = self.vertex.iter().position(|&v| v as usize >= vertices) {
-            return bad(format!("atlas vertex {i} names mesh vertex {}", self.vertex[i]));
+            return bad(format!(
+                "atlas vertex {i} names mesh vertex {}",
+                self.vertex[i]
+            ));
         }
         if let Some(i) = self
             .uv
@@ -186,10 +189,7 @@ impl Atlas {
         let mut enlarged = false;
         loop {
             charts = split_overlapping(skin, charts, texel);
-            let flat: Vec<FlatChart> = charts
-                .par_iter()
-                .map(|c| flatten(skin, c, texel))
-                .collect();
+            let flat: Vec<FlatChart> = charts.par_iter().map(|c| flatten(skin, c, texel)).collect();
             let placed = pack::pack(&flat);
             let side = placed.size[0].max(placed.size[1]);
             if side > MAX_SIDE {
@@ -431,8 +431,7 @@ fn grow_charts(skin: &Skin) -> Vec<Chart> {
             }
         }
         if let Some(m) = try_normalize(m) {
-            if c
-                .triangles
+            if c.triangles
                 .iter()
                 .all(|&t| dot(skin.face_normals[t as usize], m) >= CONE_COS)
             {
@@ -504,9 +503,11 @@ fn split(skin: &Skin, c: Chart, texel: f64) -> Vec<Chart> {
         .map(|q| [0, 1].map(|a| (q[0][a] + q[1][a] + q[2][a]) / 3.0))
         .collect();
     let extent = |a: usize| {
-        let (lo, hi) = centre.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-            (l.min(p[a]), h.max(p[a]))
-        });
+        let (lo, hi) = centre
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p[a]), h.max(p[a]))
+            });
         hi - lo
     };
     let axis = usize::from(extent(1) > extent(0));
@@ -641,7 +642,12 @@ fn flatten(skin: &Skin, c: &Chart, texel: f64) -> FlatChart {
             };
         }
     }
-    let rot = |p: [f64; 2]| [p[0] * dir[0] + p[1] * dir[1], -p[0] * dir[1] + p[1] * dir[0]];
+    let rot = |p: [f64; 2]| {
+        [
+            p[0] * dir[0] + p[1] * dir[1],
+            -p[0] * dir[1] + p[1] * dir[0],
+        ]
+    };
     let mut lo = [f64::INFINITY; 2];
     for tri in &mut q {
         for p in tri.iter_mut() {
@@ -737,10 +743,7 @@ fn assemble(skin: &Skin, flat: &[FlatChart], placed: &pack::Placed) -> Atlas {
                     stamp[v] = ci as u32;
                     slot[v] = uv.len() as u32;
                     let p = turn(c.corners[k][j], box_size, kk);
-                    uv.push([
-                        (ox + p[0]) / w as f64,
-                        (oy + p[1]) / h as f64,
-                    ]);
+                    uv.push([(ox + p[0]) / w as f64, (oy + p[1]) / h as f64]);
                     vertex.push(v as u32);
                 }
                 triangles[t as usize][j] = slot[v];

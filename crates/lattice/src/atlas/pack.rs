@@ -19,7 +19,10 @@ pub(crate) struct Placed {
 pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
     let total: f64 = charts
         .iter()
-        .map(|c| c.area.max((c.shapes[0].size[0] * c.shapes[0].size[1]) as f64 * 0.25))
+        .map(|c| {
+            c.area
+                .max((c.shapes[0].size[0] * c.shapes[0].size[1]) as f64 * 0.25)
+        })
         .sum();
     // every chart fits in its narrower orientation
     let widest = charts
@@ -43,7 +46,7 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
     } else if charts.len() > 500 {
         12
     } else {
-        40
+        20
     };
     let fills: Vec<f64> = (0..tries)
         .map(|i| 0.45 + 0.5 * i as f64 / (tries - 1) as f64)

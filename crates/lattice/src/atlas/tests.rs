@@ -2,7 +2,9 @@ use super::*;
 use crate::shapes;
 
 fn check(skin: &Skin, atlas: &Atlas) -> Quality {
-    atlas.check(&skin.mesh.triangles, skin.mesh.positions.len()).unwrap();
+    atlas
+        .check(&skin.mesh.triangles, skin.mesh.positions.len())
+        .unwrap();
     let q = atlas.quality(skin);
     assert_eq!(q.missing, 0, "{q:?}");
     assert_eq!(q.coverage.shared, 0, "no texel under two triangles: {q:?}");
@@ -50,11 +52,18 @@ fn charts_keep_their_shape_on_curved_shapes() {
         let atlas = Atlas::generate(&skin, texel_size(&skin, 96));
         check(&skin, &atlas);
         let side = atlas.size[0].max(atlas.size[1]);
-        assert!((MIN_SIDE * 9 / 10..=MAX_SIDE).contains(&side), "{:?}", atlas.size);
+        assert!(
+            (MIN_SIDE * 9 / 10..=MAX_SIDE).contains(&side),
+            "{:?}",
+            atlas.size
+        );
         // a chart's triangles all face its axis: the texel area of a triangle keeps at
         // least CONE_COS of its share
         let q = atlas.quality(&skin);
-        assert!(q.stretch[1] / q.stretch[0] <= 1.0 / CONE_COS + 1e-9, "{q:?}");
+        assert!(
+            q.stretch[1] / q.stretch[0] <= 1.0 / CONE_COS + 1e-9,
+            "{q:?}"
+        );
     }
 }
 

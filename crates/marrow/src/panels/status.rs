@@ -26,6 +26,16 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, readout: Option<String>) {
     {
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
     }
+    if let Some(o) = r.doc.uv_overlap {
+        ui.colored_label(
+            egui::Color32::from_rgb(230, 190, 90),
+            format!(
+                "{:.0}% of the skin's painted texels overlap another part's (mirrored or stacked \
+                 UVs): a stroke there lands on both",
+                100.0 * o
+            ),
+        );
+    }
     if let Some(note) = r.gpu.as_deref().and_then(|g| g.display_note()) {
         ui.colored_label(egui::Color32::from_rgb(230, 190, 90), note);
     }

@@ -151,13 +151,7 @@ impl SceneRenderer {
     pub fn bind_skin(&mut self, gpu: &Gpu, id: u64, binding: &crate::deform::SkinBinding) {
         self.ghost_buffer(gpu);
         let ghost = self.ghost_buf.as_ref().expect("made above");
-        let d = crate::deform::Deformer::new(
-            gpu,
-            binding,
-            &self.drawn,
-            &self.vertex_buf,
-            ghost,
-        );
+        let d = crate::deform::Deformer::new(gpu, binding, &self.drawn, &self.vertex_buf, ghost);
         self.deformer = Some((d, id));
     }
 
