@@ -2,10 +2,13 @@
 //! driven through egui_kittest paints it and the sites under it, and a project keeps it.
 
 use egui::pos2;
+use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use marrow::app::MarrowApp;
 use marrow_lattice::{Geometry, Lattice, MapSource};
 
+// (the tests share the harness; this file needs no background step)
+#[allow(dead_code)]
 mod common;
 use common::harness_on;
 
