@@ -163,7 +163,7 @@ fn overlapping_texture_coordinates_are_reported_on_open() {
     assert!((o - 0.5).abs() < 0.02, "{o}");
     // painted on its own coordinates, as the user made them
     assert!(h.state().doc.lattice.geometry.skin.mesh.atlas.is_none());
-    h.get_by_label_contains("50% of the skin's painted texels overlap");
+    h.get_by_label_contains("% of the skin's painted texels overlap another part's");
     let plain = marrow::document::from_mesh(
         marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24),
         None,

@@ -324,6 +324,22 @@ fn unreadable_map_and_map_without_texture_coordinates() {
     );
     assert!(e.contains("no texture coordinates"), "{e}");
     assert_no_output(&d, &["t.obj", "bad.png", "ok.png"]);
+    // marrow info says the window paints such a mesh in a generated atlas
+    let out = marrow().arg("info").arg(d.join("t.obj")).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("texture coordinates: no: the window generates a texture atlas"),
+        "{text}"
+    );
+    let out = marrow()
+        .args(["info", "--json"])
+        .arg(d.join("t.obj"))
+        .output()
+        .unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["generated_atlas"], true);
+    assert!(j["texcoord_overlap"].is_null());
 }
 
 fn write_grey_png(path: &Path) {
