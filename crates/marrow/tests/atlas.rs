@@ -95,7 +95,10 @@ fn a_stroke_paints_a_mesh_without_texture_coordinates() {
     }
     // the incremental update equals a full recompute, bit for bit
     assert_eq!(values_of(&recomputed(app)), values1);
-    // the skin drawn with the field's colours (looked at: a lighter band across the chest)
+    // the skin drawn with the field's colours (looked at: a lighter band across the chest);
+    // the status line's update time varies from run to run, so it reads 0 here
+    h.state_mut().panels.last_update_ms = 0.0;
+    h.run();
     h.snapshot("atlas_stroke");
     // undo restores the map and the lattice
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
