@@ -40,7 +40,9 @@ pub use motion::{
 };
 pub use npz::{read_npz, write_npz, NpyArray, NPZ_LAYOUT};
 pub use obj::load_obj;
-pub use project::{open_project, save_project, Project, PROJECT_VERSION};
+pub use project::{
+    open_project, save_project, Project, PROJECT_VERSION, PROJECT_VERSION_WITHOUT_ATLAS,
+};
 pub use rig_json::{rig_from_json, rig_to_json, simulation_from_json, simulation_to_json};
 pub use sites::{ChannelArrays, LatticeSites, Quantity, SiteArrays, Sites};
 pub use vdb::{write_vdb, write_vdb_with, VdbCompression};

@@ -33,6 +33,9 @@ pub struct Project {
 /// projects without stay readable by Marrow versions that read 2).
 pub const PROJECT_VERSION: u64 = 3;
 
+/// The version [`save_project`] writes for a mesh without a generated atlas.
+pub const PROJECT_VERSION_WITHOUT_ATLAS: u64 = 2;
+
 fn bad(path: &Path, m: impl Into<String>) -> IoError {
     IoError::Export {
         path: path.to_owned(),
@@ -157,12 +160,14 @@ fn mesh_from(path: &Path, b: &[u8]) -> Result<Mesh> {
             .chunks_exact(3)
             .map(|c| [c[0], c[1], c[2]])
             .collect();
-        let atlas =
-            marrow_lattice::Atlas::from_parts(uv, vertex, triangles, [size[0], size[1]], charts);
-        atlas
-            .check(&m.triangles, m.positions.len())
-            .map_err(|e| bad(path, format!("mesh.bin: {e}")))?;
-        m.atlas = Some(atlas);
+        // checked against the mesh where every mesh is: Mesh::prepare
+        m.atlas = Some(marrow_lattice::Atlas::from_parts(
+            uv,
+            vertex,
+            triangles,
+            [size[0], size[1]],
+            charts,
+        ));
     }
     Ok(m)
 }
@@ -235,7 +240,7 @@ pub fn save_project(path: &Path, p: &Project) -> Result<()> {
     let version = if p.mesh.atlas.is_some() {
         PROJECT_VERSION
     } else {
-        2
+        PROJECT_VERSION_WITHOUT_ATLAS
     };
     let j = serde_json::json!({
         "format": "marrow-project", "version": version, "mesh": "mesh.bin",

@@ -4,7 +4,7 @@
 use glam::{DMat4, DVec3};
 use marrow_io::{
     open_project, read_zip, save_project, write_zip, write_zip_with, Packing, Project,
-    PROJECT_VERSION,
+    PROJECT_VERSION_WITHOUT_ATLAS,
 };
 use marrow_lattice::{shapes::cuboid, Channel, MapSource, Scale, Settings};
 use marrow_sim::{
@@ -123,7 +123,8 @@ fn the_rig_and_the_simulation_settings_round_trip_exactly() {
     let json = read_zip(&path).unwrap();
     let j: serde_json::Value =
         serde_json::from_slice(&json.iter().find(|m| m.0 == "project.json").unwrap().1).unwrap();
-    assert_eq!(j["version"], PROJECT_VERSION);
+    // a mesh without a generated atlas: the version Marrow wrote before atlases
+    assert_eq!(j["version"], PROJECT_VERSION_WITHOUT_ATLAS);
     std::fs::remove_dir_all(&d).unwrap();
 }
 

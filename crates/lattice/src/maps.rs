@@ -168,49 +168,9 @@ pub fn raster_triangle(
     height: u32,
     uv: [[f64; 2]; 3],
     p: [[f64; 3]; 3],
-    mut f: impl FnMut(u32, [f64; 3]),
+    f: impl FnMut(u32, [f64; 3]),
 ) {
-    if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
-        return;
-    }
-    let (w, h) = (width as f64, height as f64);
-    // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
-    let q = uv.map(|u| [u[0] * w, u[1] * h]);
-    let area =
-        (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
-    if area.abs() < 1e-12 {
-        return;
-    }
-    let Some([x0, y0, x1, y1]) = raster_box(width, height, uv) else {
-        return;
-    };
-    if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
-        return;
-    }
-    // the barycentric coordinates of a centre c, l1 = a1 (c - q1) and l2 = a2 (c - q2), with
-    // the division by the area done once (two divisions a texel were the hottest
-    // instructions of a brush dab's profile); the point is p2 + l1 (p0 - p2) + l2 (p1 - p2)
-    let a1 = [-(q[2][1] - q[1][1]) / area, (q[2][0] - q[1][0]) / area];
-    let a2 = [-(q[0][1] - q[2][1]) / area, (q[0][0] - q[2][0]) / area];
-    let e0 = [0, 1, 2].map(|a| p[0][a] - p[2][a]);
-    let e1 = [0, 1, 2].map(|a| p[1][a] - p[2][a]);
-    let (w, h) = (width as i64, height as i64);
-    for y in y0..=y1 {
-        let cy = y as f64 + 0.5;
-        let (r1, r2) = (a1[1] * (cy - q[1][1]), a2[1] * (cy - q[2][1]));
-        let row = w * y.rem_euclid(h);
-        for x in x0..=x1 {
-            let cx = x as f64 + 0.5;
-            let l1 = a1[0] * (cx - q[1][0]) + r1;
-            let l2 = a2[0] * (cx - q[2][0]) + r2;
-            let l3 = 1.0 - l1 - l2;
-            if l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9 {
-                continue;
-            }
-            let s = [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]);
-            f((x.rem_euclid(w) + row) as u32, s);
-        }
-    }
+    raster_triangle_margin(width, height, uv, p, 0, 0.0, f)
 }
 
 /// [`raster_triangle`], and also the texels whose centre lies outside the triangle, within
@@ -227,13 +187,17 @@ pub fn raster_triangle_margin(
     margin: f64,
     mut f: impl FnMut(u32, [f64; 3]),
 ) {
-    if border == 0 || !(margin > 0.0) {
-        return raster_triangle(width, height, uv, p, f);
-    }
     if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
         return;
     }
+    // no border to paint past: the triangle alone
+    let (border, margin) = if border != 0 && margin > 0.0 {
+        (border, margin)
+    } else {
+        (0, 0.0)
+    };
     let (w, h) = (width as f64, height as f64);
+    // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
     let q = uv.map(|u| [u[0] * w, u[1] * h]);
     let area =
         (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
@@ -248,7 +212,9 @@ pub fn raster_triangle_margin(
     if (x1 - x0) * (y1 - y0) > 4 * (width as i64 * height as i64) {
         return;
     }
-    // the same arithmetic as raster_triangle inside the triangle
+    // the barycentric coordinates of a centre c, l1 = a1 (c - q1) and l2 = a2 (c - q2), with
+    // the division by the area done once (two divisions a texel were the hottest
+    // instructions of a brush dab's profile); the point is p2 + l1 (p0 - p2) + l2 (p1 - p2)
     let a1 = [-(q[2][1] - q[1][1]) / area, (q[2][0] - q[1][0]) / area];
     let a2 = [-(q[0][1] - q[2][1]) / area, (q[0][0] - q[2][0]) / area];
     let e0 = [0, 1, 2].map(|a| p[0][a] - p[2][a]);
@@ -265,13 +231,16 @@ pub fn raster_triangle_margin(
             let l2 = a2[0] * (cx - q[2][0]) + r2;
             let l3 = 1.0 - l1 - l2;
             let idx = (x.rem_euclid(wi) + row) as u32;
-            let l = [l1, l2, l3];
-            if l.iter().all(|&v| v >= -1e-9) {
+            if !(l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9) {
                 f(idx, [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]));
+                continue;
+            }
+            if border == 0 {
                 continue;
             }
             // outside: only across border edges (corner i's coordinate is negative beyond
             // the edge opposite it, edge i + 1)
+            let l = [l1, l2, l3];
             if (0..3).any(|i| l[i] < -1e-9 && border & (1 << ((i + 1) % 3)) == 0) {
                 continue;
             }

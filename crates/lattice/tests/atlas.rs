@@ -48,15 +48,24 @@ fn reference_meshes_without_texture_coordinates() {
     }
 }
 
+/// The reference meshes' own texture coordinates: multi_node.glb's instances share
+/// their texels (54% of the painted ones lie under another instance's), RiggedSimple has
+/// none, the others' islands stay apart.
 #[test]
 fn reference_meshes_own_coordinates_overlap_as_measured() {
     for path in marrow_testing::reference_mesh_files() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let (mesh, _) = marrow_io::load_mesh(&path).unwrap();
         let skin = mesh.prepare().unwrap();
-        if let Some(o) = atlas::uv_overlap(&skin) {
-            eprintln!("{name}: {:.4} of its own texels shared", o);
-            assert!((0.0..=1.0).contains(&o));
+        let o = atlas::uv_overlap(&skin);
+        eprintln!("{name}: {o:?} of its own texels shared");
+        match name.as_str() {
+            "multi_node.glb" => assert!(o.is_some_and(|o| (0.5..0.56).contains(&o)), "{o:?}"),
+            "RiggedSimple.glb" => assert_eq!(o, None),
+            _ => assert!(
+                o.is_some_and(|o| o < atlas::OVERLAP_REPORTED),
+                "{name}: {o:?}"
+            ),
         }
     }
 }

@@ -327,23 +327,20 @@ fn collect_weights(
                 continue;
             };
             let p = skin.mesh.triangles[t as usize].map(|v| skin.mesh.positions[v as usize]);
-            let mut visit = |idx, s| {
+            let visit = |idx, s| {
                 if let Some(wt) = weight(s, centres[c]) {
                     each(idx, wt)
                 }
             };
-            match border {
-                Some(b) => marrow_lattice::raster_triangle_margin(
-                    map.width,
-                    map.height,
-                    uv,
-                    p,
-                    b[t as usize],
-                    marrow_lattice::atlas::MARGIN,
-                    visit,
-                ),
-                None => marrow_lattice::raster_triangle(map.width, map.height, uv, p, &mut visit),
-            }
+            marrow_lattice::raster_triangle_margin(
+                map.width,
+                map.height,
+                uv,
+                p,
+                border.map_or(0, |b| b[t as usize]),
+                marrow_lattice::atlas::MARGIN,
+                visit,
+            );
         }
     }
     if !dense {

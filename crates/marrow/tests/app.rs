@@ -6,7 +6,7 @@ use egui_kittest::Harness;
 use marrow::app::MarrowApp;
 
 mod common;
-use common::{harness_on, step_while};
+use common::{harness_on, map_of, step_while, stroke};
 use marrow_lattice::MapSource;
 
 /// The lattice the painting tests are written on: the generated humanoid at N = 64 with one
@@ -39,20 +39,6 @@ fn export(h: &mut Harness<'static, MarrowApp>, path: &std::path::Path) {
     h.state_mut().export_lattice(path).unwrap();
     step_while(h, MarrowApp::exporting_lattice, "the lattice export");
     assert_eq!(h.state().dialogs.error, None);
-}
-
-/// A left-button stroke through `path` (screen points), one frame per point.
-fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
-    h.hover_at(path[0]);
-    h.run();
-    h.drag_at(path[0]);
-    h.run();
-    for p in &path[1..] {
-        h.hover_at(*p);
-        h.run();
-    }
-    h.drop_at(*path.last().unwrap());
-    h.run();
 }
 
 /// A pen stroke: as [`stroke`], with the pen's pressure `force` reported on every frame (as
@@ -106,13 +92,6 @@ fn density() -> marrow::app::ChannelEdit {
         max: 1100.0,
         default: 1000.0,
         log: false,
-    }
-}
-
-fn map_of(app: &MarrowApp) -> Vec<f32> {
-    match app.doc.lattice.source(0).unwrap() {
-        MapSource::Image(m) => m.texels.clone(),
-        _ => panic!("the default channel has an image map"),
     }
 }
 

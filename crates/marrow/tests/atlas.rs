@@ -3,14 +3,11 @@
 
 use egui::pos2;
 use egui_kittest::kittest::Queryable;
-use egui_kittest::Harness;
 use marrow::app::MarrowApp;
-use marrow_lattice::{Geometry, Lattice, MapSource};
+use marrow_lattice::{Geometry, Lattice};
 
-// (the tests share the harness; this file needs no background step)
-#[allow(dead_code)]
 mod common;
-use common::harness_on;
+use common::{harness_on, map_of, stroke};
 
 /// The generated humanoid with its texture coordinates removed, opened as a mesh is
 /// opened (N = 64): an unpainted stiffness channel on a generated atlas.
@@ -22,30 +19,10 @@ fn atlas_lattice() -> Lattice {
         .lattice
 }
 
-fn map_of(app: &MarrowApp) -> Vec<f32> {
-    match app.doc.lattice.source(0).unwrap() {
-        MapSource::Image(m) => m.texels.clone(),
-        _ => panic!("the default channel has an image map"),
-    }
-}
-
 fn values_of(lat: &Lattice) -> Vec<u64> {
     (0..lat.geometry.site_count())
         .map(|r| lat.value(0, r).to_bits())
         .collect()
-}
-
-fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
-    h.hover_at(path[0]);
-    h.run();
-    h.drag_at(path[0]);
-    h.run();
-    for p in &path[1..] {
-        h.hover_at(*p);
-        h.run();
-    }
-    h.drop_at(*path.last().unwrap());
-    h.run();
 }
 
 /// The same lattice built from scratch: the mesh (with its atlas) baked again, the

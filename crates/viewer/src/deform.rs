@@ -181,10 +181,11 @@ impl Deformer {
         ghost: &wgpu::Buffer,
     ) -> Deformer {
         use wgpu::BufferUsages as U;
-        let (rest, indices) = (&drawn.vertices[..], &drawn.indices[..]);
+        let (rest, indices) = (drawn.vertices(), drawn.indices());
         let n = rest.len();
         // a drawn vertex's mesh vertex: its binding, and the triangles its normal sums
-        let mesh_of = |v: usize| drawn.source.as_ref().map_or(v, |s| s[v] as usize);
+        let source = drawn.source();
+        let mesh_of = |v: usize| source.map_or(v, |s| s[v] as usize);
         let binds: Vec<Bind> = (0..n)
             .map(|r| {
                 let v = mesh_of(r);
@@ -226,7 +227,7 @@ impl Deformer {
             mesh_around[fill[v] as usize] = (k / 3) as u32;
             fill[v] += 1;
         }
-        let (start, around) = if drawn.source.is_none() {
+        let (start, around) = if source.is_none() {
             (mesh_start, mesh_around)
         } else {
             let mut start = vec![0u32; n + 1];

@@ -106,7 +106,7 @@ impl SceneRenderer {
         let limits = gpu.device.limits();
         let skin = &lat.geometry.skin;
         let drawn = skin::DrawnSkin::new(skin);
-        let (vertices, indices) = (drawn.vertices.clone(), drawn.indices.clone());
+        let (vertices, indices) = (drawn.vertices(), drawn.indices());
         let mut edges: Vec<[u32; 2]> = indices
             .chunks_exact(3)
             .flat_map(|t| {
@@ -123,7 +123,7 @@ impl SceneRenderer {
         let dev = &gpu.device;
         let vertex_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin vertices"),
-            contents: bytemuck::cast_slice(&vertices),
+            contents: bytemuck::cast_slice(vertices),
             // storage: the deformer writes it; copy source: tests read back what is drawn
             usage: wgpu::BufferUsages::VERTEX
                 | wgpu::BufferUsages::COPY_DST
@@ -132,7 +132,7 @@ impl SceneRenderer {
         });
         let index_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("skin triangles"),
-            contents: bytemuck::cast_slice(&indices),
+            contents: bytemuck::cast_slice(indices),
             usage: wgpu::BufferUsages::INDEX,
         });
         let edge_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -287,8 +287,8 @@ impl SceneRenderer {
             field_bg,
             lines_bg,
             vertex_buf,
-            drawn,
             index_count: indices.len() as u32,
+            drawn,
             ghost_buf: None,
             ghost_shown: false,
             deformer: None,

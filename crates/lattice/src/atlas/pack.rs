@@ -1,6 +1,8 @@
-//! Packing charts by shape: each chart's columns (the rows it takes, gutters included) are
-//! dropped onto a skyline of the rows taken so far, at the column where it comes to rest
-//! lowest, largest charts first. Concave outlines interlock where boxes would leave gaps.
+//! Packing charts by shape: each chart is a row interval per column (gutters included),
+//! and each column of the map keeps the intervals taken so far. Charts go in largest
+//! first, each in the quarter turn and at the free place where its top is lowest, holes
+//! under earlier charts included, so concave outlines interlock where boxes would leave
+//! gaps. Several map widths are tried and the smallest map is kept.
 
 use rayon::prelude::*;
 
@@ -24,12 +26,12 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
                 .max((c.shapes[0].size[0] * c.shapes[0].size[1]) as f64 * 0.25)
         })
         .sum();
-    // every chart fits in its narrower orientation
-    let widest = charts
-        .iter()
-        .map(|c| c.shapes[0].size[0].min(c.shapes[1].size[0]))
-        .max()
-        .unwrap_or(1);
+    // the width every chart fits in its narrower orientation, and the longest side, where
+    // the longest chart lies flat
+    let (widest, longest) = charts.iter().fold((1, 1), |(w, l), c| {
+        let (a, b) = (c.shapes[0].size[0], c.shapes[1].size[0]);
+        (w.max(a.min(b)), l.max(a.max(b)))
+    });
     let mut order: Vec<usize> = (0..charts.len()).collect();
     order.sort_by(|&a, &b| {
         let (ca, cb) = (&charts[a], &charts[b]);
@@ -51,12 +53,6 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
     let fills: Vec<f64> = (0..tries)
         .map(|i| 0.45 + 0.5 * i as f64 / (tries - 1) as f64)
         .collect();
-    // and widths where the longest chart lies flat
-    let longest = charts
-        .iter()
-        .map(|c| c.shapes[0].size[0].max(c.shapes[1].size[0]))
-        .max()
-        .unwrap_or(1);
     let mut widths: Vec<u32> = fills
         .iter()
         .map(|&fill| (total / fill).sqrt().ceil() as u32)
@@ -67,7 +63,7 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
     widths.dedup();
     widths
         .par_iter()
-        .map(|&width| skyline(charts, &order, width))
+        .map(|&width| place(charts, &order, width))
         .min_by_key(|p| {
             (
                 p.size[0] as u64 * p.size[1] as u64,
@@ -80,7 +76,7 @@ pub(crate) fn pack(charts: &[FlatChart]) -> Placed {
 /// The charts in `order` placed one by one, each at the lowest free place it fits (then
 /// the leftmost), holes under charts placed before included: each column keeps the row
 /// intervals taken so far.
-fn skyline(charts: &[FlatChart], order: &[usize], width: u32) -> Placed {
+fn place(charts: &[FlatChart], order: &[usize], width: u32) -> Placed {
     let mut taken: Vec<Vec<[u32; 2]>> = vec![Vec::new(); width as usize];
     let mut origin = vec![[0u32; 2]; charts.len()];
     let mut turn = vec![0u8; charts.len()];

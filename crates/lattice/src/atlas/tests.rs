@@ -1,5 +1,6 @@
 use super::*;
 use crate::shapes;
+use charts::project;
 
 fn check(skin: &Skin, atlas: &Atlas) -> Quality {
     atlas

@@ -1,5 +1,7 @@
 //! What the window tests share: a harness on lavapipe with the built-in file browser and
-//! a configuration folder of the test process's own.
+//! a configuration folder of the test process's own, a stroke, the first channel's map.
+// each test file uses a part of it
+#![allow(dead_code)]
 
 use egui_kittest::Harness;
 use marrow::app::MarrowApp;
@@ -37,5 +39,27 @@ pub fn step_while(h: &mut Harness<'static, MarrowApp>, busy: fn(&MarrowApp) -> b
         assert!(t.elapsed().as_secs() < 60, "{what} did not finish");
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.step();
+    }
+}
+
+/// A left-button stroke through `path` (screen points), one frame per point.
+pub fn stroke(h: &mut Harness<'static, MarrowApp>, path: &[egui::Pos2]) {
+    h.hover_at(path[0]);
+    h.run();
+    h.drag_at(path[0]);
+    h.run();
+    for p in &path[1..] {
+        h.hover_at(*p);
+        h.run();
+    }
+    h.drop_at(*path.last().unwrap());
+    h.run();
+}
+
+/// The texels of channel 0's image map.
+pub fn map_of(app: &MarrowApp) -> Vec<f32> {
+    match app.doc.lattice.source(0).unwrap() {
+        marrow_lattice::MapSource::Image(m) => m.texels.clone(),
+        _ => panic!("the default channel has an image map"),
     }
 }

@@ -10,16 +10,18 @@ use crate::gpu_data::Vertex;
 /// atlas lays the maps out, the atlas's (a mesh vertex on a chart border is drawn once in
 /// each chart, with that chart's texture coordinates).
 pub(crate) struct DrawnSkin {
-    /// The drawn vertices at rest.
-    pub(crate) vertices: Vec<Vertex>,
-    /// Their kept triangles, three indices each.
-    pub(crate) indices: Vec<u32>,
-    /// The mesh vertex of each drawn vertex (None: the mesh's own, one for one).
-    pub(crate) source: Option<Vec<u32>>,
-    /// The mesh's own vertices at rest and kept triangles (the same as the above without an
-    /// atlas): moved normals are summed over these, so they stay smooth across charts.
+    /// The mesh's own vertices at rest and kept triangles: what is drawn without an atlas,
+    /// and what moved normals are summed over (so they stay smooth across charts).
     pub(crate) mesh_vertices: Vec<Vertex>,
     pub(crate) mesh_indices: Vec<u32>,
+    /// With an atlas: the drawn vertices, their triangles and each one's mesh vertex.
+    split: Option<Split>,
+}
+
+struct Split {
+    vertices: Vec<Vertex>,
+    indices: Vec<u32>,
+    source: Vec<u32>,
 }
 
 impl DrawnSkin {
@@ -40,39 +42,52 @@ impl DrawnSkin {
             .iter()
             .flat_map(|&t| mesh.triangles[t as usize])
             .collect();
-        match &mesh.atlas {
-            None => DrawnSkin {
-                vertices: mesh_vertices.clone(),
-                indices: mesh_indices.clone(),
-                source: None,
-                mesh_vertices,
-                mesh_indices,
-            },
-            Some(a) => DrawnSkin {
-                vertices: a
-                    .vertex
-                    .iter()
-                    .zip(&a.uv)
-                    .map(|(&v, uv)| Vertex {
-                        uv: uv.map(|x| x as f32),
-                        ..mesh_vertices[v as usize]
-                    })
-                    .collect(),
-                indices: skin
-                    .kept
-                    .iter()
-                    .flat_map(|&t| a.triangles[t as usize])
-                    .collect(),
-                source: Some(a.vertex.clone()),
-                mesh_vertices,
-                mesh_indices,
-            },
+        let split = mesh.atlas.as_ref().map(|a| Split {
+            vertices: a
+                .vertex
+                .iter()
+                .zip(&a.uv)
+                .map(|(&v, uv)| Vertex {
+                    uv: uv.map(|x| x as f32),
+                    ..mesh_vertices[v as usize]
+                })
+                .collect(),
+            indices: skin
+                .kept
+                .iter()
+                .flat_map(|&t| a.triangles[t as usize])
+                .collect(),
+            source: a.vertex.clone(),
+        });
+        DrawnSkin {
+            mesh_vertices,
+            mesh_indices,
+            split,
         }
+    }
+
+    /// The drawn vertices at rest.
+    pub(crate) fn vertices(&self) -> &[Vertex] {
+        self.split
+            .as_ref()
+            .map_or(&self.mesh_vertices, |s| &s.vertices)
+    }
+
+    /// Their kept triangles, three indices each.
+    pub(crate) fn indices(&self) -> &[u32] {
+        self.split
+            .as_ref()
+            .map_or(&self.mesh_indices, |s| &s.indices)
+    }
+
+    /// The mesh vertex of each drawn vertex (None: the mesh's own, one for one).
+    pub(crate) fn source(&self) -> Option<&[u32]> {
+        self.split.as_ref().map(|s| &s.source[..])
     }
 
     /// Per-mesh-vertex items in drawn vertex order.
     pub(crate) fn expand<T: Copy>(&self, per_mesh_vertex: &[T]) -> Vec<T> {
-        match &self.source {
+        match self.source() {
             None => per_mesh_vertex.to_vec(),
             Some(s) => s.iter().map(|&v| per_mesh_vertex[v as usize]).collect(),
         }
@@ -82,11 +97,12 @@ impl DrawnSkin {
     /// moved triangles.
     fn moved(&self, positions: &[[f32; 3]]) -> Vec<Vertex> {
         let moved = crate::pose::moved_vertices(&self.mesh_vertices, &self.mesh_indices, positions);
-        match &self.source {
+        match &self.split {
             None => moved,
             Some(s) => s
+                .source
                 .iter()
-                .zip(&self.vertices)
+                .zip(&s.vertices)
                 .map(|(&v, d)| Vertex {
                     uv: d.uv,
                     ..moved[v as usize]
@@ -110,7 +126,7 @@ impl SceneRenderer {
         values: Option<&[f32]>,
     ) {
         let moved = |p: &[[f32; 3]]| self.drawn.moved(p);
-        let mut skin = positions.map_or_else(|| self.drawn.vertices.clone(), moved);
+        let mut skin = positions.map_or_else(|| self.drawn.vertices().to_vec(), moved);
         if let Some(v) = values {
             let v = self.drawn.expand(v);
             // a value per vertex rides in u (see `View::skin_values`)
@@ -132,7 +148,7 @@ impl SceneRenderer {
     }
 
     fn ghost_buffer(&mut self, gpu: &Gpu) -> &wgpu::Buffer {
-        let size = (self.drawn.vertices.len().max(1) * std::mem::size_of::<Vertex>()) as u64;
+        let size = (self.drawn.vertices().len().max(1) * std::mem::size_of::<Vertex>()) as u64;
         self.ghost_buf.get_or_insert_with(|| {
             gpu.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("ghost skin"),
@@ -173,7 +189,7 @@ impl SceneRenderer {
 
     /// The skin's vertices as drawn now, read back from the GPU (for tests: it waits).
     pub fn read_skin(&self, gpu: &Gpu) -> Vec<Vertex> {
-        let size = (self.drawn.vertices.len() * std::mem::size_of::<Vertex>()) as u64;
+        let size = std::mem::size_of_val(self.drawn.vertices()) as u64;
         let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("skin readback"),
             size,
