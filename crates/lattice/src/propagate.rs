@@ -194,6 +194,49 @@ impl Lattice {
         Ok(())
     }
 
+    /// Lays the skin's image maps out in `atlas` (a generated texture space) or, with
+    /// `None`, in the mesh's own texture coordinates, each channel then painted from
+    /// `sources` (one a channel, in order, laid out in the new space) and propagated.
+    /// Returns the atlas and the sources it had, to go back; on an error nothing changes.
+    pub fn set_paint_space(
+        &mut self,
+        atlas: Option<crate::Atlas>,
+        sources: Vec<MapSource>,
+    ) -> Result<(Option<crate::Atlas>, Vec<MapSource>)> {
+        if sources.len() != self.channels.len() {
+            return Err(LatticeError::Parameter(format!(
+                "{} maps for {} channels",
+                sources.len(),
+                self.channels.len()
+            )));
+        }
+        let before = self.geometry.skin.mesh.atlas.clone();
+        self.geometry.set_atlas(atlas)?;
+        // every channel's reads first, so that an error leaves the lattice as it was
+        let reads: Result<Vec<Reads>> = self
+            .channels
+            .iter()
+            .zip(&sources)
+            .map(|(l, s)| self.reads_for(&l.channel.name, s))
+            .collect();
+        let reads = match reads {
+            Ok(r) => r,
+            Err(e) => {
+                self.geometry
+                    .set_atlas(before)
+                    .expect("the atlas it had fits");
+                return Err(e);
+            }
+        };
+        let mut old = Vec::with_capacity(sources.len());
+        for ((layer, source), reads) in self.channels.iter_mut().zip(sources).zip(reads) {
+            old.push(std::mem::replace(&mut layer.source, source));
+            layer.reads = reads;
+            propagate_full(&self.geometry, layer);
+        }
+        Ok((before, old))
+    }
+
     /// The channel's map source.
     pub fn source(&self, index: usize) -> Result<&MapSource> {
         Ok(&self.layer(index)?.source)

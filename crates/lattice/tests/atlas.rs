@@ -90,3 +90,66 @@ fn a_mirrored_mesh_overlaps_and_its_atlas_does_not() {
         .unwrap();
     assert!(atlas::uv_overlap(&own).unwrap() < 1e-9);
 }
+
+/// Painting a mirrored mesh in a generated atlas instead: the map carried into the atlas
+/// keeps the values the lattice had (a map smooth on the skin, resampled), and going back
+/// gives them back bit for bit.
+#[test]
+fn a_lattice_moves_into_a_generated_atlas_and_back() {
+    use marrow_lattice::{Channel, Geometry, Lattice, MapImage, MapSource, Scale, Settings};
+    let mut m = marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24);
+    for t in m.texcoords.as_mut().unwrap() {
+        t[0] = 0.5 - (t[0] - 0.5).abs();
+    }
+    // t = v, from the top of the map to its bottom: the same on both mirrored halves
+    let (w, h) = (256u32, 256u32);
+    let texels = (0..w * h)
+        .map(|i| ((i / w) as f32 + 0.5) / h as f32)
+        .collect();
+    let map = MapImage::new(w, h, texels).unwrap();
+    let channel = Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log).unwrap();
+    let settings = Settings {
+        resolution: 32,
+        ..Default::default()
+    };
+    let geometry = Geometry::build(m, settings).unwrap();
+    let mut lat = Lattice::assemble(geometry, None, [(channel, MapSource::Image(map))]).unwrap();
+    let values = |l: &Lattice| -> Vec<f64> {
+        (0..l.geometry.site_count())
+            .map(|r| l.value(0, r))
+            .collect()
+    };
+    let before = values(&lat);
+    let skin = &lat.geometry.skin;
+    let atlas = atlas::for_painting(skin, 32);
+    let MapSource::Image(old) = lat.source(0).unwrap() else {
+        unreachable!()
+    };
+    let moved = atlas::resample(skin, old, &atlas);
+    assert_eq!([moved.width, moved.height], atlas.size);
+    let (was, sources) = lat
+        .set_paint_space(Some(atlas.clone()), vec![MapSource::Image(moved)])
+        .unwrap();
+    assert_eq!(was, None);
+    assert_eq!(lat.geometry.skin.mesh.atlas.as_ref(), Some(&atlas));
+    let after = values(&lat);
+    // within 1% of the range in ln(value) wherever paint reaches
+    let range = 1000f64.ln();
+    let worst = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a.ln() - b.ln()).abs() / range)
+        .fold(0.0, f64::max);
+    assert!(worst < 0.01, "{worst}");
+    // and back
+    lat.set_paint_space(was, sources).unwrap();
+    assert_eq!(lat.geometry.skin.mesh.atlas, None);
+    let back = values(&lat);
+    assert!(back
+        .iter()
+        .zip(&before)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    // a wrong number of maps is refused and changes nothing
+    assert!(lat.set_paint_space(Some(atlas), Vec::new()).is_err());
+    assert_eq!(lat.geometry.skin.mesh.atlas, None);
+}

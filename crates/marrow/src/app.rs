@@ -28,13 +28,14 @@ use crate::files::{Purpose, Recent};
 use crate::gpu::GpuBridge;
 use crate::history::{Action, History};
 use crate::jobs::Jobs;
-use crate::panels::{PanelState, Request};
+use crate::panels::{ChannelEditKind, PanelState, Request};
 use crate::playback::Playback;
 use crate::tools::{Dab, Tools};
 use crate::view::ViewState;
 
 mod files;
 mod layout;
+mod paint_space;
 mod play;
 mod probe;
 mod rebake;
@@ -338,6 +339,10 @@ impl MarrowApp {
                 self.select_channel(i);
             }
             Effect::Rebake(settings) => self.request_rebake(settings),
+            Effect::Scene => {
+                self.view.uv_overlay = None;
+                self.new_scene();
+            }
         }
     }
 
@@ -377,13 +382,17 @@ impl MarrowApp {
         }
     }
 
-    fn apply_channel_edit(&mut self, add: bool) {
+    fn apply_channel_edit(&mut self, kind: ChannelEditKind) {
         self.end_stroke();
         let e = &self.panels.channel_edit;
         let scale = if e.log { Scale::Log } else { Scale::Linear };
         let result = Channel::new(e.name.trim(), e.unit.trim(), e.default, e.min, e.max, scale)
             .map_err(DocumentError::from)
-            .and_then(|c| self.doc.edit_channel(self.view.channel, c, add));
+            .and_then(|c| match kind {
+                ChannelEditKind::Apply => self.doc.edit_channel(self.view.channel, c, false),
+                ChannelEditKind::Add => self.doc.edit_channel(self.view.channel, c, true),
+                ChannelEditKind::AddFromColours => self.doc.add_colour_channel(c),
+            });
         match result {
             Ok((inverse, shown)) => {
                 self.history.push(inverse);
@@ -454,7 +463,8 @@ impl MarrowApp {
             Request::ClearRecent => self.panels.recent.clear(),
             Request::SelectChannel(i) => self.select_channel(i),
             Request::RemoveChannel(i) => self.remove_channel(i),
-            Request::ApplyChannelEdit { add } => self.apply_channel_edit(add),
+            Request::ApplyChannelEdit(kind) => self.apply_channel_edit(kind),
+            Request::PaintInAtlas => self.paint_in_atlas(),
             Request::FloodFill => self.flood_fill(),
             Request::SetField(f) => self.set_field(f),
             Request::SetDiverging(d) => {

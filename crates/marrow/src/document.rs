@@ -24,6 +24,9 @@ pub enum DocumentError {
     /// An image map on a mesh without texture coordinates.
     #[error("the mesh has no texture coordinates, so an image map cannot be laid on it")]
     NoTexcoords,
+    /// A vertex-colour channel on a mesh without COLOR_0.
+    #[error("the mesh has no COLOR_0 vertex colours to start a channel from; paint an image map instead")]
+    NoVertexColours,
     /// A map operation on a channel without an image map.
     #[error("this channel has no image map")]
     NoImageMap,
@@ -217,6 +220,9 @@ pub enum Effect {
     Channel(usize),
     /// The geometry is to be rebaked with these settings.
     Rebake(Settings),
+    /// The skin's texture space changed (a generated atlas laid on or taken off): the
+    /// scene is drawn again and the simulation rebuilt.
+    Scene,
 }
 
 /// The open document.
@@ -239,14 +245,10 @@ pub struct Document {
     pub uv_overlap: Option<f64>,
 }
 
-/// [`marrow_lattice::atlas::uv_overlap`] of a lattice painted on its mesh's own texture
-/// coordinates, where it is worth reporting.
+/// [`marrow_lattice::atlas::uv_overlap`] of a lattice's mesh's own texture coordinates,
+/// where it is worth reporting.
 fn reported_overlap(lattice: &Lattice) -> Option<f64> {
-    let skin = &lattice.geometry.skin;
-    if skin.mesh.atlas.is_some() {
-        return None;
-    }
-    marrow_lattice::atlas::uv_overlap(skin)
+    marrow_lattice::atlas::uv_overlap(&lattice.geometry.skin)
         .filter(|&o| o >= marrow_lattice::atlas::OVERLAP_REPORTED)
 }
 
@@ -405,6 +407,10 @@ impl Document {
                     source: layer.source().clone(),
                 };
                 (inverse, Effect::Channel(index.saturating_sub(1).min(n - 1)))
+            }
+            Action::PaintSpace { atlas, sources } => {
+                let (atlas, sources) = lat.set_paint_space(atlas, sources).ok()?;
+                (Action::PaintSpace { atlas, sources }, Effect::Scene)
             }
             Action::Source { index, source } => {
                 let current = lat.source(index).ok()?.clone();

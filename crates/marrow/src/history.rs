@@ -159,6 +159,14 @@ pub enum Action {
         /// Which channel.
         index: usize,
     },
+    /// The texture space the maps are painted in (a generated atlas laid on or taken
+    /// off), with every channel's map as it was laid out there.
+    PaintSpace {
+        /// The atlas to restore (None: the mesh's own texture coordinates).
+        atlas: Option<marrow_lattice::Atlas>,
+        /// Every channel's source, in order.
+        sources: Vec<MapSource>,
+    },
     /// A channel's whole map (an import of another size).
     Source {
         /// Which channel.
@@ -182,6 +190,12 @@ impl Action {
         64 + match self {
             Action::Paint(s) => s.tiles.values().map(|t| t.len() * 4 + 32).sum(),
             Action::Insert { source, .. } | Action::Source { source, .. } => source_bytes(source),
+            Action::PaintSpace { atlas, sources } => {
+                sources.iter().map(source_bytes).sum::<usize>()
+                    + atlas
+                        .as_ref()
+                        .map_or(0, |a| a.uv.len() * 20 + a.triangles.len() * 13)
+            }
             _ => 0,
         }
     }
@@ -196,6 +210,7 @@ impl Action {
             Action::Insert { .. } => "channel removal",
             Action::Remove { .. } => "new channel",
             Action::Source { .. } => "map import",
+            Action::PaintSpace { .. } => "generated atlas",
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod files;
 pub mod gpu;
 pub mod history;
 pub mod jobs;
+pub mod paint_space;
 pub mod panels;
 pub mod playback;
 pub mod prefs;

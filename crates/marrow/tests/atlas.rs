@@ -106,6 +106,41 @@ fn a_project_on_a_generated_atlas_reopens_identical() {
     let json = marrow_io_json(&path);
     assert_eq!(json["texture_space"], "generated atlas");
     assert_eq!(json["version"], 3);
+    // headless, the project bakes to the lattice the window has, value for value
+    let cli = dir.join("cli.json");
+    assert_cmd::Command::cargo_bin("marrow")
+        .unwrap()
+        .arg("bake")
+        .arg(&path)
+        .args(["-q", "-o"])
+        .arg(&cli)
+        .assert()
+        .success();
+    let window = dir.join("window.json");
+    h.state_mut().export_lattice(&window).unwrap();
+    common::step_while(&mut h, MarrowApp::exporting_lattice, "the lattice export");
+    let values = |p: &std::path::Path| marrow_io::read_json(p).unwrap().channels[0].values.clone();
+    let (a, b) = (values(&cli), values(&window));
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    // and it simulates headless (no skeleton: the feet held)
+    assert_cmd::Command::cargo_bin("marrow")
+        .unwrap()
+        .arg("simulate")
+        .arg(&path)
+        .args([
+            "--pin",
+            "y<0.05",
+            "--seconds",
+            "0.05",
+            "--sim-resolution",
+            "12",
+            "-q",
+            "-o",
+        ])
+        .arg(dir.join("motion.npz"))
+        .assert()
+        .success();
 }
 
 fn tempfile_dir(name: &str) -> std::path::PathBuf {
@@ -124,10 +159,22 @@ fn marrow_io_json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_slice(bytes).unwrap()
 }
 
-/// A mesh whose left and right halves share their texels opens with the share said in
-/// the status line; one with separate halves says nothing.
+/// The y of each site whose channel-0 value differs between `a` and `b`.
+fn changed_ys(lat: &Lattice, a: &[u64], b: &[u64]) -> Vec<f64> {
+    let g = &lat.geometry;
+    (0..a.len())
+        .filter(|&r| a[r] != b[r])
+        .map(|r| g.grid.site_centre(g.grid.ijk(g.linear(r)))[1])
+        .collect()
+}
+
+/// A mesh whose halves y > 0 and y < 0 share their texels opens with the share said in
+/// the status line, and a stroke on one half lands on both. "Paint in a generated atlas"
+/// carries the paint into an atlas (the lattice keeps its values, within the resampling),
+/// after which a stroke lands on its own half only; one undo takes the atlas back off,
+/// bit for bit. One with separate halves says nothing.
 #[test]
-fn overlapping_texture_coordinates_are_reported_on_open() {
+fn overlapping_texture_coordinates_are_reported_and_painted_apart_in_an_atlas() {
     let folded = || {
         let mut m = marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24);
         for t in m.texcoords.as_mut().unwrap() {
@@ -144,6 +191,76 @@ fn overlapping_texture_coordinates_are_reported_on_open() {
     // painted on its own coordinates, as the user made them
     assert!(h.state().doc.lattice.geometry.skin.mesh.atlas.is_none());
     h.get_by_label_contains("% of the skin's painted texels overlap another part's");
+    // the note and its button in the status line (looked at)
+    h.snapshot("overlap_offer");
+    // a stroke on one half paints its mirror image too
+    let path = [pos2(620.0, 300.0), pos2(650.0, 300.0)];
+    let v0 = values_of(&h.state().doc.lattice);
+    stroke(&mut h, &path);
+    let v1 = values_of(&h.state().doc.lattice);
+    let ys = changed_ys(&h.state().doc.lattice, &v0, &v1);
+    assert!(ys.iter().any(|&y| y > 0.1) && ys.iter().any(|&y| y < -0.1));
+    let side = ys.iter().sum::<f64>().signum();
+    let map1 = map_of(h.state());
+    let undo_before = h.state().history.undo_len();
+    // one click: a generated atlas, the paint carried over
+    h.get_by_label("Paint in a generated atlas").click();
+    h.run();
+    let app = h.state();
+    let atlas = app
+        .doc
+        .lattice
+        .geometry
+        .skin
+        .mesh
+        .atlas
+        .clone()
+        .expect("an atlas");
+    assert_eq!(app.history.undo_len(), undo_before + 1);
+    assert_eq!(
+        [
+            app.doc.map(0).unwrap().width,
+            app.doc.map(0).unwrap().height
+        ],
+        atlas.size
+    );
+    let v2 = values_of(&app.doc.lattice);
+    let range = 1000f64.ln();
+    let worst = v1
+        .iter()
+        .zip(&v2)
+        .map(|(a, b)| (f64::from_bits(*a).ln() - f64::from_bits(*b).ln()).abs() / range)
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "the paint moved: {worst}");
+    h.get_by_label_contains("painting in a generated atlas");
+    // the same stroke now paints its own half only
+    stroke(&mut h, &path);
+    let v3 = values_of(&h.state().doc.lattice);
+    let ys = changed_ys(&h.state().doc.lattice, &v2, &v3);
+    assert!(!ys.is_empty());
+    assert!(
+        ys.iter().all(|&y| y * side > -0.1),
+        "a mirrored site changed"
+    );
+    // undo the stroke, then the atlas: the mesh's own coordinates and the map as they were
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert!(h.state().doc.lattice.geometry.skin.mesh.atlas.is_none());
+    assert_eq!(map_of(h.state()), map1);
+    assert_eq!(values_of(&h.state().doc.lattice), v1);
+    // redo lays the atlas on again
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    assert_eq!(
+        h.state().doc.lattice.geometry.skin.mesh.atlas.as_ref(),
+        Some(&atlas)
+    );
+    assert_eq!(values_of(&h.state().doc.lattice), v2);
     let plain = marrow::document::from_mesh(
         marrow_lattice::shapes::uv_sphere([0.0; 3], 1.0, 48, 24),
         None,

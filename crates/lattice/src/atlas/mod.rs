@@ -16,9 +16,11 @@ mod coverage;
 mod flat;
 mod pack;
 mod quality;
+mod resample;
 
 pub use coverage::{coverage, Coverage};
 pub use quality::Quality;
+pub use resample::resample;
 
 use rayon::prelude::*;
 

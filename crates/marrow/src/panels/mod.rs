@@ -26,6 +26,17 @@ pub mod status;
 pub mod timeline;
 pub mod viewport;
 
+/// What the channel form's buttons do with it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChannelEditKind {
+    /// Change the selected channel to it.
+    Apply,
+    /// Add a channel with an unpainted map.
+    Add,
+    /// Add a channel painted from the mesh's COLOR_0 vertex colours.
+    AddFromColours,
+}
+
 /// What a panel asks the app to do.
 #[derive(Debug)]
 pub enum Request {
@@ -40,10 +51,10 @@ pub enum Request {
     /// Remove this channel (undoable).
     RemoveChannel(usize),
     /// Apply the channel form to the selected channel, or add a channel with it.
-    ApplyChannelEdit {
-        /// Add a new channel instead.
-        add: bool,
-    },
+    ApplyChannelEdit(ChannelEditKind),
+    /// Paint in a texture atlas generated for the skin instead of its own (overlapping)
+    /// texture coordinates (undoable).
+    PaintInAtlas,
     /// Fill the map with the brush value.
     FloodFill,
     /// Show another field.

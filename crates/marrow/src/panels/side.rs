@@ -3,7 +3,7 @@
 use marrow_lattice::{Channel, Lattice, Scale};
 use marrow_viewer::Field;
 
-use super::{Request, Rooms};
+use super::{ChannelEditKind, Request, Rooms};
 use crate::brush::{Falloff, Mode};
 
 /// The channel form of the side panel.
@@ -314,14 +314,16 @@ fn channels(ui: &mut egui::Ui, r: &mut Rooms) {
             .on_hover_text("Change the selected channel to these settings.")
             .clicked()
         {
-            r.requests.push(Request::ApplyChannelEdit { add: false });
+            r.requests
+                .push(Request::ApplyChannelEdit(ChannelEditKind::Apply));
         }
         if ui
             .button("Add")
             .on_hover_text("Add a new channel with these settings and an unpainted map.")
             .clicked()
         {
-            r.requests.push(Request::ApplyChannelEdit { add: true });
+            r.requests
+                .push(Request::ApplyChannelEdit(ChannelEditKind::Add));
         }
         if ui
             .add_enabled(lat.channels().len() > 1, egui::Button::new("Remove"))
@@ -331,6 +333,20 @@ fn channels(ui: &mut egui::Ui, r: &mut Rooms) {
             r.requests.push(Request::RemoveChannel(r.view.channel));
         }
     });
+    // only a mesh with vertex colours offers them
+    if lat.geometry.skin.mesh.vertex_values.is_some()
+        && ui
+            .button("Add from COLOR_0")
+            .on_hover_text(
+                "Add a channel with these settings painted from the mesh's vertex colours \
+                 (their first component, 0 to 1, as min to max), as marrow bake --map \
+                 NAME=@COLOR_0 does.",
+            )
+            .clicked()
+    {
+        r.requests
+            .push(Request::ApplyChannelEdit(ChannelEditKind::AddFromColours));
+    }
     if let Some(err) = &r.state.channel_error {
         ui.colored_label(ERROR, err);
     }

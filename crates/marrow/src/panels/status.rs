@@ -27,14 +27,34 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms, readout: Option<String>) {
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), e);
     }
     if let Some(o) = r.doc.uv_overlap {
-        ui.colored_label(
-            egui::Color32::from_rgb(230, 190, 90),
-            format!(
-                "{:.0}% of the skin's painted texels overlap another part's (mirrored or stacked \
-                 UVs): a stroke there lands on both",
+        if r.doc.lattice.geometry.skin.mesh.atlas.is_none() {
+            ui.horizontal(|ui| {
+                ui.colored_label(
+                    egui::Color32::from_rgb(230, 190, 90),
+                    format!(
+                        "{:.0}% of the skin's painted texels overlap another part's (mirrored or \
+                         stacked UVs): a stroke there lands on both",
+                        100.0 * o
+                    ),
+                );
+                if ui
+                    .button("Paint in a generated atlas")
+                    .on_hover_text(
+                        "Paint in a texture space Marrow generates without overlaps; every map \
+                         is carried into it, and the mesh keeps its own UVs for its textures. \
+                         One undo takes it back.",
+                    )
+                    .clicked()
+                {
+                    r.requests.push(super::Request::PaintInAtlas);
+                }
+            });
+        } else {
+            ui.label(format!(
+                "painting in a generated atlas (the mesh's own UVs overlap by {:.0}%)",
                 100.0 * o
-            ),
-        );
+            ));
+        }
     }
     if let Some(note) = r.gpu.as_deref().and_then(|g| g.display_note()) {
         ui.colored_label(egui::Color32::from_rgb(230, 190, 90), note);
