@@ -170,7 +170,7 @@ pub fn raster_triangle(
     p: [[f64; 3]; 3],
     f: impl FnMut(u32, [f64; 3]),
 ) {
-    raster_triangle_margin(width, height, uv, p, 0, 0.0, f)
+    raster::<false>(width, height, uv, p, 0, 0.0, f)
 }
 
 /// [`raster_triangle`], and also the texels whose centre lies outside the triangle, within
@@ -185,17 +185,30 @@ pub fn raster_triangle_margin(
     p: [[f64; 3]; 3],
     border: u8,
     margin: f64,
+    f: impl FnMut(u32, [f64; 3]),
+) {
+    if border != 0 && margin > 0.0 {
+        raster::<true>(width, height, uv, p, border, margin, f)
+    } else {
+        raster::<false>(width, height, uv, p, 0, 0.0, f)
+    }
+}
+
+/// The two rasters' one body: `MARGIN` false visits the triangle alone (a brush dab's
+/// inner loop, kept free of the margin's branch).
+#[inline(always)]
+fn raster<const MARGIN: bool>(
+    width: u32,
+    height: u32,
+    uv: [[f64; 2]; 3],
+    p: [[f64; 3]; 3],
+    border: u8,
+    margin: f64,
     mut f: impl FnMut(u32, [f64; 3]),
 ) {
     if uv.iter().any(|u| !u[0].is_finite() || !u[1].is_finite()) {
         return;
     }
-    // no border to paint past: the triangle alone
-    let (border, margin) = if border != 0 && margin > 0.0 {
-        (border, margin)
-    } else {
-        (0, 0.0)
-    };
     let (w, h) = (width as f64, height as f64);
     // texel coordinates of the corners; texel (x, y) has its centre at (x + 0.5, y + 0.5)
     let q = uv.map(|u| [u[0] * w, u[1] * h]);
@@ -230,14 +243,15 @@ pub fn raster_triangle_margin(
             let l1 = a1[0] * (cx - q[1][0]) + r1;
             let l2 = a2[0] * (cx - q[2][0]) + r2;
             let l3 = 1.0 - l1 - l2;
-            let idx = (x.rem_euclid(wi) + row) as u32;
             if !(l1 < -1e-9 || l2 < -1e-9 || l3 < -1e-9) {
-                f(idx, [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]));
+                let s = [0, 1, 2].map(|a| p[2][a] + l1 * e0[a] + l2 * e1[a]);
+                f((x.rem_euclid(wi) + row) as u32, s);
                 continue;
             }
-            if border == 0 {
+            if !MARGIN {
                 continue;
             }
+            let idx = (x.rem_euclid(wi) + row) as u32;
             // outside: only across border edges (corner i's coordinate is negative beyond
             // the edge opposite it, edge i + 1)
             let l = [l1, l2, l3];

@@ -322,25 +322,43 @@ fn collect_weights(
         weight: &impl Fn([f64; 3], [f64; 3]) -> Option<f64>,
         mut each: impl FnMut(u32, f64),
     ) {
-        for &(t, c) in tris {
-            let Some(uv) = skin.mesh.paint_uv(t as usize) else {
-                continue;
-            };
+        let laid = tris.iter().filter_map(|&(t, c)| {
             let p = skin.mesh.triangles[t as usize].map(|v| skin.mesh.positions[v as usize]);
-            let visit = |idx, s| {
+            Some((t as usize, c, skin.mesh.paint_uv(t as usize)?, p))
+        });
+        // the mesh's own coordinates: the plain raster (the dab's inner loop); a generated
+        // atlas: its charts' margins too
+        match border {
+            None => {
+                for (_, c, uv, p) in laid {
+                    marrow_lattice::raster_triangle(map.width, map.height, uv, p, |idx, s| {
+                        if let Some(wt) = weight(s, centres[c]) {
+                            each(idx, wt)
+                        }
+                    });
+                }
+            }
+            Some(border) => raster_atlas(laid, map, border, centres, weight, each),
+        }
+    }
+    // (out of line: the plain raster's loop stays as it was)
+    #[inline(never)]
+    fn raster_atlas(
+        laid: impl Iterator<Item = (usize, usize, [[f64; 2]; 3], [[f64; 3]; 3])>,
+        map: &MapImage,
+        border: &[u8],
+        centres: &[[f64; 3]],
+        weight: &impl Fn([f64; 3], [f64; 3]) -> Option<f64>,
+        mut each: impl FnMut(u32, f64),
+    ) {
+        let margin = marrow_lattice::atlas::MARGIN;
+        for (t, c, uv, p) in laid {
+            let (w, h, b) = (map.width, map.height, border[t]);
+            marrow_lattice::raster_triangle_margin(w, h, uv, p, b, margin, |idx, s| {
                 if let Some(wt) = weight(s, centres[c]) {
                     each(idx, wt)
                 }
-            };
-            marrow_lattice::raster_triangle_margin(
-                map.width,
-                map.height,
-                uv,
-                p,
-                border.map_or(0, |b| b[t as usize]),
-                marrow_lattice::atlas::MARGIN,
-                visit,
-            );
+            });
         }
     }
     if !dense {
