@@ -36,7 +36,8 @@ pub use header::header_json;
 pub use json::{read_json, write_json};
 pub use maps::read_map;
 pub use motion::{
-    write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion, MotionFormat,
+    read_motion_npz, write_motion, write_motion_glb, write_motion_npz, write_pc2, Motion,
+    MotionFormat,
 };
 pub use npz::{read_npz, write_npz, NpyArray, NPZ_LAYOUT};
 pub use obj::load_obj;

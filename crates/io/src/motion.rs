@@ -256,3 +256,62 @@ pub fn write_motion_glb(path: &Path, m: &Motion) -> Result<()> {
         w.write_all(&bin)
     })
 }
+
+/// A `.npz` that `marrow simulate` wrote, read back as the sim crate's recording (times,
+/// simulated and skinned positions) for [`marrow_sim::fidelity::compare`]; a clear error
+/// where an array is missing or its shape is not the writer's.
+pub fn read_motion_npz(path: &Path) -> Result<marrow_sim::Recording> {
+    let arrays = crate::npz::read_npz(path)?;
+    let bad = |m: String| crate::error::malformed(path, &m);
+    let get = |name: &str, dtype: &str| {
+        let a = arrays.get(name).ok_or_else(|| {
+            bad(format!(
+                "no '{name}' array; compare .npz files that marrow simulate wrote"
+            ))
+        })?;
+        if a.dtype != dtype {
+            return Err(bad(format!(
+                "'{name}' is {} where {dtype} was expected",
+                a.dtype
+            )));
+        }
+        Ok(a)
+    };
+    let times = get("times", "<f8")?;
+    let frames = times.shape.first().copied().unwrap_or(0);
+    let times = times.f64s();
+    let frames_of = |name: &str| -> Result<Vec<Vec<[f32; 3]>>> {
+        let a = get(name, "<f4")?;
+        let [f, nv, 3] = a.shape[..] else {
+            return Err(bad(format!(
+                "'{name}' has shape {:?}, not (frames, vertices, 3)",
+                a.shape
+            )));
+        };
+        if nv == 0 || f == 0 {
+            return Err(bad(format!("'{name}' holds no vertices or no frames")));
+        }
+        if f != frames || a.data.len() != f * nv * 12 {
+            return Err(bad(format!(
+                "'{name}' holds {f} frames of {nv} vertices in {} bytes, against {frames} frame times",
+                a.data.len()
+            )));
+        }
+        let v = a.f32s();
+        Ok(v.chunks_exact(nv * 3)
+            .take(f)
+            .map(|fr| fr.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
+            .collect())
+    };
+    let positions = frames_of("positions")?;
+    let kinematic = frames_of("lbs")?;
+    if times.len() != frames || times.windows(2).any(|w| !(w[1] > w[0])) {
+        return Err(bad("'times' is not an increasing list of seconds".into()));
+    }
+    Ok(marrow_sim::Recording {
+        times,
+        positions,
+        kinematic,
+        iterations: 0,
+    })
+}

@@ -1,5 +1,5 @@
 //! The `marrow` binary: the painting application (no subcommand) and the command line
-//! (`bake`, `info`, `render`, `simulate`, each in its module under `cli/`). Exit status: 0 on
+//! (`bake`, `info`, `render`, `simulate`, `compare`, each in its module under `cli/`). Exit status: 0 on
 //! success, 2 on a usage error, 1 on any other error. This file only dispatches.
 
 use std::path::PathBuf;
@@ -69,6 +69,9 @@ enum Command {
     /// Simulate the painted lattice (voxel finite elements) driven by the mesh's skeleton
     /// and clip, or by pins, and write the skin's motion (.npz, .pc2 or .glb).
     Simulate(cli::simulate::SimulateArgs),
+    /// Compare two `marrow simulate` runs of one skin (.npz): the amplitude ratio of the
+    /// secondary motion, where it moves (per-vertex correlation) and the trajectory error.
+    Compare(cli::compare::CompareArgs),
     /// Print a shell completion script: `marrow completions bash > ~/.local/share/bash-completion/completions/marrow`
     /// (zsh: into a folder of $fpath as _marrow; fish: ~/.config/fish/completions/marrow.fish).
     Completions {
@@ -124,6 +127,7 @@ fn main() -> ExitCode {
                 .subcommand_matches("simulate")
                 .expect("the simulate subcommand's matches"),
         ),
+        Some(Command::Compare(a)) => cli::compare::run(a),
         Some(Command::Completions { shell }) => {
             clap_complete::generate(shell, &mut Cli::command(), "marrow", &mut std::io::stdout());
             Ok(())

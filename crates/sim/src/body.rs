@@ -3,13 +3,14 @@
 //! every element read from the lattice's channels, and the skin embedded in the elements.
 
 use glam::{DMat3, DVec3};
-use marrow_lattice::{Bvh, Lattice};
+use marrow_lattice::Lattice;
 use rayon::prelude::*;
 
+use crate::coarse::{Coarsening, ElementMatrix};
 use crate::error::{Result, SimError};
 use crate::hex::{lame, UnitMatrices, CORNERS, SELF_SLOT};
-use crate::rig::{segment_distance, Rig};
-use crate::settings::{density_factor, pressure_factor, Density, SimSettings};
+use crate::rig::Rig;
+use crate::settings::{density_factor, pressure_factor, Coarse, Density, SimSettings};
 
 /// No node or element here.
 pub const NONE: u32 = u32::MAX;
@@ -47,12 +48,27 @@ pub struct Body {
     pub fine: Vec<u32>,
     /// Element of each fine rank.
     pub element_of_rank: Vec<u32>,
-    /// Material of each element.
+    /// Material of each element: the mean of its sites' (in each channel's working space).
     pub materials: Vec<Material>,
-    /// Lamé parameters (mu, lambda) of each element, Pa.
+    /// Lamé parameters (mu, lambda) of each element's mean material, Pa.
     pub lame: Vec<(f64, f64)>,
+    /// Each element's stiffness from the sites it covers ([`crate::coarse`]) where an
+    /// element is several sites wide; None on the painted lattice's own resolution, where
+    /// an element is its site and [`Body::lame`] gives it.
+    pub stiffness: Option<Vec<ElementMatrix>>,
+    /// Where an element covers several sites: the shape functions' gradients its rotation
+    /// is taken from, averaged over its occupied sites ([`Coarsening::mean_gradients`]);
+    /// None where every element's are the unit cube's at its centre.
+    pub rotation_gradients: Option<Vec<[DVec3; 8]>>,
     /// Mass of each element, kg: density times the occupied part of its volume.
     pub element_mass: Vec<f64>,
+    /// Each element's mass at its corners, kg: every site's at the trilinear weights of
+    /// its centre (an eighth each on the painted resolution).
+    pub corner_mass: Vec<[f64; 8]>,
+    /// Each element's attach at its corners, weighted as the mass, and the weights' sums.
+    corner_attach: Vec<[f64; 8]>,
+    pub(crate) corner_weight: Vec<[f64; 8]>,
+    pub(crate) coarsening: Coarsening,
     /// Rest position of each node, metres.
     pub rest: Vec<DVec3>,
     /// Incident (element, corner) of each node: `incident[incident_start[n]..]`.
@@ -83,7 +99,7 @@ pub struct Body {
     constant_density: f64,
     youngs_factor: f64,
     density_factor: f64,
-    /// Attach from the skeleton (1 within the radius of a bone), per node.
+    /// Attach from the skeleton (`hold.rs`), per node.
     bone_attach: Vec<f64>,
     /// Nodes held by a pin.
     held: Vec<bool>,
@@ -312,7 +328,14 @@ impl Body {
                 ne
             ],
             lame: vec![(0.0, 0.0); ne],
+            stiffness: (factor > 1 && s.coarse == Coarse::Sites)
+                .then(|| vec![[[DMat3::ZERO; 8]; 8]; ne]),
+            rotation_gradients: None,
             element_mass: vec![0.0; ne],
+            corner_mass: vec![[0.0; 8]; ne],
+            corner_attach: vec![[0.0; 8]; ne],
+            corner_weight: vec![[0.0; 8]; ne],
+            coarsening: Coarsening::new(factor),
             rest,
             incident_start,
             incident,
@@ -337,6 +360,7 @@ impl Body {
         };
         let all: Vec<u32> = (0..ne as u32).collect();
         body.refresh_elements(lattice, &all);
+        body.rotation_gradients = body.mean_gradients(lattice);
 
         // what holds the body
         let skin = &geo.skin;
@@ -358,69 +382,23 @@ impl Body {
         if !skinned && s.pins.is_empty() && attach.is_none() && s.gravity != [0.0; 3] {
             return Err(SimError::Unheld);
         }
-        // the bones hold the nodes near them whether or not an attach channel is read: the
-        // channel adds attachment (its default from the skeleton: attach_map_from_skeleton)
-        let mut bone_attach = vec![0.0; nn];
-        if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
-            let segments = rig.bone_segments();
-            // never closer than an element's edge: on a coarse simulation lattice a thin
-            // limb's bone may pass no node within the fraction, and the limb would hang free
-            let radius =
-                (s.attach_radius * (hi - lo).max_element()).max(body.h / s.meters_per_unit);
-            bone_attach = rest_units
-                .par_iter()
-                .map(|&p| {
-                    let near = segments
-                        .iter()
-                        .any(|&(a, b)| segment_distance(p, a, b) <= radius);
-                    if near {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
+        // skinning weights of the nodes, and what the bones hold (`hold.rs`)
+        if let Some(rig) = rig {
+            body.node_influences = crate::hold::node_influences(rig, skin, &rest_units);
         }
-        body.bone_attach = bone_attach;
+        if let Some(rig) = rig.filter(|r| r.has_skeleton()) {
+            body.bone_attach = crate::hold::bone_attach(
+                &body,
+                lattice,
+                rig,
+                s,
+                &rest_units,
+                (hi - lo).max_element(),
+            );
+        }
         body.held = held;
         body.refresh_nodes(&(0..nn as u32).collect::<Vec<_>>());
 
-        // skinning weights of the nodes and the skin's embedding
-        let bvh = Bvh::new(skin);
-        if let Some(rig) = rig {
-            let tris = &skin.mesh.triangles;
-            body.node_influences = rest_units
-                .par_iter()
-                .map(|&p| {
-                    let hit = bvh.closest(p.to_array(), None);
-                    let t = tris[hit.triangle as usize];
-                    let mut acc: Vec<(u32, f64)> = Vec::with_capacity(12);
-                    for (c, &v) in t.iter().enumerate() {
-                        let Some(vs) = rig.vertices.get(v as usize) else {
-                            continue;
-                        };
-                        for &(j, w) in &vs.influences {
-                            let w = w * hit.bary[c];
-                            if w <= 0.0 {
-                                continue;
-                            }
-                            match acc.iter_mut().find(|e| e.0 == j) {
-                                Some(e) => e.1 += w,
-                                None => acc.push((j, w)),
-                            }
-                        }
-                    }
-                    acc.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-                    acc.truncate(4);
-                    let sum: f64 = acc.iter().map(|e| e.1).sum();
-                    let mut out = [(0u32, 0.0); 4];
-                    for (o, e) in out.iter_mut().zip(&acc) {
-                        *o = (e.0, e.1 / sum);
-                    }
-                    out
-                })
-                .collect();
-        }
         body.embedding = embed(&body, &skin.mesh.positions, &cell_elem);
         Ok(body)
     }
@@ -440,28 +418,132 @@ impl Body {
         self.attach[i] >= 1.0 - 1e-9
     }
 
-    /// Reads the material of `elements` from the lattice again (after a channel changed).
+    /// Reads the material of `elements` from the lattice again (after a channel changed):
+    /// their mean material, and where an element covers several sites its stiffness, mass
+    /// and attach from each of them ([`crate::coarse`]).
     pub fn refresh_elements(&mut self, lattice: &Lattice, elements: &[u32]) {
         let (youngs, density, attach) = self.channels;
         let vol = self.h.powi(3);
         let k3 = (self.factor * self.factor * self.factor) as f64;
-        for &e in elements {
+        let site_volume = vol / k3;
+        let value = |c: usize, r: u32| {
+            let ch = &lattice.channels()[c].channel;
+            ch.from_work(lattice.value_work(c, r as usize))
+        };
+        // the sites' own material, or (Coarse::Mean) the mean over the whole cube
+        let sites_rule = self.stiffness.is_some();
+        let this = &*self;
+        let done: Vec<_> = elements
+            .par_iter()
+            .map(|&e| {
+                let e = e as usize;
+                let ranks =
+                    &this.fine[this.fine_start[e] as usize..this.fine_start[e + 1] as usize];
+                let m = Material {
+                    youngs: channel_mean(lattice, youngs, ranks) * this.youngs_factor,
+                    density: match density {
+                        Some(c) => channel_mean(lattice, c, ranks) * this.density_factor,
+                        None => this.constant_density,
+                    },
+                    attach: match attach {
+                        Some(c) => channel_mean(lattice, c, ranks).clamp(0.0, 1.0),
+                        None => 0.0,
+                    },
+                };
+                let (mut cm, mut ca, mut cw) = ([0.0; 8], [0.0; 8], [0.0; 8]);
+                let mut sites = Vec::with_capacity(if sites_rule { ranks.len() } else { 0 });
+                for &r in ranks {
+                    let off = this.offset(lattice, r);
+                    let w = if sites_rule {
+                        this.coarsening.corner_weights(off)
+                    } else {
+                        [0.125; 8]
+                    };
+                    let rho = match density {
+                        Some(c) => value(c, r) * this.density_factor,
+                        None => this.constant_density,
+                    };
+                    let a = match attach {
+                        Some(c) => value(c, r).clamp(0.0, 1.0),
+                        None => 0.0,
+                    };
+                    for k in 0..8 {
+                        cm[k] += rho.max(0.0) * site_volume * w[k];
+                        ca[k] += a * w[k];
+                        cw[k] += w[k];
+                    }
+                    if sites_rule {
+                        let (mu, la) = lame(
+                            (value(youngs, r) * this.youngs_factor).max(0.0),
+                            this.poisson,
+                        );
+                        sites.push((off, mu, la));
+                    }
+                }
+                let k = sites_rule.then(|| {
+                    this.coarsening
+                        .stiffness(&this.unit, this.h, sites.into_iter())
+                });
+                (m, cm, ca, cw, k)
+            })
+            .collect();
+        for (&e, (m, cm, ca, cw, k)) in elements.iter().zip(done) {
             let e = e as usize;
-            let ranks = &self.fine[self.fine_start[e] as usize..self.fine_start[e + 1] as usize];
-            let m = Material {
-                youngs: channel_mean(lattice, youngs, ranks) * self.youngs_factor,
-                density: match density {
-                    Some(c) => channel_mean(lattice, c, ranks) * self.density_factor,
-                    None => self.constant_density,
-                },
-                attach: match attach {
-                    Some(c) => channel_mean(lattice, c, ranks).clamp(0.0, 1.0),
-                    None => 0.0,
-                },
-            };
+            let ranks = (self.fine_start[e + 1] - self.fine_start[e]) as f64;
             self.materials[e] = m;
             self.lame[e] = lame(m.youngs.max(0.0), self.poisson);
-            self.element_mass[e] = m.density.max(0.0) * vol * ranks.len() as f64 / k3;
+            self.element_mass[e] = m.density.max(0.0) * vol * ranks / k3;
+            self.corner_mass[e] = cm;
+            self.corner_attach[e] = ca;
+            self.corner_weight[e] = cw;
+            if let (Some(all), Some(k)) = (&mut self.stiffness, k) {
+                all[e] = k;
+            }
+        }
+    }
+
+    /// Where elements cover several sites and take their material: each one's shape
+    /// function gradients averaged over its occupied sites.
+    fn mean_gradients(&self, lattice: &Lattice) -> Option<Vec<[DVec3; 8]>> {
+        self.stiffness.as_ref()?;
+        Some(
+            (0..self.element_count())
+                .into_par_iter()
+                .map(|e| {
+                    self.coarsening
+                        .mean_gradients(self.sites(e).iter().map(|&r| self.offset(lattice, r)))
+                })
+                .collect(),
+        )
+    }
+
+    /// The (element, corner) pairs of node `n`.
+    pub fn incident_of(&self, n: usize) -> &[(u32, u8)] {
+        &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize]
+    }
+
+    /// The fine lattice ranks inside element `e`.
+    pub fn sites(&self, e: usize) -> &[u32] {
+        &self.fine[self.fine_start[e] as usize..self.fine_start[e + 1] as usize]
+    }
+
+    /// The position of fine rank `r` in its element, in sites.
+    pub(crate) fn offset(&self, lattice: &Lattice, r: u32) -> [usize; 3] {
+        let geo = &lattice.geometry;
+        geo.grid
+            .ijk(geo.linear(r as usize))
+            .map(|v| v % self.factor)
+    }
+
+    /// Element e's stiffness block (a, b), N/m, unrotated.
+    #[inline]
+    pub fn k_block(&self, e: usize, a: usize, b: usize) -> DMat3 {
+        match &self.stiffness {
+            Some(k) => k[e][a][b],
+            None => {
+                let (mu, la) = self.lame[e];
+                (self.unit.k_mu[a][b] * mu + self.unit.k_lambda[a][b] * la) * self.h
+            }
         }
     }
 
@@ -469,16 +551,16 @@ impl Body {
     pub fn refresh_nodes(&mut self, nodes: &[u32]) {
         for &n in nodes {
             let n = n as usize;
-            let inc = &self.incident
-                [self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
-            let mut m = 0.0;
-            let mut a = 0.0;
-            for &(e, _) in inc {
-                m += self.element_mass[e as usize] / 8.0;
-                a += self.materials[e as usize].attach;
+            let inc = self.incident_of(n);
+            let (mut m, mut a, mut w) = (0.0, 0.0, 0.0);
+            for &(e, c) in inc {
+                let (e, c) = (e as usize, c as usize);
+                m += self.corner_mass[e][c];
+                a += self.corner_attach[e][c];
+                w += self.corner_weight[e][c];
             }
             self.mass[n] = m;
-            let mut att = a / inc.len() as f64;
+            let mut att = if w > 0.0 { a / w } else { 0.0 };
             if let Some(&b) = self.bone_attach.get(n) {
                 att = att.max(b);
             }
@@ -518,13 +600,10 @@ impl Body {
     /// The diagonal stiffness scale of a node (N/m): the mean diagonal entry of its block of
     /// the rest stiffness matrix.
     pub fn node_stiffness(&self, n: usize) -> f64 {
-        let inc =
-            &self.incident[self.incident_start[n] as usize..self.incident_start[n + 1] as usize];
+        let inc = self.incident_of(n);
         let mut k = DMat3::ZERO;
         for &(e, a) in inc {
-            let (mu, la) = self.lame[e as usize];
-            let a = a as usize;
-            k += (self.unit.k_mu[a][a] * mu + self.unit.k_lambda[a][a] * la) * self.h;
+            k += self.k_block(e as usize, a as usize, a as usize);
         }
         (k.x_axis.x + k.y_axis.y + k.z_axis.z) / 3.0
     }

@@ -43,7 +43,8 @@ pub struct UnitMatrices {
     pub centre_gradients: [DVec3; 8],
 }
 
-fn gradient(a: usize, p: [f64; 3]) -> DVec3 {
+/// The gradient of corner `a`'s trilinear shape function at `p` in the unit cube.
+pub fn gradient(a: usize, p: [f64; 3]) -> DVec3 {
     let c = CORNERS[a];
     let n = |k: usize| if c[k] == 1 { p[k] } else { 1.0 - p[k] };
     let dn = |k: usize| if c[k] == 1 { 1.0 } else { -1.0 };

@@ -20,9 +20,12 @@
 
 mod attach;
 mod body;
+pub mod coarse;
 mod drive;
 mod error;
+pub mod fidelity;
 pub mod hex;
+mod hold;
 mod mg;
 pub mod rig;
 mod settings;
@@ -32,8 +35,9 @@ pub use attach::{attach_at, attach_map_from_skeleton, ATTACH_FAR, ATTACH_NEAR};
 pub use body::{Body, Material, NONE};
 pub use drive::Drive;
 pub use error::{Result, SimError};
+pub use hold::LEAF_HOLD;
 pub use rig::{Clip, Interpolation, Joint, Local, Pose, Property, Rig, RigNode, Track, VertexSkin};
-pub use settings::{pressure_factor, Density, Pin, Shake, SimSettings};
+pub use settings::{pressure_factor, Coarse, Density, Pin, Shake, SimSettings};
 pub use solver::{Recording, Simulation, StepStats};
 
 /// Builds a body and a simulation of it in one call: driven by `rig`'s clip where the mesh

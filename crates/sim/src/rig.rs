@@ -347,7 +347,8 @@ impl Rig {
     }
 
     /// Bone segments in the rest pose, world space: from each bone's joint to each child
-    /// bone's joint, and a point for a bone without a child bone.
+    /// bone's joint, and for a leaf bone (a head, a hand, a foot without a child joint) its
+    /// reach ([`Rig::leaf_reach`]): what the joint drives is bone as far as its skin goes.
     pub fn bone_segments(&self) -> Vec<(DVec3, DVec3)> {
         let world = self.world_matrices(None, 0.0);
         let mut is_bone = vec![false; self.nodes.len()];
@@ -358,6 +359,7 @@ impl Rig {
         }
         let at = |i: usize| world[i].transform_point3(DVec3::ZERO);
         let mut out = Vec::new();
+        let mut leaves = Vec::new();
         for i in 0..self.nodes.len() {
             if !is_bone[i] {
                 continue;
@@ -366,13 +368,102 @@ impl Rig {
                 .filter(|&c| is_bone[c] && self.nodes[c].parent == Some(i))
                 .collect();
             if children.is_empty() {
-                out.push((at(i), at(i)));
+                leaves.push(i);
             }
             for c in children {
                 out.push((at(i), at(c)));
             }
         }
+        if !leaves.is_empty() {
+            let skin = self.skin(&self.pose(None, 0.0));
+            for i in leaves {
+                out.push(self.leaf_reach(i, &world, &skin));
+            }
+        }
         out
+    }
+
+    /// Which joints are leaf bones: bones of a glTF skin whose node has no child bone that
+    /// drives skin (a head, a hand, a foot at the end of its chain; an end bone that binds
+    /// no vertex, as exporters add to give the last bone a length, does not count).
+    pub fn leaf_joints(&self) -> Vec<bool> {
+        let mut drives = vec![false; self.nodes.len()];
+        for v in &self.vertices {
+            for &(j, w) in &v.influences {
+                if let Some(jt) = self.joints.get(j as usize).filter(|jt| jt.bone && w > 0.0) {
+                    if let Some(d) = drives.get_mut(jt.node) {
+                        *d = true;
+                    }
+                }
+            }
+        }
+        let mut has_child = vec![false; self.nodes.len()];
+        for (c, n) in self.nodes.iter().enumerate() {
+            if let Some(p) = n.parent.filter(|&p| p < has_child.len() && drives[c]) {
+                has_child[p] = true;
+            }
+        }
+        self.joints
+            .iter()
+            .map(|j| j.bone && j.node < has_child.len() && !has_child[j.node])
+            .collect()
+    }
+
+    /// The segment a leaf bone (node `i`) holds: from its joint towards the mean of the
+    /// rest-pose skin vertices it drives most (the vertices whose largest weight is its),
+    /// as far as the farthest of them reaches along that direction. A head's runs from the
+    /// neck to the crown, a hand's from the wrist to the fingertips, a foot's from the
+    /// ankle to the toes, whatever the character's size, units or pose. Where its vertices
+    /// lie all around the joint, along the direction from its parent's joint to its own;
+    /// its joint alone (a point) where it drives no vertex (an end bone that only gives its
+    /// parent a length) or neither direction exists.
+    fn leaf_reach(&self, i: usize, world: &[DMat4], skin: &[DVec3]) -> (DVec3, DVec3) {
+        let joint = world[i].transform_point3(DVec3::ZERO);
+        let driven: Vec<DVec3> = self
+            .vertices
+            .iter()
+            .zip(skin)
+            .filter(|(v, _)| {
+                let top = v
+                    .influences
+                    .iter()
+                    .filter(|e| e.1 > 0.0)
+                    .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
+                top.is_some_and(|&(j, _)| {
+                    self.joints
+                        .get(j as usize)
+                        .is_some_and(|jt| jt.bone && jt.node == i)
+                })
+            })
+            .map(|(_, p)| *p)
+            .collect();
+        if driven.is_empty() {
+            return (joint, joint);
+        }
+        let mean = driven.iter().copied().sum::<DVec3>() / driven.len() as f64;
+        let spread = driven
+            .iter()
+            .map(|p| (*p - joint).length())
+            .fold(0.0, f64::max);
+        let to_mean = mean - joint;
+        // vertices all around the joint (the mean within a tenth of their spread of it)
+        // show no direction: the bone runs on along its parent's, if it has one
+        let along_parent = self.nodes[i]
+            .parent
+            .map(|p| joint - world[p].transform_point3(DVec3::ZERO))
+            .filter(|d| d.length() > 1e-9 * spread.max(1e-300));
+        let dir = if to_mean.length() > 0.1 * spread && to_mean.is_finite() {
+            to_mean.normalize()
+        } else if let Some(d) = along_parent {
+            d.normalize()
+        } else {
+            return (joint, joint);
+        };
+        let reach = driven
+            .iter()
+            .map(|p| (*p - joint).dot(dir))
+            .fold(0.0, f64::max);
+        (joint, joint + dir * reach)
     }
 }
 

@@ -99,6 +99,17 @@ impl Shake {
     }
 }
 
+/// What a simulation element several painted sites wide takes from them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Coarse {
+    /// The stiffness, mass and attach of the sites it covers ([`crate::coarse`]).
+    #[default]
+    Sites,
+    /// The mean of its sites' material over its whole cube (the rule before the sites'
+    /// was written; kept to measure against).
+    Mean,
+}
+
 /// How the body is set up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -125,6 +136,8 @@ pub struct SimSettings {
     /// Elements along the longest axis of the simulation lattice (None: the painted
     /// lattice's own resolution).
     pub resolution: Option<u32>,
+    /// What a coarse element takes from the sites it covers.
+    pub coarse: Coarse,
     /// Pins (meshes without a skeleton).
     pub pins: Vec<Pin>,
     /// Shake of the pinned nodes.
@@ -147,6 +160,7 @@ impl Default for SimSettings {
             gravity: [0.0, -9.81, 0.0],
             meters_per_unit: 1.0,
             resolution: None,
+            coarse: Coarse::Sites,
             pins: Vec::new(),
             shake: None,
             tolerance: 1e-6,

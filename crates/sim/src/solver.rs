@@ -222,9 +222,11 @@ impl Simulation {
 
     /// Each element's rotation at positions `x`, refined from the last ones.
     fn rotations_at(&mut self, x: &[DVec3]) {
-        let g = self.body.unit.centre_gradients;
+        let centre = self.body.unit.centre_gradients;
+        let coarse = self.body.rotation_gradients.as_deref();
         let en = &self.body.element_nodes;
         self.rot.par_iter_mut().enumerate().for_each(|(e, q)| {
+            let g = coarse.map_or(&centre, |c| &c[e]);
             let nodes = en[e];
             let x0 = x[nodes[0] as usize];
             let mut f = DMat3::ZERO;
@@ -240,8 +242,7 @@ impl Simulation {
     /// Element stiffness block (a, b) of element e, unrotated.
     #[inline]
     fn k_block(&self, e: usize, a: usize, b: usize) -> DMat3 {
-        let (mu, la) = self.body.lame[e];
-        (self.body.unit.k_mu[a][b] * mu + self.body.unit.k_lambda[a][b] * la) * self.body.h
+        self.body.k_block(e, a, b)
     }
 
     /// Element e's corner displacements from rest in its own rotated frame,

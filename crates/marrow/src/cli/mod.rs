@@ -12,6 +12,7 @@ use marrow_lattice::{
 
 pub(crate) mod app;
 pub(crate) mod bake;
+pub(crate) mod compare;
 pub(crate) mod info;
 pub(crate) mod render;
 pub(crate) mod simulate;
@@ -52,6 +53,11 @@ pub(crate) struct LatticeArgs {
     /// Print nothing but errors.
     #[arg(long, short = 'q')]
     pub(crate) quiet: bool,
+    /// Without a mesh, the window's built-in character (its skeleton, jog clip and default
+    /// paint) rather than the sample humanoid (`simulate` sets it: it plays what the window
+    /// plays).
+    #[arg(skip)]
+    pub(crate) character: bool,
 }
 
 /// `--wrap`'s values.
@@ -193,6 +199,8 @@ pub(crate) fn refuse_overwriting_inputs(out: &Path, a: &LatticeArgs) -> Result<(
 /// What a channel is painted from, as given on the command line.
 pub(crate) enum MapArg {
     None,
+    /// The built-in character's default stiffness paint.
+    CharacterPaint,
     Image(PathBuf),
     VertexColor,
 }
@@ -324,24 +332,38 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
             )),
         }
     }
+    let character = a.character && a.mesh.is_none();
     if channels.is_empty() {
         channels.push((
             Channel::new("stiffness", "kPa", 10.0, 1.0, 1000.0, Scale::Log)?,
-            MapArg::None,
+            // the built-in character's default paint, as the window opens it
+            if character {
+                MapArg::CharacterPaint
+            } else {
+                MapArg::None
+            },
         ));
     }
 
     let bar = spinner(quiet);
     bar.set_message("loading");
     let mut steps: Vec<(String, f64)> = Vec::new();
-    let (mesh, rig) = load_mesh(a.mesh.as_deref(), &|s| {
-        bar.suspend(|| say(s));
-    })?;
+    let (mesh, rig) = if character {
+        (marrow::character::mesh(), Some(marrow::character::rig()))
+    } else {
+        load_mesh(a.mesh.as_deref(), &|s| {
+            bar.suspend(|| say(s));
+        })?
+    };
     let mut sources = Vec::new();
     let mut maps = Vec::new();
     for (c, arg) in &channels {
         let (src, recorded) = match arg {
             MapArg::None => (MapSource::None, None),
+            MapArg::CharacterPaint => (
+                MapSource::Image(marrow::character::default_paint(512)),
+                Some("the built-in character's default paint".to_string()),
+            ),
             MapArg::Image(f) => {
                 let mut img = marrow_io::read_map(f)?;
                 img.wrap = [wrap; 2];
@@ -361,7 +383,11 @@ pub(crate) fn bake_lattice(a: &LatticeArgs, t0: Instant) -> Result<Baked> {
     }
     steps.push(("load".into(), t0.elapsed().as_secs_f64()));
     let settings = Settings {
-        resolution: a.resolution.unwrap_or(64),
+        resolution: a.resolution.unwrap_or(if character {
+            marrow::document::DEFAULT_RESOLUTION
+        } else {
+            64
+        }),
         tau: a.tau.unwrap_or(0.0),
         normals,
         memory_budget: budget_bytes(a),

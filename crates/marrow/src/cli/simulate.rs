@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use marrow_sim::{Density, Pin, Shake, SimError, SimSettings};
+use marrow_sim::{Coarse, Density, Pin, Shake, SimError, SimSettings};
 
 use clap::parser::ValueSource;
 
@@ -62,16 +62,30 @@ pub(crate) struct SimulateArgs {
     #[arg(long)]
     shake: Option<String>,
     /// Elements along the longest axis of the simulation lattice (default: the lattice's
-    /// resolution), 2 to 4096; coarser runs faster, each element averaging the sites it
-    /// covers.
+    /// resolution), 2 to 4096; coarser runs faster, each element carrying the stiffness,
+    /// mass and attach of the sites it covers.
     #[arg(long, value_parser = clap::value_parser!(u32).range(2..=4096))]
     sim_resolution: Option<u32>,
+    /// What an element of a coarser simulation lattice takes from the painted sites it
+    /// covers: their stiffness, mass and attach (sites), or the mean of their material over
+    /// its whole cube (mean: the rule before, kept to measure against).
+    #[arg(long, value_enum, default_value_t = CoarseArg::Sites)]
+    coarse_elements: CoarseArg,
     /// Relative residual of each step's linear solve, between 0 and 1.
     #[arg(long, default_value_t = 1e-6, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
     tolerance: f64,
     /// Output: .npz (NumPy), .pc2 (point cache) or .glb (glTF with the motion as morph targets).
     #[arg(long, short = 'o')]
     out: PathBuf,
+}
+
+/// `--coarse-elements`' values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum CoarseArg {
+    /// The stiffness, mass and attach of the sites each element covers.
+    Sites,
+    /// The mean of the sites' material over the element's whole cube.
+    Mean,
 }
 
 fn sim_error(e: SimError) -> anyhow::Error {
@@ -81,8 +95,10 @@ fn sim_error(e: SimError) -> anyhow::Error {
     }
 }
 
-pub(crate) fn run(a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
+pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
     let t0 = Instant::now();
+    // without a mesh, what the window plays: the built-in character
+    a.lattice.character = true;
     marrow_io::MotionFormat::of(&a.out).map_err(|e| usage(format!("--out: {e}")))?;
     let pins = a
         .pins
@@ -171,6 +187,10 @@ pub(crate) fn run(a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
         gravity: [gravity[0], gravity[1], gravity[2]],
         meters_per_unit: a.meters_per_unit,
         resolution: a.sim_resolution,
+        coarse: match a.coarse_elements {
+            CoarseArg::Sites => Coarse::Sites,
+            CoarseArg::Mean => Coarse::Mean,
+        },
         pins,
         shake,
         tolerance: a.tolerance,
