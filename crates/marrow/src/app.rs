@@ -506,6 +506,7 @@ impl MarrowApp {
             }
             Request::Seek(t) => self.playback.seek(t),
             Request::SimSettings(s) => self.set_sim_settings(s),
+            Request::PinResolution(r) => self.playback.pin_resolution(r),
             Request::CancelMotion => self.cancel_motion(),
             Request::AttachFromSkeleton => self.attach_from_skeleton(),
             Request::SetClip(c) => self.set_clip(c),

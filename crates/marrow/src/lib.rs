@@ -18,5 +18,6 @@ pub mod paint_space;
 pub mod panels;
 pub mod playback;
 pub mod prefs;
+pub mod preview;
 pub mod tools;
 pub mod view;

@@ -100,6 +100,17 @@ pub struct Playback {
     stepped: bool,
     /// Bumped whenever a simulation is built (the GPU's skin binding follows it).
     pub built: u64,
+    /// The simulation's resolution chosen by the preview's rule ([`crate::preview`]) when
+    /// it is built and while it plays (false: the artist pinned `settings.resolution`).
+    pub auto: bool,
+    /// The body the rule chose, as it measured it.
+    pub chosen: Option<crate::preview::Measured>,
+    /// The running step time while it plays.
+    drift: crate::preview::Drift,
+    /// The rule's next first guess (the last choice, or the drift's).
+    guess: Option<u32>,
+    /// The painted lattice's resolution when the simulation was built.
+    painted: u32,
 }
 
 /// The simulation's size and its last step's solver iterations.
@@ -202,6 +213,11 @@ impl Playback {
             settle: 0,
             stepped: false,
             built: 0,
+            auto: true,
+            chosen: None,
+            drift: crate::preview::Drift::default(),
+            guess: None,
+            painted: 0,
         };
         p.adopt(doc);
         p
@@ -214,10 +230,16 @@ impl Playback {
             .rig
             .as_ref()
             .and_then(|r| (!r.clips.is_empty()).then_some(0));
-        self.settings = interactive_settings(doc);
-        // a project brings its own
+        self.settings = interactive_settings(&doc.lattice);
+        self.auto = true;
+        self.guess = None;
+        // a project brings its own (no resolution: the preview's rule, as by default)
         if let Some((s, clip)) = &doc.simulation {
+            self.auto = s.resolution.is_none();
             self.settings = s.clone();
+            if self.auto {
+                self.settings.resolution = Some(crate::preview::START_RESOLUTION);
+            }
             let clips = doc.rig.as_ref().map_or(0, |r| r.clips.len());
             self.clip = clip.filter(|&c| c < clips);
         }
@@ -233,7 +255,7 @@ impl Playback {
     pub fn simulation(&mut self, doc: &Document) -> Option<&mut Simulation> {
         self.join();
         if self.sim.is_none() && self.error.is_none() {
-            match build(doc, self.clip, &self.settings) {
+            match self.build_now(doc) {
                 Ok(mut s) => {
                     s.reset_at(self.time);
                     self.stats = Some(Stats {
@@ -567,8 +589,8 @@ fn grab_pulls(sim: &Simulation, g: &Grab) -> Vec<(u32, f64, DVec3)> {
 /// pressure channel where there is no `stiffness`), a coarse simulation lattice and a
 /// relative residual of 1e-4 (a preview; `marrow simulate` solves to 1e-6), metres per unit
 /// guessed from the size (a character over 20 units tall is taken to be in centimetres).
-pub fn interactive_settings(doc: &Document) -> SimSettings {
-    let channels = doc.lattice.channels();
+pub fn interactive_settings(lattice: &marrow_lattice::Lattice) -> SimSettings {
+    let channels = lattice.channels();
     let youngs = channels
         .iter()
         .find(|c| c.channel.name == "stiffness")
@@ -578,7 +600,7 @@ pub fn interactive_settings(doc: &Document) -> SimSettings {
                 .find(|c| marrow_sim::pressure_factor(&c.channel.unit).is_some())
         })
         .map_or("stiffness".to_string(), |c| c.channel.name.clone());
-    let skin = &doc.lattice.geometry.skin;
+    let skin = &lattice.geometry.skin;
     let size = (0..3).map(|a| skin.hi[a] - skin.lo[a]).fold(0.0, f64::max);
     let meters_per_unit = if size > 20.0 { 0.01 } else { 1.0 };
     SimSettings {
@@ -597,17 +619,34 @@ pub fn build(
     clip: Option<usize>,
     settings: &SimSettings,
 ) -> Result<Simulation, marrow_sim::SimError> {
+    build_from(&doc.lattice, doc.rig.as_ref(), clip, settings)
+}
+
+/// [`build`] of a lattice and its rig (what `marrow simulate --preview` plays).
+pub fn build_from(
+    lattice: &marrow_lattice::Lattice,
+    rig: Option<&marrow_sim::Rig>,
+    clip: Option<usize>,
+    settings: &SimSettings,
+) -> Result<Simulation, marrow_sim::SimError> {
+    marrow_sim::simulate(lattice, rig.cloned(), clip, &held_by_default(rig, settings))
+}
+
+/// The settings with the window's default hold: the feet (the lowest 5% along y) pinned
+/// where there is no rig and no pin.
+pub fn held_by_default(rig: Option<&marrow_sim::Rig>, settings: &SimSettings) -> SimSettings {
     let mut s = settings.clone();
-    if doc.rig.is_none() && s.pins.is_empty() {
+    if rig.is_none() && s.pins.is_empty() {
         s.pins.push(marrow_sim::Pin {
             axis: 1,
             below: true,
             fraction: 0.05,
         });
     }
-    marrow_sim::simulate(&doc.lattice, doc.rig.clone(), clip, &s)
+    s
 }
 
+mod auto;
 #[cfg(test)]
 mod tests;
 mod worker;

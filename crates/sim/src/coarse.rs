@@ -13,6 +13,10 @@
 //! their share of the element, at the element's centre. Mass and attach go to the corners
 //! with the same interpolation: each site's at the trilinear weights of its centre.
 //!
+//! The empty part of a partly filled element gets [`ERSATZ`] of its sites' mean
+//! material, which ties the corners its sites barely reach (an "ersatz material", as
+//! topology optimisation has it).
+//!
 //! For an element whose sites are all occupied and alike, the projection is exactly the
 //! element the mean gives (the 2 x 2 x 2 Gauss rule of the shear part is exact), so the
 //! rule changes only elements that are partly filled or painted unevenly.
@@ -23,6 +27,13 @@
 use glam::{DMat3, DVec3};
 
 use crate::hex::{gradient, UnitMatrices, CORNERS};
+
+/// The share of its sites' mean material a partly filled element's empty part is given.
+/// Corners its sites barely reach are otherwise held by next to nothing, and a soft seat
+/// of the built-in character simulated at 27 elements (N = 81) flew apart within a second;
+/// at 5% it moves as the painted resolution does (amplitude 0.94 of it, trajectory error
+/// 0.61), and the cantilever and the shell keep their deflection within 2%.
+pub const ERSATZ: f64 = 0.05;
 
 /// A coarse element's stiffness: 8 x 8 blocks of 3 x 3, N/m.
 pub type ElementMatrix = [[DMat3; 8]; 8];
@@ -104,9 +115,11 @@ impl Coarsening {
     ) -> ElementMatrix {
         // g[p][q][a][b] = sum over sites of mu times the integral of d_p N_a d_q N_b
         let mut g = [[[[0.0f64; 8]; 8]; 3]; 3];
-        let mut lambda = 0.0;
+        let (mut lambda, mut mu_sum, mut count) = (0.0, 0.0, 0usize);
         for (off, mu, la) in sites {
             lambda += la;
+            mu_sum += mu;
+            count += 1;
             if mu == 0.0 {
                 continue;
             }
@@ -128,7 +141,11 @@ impl Coarsening {
             }
         }
         let f3 = (self.factor * self.factor * self.factor) as f64;
-        let la = lambda / f3;
+        // the empty part of the cube: ERSATZ of the sites' mean material
+        let n = count.max(1) as f64;
+        let empty = ERSATZ * (1.0 - count as f64 / f3).max(0.0);
+        let (mu_e, la_e) = (empty * mu_sum / n, empty * lambda / n);
+        let la = lambda / f3 + la_e;
         std::array::from_fn(|a| {
             std::array::from_fn(|b| {
                 // entry (i, j): delta_ij sum_k g_kk + g_ji, as `hex::block` has it
@@ -139,7 +156,10 @@ impl Coarsening {
                         *e = if i == j { trace } else { 0.0 } + g[j][i][a][b];
                     }
                 }
-                (DMat3::from_cols_array_2d(&cols) + unit.k_lambda[a][b] * la) * h
+                (DMat3::from_cols_array_2d(&cols)
+                    + unit.k_mu[a][b] * mu_e
+                    + unit.k_lambda[a][b] * la)
+                    * h
             })
         })
     }
@@ -187,7 +207,8 @@ mod tests {
     #[test]
     fn a_partly_filled_element_is_as_stiff_as_its_sites() {
         // one site of eight (factor 2): its energy under a uniform stretch along x is an
-        // eighth of the full element's; rigid motions cost nothing
+        // eighth of the full element's, plus the ersatz material's share of the seven
+        // empty eighths; rigid motions cost nothing
         let unit = UnitMatrices::new();
         let c = Coarsening::new(2);
         let k = c.stiffness(&unit, 1.0, [([1, 0, 1], 1.0, 3.0)].into_iter());
@@ -202,7 +223,8 @@ mod tests {
             s
         };
         let stretch = |a: usize| glam::DVec3::new(CORNERS[a][0] as f64, 0.0, 0.0);
-        assert!((energy(&k, &stretch) - energy(&full, &stretch) / 8.0).abs() < 1e-12);
+        let want = energy(&full, &stretch) * (1.0 + ERSATZ * 7.0) / 8.0;
+        assert!((energy(&k, &stretch) - want).abs() < 1e-12);
         let shift = |_: usize| glam::DVec3::new(0.3, -1.0, 2.0);
         assert!(energy(&k, &shift).abs() < 1e-12);
         let turn = |a: usize| {

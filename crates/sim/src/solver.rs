@@ -324,6 +324,18 @@ impl Simulation {
     }
 
     fn step_with(&mut self, dt: f64, hold: bool) -> StepStats {
+        // a step makes a hundred parallel calls or more; from outside the thread pool each
+        // one wakes a worker and puts the caller to sleep (about 20 us on Linux, the whole
+        // step of a small body several times over), so the step runs on a worker of the
+        // pool, where they cost next to nothing (the same work in the same chunks: the
+        // result is the same bit for bit)
+        if rayon::current_thread_index().is_none() {
+            return rayon::scope(|_| self.step_in_pool(dt, hold));
+        }
+        self.step_in_pool(dt, hold)
+    }
+
+    fn step_in_pool(&mut self, dt: f64, hold: bool) -> StepStats {
         let n = self.body.node_count();
         let t1 = if hold { self.time } else { self.time + dt };
         let target1 = self.drive.node_targets(&self.body, t1);

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use marrow_lattice::{shapes, Channel, Lattice, MapImage, MapSource, Scale, Settings, Wrap};
-use marrow_sim::{simulate, Pin, SimSettings, Simulation};
+use marrow_sim::{simulate, Coarse, Pin, SimSettings, Simulation};
 
 const RHO: f64 = 1000.0;
 const G: f64 = 9.81;
@@ -30,6 +30,11 @@ fn bar_lattice() -> Lattice {
 
 /// Young's modulus E uniform, or graded along the bar from `e_root` to `e_tip` by a map.
 fn bar(e_root: f64, e_tip: f64) -> Simulation {
+    bar_at(e_root, e_tip, None, Coarse::Sites)
+}
+
+/// [`bar`] simulated at `resolution` elements along the longest axis (None: the painted 80).
+fn bar_at(e_root: f64, e_tip: f64, resolution: Option<u32>, coarse: Coarse) -> Simulation {
     let mut lat = bar_lattice();
     let ch = Channel::new(
         "stiffness",
@@ -59,6 +64,8 @@ fn bar(e_root: f64, e_tip: f64) -> Simulation {
             fraction: 0.03,
         }],
         poisson: 0.45,
+        resolution,
+        coarse,
         ..SimSettings::default()
     };
     simulate(&lat, None, None, &settings).unwrap()
@@ -164,6 +171,34 @@ fn cantilever_matches_beam_theory_and_its_scaling_laws() {
         stiff.frequency / soft.frequency
     );
     assert!(stiff.last_swing > 0.5 * stiff.first_swing);
+
+    // the bar 8 sites thick simulated at 4 elements across (40 along it), each element
+    // carrying its sites; the mean's rule, which makes every element a full cube of its
+    // sites' mean, was 58% too stiff here (deflection) and 51% too high in frequency
+    for (coarse, name) in [(Coarse::Sites, "sites"), (Coarse::Mean, "mean")] {
+        let c = run(bar_at(E, E, Some(40), coarse));
+        eprintln!(
+            "4 elements across, {name}: deflection {:.5} m ({:+.1}% of the fine bar's), frequency {:.3} Hz ({:+.1}%)",
+            c.mean,
+            100.0 * (c.mean / soft.mean - 1.0),
+            c.frequency,
+            100.0 * (c.frequency / soft.frequency - 1.0)
+        );
+        if coarse == Coarse::Sites {
+            assert!(
+                (c.mean / soft.mean - 1.0).abs() < 0.2,
+                "deflection {} against {}",
+                c.mean,
+                soft.mean
+            );
+            assert!(
+                (c.frequency / soft.frequency - 1.0).abs() < 0.2,
+                "frequency {} against {}",
+                c.frequency,
+                soft.frequency
+            );
+        }
+    }
 
     // soft root, stiff tip, painted through the texture map
     let graded = run(bar(E, 4.0 * E));
@@ -335,5 +370,61 @@ fn a_stiff_core_in_soft_flesh_stays_bounded() {
     assert!(
         worst < 0.01 * scale,
         "energy grew by {worst} (scale {scale})"
+    );
+}
+
+/// The bar with a stiff skin of paint (2 sites deep, `E`) over a core a hundred times softer
+/// (the channel's default beyond the paint), at `resolution` (None: the painted 80).
+fn shell_bar(resolution: Option<u32>, coarse: Coarse) -> Simulation {
+    let mut lat = bar_lattice();
+    lat.set_d_max(Some(2)).unwrap();
+    lat.add_channel(
+        Channel::new("stiffness", "Pa", E / 100.0, E / 100.0, E, Scale::Log).unwrap(),
+        MapSource::Image(MapImage::filled(16, 16, 1.0)),
+    )
+    .unwrap();
+    let settings = SimSettings {
+        pins: vec![Pin {
+            axis: 0,
+            below: true,
+            fraction: 0.03,
+        }],
+        resolution,
+        coarse,
+        ..SimSettings::default()
+    };
+    simulate(&lat, None, None, &settings).unwrap()
+}
+
+#[test]
+fn a_thin_stiff_shell_over_a_soft_core_keeps_its_stiffness_on_coarse_elements() {
+    let fine = run(shell_bar(None, Coarse::Sites));
+    let sites = run(shell_bar(Some(40), Coarse::Sites));
+    let mean = run(shell_bar(Some(40), Coarse::Mean));
+    let off = |r: &Run| r.mean / fine.mean - 1.0;
+    eprintln!(
+        "shell: fine deflection {:.5} m, {:.3} Hz; 4 elements across, sites {:.5} m ({:+.1}%), {:.3} Hz; mean {:.5} m ({:+.1}%), {:.3} Hz",
+        fine.mean,
+        fine.frequency,
+        sites.mean,
+        100.0 * off(&sites),
+        sites.frequency,
+        mean.mean,
+        100.0 * off(&mean),
+        mean.frequency
+    );
+    // each coarse element of the skin holds a stiff site and a soft one across: their
+    // energies summed keep the shell's bending stiffness; the mean (geometric, in ln) is
+    // ten times softer than the shell
+    assert!(
+        off(&sites).abs() < 0.2,
+        "sites: {} against {}",
+        sites.mean,
+        fine.mean
+    );
+    assert!(
+        off(&mean).abs() > 0.4,
+        "the mean was expected to be far off: {}",
+        mean.mean
     );
 }

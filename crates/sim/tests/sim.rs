@@ -97,6 +97,11 @@ fn a_painted_change_reaches_the_elements_as_a_fresh_build_has_it() {
         assert_eq!(body.lame, fresh.lame);
         assert_eq!(body.mass, fresh.mass);
         assert_eq!(body.attach, fresh.attach);
+        assert_eq!(body.spring, fresh.spring);
+        // a coarse element's own stiffness and its corners' mass, from its sites
+        assert_eq!(body.stiffness, fresh.stiffness);
+        assert_eq!(body.corner_mass, fresh.corner_mass);
+        assert_eq!(body.stiffness.is_some(), resolution.is_some());
         assert!(fresh.materials.iter().any(|m| m.youngs > 100e3));
     }
 }

@@ -19,14 +19,14 @@ impl MarrowApp {
     /// The document as a project.
     pub fn project(&self) -> marrow_io::Project {
         let mut p = self.doc.project();
-        p.simulation = Some((self.playback.settings.clone(), self.playback.clip));
+        p.simulation = Some((self.playback.saved_settings(), self.playback.clip));
         p
     }
 
     /// Saves the document as a project (atomically).
     pub fn save_to(&mut self, path: &Path) -> Result<(), DocumentError> {
         self.end_stroke();
-        self.doc.simulation = Some((self.playback.settings.clone(), self.playback.clip));
+        self.doc.simulation = Some((self.playback.saved_settings(), self.playback.clip));
         self.doc.save_to(path)?;
         self.history.mark_saved();
         self.jobs.autosave.discard();

@@ -88,13 +88,15 @@ impl MarrowApp {
     }
 
     /// File > Export motion: the clip simulated once through on a thread with the panel's
-    /// settings (solved to 1e-6), written to `path`; the window goes on meanwhile.
+    /// settings (solved to 1e-6; with the resolution for real time, at the painted
+    /// lattice's own), written to `path`; the window goes on meanwhile.
     pub fn export_motion(
         &mut self,
         path: &std::path::Path,
     ) -> Result<(), crate::document::DocumentError> {
         marrow_io::MotionFormat::of(path)?;
-        let mut settings = self.playback.settings.clone();
+        // the final run: with the preview's rule, at the painted resolution
+        let mut settings = self.playback.saved_settings();
         settings.tolerance = 1e-6;
         let sim = match crate::playback::build(&self.doc, self.playback.clip, &settings) {
             Ok(s) => s,

@@ -74,6 +74,13 @@ pub(crate) struct SimulateArgs {
     /// Relative residual of each step's linear solve, between 0 and 1.
     #[arg(long, default_value_t = 1e-6, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
     tolerance: f64,
+    /// Play what the window plays by default: its settings (a relative residual of 1e-4,
+    /// metres per unit guessed from the size, the feet pinned without a skeleton) and its
+    /// resolution rule (the finest simulation lattice whose step keeps real time on this
+    /// machine, measured on the body), printed on stderr. Options given here take
+    /// precedence, as in the window's panel; --sim-resolution pins the resolution.
+    #[arg(long)]
+    preview: bool,
     /// Output: .npz (NumPy), .pc2 (point cache) or .glb (glTF with the motion as morph targets).
     #[arg(long, short = 'o')]
     out: PathBuf,
@@ -224,7 +231,19 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
     let bar = spinner(quiet);
     bar.set_message("building the body");
     let t = Instant::now();
-    let mut sim = marrow_sim::simulate(&lat, rig, clip, &settings).map_err(sim_error)?;
+    let mut sim = if a.preview {
+        let given = |id: &str| m.value_source(id) == Some(ValueSource::CommandLine);
+        let (sim, said) =
+            preview(&lat, rig.as_ref(), clip, &settings, &given).map_err(sim_error)?;
+        bar.suspend(|| {
+            if !quiet {
+                eprintln!("{said}");
+            }
+        });
+        sim
+    } else {
+        marrow_sim::simulate(&lat, rig, clip, &settings).map_err(sim_error)?
+    };
     steps.push(("body".into(), t.elapsed().as_secs_f64()));
     let seconds = a
         .seconds
@@ -275,4 +294,76 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
         eprintln!("{}", step_summary(&steps, t0));
     }
     Ok(())
+}
+
+/// `--preview`: the window's settings where no option was given (`given` says which were),
+/// its default hold, and its resolution rule; the simulation chosen and what to say of it.
+fn preview(
+    lat: &marrow_lattice::Lattice,
+    rig: Option<&marrow_sim::Rig>,
+    clip: Option<usize>,
+    settings: &SimSettings,
+    given: &dyn Fn(&str) -> bool,
+) -> std::result::Result<(marrow_sim::Simulation, String), SimError> {
+    use marrow::preview::{choose, time_steps, START_RESOLUTION, STEP_BUDGET};
+    let window = marrow::playback::interactive_settings(lat);
+    let mut s = settings.clone();
+    if !given("youngs") {
+        s.youngs = window.youngs;
+    }
+    if !given("tolerance") {
+        s.tolerance = window.tolerance;
+    }
+    if !given("meters_per_unit") {
+        s.meters_per_unit = window.meters_per_unit;
+    }
+    let s = marrow::playback::held_by_default(rig, &s);
+    let painted = lat.geometry.settings.resolution;
+    let build = |s: &SimSettings| marrow_sim::simulate(lat, rig.cloned(), clip, s);
+    let ms = |x: f64| format!("{:.1} ms", x * 1e3);
+    let (sim, chosen, rule) = match settings.resolution.filter(|_| given("sim_resolution")) {
+        Some(r) => {
+            let s = marrow::preview::at_resolution(&s, r, painted);
+            (
+                build(&s)?,
+                s,
+                format!("{r} elements along the longest axis (pinned by --sim-resolution)"),
+            )
+        }
+        None => {
+            let (sim, chosen, tried) = choose(&s, painted, START_RESOLUTION, build, |sim| {
+                time_steps(sim, 0.0)
+            })?;
+            let r = chosen.resolution.unwrap_or(painted);
+            let steps = tried
+                .iter()
+                .map(|m| format!("{}: {}", m.resolution, ms(m.step)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            (
+                sim,
+                chosen,
+                format!(
+                    "{r} elements along the longest axis{} (the finest whose step fits {} on this machine; tried {steps})",
+                    if r >= painted { ", the painted lattice's own" } else { "" },
+                    ms(STEP_BUDGET),
+                ),
+            )
+        }
+    };
+    let said = format!(
+        "preview: {rule}\n  {} elements, {} nodes; Young's modulus from '{}', relative residual {:e}, {} metres per unit, attach: {}{}",
+        sim.body.element_count(),
+        sim.body.node_count(),
+        chosen.youngs,
+        chosen.tolerance,
+        chosen.meters_per_unit,
+        chosen.attach.as_deref().unwrap_or("the bones only"),
+        if chosen.pins.is_empty() {
+            String::new()
+        } else {
+            format!(", pinned {}", chosen.pins.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(" "))
+        },
+    );
+    Ok((sim, said))
 }

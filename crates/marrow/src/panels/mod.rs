@@ -98,6 +98,8 @@ pub enum Request {
     Seek(f64),
     /// New simulation settings.
     SimSettings(marrow_sim::SimSettings),
+    /// Pin the simulation's resolution (Some), or let the preview's rule choose (None).
+    PinResolution(Option<u32>),
     /// Stop the motion export.
     CancelMotion,
     /// Add an attach channel painted from the skeleton and read it (undoable).

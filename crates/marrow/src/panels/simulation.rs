@@ -114,19 +114,13 @@ pub fn show(ui: &mut egui::Ui, r: &mut Rooms) {
              be in centimetres (0.01). Correct it here",
         );
     });
-    let mut res = s.resolution.unwrap_or(24);
-    ui.add(egui::Slider::new(&mut res, 8..=96).text("sim resolution"))
-        .on_hover_text(
-            "Elements along the longest axis of the simulation lattice: each averages the painted \
-             sites it covers; finer is slower",
-        );
-    s.resolution = Some(res);
+    resolution(ui, r, &mut s);
     if r.doc.rig.is_none() {
         held(ui, &mut s, r.doc.lattice.geometry.skin.diagonal);
     }
     if let Some(st) = r.playback.stats {
         ui.label(format!(
-            "{} elements, {} nodes, {} solver iterations a step, {:.0}% of real time",
+            "{} elements, {} nodes, {} solver iterations a step, playing at {:.0}% of real time",
             st.elements,
             st.nodes,
             st.iterations,
@@ -201,5 +195,46 @@ fn held(ui: &mut egui::Ui, s: &mut SimSettings, diagonal: f64) {
         s.shake = Some(k);
     } else {
         s.shake = None;
+    }
+}
+
+/// The simulation lattice's resolution: chosen for real time (the preview's rule), or
+/// pinned by the artist.
+fn resolution(ui: &mut egui::Ui, r: &mut Rooms, s: &mut SimSettings) {
+    let painted = r.doc.lattice.geometry.settings.resolution;
+    let mut auto = r.playback.auto;
+    ui.checkbox(&mut auto, "resolution for real time")
+        .on_hover_text(
+            "Simulates the finest lattice whose step keeps real time on this machine, measured on \
+         the body when the simulation is built and again if the machine gets busier or \
+         freer. Each element carries the stiffness, mass and attach of the painted sites it \
+         covers. Untick to pin a resolution",
+        );
+    let shown = s.resolution.unwrap_or(painted);
+    if auto {
+        let chosen = r.playback.chosen.filter(|_| r.playback.is_built());
+        ui.label(match chosen {
+            Some(m) => format!(
+                "{} elements along the longest axis (painted: {painted}); a step {:.1} ms, {:.1}x real time",
+                m.resolution,
+                m.step * 1e3,
+                m.real_time_factor()
+            ),
+            None => format!(
+                "{shown} elements along the longest axis until it plays (painted: {painted})"
+            ),
+        });
+    } else {
+        let mut res = shown.min(painted.max(8));
+        ui.add(egui::Slider::new(&mut res, 8..=painted.max(8)).text("sim resolution"))
+            .on_hover_text(
+                "Elements along the longest axis of the simulation lattice: each carries the \
+                 painted sites it covers; finer is slower, the painted resolution is the final run",
+            );
+        s.resolution = Some(res);
+    }
+    if auto != r.playback.auto {
+        r.requests
+            .push(Request::PinResolution((!auto).then_some(shown)));
     }
 }

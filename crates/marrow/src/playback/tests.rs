@@ -97,6 +97,9 @@ fn a_dab_while_playing_changes_exactly_its_elements_as_a_fresh_build() {
         sim.body.materials, fresh.materials,
         "equal to a fresh build"
     );
+    assert_eq!(sim.body.stiffness, fresh.stiffness);
+    assert_eq!(sim.body.mass, fresh.mass);
+    assert_eq!(sim.body.attach, fresh.attach);
     let touched: std::collections::BTreeSet<u32> = up
         .changed
         .iter()
@@ -179,7 +182,7 @@ fn the_grab_pulls_the_skin_softly_and_it_wobbles_back() {
 #[test]
 fn centimetre_meshes_are_guessed() {
     let mut doc = default_document();
-    assert_eq!(interactive_settings(&doc).meters_per_unit, 1.0);
+    assert_eq!(interactive_settings(&doc.lattice).meters_per_unit, 1.0);
     let mesh = {
         let mut m = crate::character::mesh();
         m.positions
@@ -205,7 +208,7 @@ fn centimetre_meshes_are_guessed() {
         )
         .unwrap(),
     );
-    let s = interactive_settings(&doc);
+    let s = interactive_settings(&doc.lattice);
     assert_eq!(s.meters_per_unit, 0.01);
     assert_eq!(s.youngs, "stiffness");
 }

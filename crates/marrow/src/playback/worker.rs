@@ -53,14 +53,17 @@ pub(super) struct Job {
     pub(super) grab: Option<Grab>,
 }
 
-/// Steps taken: the simulation and what it now draws.
+/// Steps taken: the simulation, what it now draws, how many steps and how long they took.
 pub(super) struct Stepped {
     pub(super) sim: Simulation,
     pub(super) pose: Pose,
+    pub(super) steps: usize,
+    pub(super) seconds: f64,
 }
 
 impl Job {
     pub(super) fn run(mut self) -> Stepped {
+        let t0 = std::time::Instant::now();
         for _ in 0..self.steps {
             if let Some(g) = &self.grab {
                 let pulls = grab_pulls(&self.sim, g);
@@ -72,10 +75,13 @@ impl Job {
                 self.sim.step_held(FRAME);
             }
         }
+        let seconds = t0.elapsed().as_secs_f64();
         let pose = Pose::of(&self.sim);
         Stepped {
             sim: self.sim,
             pose,
+            steps: self.steps,
+            seconds,
         }
     }
 }
@@ -109,8 +115,10 @@ impl Playback {
     pub fn set_background(&mut self, on: bool) {
         self.join();
         self.worker = if on {
+            // every core: while it plays the simulation is the window's main work (the
+            // preview's rule leaves 40% of each frame for drawing and painting)
             rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
+                .num_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .thread_name(|_| "marrow-simulation".into())
                 .build()
                 .ok()
@@ -168,6 +176,7 @@ impl Playback {
         self.pose = Some(s.pose);
         self.stepped = true;
         self.generation += 1;
+        self.record_steps(s.steps, s.seconds);
     }
 
     /// The worker's steps panicked: the simulation is gone (built again on next use).
