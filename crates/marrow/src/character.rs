@@ -292,7 +292,7 @@ mod tests {
     }
 
     #[test]
-    fn the_attach_map_from_the_skeleton_holds_the_forearms_and_frees_the_belly() {
+    fn the_attach_map_from_the_skeleton_holds_the_leaf_parts_and_frees_the_belly() {
         let mesh = mesh();
         let map = marrow_sim::attach_map_from_skeleton(&rig(), &mesh, 512, 512).unwrap();
         let tc = mesh.texcoords.as_ref().unwrap();
@@ -336,17 +336,25 @@ mod tests {
                 .map(|&(a, b)| marrow_sim::rig::segment_distance(c, a, b))
                 .fold(f64::INFINITY, f64::min);
             let want = marrow_sim::attach_at(d, size);
+            (got, want)
+        };
+        let by_distance = |p: [f64; 3]| {
+            let (got, want) = at(p);
             assert!((got - want).abs() < 0.03, "at {p:?}: {got} against {want}");
             got
         };
-        // the forearm's skin is 5 to 7 cm from its bone, the character 1.75 m tall (attached
-        // from 5.3 cm, free from 10.5 cm): attached 0.65 to 1; the belly's front and the seat
-        // are 0.2 m from the spine: free
-        let forearm = at([0.59, 1.42, 0.05]);
-        assert!(forearm > 0.5 && forearm < 0.8, "forearm {forearm}");
-        let under = at([0.59, 1.37, 0.05]);
-        assert!(under > 0.95, "forearm at the bone's height {under}");
-        assert_eq!(at([0.0, 1.08, 0.22]), 0.0, "front of the belly");
-        assert_eq!(at([0.085, 0.90, -0.18]), 0.0, "the seat");
+        // the thigh's skin is 10 cm from its bone, the character 1.75 m tall (attached from
+        // 5.3 cm, free from 10.5 cm); the belly's front and the seat are 0.2 m from the
+        // spine: free
+        let thigh = by_distance([0.13, 0.69, 0.1]);
+        assert!(thigh > 0.0 && thigh < 0.3, "thigh {thigh}");
+        assert_eq!(by_distance([0.0, 1.08, 0.22]), 0.0, "front of the belly");
+        assert_eq!(by_distance([0.085, 0.90, -0.18]), 0.0, "the seat");
+        // the forearm, the shin and the head are leaf bones (their end bones bind no skin):
+        // held whole, 5 to 7 cm from the bone as at it
+        for p in [[0.59, 1.42, 0.05], [0.13, 0.27, 0.07], [0.0, 1.64, 0.12]] {
+            let (got, want) = at(p);
+            assert_eq!(got, 1.0, "at {p:?} (by distance {want})");
+        }
     }
 }

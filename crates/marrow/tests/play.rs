@@ -143,9 +143,11 @@ fn a_dab_and_its_undo_while_playing_reach_the_simulation() {
     );
 }
 
-/// The window paused 24 frames into the jog, the ghost shown.
+/// The window paused 24 frames into the jog, the ghost shown, the resolution pinned at 24
+/// (the rule's choice depends on the machine's speed).
 fn playing_picture(skin_on_gpu: bool) -> Harness<'static, MarrowApp> {
     let mut h = harness();
+    h.state_mut().playback.pin_resolution(Some(24));
     h.state_mut().set_skin_on_gpu(skin_on_gpu);
     h.step();
     h.state_mut().playback.show = marrow::playback::Show::Both;
@@ -243,6 +245,8 @@ fn save_and_open_keep_the_simulation_settings_the_clip_and_the_rig() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("jiggle.marrow");
+    // a pinned resolution is saved as it is (the rule's is saved as none)
+    h.state_mut().playback.pin_resolution(Some(20));
     let chosen = marrow_sim::SimSettings {
         damping: 0.01,
         resolution: Some(20),
@@ -366,9 +370,10 @@ fn attach_from_skeleton_adds_a_channel_the_simulation_reads_and_undo_removes_it(
     let body =
         marrow_sim::Body::build(lattice, app.doc.rig.as_ref(), &app.playback.settings).unwrap();
     assert!(bones_only.iter().zip(&body.attach).all(|(b, c)| *c >= *b));
-    let held = |a: &[f64]| a.iter().filter(|&&x| x > 0.5).count();
+    // (summed: on the coarse lattice a node is held by the share of its sites held)
+    let held = |a: &[f64]| a.iter().sum::<f64>();
     assert!(
-        held(&body.attach) > held(&bones_only) + bones_only.len() / 20,
+        held(&body.attach) > held(&bones_only) + bones_only.len() as f64 / 20.0,
         "{} nodes held with the channel, {} by the bones alone",
         held(&body.attach),
         held(&bones_only)
@@ -418,4 +423,45 @@ fn a_file_opened_with_play_starts_playing_once_it_is_open() {
         h.state().playback.error
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_panel_shows_the_resolution_the_rule_chose_and_pins_it() {
+    let mut h = harness();
+    h.step();
+    assert!(h.state().playback.auto, "the rule chooses by default");
+    h.get_by_label_contains("until it plays");
+    h.key_press(Key::Space);
+    h.run_steps(3);
+    let chosen = h.state().playback.chosen.expect("the rule measured a body");
+    let painted = marrow::document::DEFAULT_RESOLUTION;
+    assert!(chosen.resolution >= 8 && chosen.resolution <= painted);
+    assert_eq!(
+        h.state().playback.settings.resolution,
+        Some(chosen.resolution)
+    );
+    let stats = h.state().playback.stats.unwrap();
+    assert_eq!(stats.elements, chosen.elements);
+    h.get_by_label_contains(&format!(
+        "{} elements along the longest axis (painted: {painted}); a step",
+        chosen.resolution
+    ));
+    // unticked: pinned where the rule left it, the slider shown
+    h.get_by_label("resolution for real time").click_accesskit();
+    h.run_steps(2);
+    assert!(!h.state().playback.auto);
+    assert_eq!(
+        h.state().playback.settings.resolution,
+        Some(chosen.resolution)
+    );
+    assert!(h.get_all_by_label("sim resolution").next().is_some());
+    // a pinned resolution is what a saved project keeps; the rule's saves as none
+    assert_eq!(
+        h.state().playback.saved_settings().resolution,
+        Some(chosen.resolution)
+    );
+    h.get_by_label("resolution for real time").click_accesskit();
+    h.run_steps(2);
+    assert!(h.state().playback.auto);
+    assert_eq!(h.state().playback.saved_settings().resolution, None);
 }

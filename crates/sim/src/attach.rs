@@ -5,7 +5,9 @@
 //! flesh to move, and it follows the skinning; where it lies far from every bone (a belly, a
 //! seat) it is free to jiggle. The map is a starting point the artist paints on like any
 //! other: the bones' own cores are held whatever it says ([`crate::Body`] takes the larger
-//! of the channel and the bones' radius).
+//! of the channel and what the bones hold, `hold.rs`). A leaf bone's part (a head, a hand,
+//! a foot: the skin weighted [`crate::LEAF_HOLD`] or more on leaf bones) is 1, as the
+//! bones hold it.
 
 use glam::DVec3;
 use marrow_lattice::{raster_triangle, MapImage, Mesh};
@@ -47,17 +49,38 @@ pub fn attach_map_from_skeleton(
         hi = hi.max(DVec3::from_array(*p));
     }
     let size = (hi - lo).max_element();
-    let mut points: Vec<(u32, [f64; 3])> = Vec::new();
+    // each vertex's weight on leaf bones: a leaf bone's part is held whole, as the body
+    // holds it (crate::LEAF_HOLD)
+    let leaf = rig.leaf_joints();
+    let leaf_weight: Vec<f64> = (0..mesh.positions.len())
+        .map(|v| {
+            rig.vertices.get(v).map_or(0.0, |vs| {
+                vs.influences
+                    .iter()
+                    .filter(|&&(j, _)| leaf.get(j as usize).copied().unwrap_or(false))
+                    .map(|e| e.1)
+                    .sum()
+            })
+        })
+        .collect();
+    let mut points: Vec<(u32, [f64; 3], f64)> = Vec::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let Some(uv) = mesh.paint_uv(t) else {
             continue;
         };
         let p = tri.map(|v| mesh.positions[v as usize]);
-        raster_triangle(width, height, uv, p, |i, s| points.push((i, s)));
+        let w = tri.map(|v| leaf_weight[v as usize]);
+        raster_triangle(width, height, uv, p, |i, s| {
+            let b = barycentric(p.map(DVec3::from_array), DVec3::from_array(s));
+            points.push((i, s, b[0] * w[0] + b[1] * w[1] + b[2] * w[2]))
+        });
     }
     let values: Vec<(u32, f32)> = points
         .par_iter()
-        .map(|&(i, s)| {
+        .map(|&(i, s, leaf)| {
+            if leaf >= crate::hold::LEAF_HOLD {
+                return (i, 1.0);
+            }
             let s = DVec3::from_array(s);
             let d = segments
                 .iter()
@@ -77,6 +100,20 @@ pub fn attach_map_from_skeleton(
     }
     dilate(width, height, &mut texels, &mut covered, 2);
     MapImage::new(width, height, texels).ok()
+}
+
+/// The barycentric coordinates of `s` (a point of the triangle `p`) in it.
+fn barycentric(p: [DVec3; 3], s: DVec3) -> [f64; 3] {
+    let (e1, e2, d) = (p[1] - p[0], p[2] - p[0], s - p[0]);
+    let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (x, y) = (d.dot(e1), d.dot(e2));
+    let den = a * c - b * b;
+    if den.abs() <= f64::MIN_POSITIVE {
+        return [1.0, 0.0, 0.0];
+    }
+    let v = (c * x - b * y) / den;
+    let w = (a * y - b * x) / den;
+    [1.0 - v - w, v, w]
 }
 
 /// Fills uncovered texels with the mean of their covered 4-neighbours, `rings` times.

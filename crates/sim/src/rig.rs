@@ -358,6 +358,14 @@ impl Rig {
             }
         }
         let at = |i: usize| world[i].transform_point3(DVec3::ZERO);
+        // leaf nodes: of a leaf joint (no child bone that drives skin), or a bone without a
+        // child bone at all
+        let mut leaf_node = vec![false; self.nodes.len()];
+        for (j, l) in self.leaf_joints().into_iter().enumerate() {
+            if l && self.joints[j].node < leaf_node.len() {
+                leaf_node[self.joints[j].node] = true;
+            }
+        }
         let mut out = Vec::new();
         let mut leaves = Vec::new();
         for i in 0..self.nodes.len() {
@@ -367,7 +375,7 @@ impl Rig {
             let children: Vec<usize> = (0..self.nodes.len())
                 .filter(|&c| is_bone[c] && self.nodes[c].parent == Some(i))
                 .collect();
-            if children.is_empty() {
+            if children.is_empty() || leaf_node[i] {
                 leaves.push(i);
             }
             for c in children {
@@ -592,5 +600,52 @@ mod tests {
         let s = std::f64::consts::FRAC_1_SQRT_2;
         assert!((p - DVec3::new(-s, 1.0 + s, 0.0)).length() < 1e-9, "{p}");
         assert_eq!(rig.bone_segments().len(), 2);
+    }
+
+    #[test]
+    fn a_leaf_bone_reaches_to_the_end_of_the_skin_it_drives() {
+        // root at the origin, neck one unit up (its vertices from 1 to 1.8 above), and an end
+        // bone at 1.5 that binds nothing
+        let at = |y: f64| VertexSkin {
+            local: DVec3::new(0.1, y, 0.0),
+            influences: [
+                (if y > 1.0 { 1 } else { 0 }, 1.0),
+                (0, 0.0),
+                (0, 0.0),
+                (0, 0.0),
+            ],
+        };
+        let joint = |node: usize, y: f64| Joint {
+            node,
+            inverse_bind: DMat4::from_translation(DVec3::new(0.0, -y, 0.0)),
+            bone: true,
+        };
+        let mut rig = Rig {
+            nodes: vec![
+                RigNode::translated("root", None, DVec3::ZERO),
+                RigNode::translated("head", Some(0), DVec3::Y),
+                RigNode::translated("head_end", Some(1), 0.5 * DVec3::Y),
+            ],
+            joints: vec![joint(0, 0.0), joint(1, 1.0), joint(2, 1.5)],
+            vertices: [0.2, 0.6, 1.2, 1.5, 1.8].map(at).to_vec(),
+            clips: Vec::new(),
+        };
+        // the end bone drives no skin: the head is a leaf (the end too, holding nothing)
+        assert_eq!(rig.leaf_joints(), vec![false, true, true]);
+        let segs = rig.bone_segments();
+        let reach = segs
+            .iter()
+            .find(|(a, b)| (*a - DVec3::Y).length() < 1e-12 && b.x > 0.0)
+            .expect("the head's reach");
+        // towards the mean of its vertices (0.1, 1.5), as far as the farthest (1.8) goes
+        let dir = DVec3::new(0.1, 0.5, 0.0).normalize();
+        let far = DVec3::new(0.1, 0.8, 0.0).dot(dir);
+        assert!(
+            (reach.1 - (DVec3::Y + dir * far)).length() < 1e-12,
+            "{reach:?}"
+        );
+        // an end bone that binds a vertex is the leaf, and the head is not
+        rig.vertices[4].influences[0].0 = 2;
+        assert_eq!(rig.leaf_joints(), vec![false, false, true]);
     }
 }
