@@ -36,8 +36,9 @@ pub const START_RESOLUTION: u32 = 24;
 pub const MIN_RESOLUTION: u32 = 8;
 /// Most bodies built to choose.
 pub const TRIES: usize = 4;
-/// Steps taken before timing (caches, the first step's backward Euler).
-pub const WARM_STEPS: usize = 2;
+/// Steps taken before timing: the first steps from rest take twice the solver iterations
+/// of the motion that follows (CesiumMan's walk: 9 to 13 a step, then 3 to 6).
+pub const WARM_STEPS: usize = 6;
 /// Steps timed; their median counts.
 pub const TIMED_STEPS: usize = 5;
 /// A running step time this many times the budget is too slow...

@@ -28,12 +28,14 @@ use glam::{DMat3, DVec3};
 
 use crate::hex::{gradient, UnitMatrices, CORNERS};
 
-/// The share of its sites' mean material a partly filled element's empty part is given.
-/// Corners its sites barely reach are otherwise held by next to nothing, and a soft seat
-/// of the built-in character simulated at 27 elements (N = 81) flew apart within a second;
-/// at 5% it moves as the painted resolution does (amplitude 0.94 of it, trajectory error
-/// 0.61), and the cantilever and the shell keep their deflection within 2%.
-pub const ERSATZ: f64 = 0.05;
+/// The share of its sites' geometric mean material a partly filled element's empty part
+/// is given.
+/// Corners its sites barely reach are otherwise held by next to nothing: without it a soft
+/// seat of the built-in character simulated at 27 elements (N = 81) flew apart within a
+/// second, and at 5% its jog still grew without bound after 2.5 s (the corotated forces
+/// of such floppy corners feed energy in); at 20% every lattice of the built-in character
+/// and of CesiumMan tried stays bounded over 8 s.
+pub const ERSATZ: f64 = 0.2;
 
 /// A coarse element's stiffness: 8 x 8 blocks of 3 x 3, N/m.
 pub type ElementMatrix = [[DMat3; 8]; 8];
@@ -115,10 +117,11 @@ impl Coarsening {
     ) -> ElementMatrix {
         // g[p][q][a][b] = sum over sites of mu times the integral of d_p N_a d_q N_b
         let mut g = [[[[0.0f64; 8]; 8]; 3]; 3];
-        let (mut lambda, mut mu_sum, mut count) = (0.0, 0.0, 0usize);
+        let (mut lambda, mut mu_sum, mut ln_mu, mut count) = (0.0, 0.0, 0.0, 0usize);
         for (off, mu, la) in sites {
             lambda += la;
             mu_sum += mu;
+            ln_mu += mu.max(f64::MIN_POSITIVE).ln();
             count += 1;
             if mu == 0.0 {
                 continue;
@@ -141,10 +144,17 @@ impl Coarsening {
             }
         }
         let f3 = (self.factor * self.factor * self.factor) as f64;
-        // the empty part of the cube: ERSATZ of the sites' mean material
+        // the empty part of the cube: ERSATZ of the sites' geometric mean material (in ln,
+        // as the channels average: a stiff skin over soft flesh does not stiffen it)
         let n = count.max(1) as f64;
         let empty = ERSATZ * (1.0 - count as f64 / f3).max(0.0);
-        let (mu_e, la_e) = (empty * mu_sum / n, empty * lambda / n);
+        let mu_mean = if count > 0 && mu_sum > 0.0 {
+            (ln_mu / n).exp()
+        } else {
+            0.0
+        };
+        let ratio = if mu_sum > 0.0 { lambda / mu_sum } else { 0.0 };
+        let (mu_e, la_e) = (empty * mu_mean, empty * mu_mean * ratio);
         let la = lambda / f3 + la_e;
         std::array::from_fn(|a| {
             std::array::from_fn(|b| {
