@@ -62,14 +62,12 @@ fn check(name: &str, lat: &Lattice, rig: &Rig, resolution: u32) {
 #[test]
 fn the_built_in_characters_preview_moves_as_its_painted_resolution() {
     let lat = marrow::document::default_lattice();
-    // the rule chose 27 or 40 elements here (N = 80: 3 or 2 sites an element) as the
-    // machine was busy or not; at 27 the trajectory error is 0.78, over the target
-    // (ARCHITECTURE.md, "The preview")
+    // the rule chose 27 or 40 elements here (N = 80: 3 or 2 sites an element)
     check(
         "the built-in character",
         &lat,
         &marrow::character::rig(),
-        40,
+        27,
     );
 }
 
@@ -109,11 +107,10 @@ fn cesium_mans_preview_moves_as_its_painted_resolution() {
     let Some((lat, rig)) = cesium_man(96, None) else {
         return;
     };
-    // the rule chose 32 elements here at N = 96 (3 sites an element); painted, the
-    // trajectory error there is 0.71, just over the target, and 2 sites an element meet it
+    // the rule chose 32 or 48 elements here at N = 96 (3 or 2 sites an element)
     check("CesiumMan, 10 kPa", &lat, &rig, 32);
     let (lat, rig) = cesium_man(96, Some(waves())).unwrap();
-    check("CesiumMan, painted 4 to 251 kPa", &lat, &rig, 48);
+    check("CesiumMan, painted 4 to 251 kPa", &lat, &rig, 32);
 }
 
 /// The skin vertices of the head: those whose largest weight is the highest leaf bone's.

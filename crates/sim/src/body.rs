@@ -60,6 +60,9 @@ pub struct Body {
     /// is taken from, averaged over its occupied sites ([`Coarsening::mean_gradients`]);
     /// None where every element's are the unit cube's at its centre.
     pub rotation_gradients: Option<Vec<[DVec3; 8]>>,
+    /// Each coarse element's ersatz material (mu, lambda; Pa), the part of its stiffness in
+    /// its empty part ([`crate::coarse::ERSATZ`]), which the step damps.
+    pub ersatz: Vec<(f64, f64)>,
     /// Mass of each element, kg: density times the occupied part of its volume.
     pub element_mass: Vec<f64>,
     /// Each element's mass at its corners, kg: every site's at the trilinear weights of
@@ -331,6 +334,7 @@ impl Body {
             stiffness: (factor > 1 && s.coarse == Coarse::Sites)
                 .then(|| vec![[[DMat3::ZERO; 8]; 8]; ne]),
             rotation_gradients: None,
+            ersatz: vec![(0.0, 0.0); ne],
             element_mass: vec![0.0; ne],
             corner_mass: vec![[0.0; 8]; ne],
             corner_attach: vec![[0.0; 8]; ne],
@@ -496,8 +500,9 @@ impl Body {
             self.corner_mass[e] = cm;
             self.corner_attach[e] = ca;
             self.corner_weight[e] = cw;
-            if let (Some(all), Some(k)) = (&mut self.stiffness, k) {
+            if let (Some(all), Some((k, ersatz))) = (&mut self.stiffness, k) {
                 all[e] = k;
+                self.ersatz[e] = ersatz;
             }
         }
     }
@@ -533,6 +538,14 @@ impl Body {
         geo.grid
             .ijk(geo.linear(r as usize))
             .map(|v| v % self.factor)
+    }
+
+    /// Element e's ersatz stiffness block (a, b), N/m, unrotated (part of
+    /// [`Body::k_block`]).
+    #[inline]
+    pub fn ersatz_block(&self, e: usize, a: usize, b: usize) -> DMat3 {
+        let (mu, la) = self.ersatz[e];
+        (self.unit.k_mu[a][b] * mu + self.unit.k_lambda[a][b] * la) * self.h
     }
 
     /// Element e's stiffness block (a, b), N/m, unrotated.

@@ -29,13 +29,19 @@ use glam::{DMat3, DVec3};
 use crate::hex::{gradient, UnitMatrices, CORNERS};
 
 /// The share of its sites' geometric mean material a partly filled element's empty part
-/// is given.
-/// Corners its sites barely reach are otherwise held by next to nothing: without it a soft
+/// is given. Corners its sites barely reach are otherwise held by next to nothing: a soft
 /// seat of the built-in character simulated at 27 elements (N = 81) flew apart within a
-/// second, and at 5% its jog still grew without bound after 2.5 s (the corotated forces
-/// of such floppy corners feed energy in); at 20% every lattice of the built-in character
-/// and of CesiumMan tried stays bounded over 8 s.
-pub const ERSATZ: f64 = 0.2;
+/// second.
+pub const ERSATZ: f64 = 0.05;
+
+/// Stiffness-proportional damping of the ersatz material alone, seconds (a step's length
+/// at 60 Hz). Its floppy corners are light and fast; undamped, the corotated forces fed
+/// them energy and the character's jog grew without bound after 2.5 s at 5%, 10% (and at
+/// 5% without the predicted rotations after 1 s), and was only held at 20%, which made a
+/// bar's half-filled side elements 19 to 28% too stiff in bending. Damped, 5% stays bounded
+/// over 30 s (the character at 16 to 27 elements) while the material the body has is not
+/// damped at all.
+pub const ERSATZ_DAMPING: f64 = 1.0 / 60.0;
 
 /// A coarse element's stiffness: 8 x 8 blocks of 3 x 3, N/m.
 pub type ElementMatrix = [[DMat3; 8]; 8];
@@ -114,7 +120,7 @@ impl Coarsening {
         unit: &UnitMatrices,
         h: f64,
         sites: impl Iterator<Item = ([usize; 3], f64, f64)>,
-    ) -> ElementMatrix {
+    ) -> (ElementMatrix, (f64, f64)) {
         // g[p][q][a][b] = sum over sites of mu times the integral of d_p N_a d_q N_b
         let mut g = [[[[0.0f64; 8]; 8]; 3]; 3];
         let (mut lambda, mut mu_sum, mut ln_mu, mut count) = (0.0, 0.0, 0.0, 0usize);
@@ -156,7 +162,7 @@ impl Coarsening {
         let ratio = if mu_sum > 0.0 { lambda / mu_sum } else { 0.0 };
         let (mu_e, la_e) = (empty * mu_mean, empty * mu_mean * ratio);
         let la = lambda / f3 + la_e;
-        std::array::from_fn(|a| {
+        let k = std::array::from_fn(|a| {
             std::array::from_fn(|b| {
                 // entry (i, j): delta_ij sum_k g_kk + g_ji, as `hex::block` has it
                 let trace = g[0][0][a][b] + g[1][1][a][b] + g[2][2][a][b];
@@ -171,7 +177,8 @@ impl Coarsening {
                     + unit.k_lambda[a][b] * la)
                     * h
             })
-        })
+        });
+        (k, (mu_e, la_e))
     }
 }
 
@@ -206,7 +213,9 @@ mod tests {
         let unit = UnitMatrices::new();
         for f in [1, 2, 3, 5] {
             let c = Coarsening::new(f);
-            let k = c.stiffness(&unit, 0.3, all_sites(f, 7.0, 40.0).into_iter());
+            let k = c
+                .stiffness(&unit, 0.3, all_sites(f, 7.0, 40.0).into_iter())
+                .0;
             assert!(
                 close(&k, &mean_element(&unit, 0.3, 7.0, 40.0), 1e-12),
                 "factor {f}"
@@ -221,8 +230,12 @@ mod tests {
         // empty eighths; rigid motions cost nothing
         let unit = UnitMatrices::new();
         let c = Coarsening::new(2);
-        let k = c.stiffness(&unit, 1.0, [([1, 0, 1], 1.0, 3.0)].into_iter());
-        let full = c.stiffness(&unit, 1.0, all_sites(2, 1.0, 3.0).into_iter());
+        let k = c
+            .stiffness(&unit, 1.0, [([1, 0, 1], 1.0, 3.0)].into_iter())
+            .0;
+        let full = c
+            .stiffness(&unit, 1.0, all_sites(2, 1.0, 3.0).into_iter())
+            .0;
         let energy = |k: &ElementMatrix, u: &dyn Fn(usize) -> glam::DVec3| {
             let mut s = 0.0;
             for a in 0..8 {

@@ -287,8 +287,9 @@ impl Simulation {
             .collect()
     }
 
-    /// Assembles `M + c R K R^T + s diag(spring)` into the 27-slot blocks.
-    fn assemble(&mut self, c: f64, s: f64, rot: &[DMat3]) {
+    /// Assembles `M + c R K R^T + ce R K_ersatz R^T + s diag(spring)` into the 27-slot
+    /// blocks (`K_ersatz`: coarse elements' ersatz material, damped alone).
+    fn assemble(&mut self, c: f64, s: f64, ce: f64, rot: &[DMat3]) {
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
         let body = &self.body;
@@ -300,8 +301,15 @@ impl Simulation {
                 let (e, a) = (e as usize, a as usize);
                 let r = rot[e];
                 let rt = r.transpose();
-                for b in 0..8 {
-                    out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
+                if ce > 0.0 && body.ersatz[e] != (0.0, 0.0) {
+                    for b in 0..8 {
+                        let k = this.k_block(e, a, b) * c + body.ersatz_block(e, a, b) * ce;
+                        out[slot(a, b)] += r * k * rt;
+                    }
+                } else {
+                    for b in 0..8 {
+                        out[slot(a, b)] += r * this.k_block(e, a, b) * rt * c;
+                    }
                 }
             }
             out[SELF_SLOT] += DMat3::from_diagonal(DVec3::splat(body.mass[n] + s * body.spring[n]));
@@ -367,7 +375,12 @@ impl Simulation {
         self.rotations_at(&predicted);
         let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
         let f = self.elastic_forces(&xh, &rot);
-        self.assemble(beta * (beta + self.damping), beta * beta, &rot);
+        self.assemble(
+            beta * (beta + self.damping),
+            beta * beta,
+            beta * crate::coarse::ERSATZ_DAMPING,
+            &rot,
+        );
         for &(node, k, _) in &self.pulls {
             let d = &mut self.blocks[27 * node as usize + SELF_SLOT];
             *d += glam::Mat3::from_diagonal(glam::Vec3::splat((beta * beta * k) as f32));

@@ -173,9 +173,9 @@ fn cantilever_matches_beam_theory_and_its_scaling_laws() {
     assert!(stiff.last_swing > 0.5 * stiff.first_swing);
 
     // the bar 8 sites thick simulated at 4 elements across (40 along it), each element
-    // carrying its sites: 19% too stiff (deflection) and 11% high in frequency, the ersatz
-    // material in the half-filled elements along its sides; the mean's rule, which makes
-    // every element a full cube of its sites' mean, was 58% too stiff and 51% high
+    // carrying its sites (-5.6% in deflection, +2.2% in frequency when this was written);
+    // the mean's rule, which makes every element a full cube of its
+    // sites' mean, was 58% too stiff here (deflection) and 51% too high in frequency
     for (coarse, name) in [(Coarse::Sites, "sites"), (Coarse::Mean, "mean")] {
         let c = run(bar_at(E, E, Some(40), coarse));
         eprintln!(
