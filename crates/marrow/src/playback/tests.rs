@@ -222,6 +222,9 @@ fn stepping_on_the_worker_thread_gives_the_motion_stepped_in_place() {
     let doc = default_document();
     let mut here = Playback::new(&doc);
     let mut away = Playback::new(&doc);
+    // one resolution for both (the rule's choice depends on the time a step takes)
+    here.pin_resolution(Some(24));
+    away.pin_resolution(Some(24));
     away.set_background(true);
     here.toggle();
     away.toggle();
