@@ -11,6 +11,10 @@
 //!   ([`Body::update_from_ranks`]).
 //! - [`hex`]: the element (trilinear, corotated linear elasticity, selective reduced
 //!   integration against volume locking).
+//! - [`coarse`]: elements several painted sites wide that carry their sites' stiffness,
+//!   mass and attach (the window's preview); `hold.rs`: what the bones hold; `embed.rs`:
+//!   the skin in the elements.
+//! - [`fidelity`]: how far one run of the skin's motion is from another (`marrow compare`).
 //! - [`Simulation`] (`solver.rs`): BDF2 time steps, each a linear solve by preconditioned
 //!   conjugate gradients.
 //! - [`Rig`] (`rig.rs`) and [`Drive`] (`drive.rs`): skeletons, clips, skinning; what the
@@ -22,6 +26,7 @@ mod attach;
 mod body;
 pub mod coarse;
 mod drive;
+mod embed;
 mod error;
 pub mod fidelity;
 pub mod hex;
