@@ -278,3 +278,41 @@ fn a_slow_step_is_not_sent_twice() {
     let _ = pb.current();
     assert!((pb.time() - 2.0 * FRAME).abs() < 1e-12);
 }
+
+/// The preview's rule while it plays: a machine that stays busy (every step three times
+/// the budget for two seconds) has the resolution chosen again, from a coarser guess, and
+/// the simulation rebuilt at the time it had reached; paused, step times are not counted.
+#[test]
+fn a_lasting_slowdown_chooses_the_resolution_again() {
+    use crate::preview::{SLOW_STEPS, STEP_BUDGET};
+    let doc = default_document();
+    let mut pb = Playback::new(&doc);
+    assert!(pb.auto);
+    pb.toggle();
+    assert!(pb.tick(&doc, FRAME));
+    let (built, r) = (pb.built, pb.settings.resolution.unwrap());
+    assert!(pb.chosen.is_some_and(|m| m.resolution == r));
+    // the running mean passes 1.35 budgets within a few steps, then two seconds of it
+    let steps = (1..SLOW_STEPS + 30).find(|_| {
+        pb.record_steps(1, 3.0 * STEP_BUDGET);
+        !pb.is_built()
+    });
+    assert!(
+        steps.is_some_and(|k| (SLOW_STEPS..SLOW_STEPS + 30).contains(&k)),
+        "{steps:?}"
+    );
+    assert!(pb.guess.is_some_and(|g| g < r), "{:?} from {r}", pb.guess);
+    let t = pb.time();
+    assert!(pb.tick(&doc, FRAME));
+    assert_eq!(pb.built, built + 1);
+    assert!(
+        (pb.time() - t - FRAME).abs() < 1e-9,
+        "went on from where it was"
+    );
+    // paused: nothing counts
+    pb.toggle();
+    for _ in 0..2 * SLOW_STEPS {
+        pb.record_steps(1, 3.0 * STEP_BUDGET);
+    }
+    assert!(pb.is_built());
+}
