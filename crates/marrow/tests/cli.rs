@@ -953,7 +953,12 @@ fn bake_simulate_render_and_info_read_a_project_as_the_app_saved_it() {
             .unwrap()
             .element_count()
     };
-    for (flags, res) in [(vec![], 12), (vec!["--sim-resolution", "16"], 16)] {
+    // --preview: as the window opens the project, its pinned resolution and its settings
+    for (flags, res) in [
+        (vec![], 12),
+        (vec!["--sim-resolution", "16"], 16),
+        (vec!["--preview"], 12),
+    ] {
         let out = marrow()
             .arg("simulate")
             .arg(&project)
@@ -969,6 +974,14 @@ fn bake_simulate_render_and_info_read_a_project_as_the_app_saved_it() {
             e.contains(&format!("of {} elements", elements(res))),
             "{flags:?}: {e}"
         );
+        if flags == ["--preview"] {
+            assert!(
+                e.contains("12 elements along the longest axis (pinned by the project)"),
+                "{e}"
+            );
+            // the project's tolerance (1e-6 here), not the window's default of 1e-4
+            assert!(e.contains("relative residual 1e-6"), "{e}");
+        }
     }
     // render reads it too
     marrow()

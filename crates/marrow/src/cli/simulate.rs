@@ -204,6 +204,7 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
         ..SimSettings::default()
     };
     // a project's saved settings, except where a flag is given
+    let from_project = saved.is_some();
     if let Some((s, _)) = saved {
         let keep = |id: &str| m.value_source(id) != Some(ValueSource::CommandLine);
         // each setting whose flag was not given comes from the project
@@ -233,8 +234,8 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
     let t = Instant::now();
     let mut sim = if a.preview {
         let given = |id: &str| m.value_source(id) == Some(ValueSource::CommandLine);
-        let (sim, said) =
-            preview(&lat, rig.as_ref(), clip, &settings, &given).map_err(sim_error)?;
+        let (sim, said) = preview(&lat, rig.as_ref(), clip, &settings, from_project, &given)
+            .map_err(sim_error)?;
         bar.suspend(|| {
             if !quiet {
                 eprintln!("{said}");
@@ -296,38 +297,53 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
     Ok(())
 }
 
-/// `--preview`: the window's settings where no option was given (`given` says which were),
-/// its default hold, and its resolution rule; the simulation chosen and what to say of it.
+/// `--preview`: what the window opens with where no option was given (`given` says which
+/// were): a project's saved settings, or the window's defaults; its default hold and its
+/// resolution rule (unless `--sim-resolution` or a project pins the resolution); the
+/// simulation chosen and what to say of it.
 fn preview(
     lat: &marrow_lattice::Lattice,
     rig: Option<&marrow_sim::Rig>,
     clip: Option<usize>,
     settings: &SimSettings,
+    from_project: bool,
     given: &dyn Fn(&str) -> bool,
 ) -> std::result::Result<(marrow_sim::Simulation, String), SimError> {
     use marrow::preview::{choose, time_steps, START_RESOLUTION, STEP_BUDGET};
     let window = marrow::playback::interactive_settings(lat);
     let mut s = settings.clone();
-    if !given("youngs") {
-        s.youngs = window.youngs;
-    }
-    if !given("tolerance") {
-        s.tolerance = window.tolerance;
-    }
-    if !given("meters_per_unit") {
-        s.meters_per_unit = window.meters_per_unit;
+    // a project brings the settings the window saved (its tolerance, units, channel)
+    if !from_project {
+        if !given("youngs") {
+            s.youngs = window.youngs;
+        }
+        if !given("tolerance") {
+            s.tolerance = window.tolerance;
+        }
+        if !given("meters_per_unit") {
+            s.meters_per_unit = window.meters_per_unit;
+        }
     }
     let s = marrow::playback::held_by_default(rig, &s);
     let painted = lat.geometry.settings.resolution;
     let build = |s: &SimSettings| marrow_sim::simulate(lat, rig.cloned(), clip, s);
     let ms = |x: f64| format!("{:.1} ms", x * 1e3);
-    let (sim, chosen, rule) = match settings.resolution.filter(|_| given("sim_resolution")) {
+    // pinned by --sim-resolution, or by a project the window saved pinned
+    let pinned = settings
+        .resolution
+        .filter(|_| given("sim_resolution") || from_project);
+    let (sim, chosen, rule) = match pinned {
         Some(r) => {
             let s = marrow::preview::at_resolution(&s, r, painted);
+            let by = if given("sim_resolution") {
+                "--sim-resolution"
+            } else {
+                "the project"
+            };
             (
                 build(&s)?,
                 s,
-                format!("{r} elements along the longest axis (pinned by --sim-resolution)"),
+                format!("{r} elements along the longest axis (pinned by {by})"),
             )
         }
         None => {
