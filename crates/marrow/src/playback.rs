@@ -1,7 +1,8 @@
 //! The timeline and the simulation playing in the window: what the paint does.
 //!
 //! The simulation (marrow-sim) is built from the document's lattice and rig the first time
-//! it is needed and steps one step of [`FRAME`] seconds for every frame of real time (at
+//! it is needed, at the resolution the preview's rule chooses (`auto.rs`, [`crate::preview`])
+//! or the one the artist pinned, and steps one step of [`FRAME`] seconds for every frame of real time (at
 //! most [`MAX_STEPS`] a drawn frame: a slower machine plays in slow motion rather than
 //! freezing; the status bar says how fast it runs). In the window it steps on a thread of
 //! its own ([`Playback::set_background`]), one frame ahead: the steps a frame asks for are
@@ -28,9 +29,10 @@ pub const FRAME: f64 = 1.0 / 60.0;
 /// Most simulation steps a drawn frame.
 pub const MAX_STEPS: usize = 2;
 
-/// Elements along the longest axis of the simulation lattice by default: fast enough to
-/// play at 60 steps a second on two cores for a character (about 400 elements).
-pub const DEFAULT_SIM_RESOLUTION: u32 = 24;
+/// Elements along the longest axis of the simulation lattice until the preview's rule has
+/// measured a body ([`crate::preview`]: it chooses the finest that keeps real time, and
+/// starts from this guess).
+pub const DEFAULT_SIM_RESOLUTION: u32 = crate::preview::START_RESOLUTION;
 
 /// What the 3D view draws while the character moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
