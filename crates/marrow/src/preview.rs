@@ -127,11 +127,12 @@ pub fn choose(
     build: impl Fn(&SimSettings) -> Result<Simulation, SimError>,
     mut clock: impl FnMut(&mut Simulation) -> f64,
 ) -> Result<(Simulation, SimSettings, Vec<Measured>), SimError> {
-    let top = painted.max(MIN_RESOLUTION.min(painted));
-    let mut r = canonical(start.clamp(MIN_RESOLUTION.min(top), top), painted);
+    let floor = canonical(MIN_RESOLUTION.min(painted), painted);
+    let mut r = canonical(start.clamp(MIN_RESOLUTION.min(painted), painted), painted);
     let mut tried: Vec<Measured> = Vec::new();
-    let mut fit: Option<(Simulation, SimSettings)> = None;
-    let mut coarsest: Option<(Simulation, SimSettings)> = None;
+    // the finest body that fits, and the coarsest too slow: (resolution, body, settings)
+    let mut fit: Option<(u32, Simulation, SimSettings)> = None;
+    let mut coarsest: Option<(u32, Simulation, SimSettings)> = None;
     let mut too_slow = u32::MAX;
     for _ in 0..TRIES {
         let s = at_resolution(settings, r, painted);
@@ -144,44 +145,35 @@ pub fn choose(
             step,
         });
         let fits = step <= STEP_BUDGET;
-        let best = fit
-            .as_ref()
-            .map_or(0, |(_, f)| f.resolution.unwrap_or(painted));
         // up: at least the next finer lattice, further where even a square law (a thin body's
         // nodes grow about as the square of the resolution) leaves room; down: at least the
         // next coarser one, further by the cube law
         let ratio = STEP_BUDGET / step.max(1e-12);
         let next = if fits {
-            let guess = (r as f64 * ratio.sqrt() * 0.97).floor().min(top as f64) as u32;
+            let guess = (r as f64 * ratio.sqrt() * 0.97).floor().min(painted as f64) as u32;
             canonical(guess, painted).max(finer(r, painted))
         } else {
             let guess = (r as f64 * ratio.cbrt() * 0.97).floor().max(1.0) as u32;
             canonical(guess, painted).min(coarser(r, painted))
         };
         if fits {
-            if r > best {
-                fit = Some((sim, s));
+            if fit.as_ref().is_none_or(|f| r > f.0) {
+                fit = Some((r, sim, s));
             }
         } else {
             too_slow = too_slow.min(r);
-            if coarsest
-                .as_ref()
-                .is_none_or(|(_, c)| r < c.resolution.unwrap_or(painted))
-            {
-                coarsest = Some((sim, s));
+            if coarsest.as_ref().is_none_or(|c| r < c.0) {
+                coarsest = Some((r, sim, s));
             }
         }
-        let best = fit
-            .as_ref()
-            .map_or(0, |(_, f)| f.resolution.unwrap_or(painted));
-        let floor = canonical(MIN_RESOLUTION.min(top), painted);
+        let best = fit.as_ref().map_or(0, |f| f.0);
         let next = next.max(floor);
         if next == r || next >= too_slow || next <= best {
             break;
         }
         r = next;
     }
-    let (sim, s) = fit.or(coarsest).expect("at least one body was built");
+    let (_, sim, s) = fit.or(coarsest).expect("at least one body was built");
     Ok((sim, s, tried))
 }
 

@@ -6,7 +6,7 @@ use egui_kittest::Harness;
 use marrow::app::MarrowApp;
 
 mod common;
-use common::{harness_on, map_of, step_while, stroke};
+use common::{chest_path, harness_on, map_of, step_while, stroke, values_of};
 use marrow_lattice::MapSource;
 
 /// The lattice the painting tests are written on: the generated humanoid at N = 64 with one
@@ -95,12 +95,6 @@ fn density() -> marrow::app::ChannelEdit {
     }
 }
 
-fn values_of(app: &MarrowApp) -> Vec<u64> {
-    (0..app.doc.lattice.geometry.site_count())
-        .map(|r| app.doc.lattice.value(0, r).to_bits())
-        .collect()
-}
-
 #[test]
 fn startup_window() {
     let mut h = harness_on(|cc| MarrowApp::default_character(cc));
@@ -115,12 +109,9 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     let mut h = harness();
     h.run_steps(2);
     let map0 = map_of(h.state());
-    let values0 = values_of(h.state());
+    let values0 = values_of(&h.state().doc.lattice);
     // a stroke across the chest (the middle of the 3D view, a little above its centre)
-    let path: Vec<egui::Pos2> = (0..8)
-        .map(|i| pos2(600.0 + 8.0 * i as f32, 280.0))
-        .collect();
-    stroke(&mut h, &path);
+    stroke(&mut h, &chest_path());
     let app = h.state();
     let map1 = map_of(app);
     let changed: Vec<usize> = (0..map0.len()).filter(|&i| map0[i] != map1[i]).collect();
@@ -137,7 +128,7 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
         );
     }
     // the lattice changed, only near the stroke, and equals a full recompute
-    let values1 = values_of(app);
+    let values1 = values_of(&app.doc.lattice);
     let g = &app.doc.lattice.geometry;
     let changed_sites: Vec<usize> = (0..values0.len())
         .filter(|&r| values0[r] != values1[r])
@@ -153,7 +144,7 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
     assert_eq!(map_of(h.state()), map0);
-    assert_eq!(values_of(h.state()), values0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
     // and redo brings the stroke back
     h.key_press_modifiers(
         egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
@@ -161,7 +152,7 @@ fn a_stroke_paints_under_it_and_undo_restores_map_and_lattice() {
     );
     h.run();
     assert_eq!(map_of(h.state()), map1);
-    assert_eq!(values_of(h.state()), values1);
+    assert_eq!(values_of(&h.state().doc.lattice), values1);
 }
 
 #[test]
@@ -327,7 +318,7 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     let mut h = harness();
     h.run_steps(2);
     let map0 = map_of(h.state());
-    let values0 = values_of(h.state());
+    let values0 = values_of(&h.state().doc.lattice);
     h.state_mut().tools.brush.value = 0.9;
     h.get_by_label("Flood fill").click();
     h.run_steps(3);
@@ -339,7 +330,7 @@ fn flood_fill_is_one_undoable_stroke_and_the_menu_exports_the_lattice() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run();
     assert_eq!(map_of(h.state()), map0);
-    assert_eq!(values_of(h.state()), values0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
     // File > Export lattice writes the same arrays as marrow bake would
     let dir = std::env::temp_dir().join(format!("marrow-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -560,7 +551,7 @@ fn settings_and_channel_changes_undo_and_redo() {
     let mut h = harness();
     h.run_steps(2);
     stroke(&mut h, &[pos2(620.0, 280.0), pos2(640.0, 280.0)]);
-    let values0 = values_of(h.state());
+    let values0 = values_of(&h.state().doc.lattice);
     let s0 = h.state().doc.lattice.geometry.settings;
     // a resolution change rebakes; undo rebakes back to the same lattice, bit for bit
     let mut s1 = s0;
@@ -575,7 +566,7 @@ fn settings_and_channel_changes_undo_and_redo() {
     assert_eq!(h.state().document_settings(), s0);
     wait_for_rebake(&mut h);
     assert_eq!(h.state().doc.lattice.geometry.settings, s0);
-    assert_eq!(values_of(h.state()), values0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
     // the stroke before it is still undoable, after the settings
     assert_eq!(h.state().undo_name(), Some("paint stroke"));
     assert_eq!(h.state().redo_name(), Some("lattice settings"));
@@ -617,7 +608,7 @@ fn settings_and_channel_changes_undo_and_redo() {
     h.state_mut().undo();
     h.run();
     assert_eq!(h.state().doc.lattice.channels().len(), 1);
-    assert_eq!(values_of(h.state()), values0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
     // a channel's range change and a d_max change undo too
     h.state_mut().select_channel(0);
     h.state_mut().panels.channel_edit.max = 2000.0;
@@ -627,7 +618,7 @@ fn settings_and_channel_changes_undo_and_redo() {
     h.state_mut().undo();
     h.run();
     assert_eq!(h.state().doc.lattice.channels()[0].channel.max, 1000.0);
-    assert_eq!(values_of(h.state()), values0);
+    assert_eq!(values_of(&h.state().doc.lattice), values0);
 }
 
 #[test]

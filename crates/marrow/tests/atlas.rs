@@ -7,7 +7,7 @@ use marrow::app::MarrowApp;
 use marrow_lattice::{Geometry, Lattice};
 
 mod common;
-use common::{harness_on, map_of, stroke};
+use common::{chest_path, harness_on, map_of, stroke, values_of};
 
 /// The generated humanoid with its texture coordinates removed, opened as a mesh is
 /// opened (N = 64): an unpainted stiffness channel on a generated atlas.
@@ -17,12 +17,6 @@ fn atlas_lattice() -> Lattice {
     marrow::document::from_mesh(m, None, Some(64))
         .unwrap()
         .lattice
-}
-
-fn values_of(lat: &Lattice) -> Vec<u64> {
-    (0..lat.geometry.site_count())
-        .map(|r| lat.value(0, r).to_bits())
-        .collect()
 }
 
 /// The same lattice built from scratch: the mesh (with its atlas) baked again, the
@@ -50,10 +44,7 @@ fn a_stroke_paints_a_mesh_without_texture_coordinates() {
     let map0 = map_of(h.state());
     let values0 = values_of(&h.state().doc.lattice);
     // across the chest, as the stroke test on the mesh's own coordinates
-    let path: Vec<egui::Pos2> = (0..8)
-        .map(|i| pos2(600.0 + 8.0 * i as f32, 280.0))
-        .collect();
-    stroke(&mut h, &path);
+    stroke(&mut h, &chest_path());
     let app = h.state();
     let map1 = map_of(app);
     let changed = (0..map0.len()).filter(|&i| map0[i] != map1[i]).count();

@@ -37,19 +37,18 @@ fn number(json: &str, part: &str, key: &str) -> f64 {
 fn simulate_without_a_mesh_plays_the_built_in_characters_jog_and_compare_measures_it() {
     let d = dir("character");
     let out = |n: &str| d.join(n).display().to_string();
-    // the built-in character at N = 24, a quarter second of its jog
-    let (_, err) = run(
-        &[
-            "simulate",
-            "-r",
-            "24",
-            "--seconds",
-            "0.25",
-            "-o",
-            &out("a.npz"),
-        ],
-        0,
-    );
+    // the built-in character at N = 24, a quarter second of its jog, with more options
+    let character = |extra: &[&str], file: &str| {
+        let path = out(file);
+        let args = [
+            &["simulate", "-r", "24", "--seconds", "0.25"],
+            extra,
+            &["-o", &path],
+        ]
+        .concat();
+        run(&args, 0)
+    };
+    let (_, err) = character(&[], "a.npz");
     assert!(err.contains("simulated 16 frames"), "{err}");
     let a = read_npz(&d.join("a.npz")).unwrap();
     let nv = marrow::character::mesh().positions.len();
@@ -65,19 +64,7 @@ fn simulate_without_a_mesh_plays_the_built_in_characters_jog_and_compare_measure
     assert_eq!(number(&o, "whole", "correlation"), 1.0);
     assert_eq!(number(&o, "whole", "trajectory_error"), 0.0);
     assert_eq!(number(&o, "whole", "frames"), 16.0);
-    let (_, err) = run(
-        &[
-            "simulate",
-            "-r",
-            "24",
-            "--seconds",
-            "0.25",
-            "--preview",
-            "-o",
-            &out("p.npz"),
-        ],
-        0,
-    );
+    let (_, err) = character(&["--preview"], "p.npz");
     assert!(
         err.contains("preview: ") && err.contains("elements along the longest axis"),
         "{err}"

@@ -10,7 +10,7 @@
 //! bones hold it.
 
 use glam::DVec3;
-use marrow_lattice::{raster_triangle, MapImage, Mesh};
+use marrow_lattice::{closest_on_triangle, raster_triangle, MapImage, Mesh};
 use rayon::prelude::*;
 
 use crate::rig::{segment_distance, Rig};
@@ -54,13 +54,9 @@ pub fn attach_map_from_skeleton(
     let leaf = rig.leaf_joints();
     let leaf_weight: Vec<f64> = (0..mesh.positions.len())
         .map(|v| {
-            rig.vertices.get(v).map_or(0.0, |vs| {
-                vs.influences
-                    .iter()
-                    .filter(|&&(j, _)| leaf.get(j as usize).copied().unwrap_or(false))
-                    .map(|e| e.1)
-                    .sum()
-            })
+            rig.vertices
+                .get(v)
+                .map_or(0.0, |vs| crate::hold::leaf_weight(&leaf, &vs.influences))
         })
         .collect();
     let mut points: Vec<(u32, [f64; 3], f64)> = Vec::new();
@@ -71,7 +67,7 @@ pub fn attach_map_from_skeleton(
         let p = tri.map(|v| mesh.positions[v as usize]);
         let w = tri.map(|v| leaf_weight[v as usize]);
         raster_triangle(width, height, uv, p, |i, s| {
-            let b = barycentric(p.map(DVec3::from_array), DVec3::from_array(s));
+            let b = closest_on_triangle(s, p[0], p[1], p[2]);
             points.push((i, s, b[0] * w[0] + b[1] * w[1] + b[2] * w[2]))
         });
     }
@@ -100,20 +96,6 @@ pub fn attach_map_from_skeleton(
     }
     dilate(width, height, &mut texels, &mut covered, 2);
     MapImage::new(width, height, texels).ok()
-}
-
-/// The barycentric coordinates of `s` (a point of the triangle `p`) in it.
-fn barycentric(p: [DVec3; 3], s: DVec3) -> [f64; 3] {
-    let (e1, e2, d) = (p[1] - p[0], p[2] - p[0], s - p[0]);
-    let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let (x, y) = (d.dot(e1), d.dot(e2));
-    let den = a * c - b * b;
-    if den.abs() <= f64::MIN_POSITIVE {
-        return [1.0, 0.0, 0.0];
-    }
-    let v = (c * x - b * y) / den;
-    let w = (a * y - b * x) / den;
-    [1.0 - v - w, v, w]
 }
 
 /// Fills uncovered texels with the mean of their covered 4-neighbours, `rings` times.

@@ -63,8 +63,6 @@ pub struct Body {
     /// Each coarse element's ersatz material (mu, lambda; Pa), the part of its stiffness in
     /// its empty part ([`crate::coarse::ERSATZ`]), which the step damps.
     pub ersatz: Vec<(f64, f64)>,
-    /// Mass of each element, kg: density times the occupied part of its volume.
-    pub element_mass: Vec<f64>,
     /// Each element's mass at its corners, kg: every site's at the trilinear weights of
     /// its centre (an eighth each on the painted resolution).
     pub corner_mass: Vec<[f64; 8]>,
@@ -335,7 +333,6 @@ impl Body {
                 .then(|| vec![[[DMat3::ZERO; 8]; 8]; ne]),
             rotation_gradients: None,
             ersatz: vec![(0.0, 0.0); ne],
-            element_mass: vec![0.0; ne],
             corner_mass: vec![[0.0; 8]; ne],
             corner_attach: vec![[0.0; 8]; ne],
             corner_weight: vec![[0.0; 8]; ne],
@@ -435,14 +432,13 @@ impl Body {
             ch.from_work(lattice.value_work(c, r as usize))
         };
         // the sites' own material, or (Coarse::Mean) the mean over the whole cube
-        let sites_rule = self.stiffness.is_some();
+        let sites_rule = self.carries_sites();
         let this = &*self;
         let done: Vec<_> = elements
             .par_iter()
             .map(|&e| {
                 let e = e as usize;
-                let ranks =
-                    &this.fine[this.fine_start[e] as usize..this.fine_start[e + 1] as usize];
+                let ranks = this.sites(e);
                 let m = Material {
                     youngs: channel_mean(lattice, youngs, ranks) * this.youngs_factor,
                     density: match density {
@@ -493,10 +489,8 @@ impl Body {
             .collect();
         for (&e, (m, cm, ca, cw, k)) in elements.iter().zip(done) {
             let e = e as usize;
-            let ranks = (self.fine_start[e + 1] - self.fine_start[e]) as f64;
             self.materials[e] = m;
             self.lame[e] = lame(m.youngs.max(0.0), self.poisson);
-            self.element_mass[e] = m.density.max(0.0) * vol * ranks / k3;
             self.corner_mass[e] = cm;
             self.corner_attach[e] = ca;
             self.corner_weight[e] = cw;
@@ -510,16 +504,22 @@ impl Body {
     /// Where elements cover several sites and take their material: each one's shape
     /// function gradients averaged over its occupied sites.
     fn mean_gradients(&self, lattice: &Lattice) -> Option<Vec<[DVec3; 8]>> {
-        self.stiffness.as_ref()?;
-        Some(
+        self.carries_sites().then(|| {
             (0..self.element_count())
                 .into_par_iter()
                 .map(|e| {
                     self.coarsening
                         .mean_gradients(self.sites(e).iter().map(|&r| self.offset(lattice, r)))
                 })
-                .collect(),
-        )
+                .collect()
+        })
+    }
+
+    /// Whether elements are several sites wide and carry their sites' own stiffness, mass
+    /// and attach ([`crate::coarse`]; not at the painted resolution, nor with
+    /// [`crate::Coarse::Mean`]).
+    pub fn carries_sites(&self) -> bool {
+        self.stiffness.is_some()
     }
 
     /// The (element, corner) pairs of node `n`.

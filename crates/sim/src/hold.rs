@@ -27,6 +27,15 @@ use crate::settings::SimSettings;
 /// A node whose skinning weights give leaf bones this much or more follows them.
 pub const LEAF_HOLD: f64 = 0.5;
 
+/// The weight `influences` give the joints flagged in `leaf` ([`Rig::leaf_joints`]).
+pub(crate) fn leaf_weight(leaf: &[bool], influences: &[(u32, f64); 4]) -> f64 {
+    influences
+        .iter()
+        .filter(|&&(j, _)| leaf.get(j as usize).copied().unwrap_or(false))
+        .map(|e| e.1)
+        .sum()
+}
+
 /// Each node's skinning influences (joint, weight), the four largest of its closest skin
 /// point's (the barycentric blend of its triangle's vertices'), renormalized.
 pub(crate) fn node_influences(rig: &Rig, skin: &Skin, rest: &[DVec3]) -> Vec<[(u32, f64); 4]> {
@@ -76,13 +85,7 @@ pub(crate) fn bone_attach(
 ) -> Vec<f64> {
     let segments = rig.bone_segments();
     let leaf = rig.leaf_joints();
-    let leaf_part = |inf: &[(u32, f64); 4]| {
-        inf.iter()
-            .filter(|&&(j, _)| leaf.get(j as usize).copied().unwrap_or(false))
-            .map(|e| e.1)
-            .sum::<f64>()
-            >= LEAF_HOLD
-    };
+    let leaf_part = |inf: &[(u32, f64); 4]| leaf_weight(&leaf, inf) >= LEAF_HOLD;
     let geo = &lattice.geometry;
     // never closer than a site's edge: on a coarse painted lattice a thin limb's bone may
     // pass no node within the fraction, and the limb would hang free
@@ -92,7 +95,7 @@ pub(crate) fn bone_attach(
             .iter()
             .any(|&(a, b)| segment_distance(p, a, b) <= r)
     };
-    if body.stiffness.is_none() {
+    if !body.carries_sites() {
         // a node is held or free; an element of several sites (the mean's rule) holds
         // within its own edge
         let radius = fine_radius.max(body.h / body.meters_per_unit);
@@ -103,17 +106,14 @@ pub(crate) fn bone_attach(
             .collect();
     }
     // each element's corners: the weights of its sites within the radius
-    let (o, cs) = (geo.grid.origin, geo.grid.cell_size);
     let held: Vec<[f64; 8]> = (0..body.element_count())
         .into_par_iter()
         .map(|e| {
             let mut hw = [0.0; 8];
             for &r in body.sites(e) {
                 let ijk = geo.grid.ijk(geo.linear(r as usize));
-                let centre =
-                    DVec3::from_array(std::array::from_fn(|k| o[k] + cs * (ijk[k] as f64 + 0.5)));
-                if near(centre, fine_radius) {
-                    let w = body.coarsening.corner_weights(body.offset(lattice, r));
+                if near(DVec3::from_array(geo.grid.site_centre(ijk)), fine_radius) {
+                    let w = body.coarsening.corner_weights(ijk.map(|v| v % body.factor));
                     for (h, w) in hw.iter_mut().zip(w) {
                         *h += w;
                     }

@@ -358,8 +358,8 @@ impl Rig {
             }
         }
         let at = |i: usize| world[i].transform_point3(DVec3::ZERO);
-        // leaf nodes: of a leaf joint (no child bone that drives skin), or a bone without a
-        // child bone at all
+        // leaf nodes: of a leaf joint (no child bone that drives skin, so also a bone without
+        // a child bone at all)
         let mut leaf_node = vec![false; self.nodes.len()];
         for (j, l) in self.leaf_joints().into_iter().enumerate() {
             if l && self.joints[j].node < leaf_node.len() {
@@ -375,7 +375,7 @@ impl Rig {
             let children: Vec<usize> = (0..self.nodes.len())
                 .filter(|&c| is_bone[c] && self.nodes[c].parent == Some(i))
                 .collect();
-            if children.is_empty() || leaf_node[i] {
+            if leaf_node[i] {
                 leaves.push(i);
             }
             for c in children {

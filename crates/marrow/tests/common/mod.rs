@@ -63,3 +63,18 @@ pub fn map_of(app: &MarrowApp) -> Vec<f32> {
         _ => panic!("the default channel has an image map"),
     }
 }
+
+/// Channel 0's value at every site, as bits (what equality of two lattices compares).
+pub fn values_of(lat: &marrow_lattice::Lattice) -> Vec<u64> {
+    (0..lat.geometry.site_count())
+        .map(|r| lat.value(0, r).to_bits())
+        .collect()
+}
+
+/// A stroke across the chest of the generated humanoid: the middle of the 3D view, a
+/// little above its centre, eight points to the right.
+pub fn chest_path() -> Vec<egui::Pos2> {
+    (0..8)
+        .map(|i| egui::pos2(600.0 + 8.0 * i as f32, 280.0))
+        .collect()
+}
