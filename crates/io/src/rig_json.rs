@@ -232,6 +232,7 @@ pub fn simulation_from_json(j: &Value) -> (SimSettings, Option<usize>) {
         meters_per_unit: num("meters_per_unit", d.meters_per_unit),
         resolution: j["resolution"].as_u64().map(|r| r.clamp(2, 1024) as u32),
         coarse: d.coarse,
+        method: d.method,
         pins: j["pins"]
             .as_array()
             .map(|a| a.iter().filter_map(|p| Pin::parse(p.as_str()?)).collect())

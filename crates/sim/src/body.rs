@@ -104,6 +104,8 @@ pub struct Body {
     bone_attach: Vec<f64>,
     /// Nodes held by a pin.
     held: Vec<bool>,
+    /// Elements and nodes refreshed since the solver last looked ([`Body::take_changes`]).
+    changed: (Vec<u32>, Vec<u32>),
 }
 
 fn channel_index(lattice: &Lattice, name: &str, role: &'static str) -> Result<usize> {
@@ -358,6 +360,7 @@ impl Body {
             density_factor,
             bone_attach: Vec::new(),
             held: Vec::new(),
+            changed: Default::default(),
         };
         let all: Vec<u32> = (0..ne as u32).collect();
         body.refresh_elements(lattice, &all);
@@ -414,6 +417,12 @@ impl Body {
         self.rest.len()
     }
 
+    /// The elements and nodes whose material, mass or springs changed since the last call
+    /// (the solver's kept hierarchy follows them).
+    pub(crate) fn take_changes(&mut self) -> (Vec<u32>, Vec<u32>) {
+        std::mem::take(&mut self.changed)
+    }
+
     /// Whether node `i` follows its target exactly.
     pub fn is_pinned(&self, i: usize) -> bool {
         self.attach[i] >= 1.0 - 1e-9
@@ -423,6 +432,7 @@ impl Body {
     /// their mean material, and where an element covers several sites its stiffness, mass
     /// and attach from each of them ([`crate::coarse`]).
     pub fn refresh_elements(&mut self, lattice: &Lattice, elements: &[u32]) {
+        self.changed.0.extend_from_slice(elements);
         let (youngs, density, attach) = self.channels;
         let vol = self.h.powi(3);
         let k3 = (self.factor * self.factor * self.factor) as f64;
@@ -562,6 +572,7 @@ impl Body {
 
     /// Recomputes mass, attach and spring of `nodes` from their elements.
     pub fn refresh_nodes(&mut self, nodes: &[u32]) {
+        self.changed.1.extend_from_slice(nodes);
         for &n in nodes {
             let n = n as usize;
             let inc = self.incident_of(n);

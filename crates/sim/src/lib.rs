@@ -24,6 +24,7 @@
 
 mod attach;
 mod body;
+mod cg;
 pub mod coarse;
 mod drive;
 mod embed;
@@ -31,6 +32,7 @@ mod error;
 pub mod fidelity;
 pub mod hex;
 mod hold;
+mod matrix_free;
 mod mg;
 pub mod rig;
 mod settings;
@@ -42,8 +44,8 @@ pub use drive::Drive;
 pub use error::{Result, SimError};
 pub use hold::LEAF_HOLD;
 pub use rig::{Clip, Interpolation, Joint, Local, Pose, Property, Rig, RigNode, Track, VertexSkin};
-pub use settings::{pressure_factor, Coarse, Density, Pin, Shake, SimSettings};
-pub use solver::{Recording, Simulation, StepStats};
+pub use settings::{pressure_factor, Coarse, Density, Method, Pin, Shake, SimSettings};
+pub use solver::{Phases, Recording, Simulation, StepStats};
 
 /// Builds a body and a simulation of it in one call: driven by `rig`'s clip where the mesh
 /// has a skeleton, by the settings' pins otherwise.

@@ -26,18 +26,18 @@ fn mul(m: &Mat3, x: DVec3) -> DVec3 {
 }
 
 /// One level of the hierarchy.
-struct Level {
+pub(crate) struct Level {
     /// Node grid coordinates at this level.
-    ijk: Vec<[u32; 3]>,
-    nbr: Vec<[u32; 27]>,
+    pub(crate) ijk: Vec<[u32; 3]>,
+    pub(crate) nbr: Vec<[u32; 27]>,
     /// 27 blocks a node, single precision (see `Simulation::blocks`).
-    blocks: Vec<Mat3>,
+    pub(crate) blocks: Vec<Mat3>,
     inv_diag: Vec<Mat3A>,
     /// Nodes taking part (free, with a positive diagonal).
     active: Vec<bool>,
     colors: [Vec<u32>; 8],
     /// Parents on the next coarser level of each node here: (coarse node, weight).
-    parents: Vec<[(u32, f64); 8]>,
+    pub(crate) parents: Vec<[(u32, f64); 8]>,
 }
 
 /// A multigrid hierarchy for one linear system.
@@ -189,7 +189,33 @@ impl Level {
         }
     }
 
-    fn len(&self) -> usize {
+    /// A level whose blocks the caller fills ([`Level::refresh`] after each fill): every
+    /// node taking part that has a positive diagonal.
+    pub(crate) fn with_parents(
+        ijk: Vec<[u32; 3]>,
+        nbr: Vec<[u32; 27]>,
+        parents: Vec<[(u32, f64); 8]>,
+    ) -> Level {
+        let n = ijk.len();
+        Level {
+            ijk,
+            nbr,
+            blocks: vec![Mat3::ZERO; 27 * n],
+            inv_diag: vec![Mat3A::ZERO; n],
+            active: vec![true; n],
+            colors: Default::default(),
+            parents,
+        }
+    }
+
+    /// After the blocks changed: the diagonal's inverses, the nodes taking part, colours.
+    pub(crate) fn refresh(&mut self) {
+        self.active.iter_mut().for_each(|a| *a = true);
+        self.inv_diag = inverses(&self.blocks, &mut self.active);
+        self.colors = colors_of(&self.ijk, &self.active);
+    }
+
+    pub(crate) fn len(&self) -> usize {
         self.ijk.len()
     }
 
@@ -469,6 +495,33 @@ impl Multigrid {
         }
     }
 
+    /// A hierarchy of levels the caller fills (see [`Level::with_parents`]); call
+    /// [`Multigrid::refresh`] after each fill.
+    pub(crate) fn from_levels(levels: Vec<Level>) -> Multigrid {
+        Multigrid {
+            levels,
+            sweeps: 1,
+            coarse_sweeps: 16,
+            direct: None,
+        }
+    }
+
+    /// The levels, to fill their blocks.
+    pub(crate) fn levels_mut(&mut self) -> &mut [Level] {
+        &mut self.levels
+    }
+
+    /// After the blocks of every level changed: inverses, colours, the coarsest factor.
+    pub(crate) fn refresh(&mut self) {
+        self.levels.par_iter_mut().for_each(Level::refresh);
+        self.direct = Direct::new(self.levels.last().unwrap());
+    }
+
+    /// Nodes of level `l`.
+    pub(crate) fn level_len(&self, l: usize) -> usize {
+        self.levels[l].len()
+    }
+
     /// Number of levels.
     pub(crate) fn depth(&self) -> usize {
         self.levels.len()
@@ -508,7 +561,7 @@ impl Multigrid {
             .for_each(|(z, v)| *z = v.as_dvec3());
     }
 
-    fn vcycle(&self, l: usize, r: &[Vec3A], z: &mut [Vec3A]) {
+    pub(crate) fn vcycle(&self, l: usize, r: &[Vec3A], z: &mut [Vec3A]) {
         const FORWARD: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
         const BACKWARD: [usize; 8] = [7, 6, 5, 4, 3, 2, 1, 0];
         let lv = &self.levels[l];
@@ -571,6 +624,18 @@ impl Multigrid {
         for _ in 0..self.sweeps {
             lv.sweep(r, z, &BACKWARD);
         }
+    }
+}
+
+impl crate::cg::System for Multigrid {
+    fn apply(&mut self, x: &[DVec3], out: &mut [DVec3]) {
+        Multigrid::apply(self, x, out);
+    }
+    fn precondition(&mut self, r: &[DVec3], z: &mut [DVec3]) {
+        Multigrid::precondition(self, r, z);
+    }
+    fn active(&self, i: usize) -> bool {
+        Multigrid::active(self, i)
     }
 }
 

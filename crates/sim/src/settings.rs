@@ -110,6 +110,18 @@ pub enum Coarse {
     Mean,
 }
 
+/// How a step's linear system is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Matrix-free products and smoothing on the fine level, coarse levels kept across
+    /// steps and turned by the elements' rotations (`matrix_free`).
+    #[default]
+    MatrixFree,
+    /// The assembled matrix and a Galerkin hierarchy formed every step (the method before
+    /// the matrix-free one, kept to measure against).
+    Assembled,
+}
+
 /// How the body is set up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -146,6 +158,8 @@ pub struct SimSettings {
     pub tolerance: f64,
     /// Most conjugate-gradient iterations a step.
     pub max_iterations: usize,
+    /// How the step's linear system is solved.
+    pub method: Method,
 }
 
 impl Default for SimSettings {
@@ -165,6 +179,7 @@ impl Default for SimSettings {
             shake: None,
             tolerance: 1e-6,
             max_iterations: 2000,
+            method: Method::MatrixFree,
         }
     }
 }

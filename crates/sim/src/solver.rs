@@ -19,10 +19,9 @@ use rayon::prelude::*;
 use crate::body::Body;
 use crate::drive::Drive;
 use crate::hex::{extract_rotation, slot, SELF_SLOT};
+use crate::matrix_free::{self, MatrixFree};
 use crate::mg::Multigrid;
-use crate::settings::SimSettings;
-
-const CHUNK: usize = 2048;
+use crate::settings::{Method, SimSettings};
 
 /// What one step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -31,6 +30,23 @@ pub struct StepStats {
     pub iterations: usize,
     /// Final relative residual.
     pub residual: f64,
+}
+
+/// Where the steps' time went (wall clock), summed since the simulation was made.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Phases {
+    /// Steps taken.
+    pub steps: usize,
+    /// The drive's targets and the step's predictions.
+    pub targets: std::time::Duration,
+    /// The elements' rotations.
+    pub rotations: std::time::Duration,
+    /// The step's matrix: assembled, or the matrix-free operator and coarse levels set up.
+    pub setup: std::time::Duration,
+    /// The elastic forces.
+    pub forces: std::time::Duration,
+    /// The linear solve (the assembled method's hierarchy included).
+    pub solve: std::time::Duration,
 }
 
 /// A running simulation.
@@ -57,19 +73,14 @@ pub struct Simulation {
     /// double): half the bytes a solver iteration streams, at a relative perturbation of the
     /// matrix of 6e-8.
     blocks: Vec<Mat3>,
+    /// The matrix-free solver's hierarchy (None: [`Method::Assembled`]).
+    matrix_free: Option<MatrixFree>,
     /// Statistics of the last step.
     pub last: StepStats,
+    /// Where the steps' time went.
+    pub phases: Phases,
     /// Levels of the last step's multigrid hierarchy.
     pub levels: usize,
-}
-
-fn dot(a: &[DVec3], b: &[DVec3]) -> f64 {
-    let parts: Vec<f64> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
-        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p.dot(*q)).sum::<f64>())
-        .collect();
-    parts.iter().sum()
 }
 
 /// The skin through [`Simulation::record`]: per frame its time, the simulated positions and
@@ -88,8 +99,9 @@ pub struct Recording {
 
 impl Simulation {
     /// A simulation of `body` at rest, at time 0, driven by `drive`.
-    pub fn new(body: Body, drive: Drive, s: &SimSettings) -> Simulation {
+    pub fn new(mut body: Body, drive: Drive, s: &SimSettings) -> Simulation {
         let n = body.node_count();
+        let matrix_free = (s.method == Method::MatrixFree).then(|| MatrixFree::new(&mut body));
         let mut sim = Simulation {
             x: body.rest.clone(),
             v: vec![DVec3::ZERO; n],
@@ -98,7 +110,8 @@ impl Simulation {
             target: body.rest.clone(),
             external: vec![DVec3::ZERO; n],
             pulls: Vec::new(),
-            blocks: vec![Mat3::ZERO; 27 * n],
+            blocks: Vec::new(),
+            matrix_free,
             gravity: DVec3::from_array(s.gravity),
             damping: s.damping,
             tolerance: s.tolerance,
@@ -107,6 +120,7 @@ impl Simulation {
             body,
             drive,
             last: StepStats::default(),
+            phases: Phases::default(),
             levels: 0,
         };
         sim.reset();
@@ -291,6 +305,7 @@ impl Simulation {
     /// blocks (`K_ersatz`: coarse elements' ersatz material, damped alone).
     fn assemble(&mut self, c: f64, s: f64, ce: f64, rot: &[DMat3]) {
         let mut blocks = std::mem::take(&mut self.blocks);
+        blocks.resize(27 * self.body.node_count(), Mat3::ZERO);
         let this = &*self;
         let body = &self.body;
         blocks.par_chunks_mut(27).enumerate().for_each(|(n, dst)| {
@@ -344,6 +359,13 @@ impl Simulation {
     }
 
     fn step_in_pool(&mut self, dt: f64, hold: bool) -> StepStats {
+        let mut clock = std::time::Instant::now();
+        let mut lap = |d: &mut std::time::Duration| {
+            let now = std::time::Instant::now();
+            *d += now - clock;
+            clock = now;
+        };
+        let mut ph = self.phases;
         let n = self.body.node_count();
         let t1 = if hold { self.time } else { self.time + dt };
         let target1 = self.drive.node_targets(&self.body, t1);
@@ -372,19 +394,38 @@ impl Simulation {
                 .unzip(),
         };
         let pinned: Vec<bool> = (0..n).map(|i| self.body.is_pinned(i)).collect();
+        lap(&mut ph.targets);
         self.rotations_at(&predicted);
-        let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
-        let f = self.elastic_forces(&xh, &rot);
-        self.assemble(
+        lap(&mut ph.rotations);
+        let coefficients = (
             beta * (beta + self.damping),
-            beta * beta,
             beta * crate::coarse::ERSATZ_DAMPING,
-            &rot,
+            beta * beta,
         );
-        for &(node, k, _) in &self.pulls {
-            let d = &mut self.blocks[27 * node as usize + SELF_SLOT];
-            *d += glam::Mat3::from_diagonal(glam::Vec3::splat((beta * beta * k) as f32));
-        }
+        let mut mf = self.matrix_free.take();
+        let f = match &mut mf {
+            Some(mf) => {
+                mf.prepare(&mut self.body, &self.rot, coefficients, &self.pulls);
+                lap(&mut ph.setup);
+                let f = mf.forces(&self.body, &xh);
+                lap(&mut ph.forces);
+                f
+            }
+            None => {
+                let _ = self.body.take_changes();
+                let rot: Vec<DMat3> = self.rot.par_iter().map(|q| DMat3::from_quat(*q)).collect();
+                let f = self.elastic_forces(&xh, &rot);
+                lap(&mut ph.forces);
+                let (c, ce, s) = coefficients;
+                self.assemble(c, s, ce, &rot);
+                for &(node, k, _) in &self.pulls {
+                    let d = &mut self.blocks[27 * node as usize + SELF_SLOT];
+                    *d += glam::Mat3::from_diagonal(glam::Vec3::splat((s * k) as f32));
+                }
+                lap(&mut ph.setup);
+                f
+            }
+        };
         let g = self.gravity;
         let body = &self.body;
         let mut b: Vec<DVec3> = (0..n)
@@ -408,7 +449,28 @@ impl Simulation {
                 }
             })
             .collect();
-        let stats = self.solve(&b, &mut v, &pinned);
+        let stats = match &mut mf {
+            Some(m) => {
+                self.levels = m.depth();
+                let mut sys = matrix_free::Step {
+                    mf: m,
+                    body: &self.body,
+                };
+                crate::cg::solve(
+                    &mut sys,
+                    &b,
+                    &mut v,
+                    &pinned,
+                    self.tolerance,
+                    self.max_iterations,
+                )
+            }
+            None => self.solve(&b, &mut v, &pinned),
+        };
+        self.matrix_free = mf;
+        lap(&mut ph.solve);
+        ph.steps += 1;
+        self.phases = ph;
         let xn: Vec<DVec3> = (0..n)
             .map(|i| {
                 if pinned[i] {
@@ -428,88 +490,23 @@ impl Simulation {
     }
 
     /// Solves `A v = b` for the free nodes, the pinned entries of `v` prescribed, by
-    /// conjugate gradients preconditioned with a multigrid V-cycle.
+    /// conjugate gradients preconditioned with a multigrid V-cycle on the assembled matrix
+    /// (the method before `matrix_free`, kept to measure against).
     fn solve(&mut self, b: &[DVec3], v: &mut [DVec3], pinned: &[bool]) -> StepStats {
-        let n = v.len();
         // the hierarchy is rebuilt every step: its Galerkin products cost about two solver
         // iterations, and coarse levels kept from earlier steps (rotated elements since)
         // more than double the iterations within four steps of a walk
         let blocks = std::mem::take(&mut self.blocks);
-        let mg = Multigrid::new(
+        let mut mg = Multigrid::new(
             self.body.node_ijk.clone(),
             self.body.neighbours.clone(),
             blocks,
             pinned,
         );
-        // the right-hand side of the free unknowns: b minus the pinned columns
-        let vp: Vec<DVec3> = (0..n)
-            .map(|i| if pinned[i] { v[i] } else { DVec3::ZERO })
-            .collect();
-        let mut ap = vec![DVec3::ZERO; n];
-        mg.apply(&vp, &mut ap);
-        let rhs: Vec<DVec3> = (0..n)
-            .map(|i| {
-                if mg.active(i) {
-                    b[i] - ap[i]
-                } else {
-                    DVec3::ZERO
-                }
-            })
-            .collect();
-        let rhs_norm = dot(&rhs, &rhs).sqrt();
-        let mut x: Vec<DVec3> = (0..n)
-            .map(|i| if mg.active(i) { v[i] } else { DVec3::ZERO })
-            .collect();
-        let mut r = vec![DVec3::ZERO; n];
-        mg.apply(&x, &mut ap);
-        r.par_iter_mut()
-            .zip(rhs.par_iter().zip(ap.par_iter()))
-            .for_each(|(r, (b, a))| *r = *b - *a);
-        let mut z = vec![DVec3::ZERO; n];
-        mg.precondition(&r, &mut z);
-        let mut p = z.clone();
-        let mut rz = dot(&r, &z);
-        let goal = self.tolerance * rhs_norm;
-        let mut res = dot(&r, &r).sqrt();
-        let mut it = 0;
-        while res > goal && it < self.max_iterations && rhs_norm > 0.0 {
-            mg.apply(&p, &mut ap);
-            let pap = dot(&p, &ap);
-            if !(pap > 0.0) {
-                break;
-            }
-            let alpha = rz / pap;
-            x.par_iter_mut()
-                .zip(p.par_iter())
-                .for_each(|(x, p)| *x += alpha * *p);
-            r.par_iter_mut()
-                .zip(ap.par_iter())
-                .for_each(|(r, a)| *r -= alpha * *a);
-            // Polak-Ribiere's beta (flexible conjugate gradients): the single-precision
-            // V-cycle is symmetric only to its rounding, which the plain beta would turn
-            // into stagnation near the tolerance
-            let r_zold = dot(&r, &z);
-            mg.precondition(&r, &mut z);
-            let rz1 = dot(&r, &z);
-            let beta = ((rz1 - r_zold) / rz).max(0.0);
-            rz = rz1;
-            p.par_iter_mut()
-                .zip(z.par_iter())
-                .for_each(|(p, z)| *p = *z + beta * *p);
-            res = dot(&r, &r).sqrt();
-            it += 1;
-        }
-        for i in 0..n {
-            if !pinned[i] {
-                v[i] = if mg.active(i) { x[i] } else { DVec3::ZERO };
-            }
-        }
+        let stats = crate::cg::solve(&mut mg, b, v, pinned, self.tolerance, self.max_iterations);
         self.levels = mg.depth();
         self.blocks = mg.into_blocks();
-        StepStats {
-            iterations: it,
-            residual: if rhs_norm > 0.0 { res / rhs_norm } else { 0.0 },
-        }
+        stats
     }
 
     /// Kinetic, elastic (corotated, at the current rotations) and gravitational energy, J.

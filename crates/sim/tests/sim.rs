@@ -204,7 +204,15 @@ fn settings_are_refused_naming_the_fix() {
 fn sim_crate_depends_on_no_gpu_ui_or_file_format_crate() {
     marrow_testing::assert_depends_only_on(
         "marrow-sim",
-        &["marrow-lattice", "glam", "robust", "rustc-hash"],
+        &[
+            "marrow-lattice",
+            "glam",
+            "robust",
+            "rustc-hash",
+            "multiversion",
+            "multiversion-macros",
+            "target-features",
+        ],
     );
 }
 
