@@ -1,15 +1,18 @@
-//! One output frame (1/60 s of simulated time, default accuracy, the skin's embedding
-//! included) of CesiumMan's walk at N = 96 and 128 (with MARROW_REFERENCE_MESHES) and of the
-//! built-in character at N = 128 (pinned at the feet and shaken, as it has no skeleton yet).
-//! The figure to compare with real time is the median: under 16.7 ms is faster than real
-//! time. Each benchmark first runs 10 frames so the body is moving.
+//! One output frame (1/60 s of simulated time, the skin's embedding included) of
+//! CesiumMan's walk at N = 96 and 128 (with MARROW_REFERENCE_MESHES) and of the built-in
+//! humanoid at N = 128 (pinned at the feet and shaken), each twice: `matrix_free` (the
+//! default solver at the default tolerance) and `assembled_1e-6` (the solver before it, at
+//! its default: the baseline the speed-up is measured against, in the same run). The
+//! figure to compare with real time is the median: under 16.7 ms is faster than real
+//! time. Each benchmark first runs 10 frames so the body is moving. `BENCH_METHODS=matrix_free`
+//! runs only the default (for the thread-scaling runs under RAYON_NUM_THREADS).
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use marrow_lattice::{Channel, Geometry, Lattice, MapSource, Mesh, Scale, Settings};
-use marrow_sim::{simulate, Pin, Rig, Shake, SimSettings, Simulation};
+use marrow_sim::{simulate, Method, Pin, Rig, Shake, SimSettings, Simulation};
 
 fn build(mesh: Mesh, rig: Option<Rig>, n: u32, settings: &SimSettings) -> Simulation {
     let geo = Geometry::build(
@@ -43,16 +46,47 @@ fn build(mesh: Mesh, rig: Option<Rig>, n: u32, settings: &SimSettings) -> Simula
 }
 
 fn frame(c: &mut Criterion) {
+    let only = std::env::var("BENCH_METHODS").ok();
+    let methods: Vec<(&str, SimSettings)> = [
+        ("matrix_free", SimSettings::default()),
+        (
+            "assembled_1e-6",
+            SimSettings {
+                method: Method::Assembled,
+                tolerance: 1e-6,
+                ..SimSettings::default()
+            },
+        ),
+    ]
+    .into_iter()
+    .filter(|(name, _)| only.as_deref().is_none_or(|o| o == *name))
+    .collect();
     let mut g = c.benchmark_group("frame");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     let mut cases: Vec<(String, Simulation)> = Vec::new();
+    let mut add = |name: &str, mesh: &Mesh, rig: Option<&Rig>, n: u32, base: &SimSettings| {
+        for (m, s) in &methods {
+            let s = SimSettings {
+                method: s.method,
+                tolerance: s.tolerance,
+                ..base.clone()
+            };
+            cases.push((
+                format!("{name}/{m}"),
+                build(mesh.clone(), rig.cloned(), n, &s),
+            ));
+        }
+    };
     if let Some(dir) = marrow_testing::reference_meshes() {
         let (mesh, _, rig) = marrow_io::load_gltf_rig(&dir.join("CesiumMan.glb")).unwrap();
         for n in [96, 128] {
-            cases.push((
-                format!("cesium_man_{n}"),
-                build(mesh.clone(), Some(rig.clone()), n, &SimSettings::default()),
-            ));
+            add(
+                &format!("cesium_man_{n}"),
+                &mesh,
+                Some(&rig),
+                n,
+                &SimSettings::default(),
+            );
         }
     }
     let pinned = SimSettings {
@@ -68,10 +102,13 @@ fn frame(c: &mut Criterion) {
         }),
         ..SimSettings::default()
     };
-    cases.push((
-        "humanoid_128".into(),
-        build(marrow_lattice::shapes::humanoid(), None, 128, &pinned),
-    ));
+    add(
+        "humanoid_128",
+        &marrow_lattice::shapes::humanoid(),
+        None,
+        128,
+        &pinned,
+    );
     for (name, mut sim) in cases {
         g.bench_function(&name, |b| {
             b.iter(|| {

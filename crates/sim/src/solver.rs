@@ -1,6 +1,8 @@
 //! Time integration of the body: corotated linear elasticity on the voxel elements, BDF2
 //! (second-order backward differences) with one linearisation a step, the linear system
-//! solved by conjugate gradients preconditioned with a multigrid V-cycle (`mg.rs`).
+//! solved by conjugate gradients preconditioned with a multigrid V-cycle: matrix-free on
+//! the fine level with coarse levels kept across steps (`matrix_free`, the default), or on
+//! the assembled matrix with a hierarchy formed every step (`mg.rs`, [`Method::Assembled`]).
 //!
 //! Why this integrator: BDF2 is implicit and L-stable, so a stiffness ratio of 1:100,000 in
 //! one body at 60 steps a second stays bounded (the stiff part's high frequencies are damped
@@ -8,8 +10,9 @@
 //! watches is fourth order in `omega dt` (a 5 Hz bending mode at 240 steps a second loses
 //! under 1% of its amplitude a second), unlike backward Euler, which visibly damps jiggle.
 //! Each step linearises the corotated forces about the step's start (rotations fixed, the
-//! stiffness matrix `R K R^T` of each element assembled), and the linear solve runs to a
-//! relative residual (`tolerance`, 1e-6 by default), so the motion shows the painted
+//! stiffness matrix `R K R^T` of each element), and the linear solve runs to a
+//! relative residual (`tolerance`, 1e-4 by default, chosen by the motion: within 0.0003
+//! of a converged solve's on the cantilever and the walks), so the motion shows the painted
 //! stiffness rather than the softness of an unconverged iteration. All sums run in a fixed
 //! order (fixed chunks, per-node gathers), so a run is bit-for-bit repeatable.
 

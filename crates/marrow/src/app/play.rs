@@ -88,7 +88,7 @@ impl MarrowApp {
     }
 
     /// File > Export motion: the clip simulated once through on a thread with the panel's
-    /// settings (solved to 1e-6; with the resolution for real time, at the painted
+    /// settings (solved to the default tolerance; with the resolution for real time, at the painted
     /// lattice's own), written to `path`; the window goes on meanwhile.
     pub fn export_motion(
         &mut self,
@@ -97,7 +97,7 @@ impl MarrowApp {
         marrow_io::MotionFormat::of(path)?;
         // the final run: with the preview's rule, at the painted resolution
         let mut settings = self.playback.saved_settings();
-        settings.tolerance = 1e-6;
+        settings.tolerance = marrow_sim::SimSettings::default().tolerance;
         let sim = match crate::playback::build(&self.doc, self.playback.clip, &settings) {
             Ok(s) => s,
             Err(e) => {

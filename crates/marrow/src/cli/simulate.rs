@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use marrow_sim::{Coarse, Density, Pin, Shake, SimError, SimSettings};
+use marrow_sim::{Coarse, Density, Method, Pin, Shake, SimError, SimSettings};
 
 use clap::parser::ValueSource;
 
@@ -71,9 +71,15 @@ pub(crate) struct SimulateArgs {
     /// its whole cube (mean: the rule before, kept to measure against).
     #[arg(long, value_enum, default_value_t = CoarseArg::Sites)]
     coarse_elements: CoarseArg,
-    /// Relative residual of each step's linear solve, between 0 and 1.
-    #[arg(long, default_value_t = 1e-6, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
+    /// Relative residual of each step's linear solve, between 0 and 1 (the default's motion
+    /// cannot be told from a converged solve's: ARCHITECTURE.md, "The solver's speed").
+    #[arg(long, default_value_t = 1e-4, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
     tolerance: f64,
+    /// How each step's linear system is solved: matrix-free multigrid, or the assembled
+    /// matrix with a hierarchy formed every step (the method before, kept to measure
+    /// against).
+    #[arg(long, value_enum, default_value_t = SolverArg::MatrixFree)]
+    linear_solver: SolverArg,
     /// Play what the window plays by default: its settings (a relative residual of 1e-4,
     /// metres per unit guessed from the size, the feet pinned without a skeleton) and its
     /// resolution rule (the finest simulation lattice whose step keeps real time on this
@@ -84,6 +90,15 @@ pub(crate) struct SimulateArgs {
     /// Output: .npz (NumPy), .pc2 (point cache) or .glb (glTF with the motion as morph targets).
     #[arg(long, short = 'o')]
     out: PathBuf,
+}
+
+/// `--linear-solver`'s values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum SolverArg {
+    /// Products element by element and coarse levels kept across steps.
+    MatrixFree,
+    /// The assembled matrix and a Galerkin hierarchy formed every step.
+    Assembled,
 }
 
 /// `--coarse-elements`' values.
@@ -201,6 +216,10 @@ pub(crate) fn run(mut a: SimulateArgs, m: &clap::ArgMatches) -> Result<()> {
         pins,
         shake,
         tolerance: a.tolerance,
+        method: match a.linear_solver {
+            SolverArg::MatrixFree => Method::MatrixFree,
+            SolverArg::Assembled => Method::Assembled,
+        },
         ..SimSettings::default()
     };
     // a project's saved settings, except where a flag is given
