@@ -108,21 +108,47 @@ impl Default for UnitMatrices {
     }
 }
 
-/// The rotation closest to `a`, refined from `q` (Mueller et al. 2016, "A robust method to
-/// extract the rotational part of deformations"): always a rotation, also for inverted
-/// elements, and warm-started from the previous step's so a few iterations suffice.
+/// The rotation closest to `a`, refined from `q`: Mueller et al. 2016's iteration ("A
+/// robust method to extract the rotational part of deformations": always a rotation, also
+/// for inverted elements), with its scalar step replaced by Newton's where that is defined.
+/// With `B = A R^T`, the correction `omega` solves `(tr(B_s) I - B_s) omega = sum r_i x a_i`
+/// (`B_s` the symmetric part; Mueller's divides by `tr(B)` alone, two thirds of the step
+/// near the solution, so each iteration gained a factor 3); where that matrix is not
+/// positive definite (far from the solution, an inverted element) Mueller's step is taken.
+/// Warm-started from the previous step's rotation it converges in two or three iterations,
+/// and stops when a correction turns by less than 1e-9 radians (the forces left out are
+/// then 1e-9 of the element's, five orders under the solve's tolerance).
 pub fn extract_rotation(a: &DMat3, mut q: DQuat, iterations: usize) -> DQuat {
     for _ in 0..iterations {
         let r = DMat3::from_quat(q);
-        let num = r.x_axis.cross(a.x_axis) + r.y_axis.cross(a.y_axis) + r.z_axis.cross(a.z_axis);
-        let den =
-            (r.x_axis.dot(a.x_axis) + r.y_axis.dot(a.y_axis) + r.z_axis.dot(a.z_axis)).abs() + 1e-9;
-        let omega = num / den;
-        let w = omega.length();
-        if w < 1e-12 {
+        let v = r.x_axis.cross(a.x_axis) + r.y_axis.cross(a.y_axis) + r.z_axis.cross(a.z_axis);
+        let b = *a * r.transpose();
+        let trace = b.x_axis.x + b.y_axis.y + b.z_axis.z;
+        let bs = (b + b.transpose()) * 0.5;
+        let h = DMat3::from_diagonal(DVec3::splat(trace)) - bs;
+        let minors = (
+            h.x_axis.x,
+            h.x_axis.x * h.y_axis.y - h.y_axis.x * h.x_axis.y,
+            h.determinant(),
+        );
+        let omega = if minors.0 > 0.0 && minors.1 > 0.0 && minors.2 > 0.0 {
+            h.inverse() * v
+        } else {
+            v / (trace.abs() + 1e-9)
+        };
+        let w2 = omega.length_squared();
+        if !(w2 >= 1e-18) {
             break;
         }
-        q = (DQuat::from_axis_angle(omega / w, w) * q).normalize();
+        let step = if w2 < 1e-2 {
+            // the exponential to third order, no sine or cosine (same fixed point)
+            let h = 0.5 * omega;
+            DQuat::from_xyzw(h.x, h.y, h.z, 1.0)
+        } else {
+            let w = w2.sqrt();
+            DQuat::from_axis_angle(omega / w, w)
+        };
+        q = (step * q).normalize();
     }
     q
 }
@@ -209,6 +235,14 @@ mod tests {
         let a = DMat3::from_quat(r) * DMat3::from_diagonal(DVec3::new(1.2, 0.9, 1.05));
         let q = extract_rotation(&a, DQuat::IDENTITY, 50);
         assert!(q.dot(r).abs() > 1.0 - 1e-10, "{q:?} {r:?}");
+        // warm-started near the answer, Newton's step converges in a few iterations
+        let near = (DQuat::from_axis_angle(DVec3::X, 0.02) * r).normalize();
+        let q = extract_rotation(&a, near, 4);
+        assert!(q.dot(r).abs() > 1.0 - 1e-14, "{q:?} {r:?}");
+        // an inverted element still gives a rotation
+        let flip = a * DMat3::from_diagonal(DVec3::new(-1.0, 1.0, 1.0));
+        let q = extract_rotation(&flip, DQuat::IDENTITY, 50);
+        assert!((q.length() - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -517,6 +517,12 @@ impl Multigrid {
         self.direct = Direct::new(self.levels.last().unwrap());
     }
 
+    /// Level `l`.
+    #[cfg(test)]
+    pub(crate) fn level(&self, l: usize) -> &Level {
+        &self.levels[l]
+    }
+
     /// Nodes of level `l`.
     pub(crate) fn level_len(&self, l: usize) -> usize {
         self.levels[l].len()

@@ -14,7 +14,7 @@ use glam::{DQuat, Mat3, Mat3A, Vec3A};
 use rayon::prelude::*;
 
 use crate::body::{Body, NONE};
-use crate::hex::{slot, CORNERS, SELF_SLOT};
+use crate::hex::{slot, CORNERS};
 use crate::mg::Level;
 
 /// Weight of corner `a` of a cell at child `q`'s corner `b`: trilinear, `w[q][b][a]`.
@@ -40,6 +40,9 @@ fn child_weights() -> [[[f64; 8]; 8]; 8] {
 /// A 24 x 24 matrix, column-major, and an 8 x 8 scalar one, row-major.
 pub(crate) type K24 = Vec<f32>;
 
+/// A cell's recomputed matrices: (cell, stiffness, ersatz, mass, springs).
+type Rebuilt = (u32, K24, K24, Vec<f32>, Vec<f32>);
+
 /// One coarse level.
 pub(crate) struct CellLevel {
     /// Each cell's eight nodes on this level.
@@ -54,10 +57,10 @@ pub(crate) struct CellLevel {
     incident: Vec<(u32, u8)>,
     /// Rest-frame stiffness (576 per cell), its damped ersatz part (empty where none),
     /// mass and springs (64 per cell).
-    k: K24,
+    pub(crate) k: K24,
     kers: K24,
-    mass: Vec<f32>,
-    spring: Vec<f32>,
+    pub(crate) mass: Vec<f32>,
+    pub(crate) spring: Vec<f32>,
     /// Each cell's rotation this step.
     pub rot: Vec<DQuat>,
 }
@@ -307,7 +310,7 @@ impl CellLevel {
             }
         };
         let this = &*self;
-        let done: Vec<(u32, K24, K24, Vec<f32>, Vec<f32>)> = cells
+        let done: Vec<Rebuilt> = cells
             .par_iter()
             .map(|&c| {
                 let kids = &this.children[this.children_start[c as usize] as usize
@@ -354,7 +357,7 @@ impl CellLevel {
             let mut s = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
             for &(k, _) in ks {
                 let v = below[k as usize];
-                s = s + if v.dot(first) < 0.0 { -v } else { v };
+                s += if v.dot(first) < 0.0 { -v } else { v };
             }
             *q = s.normalize();
         });
@@ -406,7 +409,6 @@ impl CellLevel {
                     *d = Mat3::from(*o);
                 }
             });
-        let _ = SELF_SLOT;
     }
 }
 

@@ -155,8 +155,15 @@ pub(crate) struct Op<'a, T> {
     pub stored: Option<(&'a [ElementMatrix], f64)>,
 }
 
-/// Per element, its eight corners' results (world frame).
-pub(crate) type Corners<T> = [T; 24];
+/// Eight elements' results at their corners (world frame), by lanes: entry `k` of
+/// element `8 g + l` (corner `k / 3`, component `k % 3`) at `[g][k][l]`, so a batch stores
+/// whole vectors and a node reads three values an element.
+pub(crate) type Corners<T> = [[T; 8]; 24];
+
+/// The buffer of `elements` elements' products.
+pub(crate) fn corners<T: Real>(elements: usize) -> Vec<Corners<T>> {
+    vec![[[T::default(); 8]; 24]; elements.div_ceil(8)]
+}
 
 /// `W` elements at once, one in each lane of every operation (so each scalar step of an
 /// element's product is one vector instruction across `W` elements: 8 in single precision
@@ -168,12 +175,13 @@ fn batch<V: Vector, const W: usize>(
     first: usize,
     x: &[V],
     rest: Option<&[DVec3]>,
-    out: &mut [Corners<V::R>],
+    out: &mut Corners<V::R>,
+    lane0: usize,
+    count: usize,
     fma: bool,
 ) {
     type L<T, const W: usize> = [T; W];
     let zero = V::R::default();
-    let count = out.len();
     let lane_e: [usize; W] = std::array::from_fn(|l| first + l.min(count - 1));
     // the rotation of each lane's element, and its corners in its frame: u = R^T x
     let r: [L<V::R, W>; 9] = std::array::from_fn(|k| std::array::from_fn(|l| op.rot[lane_e[l]][k]));
@@ -229,16 +237,22 @@ fn batch<V: Vector, const W: usize>(
     let cm: L<V::R, W> = std::array::from_fn(|l| op.coef[lane_e[l]][0]);
     let cl: L<V::R, W> = std::array::from_fn(|l| op.coef[lane_e[l]][1] * gu[l]);
     let mut f = [[zero; W]; 24];
-    for (i, fi) in f.iter_mut().enumerate() {
-        let mut acc = [zero; W];
+    // rows in blocks of eight accumulators (registers), each corner value loaded once a block
+    for blk in 0..3 {
+        let mut acc = [[zero; W]; 8];
         for (j, uj) in u.iter().enumerate() {
-            let k = kmu[j][i];
-            for l in 0..W {
-                acc[l] = k.madd(uj[l], acc[l], fma);
+            for (r, a) in acc.iter_mut().enumerate() {
+                let k = kmu[j][8 * blk + r];
+                for l in 0..W {
+                    a[l] = k.madd(uj[l], a[l], fma);
+                }
             }
         }
-        for l in 0..W {
-            fi[l] = cm[l].madd(acc[l], cl[l] * g[i], fma);
+        for (r, a) in acc.iter().enumerate() {
+            let i = 8 * blk + r;
+            for l in 0..W {
+                f[i][l] = cm[l].madd(a[l], cl[l] * g[i], fma);
+            }
         }
     }
     if let Some((k, scale)) = op.stored {
@@ -268,9 +282,7 @@ fn batch<V: Vector, const W: usize>(
                     fma,
                 );
             }
-            for (l, o) in out.iter_mut().enumerate() {
-                o[3 * b + j] = y[l];
-            }
+            out[3 * b + j][lane0..lane0 + W].copy_from_slice(&y);
         }
     }
 }
@@ -284,8 +296,14 @@ fn elements<V: Vector, const W: usize>(
     out: &mut [Corners<V::R>],
     fma: bool,
 ) {
-    for (k, o) in out.chunks_mut(W).enumerate() {
-        batch::<V, W>(op, first + k * W, x, rest, o, fma);
+    let total = op.nodes.len();
+    for (k, o) in out.iter_mut().enumerate() {
+        for lane0 in (0..8).step_by(W) {
+            let e = first + 8 * k + lane0;
+            if e < total {
+                batch::<V, W>(op, e, x, rest, o, lane0, W.min(total - e), fma);
+            }
+        }
     }
 }
 
@@ -314,14 +332,14 @@ pub(crate) fn products_f64(
     rest: Option<&[DVec3]>,
     out: &mut [Corners<f64>],
 ) {
-    out.par_chunks_mut(TASK)
+    out.par_chunks_mut(TASK / 8)
         .enumerate()
         .for_each(|(k, o)| elements_f64(op, k * TASK, x, rest, o));
 }
 
 /// [`products_f64`] in single precision (the preconditioner's).
 pub(crate) fn products_f32(op: &Op<f32>, x: &[Vec3A], out: &mut [Corners<f32>]) {
-    out.par_chunks_mut(TASK)
+    out.par_chunks_mut(TASK / 8)
         .enumerate()
         .for_each(|(k, o)| elements_f32(op, k * TASK, x, o));
 }
@@ -330,6 +348,26 @@ pub(crate) fn products_f32(op: &Op<f32>, x: &[Vec3A], out: &mut [Corners<f32>]) 
 pub(crate) struct Incidence<'a> {
     pub start: &'a [u32],
     pub list: &'a [(u32, u8)],
+}
+
+/// Row `n` of the product: the sum of node `n`'s corners in `per_element` plus `d xn`.
+#[inline(always)]
+pub(crate) fn row<R: Real>(
+    inc: &Incidence,
+    per_element: &[Corners<R>],
+    n: usize,
+    d: R,
+    xn: [R; 3],
+) -> [R; 3] {
+    let mut s = [d * xn[0], d * xn[1], d * xn[2]];
+    for &(e, a) in &inc.list[inc.start[n] as usize..inc.start[n + 1] as usize] {
+        let (g, l, k) = (e as usize / 8, e as usize % 8, 3 * a as usize);
+        let c = &per_element[g];
+        s[0] += c[k][l];
+        s[1] += c[k + 1][l];
+        s[2] += c[k + 2][l];
+    }
+    s
 }
 
 /// `out[n] = sum of its corners + diag[n] x[n]` for the nodes taking part, 0 elsewhere.
@@ -346,15 +384,6 @@ pub(crate) fn gather<V: Vector>(
             *o = V::default();
             return;
         }
-        let xn = x[n].get();
-        let d = diag[n];
-        let mut s = [d * xn[0], d * xn[1], d * xn[2]];
-        for &(e, a) in &inc.list[inc.start[n] as usize..inc.start[n + 1] as usize] {
-            let c = &per_element[e as usize][3 * a as usize..3 * a as usize + 3];
-            s[0] += c[0];
-            s[1] += c[1];
-            s[2] += c[2];
-        }
-        *o = V::put(s);
+        *o = V::put(row(inc, per_element, n, diag[n], x[n].get()));
     });
 }

@@ -32,6 +32,8 @@ const RANGE: f64 = 8.0;
 /// polynomial smoother amplifies what lies above its interval).
 const POWER: usize = 12;
 const MARGIN: f64 = 1.1;
+/// The fine residual is restricted in this many fixed parts (summed in order).
+const RESTRICT_CHUNKS: usize = 4;
 
 /// The solver's state: the hierarchy kept across steps and the step's operator.
 pub(crate) struct MatrixFree {
@@ -59,6 +61,9 @@ pub(crate) struct MatrixFree {
     inv_diag: Vec<Mat3A>,
     buf64: Vec<Corners<f64>>,
     buf32: Vec<Corners<f32>>,
+    /// The smoother's residual and step, kept between calls.
+    res: Vec<Vec3A>,
+    d: Vec<Vec3A>,
     /// The matrix's coefficients this step: stiffness, ersatz damping, springs.
     c: f64,
 }
@@ -95,8 +100,10 @@ impl MatrixFree {
             diag32: vec![0.0; n],
             zeros: vec![0.0; n],
             inv_diag: vec![Mat3A::ZERO; n],
-            buf64: vec![[0.0; 24]; ne],
-            buf32: vec![[0.0; 24]; ne],
+            buf64: kernel::corners(ne),
+            buf32: kernel::corners(ne),
+            res: Vec::new(),
+            d: Vec::new(),
             c: 0.0,
         };
         mf.share_springs(body);
@@ -230,8 +237,16 @@ impl MatrixFree {
             .par_iter_mut()
             .zip(&self.diag64)
             .for_each(|(f, d)| *f = *d as f32);
-        let shared = &self.shared64;
-        let (coef, diag, active) = (&self.coef64, &self.diag64, &self.active);
+        // the block diagonal in single precision (it only scales the smoother's steps)
+        let unit: [(Mat3A, Mat3A); 8] = std::array::from_fn(|a| {
+            let m = |mu, la| {
+                Mat3A::from(
+                    DMat3::from_cols_array_2d(&self.shared64.diagonal_block(a, mu, la)).as_mat3(),
+                )
+            };
+            (m(1.0, 0.0), m(0.0, 1.0))
+        });
+        let (coef, diag, active, rot32) = (&self.coef32, &self.diag32, &self.active, &self.rot32);
         self.inv_diag
             .par_iter_mut()
             .enumerate()
@@ -240,19 +255,19 @@ impl MatrixFree {
                     *inv = Mat3A::ZERO;
                     return;
                 }
-                let mut d = DMat3::from_diagonal(DVec3::splat(diag[n]));
+                let mut d = Mat3A::from_diagonal(glam::Vec3::splat(diag[n]));
                 for &(e, a) in body.incident_of(n) {
                     let (e, a) = (e as usize, a as usize);
                     let [cm, cl] = coef[e];
-                    let mut k = DMat3::from_cols_array_2d(&shared.diagonal_block(a, cm, cl));
+                    let mut k = unit[a].0 * cm + unit[a].1 * cl;
                     if let Some(st) = &body.stiffness {
-                        k += st[e][a][a] * c;
+                        k += Mat3A::from((st[e][a][a] * c).as_mat3());
                     }
-                    let r = mats[e];
+                    let r = Mat3A::from_cols_array(&rot32[e]);
                     d += r * k * r.transpose();
                 }
                 *inv = if d.determinant() > 0.0 {
-                    Mat3A::from(d.inverse().as_mat3())
+                    d.inverse()
                 } else {
                     Mat3A::ZERO
                 };
@@ -367,7 +382,32 @@ impl MatrixFree {
         lambda * MARGIN
     }
 
-    /// Chebyshev smoothing of `A z = r` from `z` (from zero where `zero`), DEGREE steps.
+    /// The elements' products with `x` into the single-precision buffer; a node's row of
+    /// `A x` is then [`MatrixFree::row32`].
+    fn product32(&mut self, body: &Body, x: &[Vec3A]) {
+        let mut buf = std::mem::take(&mut self.buf32);
+        kernel::products_f32(&self.op32(body), x, &mut buf);
+        self.buf32 = buf;
+    }
+
+    /// Node `n`'s row of `A x` after [`MatrixFree::product32`] of `x` (`xn = x[n]`); 0
+    /// where the node does not take part.
+    #[inline(always)]
+    fn row32(&self, body: &Body, n: usize, xn: Vec3A) -> Vec3A {
+        if !self.active[n] {
+            return Vec3A::ZERO;
+        }
+        Vec3A::from_array(kernel::row(
+            &incidence(body),
+            &self.buf32,
+            n,
+            self.diag32[n],
+            xn.to_array(),
+        ))
+    }
+
+    /// Chebyshev smoothing of `A z = r` from `z` (from zero where `zero`), DEGREE steps,
+    /// each product's gather fused with the updates of the residual, the step and `z`.
     fn smooth(&mut self, body: &Body, r: &[Vec3A], z: &mut [Vec3A], zero: bool) {
         let lmax = self.lambda.map_or(2.0, |l| l.1);
         let lmin = lmax / RANGE;
@@ -376,64 +416,94 @@ impl MatrixFree {
         let sigma = theta / delta;
         let mut rho = 1.0 / sigma;
         let n = r.len();
-        let mut res: Vec<Vec3A> = if zero {
-            r.to_vec()
+        let mut res = std::mem::take(&mut self.res);
+        let mut d = std::mem::take(&mut self.d);
+        res.resize(n, Vec3A::ZERO);
+        d.resize(n, Vec3A::ZERO);
+        let t = (1.0 / theta) as f32;
+        if zero {
+            let inv = &self.inv_diag;
+            (&mut res[..], &mut d[..], &mut z[..])
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(i, (res, d, z))| {
+                    *res = r[i];
+                    *d = t * (inv[i] * r[i]);
+                    *z = *d;
+                });
         } else {
-            let mut az = vec![Vec3A::ZERO; n];
-            self.apply32(body, z, &mut az);
-            r.par_iter().zip(&az).map(|(r, a)| *r - *a).collect()
-        };
-        let inv = &self.inv_diag;
-        let mut d: Vec<Vec3A> = res
-            .par_iter()
-            .enumerate()
-            .map(|(i, v)| inv[i] * *v / theta as f32)
-            .collect();
-        let mut ad = vec![Vec3A::ZERO; n];
-        for k in 0..DEGREE {
-            z.par_iter_mut().zip(&d).for_each(|(z, d)| *z += *d);
-            if k + 1 == DEGREE {
-                break;
-            }
-            self.apply32(body, &d, &mut ad);
-            res.par_iter_mut().zip(&ad).for_each(|(r, a)| *r -= *a);
+            self.product32(body, z);
+            let this = &*self;
+            (&mut res[..], &mut d[..], &mut z[..])
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(i, (res, d, z))| {
+                    *res = r[i] - this.row32(body, i, *z);
+                    *d = t * (this.inv_diag[i] * *res);
+                    *z += *d;
+                });
+        }
+        for _ in 1..DEGREE {
+            self.product32(body, &d);
             let rho1 = 1.0 / (2.0 * sigma - rho);
             let (a, b) = ((rho1 * rho) as f32, (2.0 * rho1 / delta) as f32);
-            let inv = &self.inv_diag;
-            d.par_iter_mut()
-                .zip(&res)
+            let this = &*self;
+            (&mut res[..], &mut d[..], &mut z[..])
+                .into_par_iter()
                 .enumerate()
-                .for_each(|(i, (d, r))| *d = a * *d + b * (inv[i] * *r));
+                .for_each(|(i, (res, d, z))| {
+                    *res -= this.row32(body, i, *d);
+                    *d = a * *d + b * (this.inv_diag[i] * *res);
+                    *z += *d;
+                });
             rho = rho1;
         }
+        self.res = res;
+        self.d = d;
     }
 
     /// One V-cycle from the fine level: `z ~ A^-1 r`, symmetric (the same polynomial
     /// before and after the coarse correction).
     fn vcycle(&mut self, body: &Body, r: &[Vec3A], z: &mut [Vec3A]) {
-        z.iter_mut().for_each(|v| *v = Vec3A::ZERO);
         self.smooth(body, r, z, true);
         if self.coarse.is_none() {
             return;
         }
-        let n = r.len();
-        let mut az = vec![Vec3A::ZERO; n];
-        self.apply32(body, z, &mut az);
-        let mg = self.coarse.as_ref().unwrap();
-        let nc = mg.level_len(0);
-        let mut rc = vec![Vec3A::ZERO; nc];
-        for (i, ps) in self.fine_parents.iter().enumerate() {
-            if !self.active[i] {
-                continue;
-            }
-            let res = r[i] - az[i];
-            for &(c, w) in ps {
-                if w > 0.0 {
-                    rc[c as usize] += w as f32 * res;
+        self.product32(body, z);
+        let mut res = std::mem::take(&mut self.res);
+        let this = &*self;
+        res.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = r[i] - this.row32(body, i, z[i]));
+        // restricted in fixed chunks, each into its own copy, summed in order
+        let nc = self.coarse.as_ref().unwrap().level_len(0);
+        let chunk = res.len().div_ceil(RESTRICT_CHUNKS).max(1);
+        let parts: Vec<Vec<Vec3A>> = res
+            .par_chunks(chunk)
+            .enumerate()
+            .map(|(k, part)| {
+                let mut rc = vec![Vec3A::ZERO; nc];
+                for (j, v) in part.iter().enumerate() {
+                    let i = k * chunk + j;
+                    if !this.active[i] {
+                        continue;
+                    }
+                    for &(c, w) in &this.fine_parents[i] {
+                        if w > 0.0 {
+                            rc[c as usize] += w as f32 * *v;
+                        }
+                    }
                 }
-            }
+                rc
+            })
+            .collect();
+        self.res = res;
+        let mut rc = vec![Vec3A::ZERO; nc];
+        for p in parts {
+            rc.iter_mut().zip(p).for_each(|(a, b)| *a += b);
         }
         let mut zc = vec![Vec3A::ZERO; nc];
+        let mg = self.coarse.as_ref().unwrap();
         mg.vcycle(0, &rc, &mut zc);
         let (active, parents) = (&self.active, &self.fine_parents);
         z.par_iter_mut().enumerate().for_each(|(i, zi)| {
@@ -465,11 +535,28 @@ fn incidence(body: &Body) -> Incidence<'_> {
 pub(crate) struct Step<'a> {
     pub mf: &'a mut MatrixFree,
     pub body: &'a Body,
+    /// Products in single precision (sums of a node's corners included): their relative
+    /// error, about 1e-7, is three orders under a tolerance of 1e-4, and they read half
+    /// the bytes. Double precision where the tolerance is tighter than [`SINGLE_BELOW`].
+    pub single: bool,
 }
+
+/// Tolerances from this one up take the products of conjugate gradients in single
+/// precision.
+pub(crate) const SINGLE_BELOW: f64 = 1e-5;
 
 impl System for Step<'_> {
     fn apply(&mut self, x: &[DVec3], out: &mut [DVec3]) {
         let mf = &mut *self.mf;
+        if self.single {
+            let x32: Vec<Vec3A> = x.par_iter().map(|v| v.as_vec3a()).collect();
+            mf.product32(self.body, &x32);
+            let (mf, body) = (&*mf, self.body);
+            out.par_iter_mut()
+                .enumerate()
+                .for_each(|(i, o)| *o = mf.row32(body, i, x32[i]).as_dvec3());
+            return;
+        }
         let mut buf = std::mem::take(&mut mf.buf64);
         kernel::products_f64(&mf.op64(self.body), x, None, &mut buf);
         kernel::gather(&incidence(self.body), &buf, &mf.diag64, &mf.active, x, out);
@@ -489,3 +576,6 @@ impl System for Step<'_> {
         self.mf.active[i]
     }
 }
+
+#[cfg(test)]
+mod tests;
