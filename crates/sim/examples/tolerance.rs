@@ -1,6 +1,6 @@
 //! The curve the default tolerance was chosen from: `MARROW_REFERENCE_MESHES=../shared/meshes
 //! cargo run --release -p marrow-sim --example tolerance`. For the cantilever of the
-//! physics tests (1 s, 240 steps a second) and 1 s of CesiumMan's walk at N = 48 (10 and
+//! physics tests (2 s, 240 steps a second) and 2 s of CesiumMan's walk at N = 48 (10 and
 //! 300 kPa) and N = 96 (10 kPa), each tolerance of the matrix-free solver against the
 //! assembled method at 1e-6: the trajectory error (RMS distance between the skins over the
 //! reference's RMS secondary motion), solver iterations and seconds of the run.
@@ -8,13 +8,16 @@
 use marrow_lattice::{shapes, Channel, Geometry, Lattice, MapSource, Scale, Settings};
 use marrow_sim::{fidelity, simulate, Method, Pin, Recording, Rig, SimSettings};
 
+/// Output frames recorded (2 s at 60 a second).
+const FRAMES: usize = 121;
+
 fn record(lat: &Lattice, rig: Option<Rig>, s: &SimSettings, substeps: usize) -> (Recording, f64) {
     let clip = rig
         .as_ref()
         .and_then(|r| (!r.clips.is_empty()).then_some(0));
     let mut sim = simulate(lat, rig, clip, s).unwrap();
     let t = std::time::Instant::now();
-    let r = sim.record(61, 1.0 / 60.0, substeps, |_| true).unwrap();
+    let r = sim.record(FRAMES, 1.0 / 60.0, substeps, |_| true).unwrap();
     (r, t.elapsed().as_secs_f64())
 }
 

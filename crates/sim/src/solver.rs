@@ -458,7 +458,6 @@ impl Simulation {
                 let mut sys = matrix_free::Step {
                     mf: m,
                     body: &self.body,
-                    single: self.tolerance >= matrix_free::SINGLE_BELOW,
                 };
                 crate::cg::solve(
                     &mut sys,

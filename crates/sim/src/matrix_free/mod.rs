@@ -535,28 +535,16 @@ fn incidence(body: &Body) -> Incidence<'_> {
 pub(crate) struct Step<'a> {
     pub mf: &'a mut MatrixFree,
     pub body: &'a Body,
-    /// Products in single precision (sums of a node's corners included): their relative
-    /// error, about 1e-7, is three orders under a tolerance of 1e-4, and they read half
-    /// the bytes. Double precision where the tolerance is tighter than [`SINGLE_BELOW`].
-    pub single: bool,
 }
 
-/// Tolerances from this one up take the products of conjugate gradients in single
-/// precision.
-pub(crate) const SINGLE_BELOW: f64 = 1e-5;
+// The products of conjugate gradients stay in double precision: in single precision
+// (tried: relative error 1e-7, half the bytes) the stiff cantilever's solve converged to the
+// rounded system's solution, 1.5% of the motion away (trajectory error 0.015 over 2 s at
+// every tolerance from 1e-5 to 1e-3; the condition number is about 1e5).
 
 impl System for Step<'_> {
     fn apply(&mut self, x: &[DVec3], out: &mut [DVec3]) {
         let mf = &mut *self.mf;
-        if self.single {
-            let x32: Vec<Vec3A> = x.par_iter().map(|v| v.as_vec3a()).collect();
-            mf.product32(self.body, &x32);
-            let (mf, body) = (&*mf, self.body);
-            out.par_iter_mut()
-                .enumerate()
-                .for_each(|(i, o)| *o = mf.row32(body, i, x32[i]).as_dvec3());
-            return;
-        }
         let mut buf = std::mem::take(&mut mf.buf64);
         kernel::products_f64(&mf.op64(self.body), x, None, &mut buf);
         kernel::gather(&incidence(self.body), &buf, &mf.diag64, &mf.active, x, out);

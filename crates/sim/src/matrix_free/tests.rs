@@ -103,25 +103,28 @@ fn the_products_equal_the_assembled_matrix_on_fine_and_coarse_elements() {
         let x = wave(body.node_count());
         let want = reference_product(&body, &rot, coefficients, &x);
         let scale = want.iter().map(|v| v.length()).fold(0.0, f64::max);
-        for single in [false, true] {
-            let mut out = vec![DVec3::ZERO; x.len()];
-            let mut step = Step {
-                mf: &mut mf,
-                body: &body,
-                single,
-            };
-            step.apply(&x, &mut out);
-            let err = out
-                .iter()
-                .zip(&want)
-                .map(|(a, b)| (*a - *b).length())
-                .fold(0.0, f64::max);
-            let allowed = if single { 1e-5 } else { 1e-12 };
-            assert!(
-                err <= allowed * scale,
-                "{resolution:?} single {single}: {err} of {scale}"
-            );
-        }
+        let mut out = vec![DVec3::ZERO; x.len()];
+        let mut step = Step {
+            mf: &mut mf,
+            body: &body,
+        };
+        step.apply(&x, &mut out);
+        let err = out
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-12 * scale, "{resolution:?}: {err} of {scale}");
+        // the preconditioner's single-precision product
+        let x32: Vec<Vec3A> = x.iter().map(|v| v.as_vec3a()).collect();
+        mf.product32(&body, &x32);
+        let err = (0..x.len())
+            .map(|i| (mf.row32(&body, i, x32[i]).as_dvec3() - want[i]).length())
+            .fold(0.0, f64::max);
+        assert!(
+            err <= 1e-5 * scale,
+            "{resolution:?} single: {err} of {scale}"
+        );
         // the elastic forces at the rest positions displaced by x
         let xs: Vec<DVec3> = body
             .rest
