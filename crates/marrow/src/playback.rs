@@ -589,7 +589,8 @@ fn grab_pulls(sim: &Simulation, g: &Grab) -> Vec<(u32, f64, DVec3)> {
 
 /// The settings the window plays with: the stiffness channel of the lattice (the first
 /// pressure channel where there is no `stiffness`), a coarse simulation lattice and a
-/// relative residual of 1e-4 (as `marrow simulate` by default), metres per unit
+/// relative residual of 1e-4 (`marrow simulate` and motion exports solve to 1e-3, whose
+/// motion is as close to a converged solve's), metres per unit
 /// guessed from the size (a character over 20 units tall is taken to be in centimetres).
 pub fn interactive_settings(lattice: &marrow_lattice::Lattice) -> SimSettings {
     let channels = lattice.channels();

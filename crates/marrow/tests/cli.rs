@@ -979,8 +979,8 @@ fn bake_simulate_render_and_info_read_a_project_as_the_app_saved_it() {
                 e.contains("12 elements along the longest axis (pinned by the project)"),
                 "{e}"
             );
-            // the project's tolerance (1e-6 here), not the window's default of 1e-4
-            assert!(e.contains("relative residual 1e-6"), "{e}");
+            // the project's tolerance (the default 1e-3 here), not the window's of 1e-4
+            assert!(e.contains("relative residual 1e-3"), "{e}");
         }
     }
     // render reads it too

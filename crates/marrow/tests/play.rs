@@ -52,13 +52,17 @@ fn space_plays_and_home_rests(skin_on_gpu: bool) {
     h.step();
     assert!(h.state().playback.playing);
     let mut frames = 0;
-    while h.state().playback.time() < 0.1 && frames < 400 {
+    // (six frames of 1/60 s sum to 0.09999999999999999)
+    while h.state().playback.time() < 0.1 - 1e-9 && frames < 400 {
         h.step();
         frames += 1;
     }
+    let pb = &h.state().playback;
     assert!(
-        h.state().playback.time() >= 0.1,
-        "{frames} frames did not play 0.1 s"
+        pb.time() >= 0.1 - 1e-9,
+        "{frames} frames did not play 0.1 s: t {}, error {:?}",
+        pb.time(),
+        pb.error
     );
     h.run_steps(2);
     let moved = offset(h.state());

@@ -47,11 +47,16 @@ fn main() {
     let before = sim.phases;
     let mut iterations = 0;
     let start = std::time::Instant::now();
+    let mut each = Vec::with_capacity(frames);
     for _ in 0..frames {
+        let t = std::time::Instant::now();
         iterations += sim.advance(1.0 / 60.0, 1).iterations;
         std::hint::black_box(sim.skin_positions());
+        each.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let total = start.elapsed().as_secs_f64() * 1e3 / frames as f64;
+    each.sort_by(f64::total_cmp);
+    let median = each[each.len() / 2];
     let p = sim.phases;
     let ms = |a: std::time::Duration, b: std::time::Duration| {
         (a - b).as_secs_f64() * 1e3 / frames as f64
@@ -64,7 +69,7 @@ fn main() {
         sim.levels
     );
     println!(
-        "frame {total:.1} ms: targets {:.1}, rotations {:.1}, setup {:.1}, forces {:.1}, solve {:.1} ({:.1} iterations); {:.0} node-frames per core-second",
+        "frame {total:.1} ms (median {median:.1}): targets {:.1}, rotations {:.1}, setup {:.1}, forces {:.1}, solve {:.1} ({:.1} iterations); {:.0} node-frames per core-second",
         ms(p.targets, before.targets),
         ms(p.rotations, before.rotations),
         ms(p.setup, before.setup),

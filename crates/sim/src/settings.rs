@@ -154,9 +154,9 @@ pub struct SimSettings {
     pub pins: Vec<Pin>,
     /// Shake of the pinned nodes.
     pub shake: Option<Shake>,
-    /// Relative residual at which the linear solve of a step stops (1e-4 by default: on
-    /// the cantilever and CesiumMan's walk its motion is within 0.0003 of a converged
-    /// solve's, ARCHITECTURE.md "The solver's speed").
+    /// Relative residual at which the linear solve of a step stops (1e-3 by default: on
+    /// the cantilever and 2 s of CesiumMan's walk its motion is within 0.003 of the motion
+    /// of a converged solve's, ARCHITECTURE.md "The solver's speed").
     pub tolerance: f64,
     /// Most conjugate-gradient iterations a step.
     pub max_iterations: usize,
@@ -179,7 +179,7 @@ impl Default for SimSettings {
             coarse: Coarse::Sites,
             pins: Vec::new(),
             shake: None,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iterations: 2000,
             method: Method::MatrixFree,
         }

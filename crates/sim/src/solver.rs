@@ -11,7 +11,7 @@
 //! under 1% of its amplitude a second), unlike backward Euler, which visibly damps jiggle.
 //! Each step linearises the corotated forces about the step's start (rotations fixed, the
 //! stiffness matrix `R K R^T` of each element), and the linear solve runs to a
-//! relative residual (`tolerance`, 1e-4 by default, chosen by the motion: within 0.0003
+//! relative residual (`tolerance`, 1e-3 by default, chosen by the motion: within 0.003
 //! of a converged solve's on the cantilever and the walks), so the motion shows the painted
 //! stiffness rather than the softness of an unconverged iteration. All sums run in a fixed
 //! order (fixed chunks, per-node gathers), so a run is bit-for-bit repeatable.

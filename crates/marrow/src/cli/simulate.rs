@@ -73,7 +73,7 @@ pub(crate) struct SimulateArgs {
     coarse_elements: CoarseArg,
     /// Relative residual of each step's linear solve, between 0 and 1 (the default's motion
     /// cannot be told from a converged solve's: ARCHITECTURE.md, "The solver's speed").
-    #[arg(long, default_value_t = 1e-4, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
+    #[arg(long, default_value_t = 1e-3, value_parser = |s: &str| in_range(s, 1e-15, 0.5))]
     tolerance: f64,
     /// How each step's linear system is solved: matrix-free multigrid, or the assembled
     /// matrix with a hierarchy formed every step (the method before, kept to measure

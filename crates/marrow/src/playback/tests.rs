@@ -290,6 +290,8 @@ fn a_lasting_slowdown_chooses_the_resolution_again() {
     assert!(pb.auto);
     pb.toggle();
     assert!(pb.tick(&doc, FRAME));
+    // the first frame's steps land (their real time counted) before the synthetic ones
+    let _ = pb.current();
     let (built, r) = (pb.built, pb.settings.resolution.unwrap());
     assert!(pb.chosen.is_some_and(|m| m.resolution == r));
     // the running mean passes 1.35 budgets within a few steps, then two seconds of it
