@@ -19,7 +19,13 @@ fn main() {
     };
     let tolerance: f64 = args.get(3).map_or(1e-6, |s| s.parse().unwrap());
     let frames: usize = args.get(4).map_or(30, |s| s.parse().unwrap());
-    let (mesh, _, rig) = marrow_io::load_gltf_rig(std::path::Path::new(path)).unwrap();
+    // `humanoid`: the built-in humanoid, pinned at the feet and shaken (as the frame bench)
+    let (mesh, rig) = if path == "humanoid" {
+        (marrow_lattice::shapes::humanoid(), None)
+    } else {
+        let (mesh, _, rig) = marrow_io::load_gltf_rig(std::path::Path::new(path)).unwrap();
+        (mesh, Some(rig))
+    };
     let geo = Geometry::build(
         mesh,
         Settings {
@@ -34,13 +40,27 @@ fn main() {
         MapSource::None,
     )
     .unwrap();
-    let settings = SimSettings {
+    let mut settings = SimSettings {
         method,
         tolerance,
         ..SimSettings::default()
     };
-    let clip = (!rig.clips.is_empty()).then_some(0);
-    let mut sim = simulate(&lat, Some(rig), clip, &settings).unwrap();
+    if rig.is_none() {
+        settings.pins = vec![marrow_sim::Pin {
+            axis: 1,
+            below: true,
+            fraction: 0.05,
+        }];
+        settings.shake = Some(marrow_sim::Shake {
+            axis: 0,
+            amplitude: 0.05,
+            hz: 2.0,
+        });
+    }
+    let clip = rig
+        .as_ref()
+        .and_then(|r| (!r.clips.is_empty()).then_some(0));
+    let mut sim = simulate(&lat, rig, clip, &settings).unwrap();
     for _ in 0..10 {
         sim.advance(1.0 / 60.0, 1);
     }

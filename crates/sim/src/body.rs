@@ -490,9 +490,14 @@ impl Body {
                         sites.push((off, mu, la));
                     }
                 }
+                // boxed: an element matrix is 4.6 KB, and an unboxed Option of one holds
+                // that much for every element at the painted resolution too (160 MB of
+                // CesiumMan at N = 128, the run's peak)
                 let k = sites_rule.then(|| {
-                    this.coarsening
-                        .stiffness(&this.unit, this.h, sites.into_iter())
+                    Box::new(
+                        this.coarsening
+                            .stiffness(&this.unit, this.h, sites.into_iter()),
+                    )
                 });
                 (m, cm, ca, cw, k)
             })
@@ -504,7 +509,8 @@ impl Body {
             self.corner_mass[e] = cm;
             self.corner_attach[e] = ca;
             self.corner_weight[e] = cw;
-            if let (Some(all), Some((k, ersatz))) = (&mut self.stiffness, k) {
+            if let (Some(all), Some(k)) = (&mut self.stiffness, k) {
+                let (k, ersatz) = *k;
                 all[e] = k;
                 self.ersatz[e] = ersatz;
             }
