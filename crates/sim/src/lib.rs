@@ -16,7 +16,10 @@
 //!   the skin in the elements.
 //! - [`fidelity`]: how far one run of the skin's motion is from another (`marrow compare`).
 //! - [`Simulation`] (`solver.rs`): BDF2 time steps, each a linear solve by preconditioned
-//!   conjugate gradients.
+//!   conjugate gradients (`cg.rs`): by default matrix-free (`matrix_free/`: element
+//!   products on the shared unit-cube matrix, SIMD chosen at run time, coarse levels kept
+//!   across steps and turned by the rotations), or on the assembled matrix (`mg.rs`,
+//!   [`Method::Assembled`], kept to measure against).
 //! - [`Rig`] (`rig.rs`) and [`Drive`] (`drive.rs`): skeletons, clips, skinning; what the
 //!   attached nodes follow.
 //!

@@ -143,6 +143,28 @@ impl Direct {
     }
 }
 
+/// Each node's 27 neighbours (slot 13 itself), from a dense map of the grid (`dims`, x
+/// fastest) to node indices (NONE where there is no node).
+pub(crate) fn stencil_neighbours(
+    ijk: &[[u32; 3]],
+    dims: [usize; 3],
+    map: &[u32],
+) -> Vec<[u32; 27]> {
+    ijk.par_iter()
+        .map(|c| {
+            std::array::from_fn(|sl| {
+                let d = [sl % 3, (sl / 3) % 3, sl / 9];
+                let q = [0, 1, 2].map(|a| c[a] as i64 + d[a] as i64 - 1);
+                if (0..3).all(|a| q[a] >= 0 && (q[a] as usize) < dims[a]) {
+                    map[q[0] as usize + dims[0] * (q[1] as usize + dims[1] * q[2] as usize)]
+                } else {
+                    NONE
+                }
+            })
+        })
+        .collect()
+}
+
 fn colors_of(ijk: &[[u32; 3]], active: &[bool]) -> [Vec<u32>; 8] {
     let mut c: [Vec<u32>; 8] = Default::default();
     for (i, p) in ijk.iter().enumerate() {
@@ -350,20 +372,7 @@ impl Level {
             })
             .collect();
         let nc = cijk.len();
-        let cnbr: Vec<[u32; 27]> = cijk
-            .par_iter()
-            .map(|c| {
-                std::array::from_fn(|sl| {
-                    let d = [sl % 3, (sl / 3) % 3, sl / 9];
-                    let q = [0, 1, 2].map(|a| c[a] as i64 + d[a] as i64 - 1);
-                    if (0..3).all(|a| q[a] >= 0 && (q[a] as usize) < cd[a]) {
-                        cmap[clin(q.map(|x| x as u32))]
-                    } else {
-                        NONE
-                    }
-                })
-            })
-            .collect();
+        let cnbr = stencil_neighbours(&cijk, cd, &cmap);
         // fine nodes by grid position, to find the children of a coarse node
         let fd = hi.map(|h| h as usize + 1);
         let flin = |c: [i64; 3]| -> Option<usize> {

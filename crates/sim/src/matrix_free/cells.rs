@@ -184,20 +184,7 @@ pub(crate) fn coarsen(below_min: &[[u32; 3]], below_ijk: &[[u32; 3]]) -> Coarsen
                 .map(|o| node_of[lin([c[0] + o[0] as u32, c[1] + o[1] as u32, c[2] + o[2] as u32])])
         })
         .collect();
-    let nbr: Vec<[u32; 27]> = ijk
-        .par_iter()
-        .map(|c| {
-            std::array::from_fn(|sl| {
-                let d = [sl % 3, (sl / 3) % 3, sl / 9];
-                let q = [0, 1, 2].map(|a| c[a] as i64 + d[a] as i64 - 1);
-                if (0..3).all(|a| q[a] >= 0 && (q[a] as usize) < nd[a]) {
-                    node_of[lin(q.map(|x| x as u32))]
-                } else {
-                    NONE
-                }
-            })
-        })
-        .collect();
+    let nbr = crate::mg::stencil_neighbours(&ijk, nd, &node_of);
     let parent_of_child: Vec<u32> = below_min
         .iter()
         .map(|p| cell_of[lin(p.map(|v| v / 2))])
