@@ -4,7 +4,9 @@
 //! assembled method's run at a relative residual of 1e-6. Bit-for-bit repeatability of the
 //! default solver is checked here too.
 
-use marrow_lattice::{shapes, Channel, Geometry, Lattice, MapSource, Scale, Settings};
+mod common;
+
+use marrow_lattice::{Channel, Geometry, Lattice, MapSource, Scale, Settings};
 use marrow_sim::{fidelity, simulate, Method, Pin, Recording, Rig, SimSettings};
 
 /// The assembled method at 1e-6: "today's converged motion".
@@ -55,17 +57,7 @@ fn check(name: &str, reference: &Recording, run: &Recording) {
 /// x = 0 and dropped under gravity: 1 s at 240 steps a second.
 #[test]
 fn the_cantilever_moves_as_the_converged_assembled_solve() {
-    let mut mesh = shapes::cuboid([0.0; 3], [1.0, 0.1, 0.1]);
-    mesh.texcoords = Some(mesh.positions.iter().map(|p| [p[0], 0.5]).collect());
-    let mut lat = Lattice::bake(
-        mesh,
-        Settings {
-            resolution: 80,
-            ..Settings::default()
-        },
-    )
-    .unwrap();
-    lat.set_d_max(Some(1000)).unwrap();
+    let mut lat = common::bar_lattice();
     lat.add_channel(
         Channel::new("stiffness", "Pa", 1e8, 1e7, 1e9, Scale::Log).unwrap(),
         MapSource::None,

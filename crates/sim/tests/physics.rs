@@ -2,6 +2,8 @@
 //! Euler-Bernoulli beam theory and its scaling laws, a painted gradient, a patch test of
 //! Poisson's ratio, and a stiff core in soft flesh kept bounded.
 
+mod common;
+
 use glam::DVec3;
 use marrow_lattice::{shapes, Channel, Lattice, MapImage, MapSource, Scale, Settings, Wrap};
 use marrow_sim::{simulate, Coarse, Pin, SimSettings, Simulation};
@@ -11,23 +13,6 @@ const G: f64 = 9.81;
 const A: f64 = 0.1; // cross-section side, m
 const E: f64 = 1e8; // Pa
 
-/// The 1 x 0.1 x 0.1 m bar along x, 8 sites across (N = 80), texture u along its length.
-fn bar_lattice() -> Lattice {
-    let mut mesh = shapes::cuboid([0.0; 3], [1.0, A, A]);
-    mesh.texcoords = Some(mesh.positions.iter().map(|p| [p[0], 0.5]).collect());
-    let mut lat = Lattice::bake(
-        mesh,
-        Settings {
-            resolution: 80,
-            ..Settings::default()
-        },
-    )
-    .unwrap();
-    // paint reaches through the whole section (the bar is 4 sites deep)
-    lat.set_d_max(Some(1000)).unwrap();
-    lat
-}
-
 /// Young's modulus E uniform, or graded along the bar from `e_root` to `e_tip` by a map.
 fn bar(e_root: f64, e_tip: f64) -> Simulation {
     bar_at(e_root, e_tip, None, Coarse::Sites)
@@ -35,7 +20,7 @@ fn bar(e_root: f64, e_tip: f64) -> Simulation {
 
 /// [`bar`] simulated at `resolution` elements along the longest axis (None: the painted 80).
 fn bar_at(e_root: f64, e_tip: f64, resolution: Option<u32>, coarse: Coarse) -> Simulation {
-    let mut lat = bar_lattice();
+    let mut lat = common::bar_lattice();
     let ch = Channel::new(
         "stiffness",
         "Pa",
@@ -377,7 +362,7 @@ fn a_stiff_core_in_soft_flesh_stays_bounded() {
 /// The bar with a stiff skin of paint (2 sites deep, `E`) over a core a hundred times softer
 /// (the channel's default beyond the paint), at `resolution` (None: the painted 80).
 fn shell_bar(resolution: Option<u32>, coarse: Coarse) -> Simulation {
-    let mut lat = bar_lattice();
+    let mut lat = common::bar_lattice();
     lat.set_d_max(Some(2)).unwrap();
     lat.add_channel(
         Channel::new("stiffness", "Pa", E / 100.0, E / 100.0, E, Scale::Log).unwrap(),
