@@ -52,8 +52,10 @@ fn space_plays_and_home_rests(skin_on_gpu: bool) {
     h.step();
     assert!(h.state().playback.playing);
     let mut frames = 0;
-    // (six frames of 1/60 s sum to 0.09999999999999999)
-    while h.state().playback.time() < 0.1 - 1e-9 && frames < 400 {
+    // (six frames of 1/60 s sum to 0.09999999999999999); the steps run on their own
+    // thread, so the frames it takes depend on the machine's load: bounded by time
+    let start = std::time::Instant::now();
+    while h.state().playback.time() < 0.1 - 1e-9 && start.elapsed().as_secs() < 120 {
         h.step();
         frames += 1;
     }

@@ -143,6 +143,23 @@ impl Direct {
     }
 }
 
+/// Numbers the entries of a dense grid map (`dims`, x fastest) marked 0, in grid order, and
+/// gives their grid coordinates (the others stay NONE).
+pub(crate) fn number_marked(map: &mut [u32], dims: [usize; 3]) -> Vec<[u32; 3]> {
+    let mut out = Vec::new();
+    for (k, v) in map.iter_mut().enumerate() {
+        if *v == 0 {
+            *v = out.len() as u32;
+            out.push([
+                (k % dims[0]) as u32,
+                ((k / dims[0]) % dims[1]) as u32,
+                (k / (dims[0] * dims[1])) as u32,
+            ]);
+        }
+    }
+    out
+}
+
 /// Each node's 27 neighbours (slot 13 itself), from a dense map of the grid (`dims`, x
 /// fastest) to node indices (NONE where there is no node).
 pub(crate) fn stencil_neighbours(
@@ -345,17 +362,7 @@ impl Level {
                 }
             }
         }
-        let mut cijk = Vec::new();
-        for (k, v) in cmap.iter_mut().enumerate() {
-            if *v == 0 {
-                *v = cijk.len() as u32;
-                cijk.push([
-                    (k % cd[0]) as u32,
-                    ((k / cd[0]) % cd[1]) as u32,
-                    (k / (cd[0] * cd[1])) as u32,
-                ]);
-            }
-        }
+        let cijk = number_marked(&mut cmap, cd);
         if cijk.len() * 2 > count {
             return None; // coarsening no longer pays
         }

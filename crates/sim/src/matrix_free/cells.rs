@@ -149,34 +149,14 @@ pub(crate) fn coarsen(below_min: &[[u32; 3]], below_ijk: &[[u32; 3]]) -> Coarsen
     for p in below_min {
         cell_of[lin(p.map(|v| v / 2))] = 0;
     }
-    let mut cell_min = Vec::new();
-    for (k, v) in cell_of.iter_mut().enumerate() {
-        if *v == 0 {
-            *v = cell_min.len() as u32;
-            cell_min.push([
-                (k % nd[0]) as u32,
-                ((k / nd[0]) % nd[1]) as u32,
-                (k / (nd[0] * nd[1])) as u32,
-            ]);
-        }
-    }
+    let cell_min = crate::mg::number_marked(&mut cell_of, nd);
     let mut node_of = vec![NONE; nd[0] * nd[1] * nd[2]];
     for c in &cell_min {
         for o in CORNERS {
             node_of[lin([c[0] + o[0] as u32, c[1] + o[1] as u32, c[2] + o[2] as u32])] = 0;
         }
     }
-    let mut ijk = Vec::new();
-    for (k, v) in node_of.iter_mut().enumerate() {
-        if *v == 0 {
-            *v = ijk.len() as u32;
-            ijk.push([
-                (k % nd[0]) as u32,
-                ((k / nd[0]) % nd[1]) as u32,
-                (k / (nd[0] * nd[1])) as u32,
-            ]);
-        }
-    }
+    let ijk = crate::mg::number_marked(&mut node_of, nd);
     let cell_nodes: Vec<[u32; 8]> = cell_min
         .iter()
         .map(|c| {

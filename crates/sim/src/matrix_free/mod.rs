@@ -335,13 +335,6 @@ impl MatrixFree {
         f
     }
 
-    fn apply32(&mut self, body: &Body, x: &[Vec3A], out: &mut [Vec3A]) {
-        let mut buf = std::mem::take(&mut self.buf32);
-        kernel::products_f32(&self.op32(body), x, &mut buf);
-        kernel::gather(&incidence(body), &buf, &self.diag32, &self.active, x, out);
-        self.buf32 = buf;
-    }
-
     /// `lambda_max` of `D^-1 A` by power iteration from a fixed start, with a margin.
     fn estimate_lambda(&mut self, body: &Body) -> f64 {
         let n = body.node_count();
@@ -368,9 +361,9 @@ impl MatrixFree {
                 return 1.0;
             }
             v.iter_mut().for_each(|p| *p /= norm as f32);
-            self.apply32(body, &v, &mut av);
+            self.product32(body, &v);
             for (i, a) in av.iter_mut().enumerate() {
-                *a = self.inv_diag[i] * *a;
+                *a = self.inv_diag[i] * self.row32(body, i, v[i]);
             }
             lambda = av
                 .iter()
